@@ -1,0 +1,1 @@
+"""Raw datasets -> Zarr store: one reader module per raw format behind a registry, shared transforms."""
