@@ -1,0 +1,126 @@
+"""`evaluate()`: every metric of every sequence, plus the pooled results, as one `EvalResult`.
+
+This is the library entry point (the CLI, prediction and training validation all call it). Inputs
+are pose arrays (N, 4, 4) or `Trajectory` objects by sequence name; lengths must agree frame for frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from admbench.errors import InputError
+from admbench.eval import evo_metrics
+from admbench.eval.kitti_drift import DriftSegments, kitti_drift, pool, protocol_params
+from admbench.eval.trajectory_io import Trajectory
+
+RESULTS_FORMAT = 1
+
+
+@dataclass
+class SequenceResult:
+    """Metrics of one sequence."""
+
+    name: str
+    n_poses: int
+    ate_raw: dict
+    ate_aligned: dict | None
+    rpe: dict
+    drift: DriftSegments
+
+
+@dataclass
+class EvalResult:
+    """Per-sequence metrics, the pooled KITTI drift over all segments, and every protocol parameter."""
+
+    sequences: dict[str, SequenceResult]
+    pooled_drift: DriftSegments
+    params: dict = field(default_factory=dict)
+
+    def mean_over_sequences(self, getter) -> float:
+        """Plain mean of a per-sequence value (the paper's 'Avg.' columns)."""
+        vals = [getter(s) for s in self.sequences.values()]
+        vals = [v for v in vals if v is not None and not math.isnan(v)]
+        return float(np.mean(vals)) if vals else float("nan")
+
+    def to_dict(self) -> dict:
+        """JSON-ready results with units; NaN (no segment) becomes null."""
+        seqs = {name: {"n_poses": s.n_poses, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned, "rpe": s.rpe,
+                       "kitti_drift": _drift_dict(s.drift)} for name, s in self.sequences.items()}
+        pooled_rmse = lambda key: _pooled_rmse([key(s) for s in self.sequences.values()])  # noqa: E731
+        pooled = {
+            "kitti_drift": _drift_dict(self.pooled_drift),
+            "ate_raw_rmse_m": pooled_rmse(lambda s: s.ate_raw),
+            "ate_aligned_rmse_m": (pooled_rmse(lambda s: s.ate_aligned)
+                                   if self.params.get("align") != "none" else None),
+            "rpe_translation_rmse_m": pooled_rmse(lambda s: s.rpe["translation"]),
+            "rpe_rotation_rmse_deg": pooled_rmse(lambda s: s.rpe["rotation"]),
+            "note": "drift pooled over all segments (devkit); RMSEs pooled over all frames / pairs",
+        }
+        return _nan_to_none({"admbench_results": RESULTS_FORMAT, "params": self.params,
+                             "units": {"ate": "m", "rpe_translation": "m", "rpe_rotation": "deg",
+                                       "t_rel": "%", "r_rel": "deg/100m"},
+                             "sequences": seqs, "pooled": pooled})
+
+
+def _pooled_rmse(stats: list[dict | None]) -> float:
+    stats = [s for s in stats if s is not None and s["count"] > 0]
+    if not stats:
+        return float("nan")
+    return float(math.sqrt(sum(s["rmse"] ** 2 * s["count"] for s in stats) / sum(s["count"] for s in stats)))
+
+
+def _drift_dict(d: DriftSegments) -> dict:
+    return {"segments": d.count, "t_rel_percent": d.t_rel_percent, "r_rel_deg_per_100m": d.r_rel_deg_per_100m,
+            "by_length": d.by_length(), "by_speed": d.by_speed()}
+
+
+def _nan_to_none(obj):
+    if isinstance(obj, float) and math.isnan(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nan_to_none(v) for v in obj]
+    return obj
+
+
+def _poses(value) -> tuple[np.ndarray, object]:
+    if isinstance(value, Trajectory):
+        return value.poses, value.path
+    return np.asarray(value, dtype=np.float64), None
+
+
+def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "frames", align: str = "se3",
+             frame_period_s: float = 0.1) -> EvalResult:
+    """Score predictions against ground truth, sequence by sequence (every key of `pred`).
+
+    `align` picks the aligned ATE ("se3" = the paper's `*`, "sim3", or "none" for raw only). A sequence
+    shorter than 100 m has no KITTI drift segment: its drift is NaN with a count of 0, not an error.
+    """
+    if align not in evo_metrics.ALIGNMENTS:
+        raise ValueError(f"align must be one of {evo_metrics.ALIGNMENTS}, got {align!r}")
+    results = {}
+    for name in pred:
+        p, p_path = _poses(pred[name])
+        if name not in gt:
+            raise InputError(f"no ground truth for sequence {name!r}", path=p_path)
+        g, g_path = _poses(gt[name])
+        if len(p) != len(g):
+            raise InputError(f"prediction has {len(p)} poses but ground truth {g_path or name} has {len(g)}",
+                             path=p_path or f"prediction {name}", line=min(len(p), len(g)) + 1)
+        if len(p) < 2:
+            raise InputError("need at least 2 poses", path=p_path or f"prediction {name}")
+        results[name] = SequenceResult(
+            name=name, n_poses=len(p),
+            ate_raw=evo_metrics.ate(g, p, "none"),
+            ate_aligned=None if align == "none" else evo_metrics.ate(g, p, align),
+            rpe=evo_metrics.rpe(g, p, rpe_delta, rpe_unit),
+            drift=kitti_drift(g, p, frame_period_s=frame_period_s),
+        )
+    params = {"align": align, "ate": "evo APE translation part; raw = both rebased at their first pose",
+              "rpe": {"delta": rpe_delta, "delta_unit": rpe_unit, "pairs": "consecutive", "library": "evo"},
+              "kitti_drift": protocol_params(frame_period_s=frame_period_s)}
+    return EvalResult(results, pool([r.drift for r in results.values()]), params)

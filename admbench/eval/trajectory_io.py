@@ -1,0 +1,180 @@
+"""Read and write trajectories: KITTI 12-number files, TUM files, KITTI `poses/` folders.
+
+Every line is validated (field count, finite numbers, orthonormal rotation) so that a bad file
+fails with an `InputError` naming the file and line instead of producing meaningless metrics.
+Ground truth goes through `load_ground_truth(path)`, the one place that decides how a path is read.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from admbench.errors import InputError
+from admbench.geometry.se3 import is_rotation, make_pose
+
+#: Largest |R^T R - I| / |det R - 1| accepted; real estimates (ORB-SLAM2, 9 decimals) reach ~1e-7.
+ROTATION_ATOL = 1e-4
+#: TUM quaternions must have unit norm to this tolerance before they are normalised.
+QUATERNION_ATOL = 1e-3
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Poses (N, 4, 4) T_world_body with optional timestamps (N,) in seconds, and where they came from."""
+
+    poses: np.ndarray
+    timestamps: np.ndarray | None = None
+    path: Path | None = None
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+
+def _numbers(path: Path, expected: int, skip_first_column_comment: bool = False) -> list[tuple[int, np.ndarray]]:
+    """Parse the non-empty lines of ``path`` into float rows of ``expected`` numbers, with 1-based line numbers."""
+    if not path.is_file():
+        raise InputError("file not found", path=path)
+    rows: list[tuple[int, np.ndarray]] = []
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for lineno, raw in enumerate(handle, start=1):
+            text = raw.strip()
+            if not text or (skip_first_column_comment and text.startswith("#")):
+                continue
+            fields = text.replace(",", " ").split()
+            if len(fields) != expected:
+                raise InputError(f"{len(fields)} numbers, expected {expected}", path=path, line=lineno)
+            try:
+                values = np.array([float(f) for f in fields])
+            except ValueError as exc:
+                raise InputError(f"not a number ({exc})", path=path, line=lineno) from None
+            if not np.all(np.isfinite(values)):
+                raise InputError("NaN or infinite value", path=path, line=lineno)
+            rows.append((lineno, values))
+    if not rows:
+        raise InputError("no poses in file", path=path)
+    return rows
+
+
+def _check_rotations(rotations: np.ndarray, linenos: list[int], path: Path) -> None:
+    bad = np.flatnonzero(~is_rotation(rotations, atol=ROTATION_ATOL))
+    if bad.size:
+        rot = rotations[bad[0]]
+        dev = max(np.abs(rot.T @ rot - np.eye(3)).max(), abs(np.linalg.det(rot) - 1.0))
+        raise InputError(f"rotation is not orthonormal (deviation {dev:.2g} > {ROTATION_ATOL:g})",
+                         path=path, line=linenos[bad[0]])
+
+
+def read_kitti(path: str | Path) -> Trajectory:
+    """A KITTI pose file: one row-major 3x4 [R|t] (12 numbers) per line."""
+    path = Path(path)
+    rows = _numbers(path, 12)
+    linenos = [r[0] for r in rows]
+    mats = np.stack([r[1] for r in rows]).reshape(-1, 3, 4)
+    _check_rotations(mats[:, :, :3], linenos, path)
+    return Trajectory(make_pose(mats[:, :, :3], mats[:, :, 3]), None, path)
+
+
+def read_tum(path: str | Path) -> Trajectory:
+    """A TUM file: `timestamp tx ty tz qx qy qz qw` per line ('#' comments allowed)."""
+    path = Path(path)
+    rows = _numbers(path, 8, skip_first_column_comment=True)
+    data = np.stack([r[1] for r in rows])
+    quats = data[:, 4:8]
+    norms = np.linalg.norm(quats, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_ATOL)
+    if bad.size:
+        raise InputError(f"quaternion norm {norms[bad[0]]:.6g} is not 1", path=path, line=rows[bad[0]][0])
+    rotations = Rotation.from_quat(quats / norms[:, None]).as_matrix()  # scipy order: x, y, z, w
+    stamps = data[:, 0]
+    back = np.flatnonzero(np.diff(stamps) <= 0)
+    if back.size:
+        raise InputError("timestamps are not strictly increasing", path=path, line=rows[back[0] + 1][0])
+    return Trajectory(make_pose(rotations, data[:, 1:4]), stamps, path)
+
+
+def read_trajectory(path: str | Path) -> Trajectory:
+    """KITTI or TUM, decided by the first data line's field count (12 vs 8)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("file not found", path=path)
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for raw in handle:
+            text = raw.strip()
+            if text and not text.startswith("#"):
+                return read_tum(path) if len(text.replace(",", " ").split()) == 8 else read_kitti(path)
+    raise InputError("no poses in file", path=path)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    """Write via a temp file in the same folder and rename, so a crash never leaves half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_kitti(path: str | Path, poses: np.ndarray) -> None:
+    """Write (N, 4, 4) poses as KITTI 12-number lines (full float64 precision), atomically."""
+    poses = np.asarray(poses, dtype=np.float64)
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+        raise ValueError(f"poses must be (N, 4, 4), got {poses.shape}")
+    rows = poses[:, :3, :].reshape(len(poses), 12)
+    _atomic_write_text(Path(path), "".join(" ".join(f"{v:.12e}" for v in row) + "\n" for row in rows))
+
+
+def write_tum(path: str | Path, poses: np.ndarray, timestamps: np.ndarray) -> None:
+    """Write (N, 4, 4) poses with (N,) timestamps as TUM lines, atomically."""
+    poses = np.asarray(poses, dtype=np.float64)
+    stamps = np.asarray(timestamps, dtype=np.float64)
+    if len(stamps) != len(poses):
+        raise ValueError(f"{len(stamps)} timestamps for {len(poses)} poses")
+    quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
+    lines = [" ".join(f"{v:.12e}" for v in (s, *p[:3, 3], *q)) + "\n" for s, p, q in zip(stamps, poses, quats)]
+    _atomic_write_text(Path(path), "".join(lines))
+
+
+def load_ground_truth(path: str | Path) -> dict[str, Trajectory]:
+    """Ground truth by sequence name, from a KITTI `poses/` folder (`NN.txt`) or from one pose file.
+
+    Files in subfolders are named by their relative path, so `Town05/FoggyNoon/dynamic.txt` is the
+    sequence `Town05/FoggyNoon/dynamic`.
+    """
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(p for p in path.rglob("*.txt") if p.is_file() and not p.name.startswith("."))
+        if not files:
+            raise InputError("no ground-truth pose files (*.txt) in folder", path=path)
+        return {p.relative_to(path).with_suffix("").as_posix(): read_trajectory(p) for p in files}
+    if path.is_file():
+        return {path.stem: read_trajectory(path)}
+    raise InputError("ground truth not found", path=path)
+
+
+def prediction_file(folder: str | Path, sequence: str) -> Path:
+    """The prediction file of ``sequence`` in ``folder``: `<sequence>.txt` (a `/` in a name maps to a subfolder)."""
+    return Path(folder) / f"{sequence}.txt"
+
+
+def load_predictions(folder: str | Path, sequences: list[str]) -> dict[str, Trajectory]:
+    """One file per sequence, named like it; a missing one is an error naming the expected path."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputError("prediction folder not found", path=folder)
+    out = {}
+    for seq in sequences:
+        file = prediction_file(folder, seq)
+        if not file.is_file():
+            raise InputError(f"missing prediction for sequence {seq}", path=file)
+        out[seq] = read_trajectory(file)
+    return out
