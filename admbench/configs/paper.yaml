@@ -1,0 +1,39 @@
+# ADM-Fusion as in the paper: four sensors (RLVIO), ResNet-34 image encoder, ~34.8 M trainable parameters.
+config_version: 1
+model:
+  sensors: [radar, lidar, rgb, imu]   # or a set name: LIO, VIO, LVIO, RLVIO
+  d_model: 256
+  heads: 8
+  dropout: 0.1
+  imu_hidden: 256
+  resnet_depth: 34
+  resnet_weights: null                # path to a torchvision ImageNet .pth; null = random init (logged)
+  lidar_channels: [32, 64, 128]
+  lidar_motion_channels: [256, 256]
+  radar_channels: [64, 96, 128]
+  radar_blocks: 2
+  temporal: mamba                     # mamba | gru  (Table V: pre-Mamba vs pre-GRU)
+  temporal_layers: 1
+  mamba_d_state: 16
+  mamba_expand: 2
+  mamba_fused: auto                   # auto: mamba_ssm CUDA kernel when importable and on CUDA; off: pure PyTorch
+  router_translation: attention       # attention | nn | nn_attention | feature_attention | uncertainty | gat
+  router_rotation: attention
+  expert_hidden: 1024
+  router_hidden: 128
+  post_gru: false                     # Table V: post-fusion GRU
+  ffn_hidden: 1024
+  head_hidden: 256
+loss:
+  lambda_bal: 0.1
+  balance: true                       # Table V: balance loss on/off
+  huber_delta: 1.0
+  s_t_init: 0.0
+  s_r_init: 0.0
+train:
+  optimizer: adamw
+  lr: 0.001
+  batch_size: 4
+  window: 10
+  stride: 1
+  epochs: 50

@@ -1,0 +1,40 @@
+# A small ADM-Fusion that trains on CPU in minutes on reduced-resolution stores
+# (e.g. lidar 32x256, rgb 64x192, radar 64x64). Change sensors with model.sensors=LVIO (or a list).
+config_version: 1
+model:
+  sensors: [lidar, imu]               # LIO; also VIO, LVIO, RLVIO or any list of radar, lidar, rgb, imu
+  d_model: 32
+  heads: 2
+  dropout: 0.0
+  imu_hidden: 32
+  resnet_depth: 18
+  resnet_weights: null
+  lidar_channels: [8, 16, 16]
+  lidar_motion_channels: [32, 32]
+  radar_channels: [8, 16, 16]
+  radar_blocks: 1
+  temporal: mamba
+  temporal_layers: 1
+  mamba_d_state: 8
+  mamba_expand: 2
+  mamba_fused: auto
+  router_translation: attention
+  router_rotation: attention
+  expert_hidden: 64
+  router_hidden: 32
+  post_gru: false
+  ffn_hidden: 64
+  head_hidden: 32
+loss:
+  lambda_bal: 0.1
+  balance: true
+  huber_delta: 1.0
+  s_t_init: 0.0
+  s_r_init: 0.0
+train:
+  optimizer: adamw
+  lr: 0.001
+  batch_size: 4
+  window: 10
+  stride: 1
+  epochs: 50

@@ -1,0 +1,83 @@
+"""The task-decoupled fusion branch: ASMoE, temporal self-attention, cross-task attention, heads."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from admbench.models.routers import make_router, mlp
+from admbench.models.temporal import GRUTemporal
+
+
+class Expert(nn.Module):
+    """e_s = LN(x_s + MLP(x_s)): a residual refinement of one sensor's features for one task."""
+
+    def __init__(self, d_model: int, hidden: int):
+        super().__init__()
+        self.mlp = mlp(d_model, hidden, d_model)
+        self.norm = nn.LayerNorm(d_model)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.norm(x + self.mlp(x))
+
+
+class ASMoE(nn.Module):
+    """Adaptive Sensor Mixture-of-Experts: z = W_o Σ_s w_s e_s with router weights w_s."""
+
+    def __init__(self, num_sensors: int, d_model: int, heads: int, expert_hidden: int, router: str,
+                 router_hidden: int):
+        super().__init__()
+        self.experts = nn.ModuleList(Expert(d_model, expert_hidden) for _ in range(num_sensors))
+        self.router = make_router(router, d_model, heads, router_hidden, num_sensors)
+        self.out = nn.Linear(d_model, d_model)
+
+    def forward(self, x: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (N, S, d), valid (N, S) -> fused (N, d), per-sensor weights (N, S)."""
+        experts = torch.stack([e(x[:, s]) for s, e in enumerate(self.experts)], dim=1)
+        w = self.router(x, valid)                                # (N, S, 1) or (N, S, d)
+        return self.out((w * experts).sum(dim=1)), w.mean(dim=-1)
+
+
+class CrossTaskAttention(nn.Module):
+    """h = q + MHA(LN(q), LN(kv), LN(kv)): a branch querying the other branch (pre-norm residual)."""
+
+    def __init__(self, d_model: int, heads: int, dropout: float):
+        super().__init__()
+        self.norm_q, self.norm_kv = nn.LayerNorm(d_model), nn.LayerNorm(d_model)
+        self.attn = nn.MultiheadAttention(d_model, heads, dropout=dropout, batch_first=True)
+
+    def forward(self, q: torch.Tensor, kv: torch.Tensor) -> torch.Tensor:
+        k = self.norm_kv(kv)
+        return q + self.attn(self.norm_q(q), k, k, need_weights=False)[0]
+
+
+class Head(nn.Module):
+    """LayerNorm + two-layer GELU MLP -> 3 values per step."""
+
+    def __init__(self, d_model: int, hidden: int):
+        super().__init__()
+        self.net = nn.Sequential(nn.LayerNorm(d_model), mlp(d_model, hidden, 3))
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        return self.net(h)
+
+
+class Branch(nn.Module):
+    """ASMoE over sensors at each step, optional post-fusion GRU, then temporal self-attention over T."""
+
+    def __init__(self, num_sensors: int, d_model: int, heads: int, expert_hidden: int, router: str,
+                 router_hidden: int, ffn_hidden: int, dropout: float, post_gru: bool):
+        super().__init__()
+        self.asmoe = ASMoE(num_sensors, d_model, heads, expert_hidden, router, router_hidden)
+        self.post_gru = GRUTemporal(d_model) if post_gru else None
+        self.temporal_attn = nn.TransformerEncoderLayer(d_model, heads, ffn_hidden, dropout, activation="gelu",
+                                                        batch_first=True, norm_first=True)
+
+    def forward(self, feats: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """feats (B, T, S, d), valid (B, T, S) -> ẑ (B, T, d), weights (B, T, S)."""
+        b, t, s, d = feats.shape
+        z, w = self.asmoe(feats.reshape(b * t, s, d), valid.reshape(b * t, s))
+        z = z.reshape(b, t, d)
+        if self.post_gru is not None:
+            z = self.post_gru(z)
+        return self.temporal_attn(z), w.reshape(b, t, s)

@@ -1,0 +1,65 @@
+"""Streaming inference: per-frame and per-step encoder features are cached across calls.
+
+Window inference re-encodes all T steps for every new frame; here a new frame costs one encoder
+pass per sensor, and only the (cheap) temporal and fusion stages run over the cached window.
+The outputs equal window inference on the same T+1 frames (the model must be in eval mode).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Mapping
+
+import torch
+
+from admbench.errors import InputError
+from admbench.models.model import ADMFusion, lookup_valid
+
+
+class StreamingADMFusion:
+    """Feed frames one at a time with `push`; get the outputs of the latest window of <= T steps."""
+
+    def __init__(self, model: ADMFusion, window: int = 10):
+        if window < 1:
+            raise ValueError(f"window must be >= 1, got {window}")
+        self.model, self.window = model, window
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all cached frames (start of a new sequence)."""
+        self._prev: dict[str, torch.Tensor] = {}
+        self._steps: deque[tuple[torch.Tensor, torch.Tensor]] = deque(maxlen=self.window)
+        self.frames_seen = 0
+
+    @torch.no_grad()
+    def push(self, frame: Mapping[str, Any]) -> dict[str, Any] | None:
+        """Add one frame: sensor tensors without the time axis (`lidar` (B, 6, H, W), `imu` (B, 16, 6): the
+        window ending at this frame), optional `valid` {sensor: (B,) bool}. Returns the model outputs for
+        the cached steps (newest last), or None for the first frame, which has no step yet."""
+        model = self.model
+        missing = [s for s in model.sensors if s not in frame]
+        if missing:
+            raise InputError(f"frame {self.frames_seen} has no {missing} tensor(s)", frame=self.frames_seen)
+        cur = {s: model.encode_frame(s, frame[s]) for s in model.sensors if s != "imu"}
+        first = not self._prev
+        if not first:
+            feats = [model.encode_step(s, self._prev.get(s), frame[s] if s == "imu" else cur[s])
+                     for s in model.sensors]
+            feats = torch.stack(feats, dim=1)
+            b = feats.shape[0]
+            valid = torch.stack([self._flags(frame.get("valid"), s, b, feats.device) for s in model.sensors], dim=1)
+            self._steps.append((feats, valid))
+        self._prev = cur
+        self.frames_seen += 1
+        if first:
+            return None
+        feats = torch.stack([f for f, _ in self._steps], dim=1)
+        valid = torch.stack([v for _, v in self._steps], dim=1)
+        return model.forward_features(feats, valid)
+
+    @staticmethod
+    def _flags(valid: Mapping[str, Any] | None, sensor: str, b: int, device: torch.device) -> torch.Tensor:
+        flags = lookup_valid(valid, sensor)
+        if flags is None:
+            return torch.ones(b, dtype=torch.bool, device=device)
+        return torch.as_tensor(flags, device=device).reshape(b).bool()
