@@ -1,0 +1,122 @@
+"""`admbench eval`: score predicted trajectories (JSON + rich table), or render the paper's tables."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from admbench.errors import ConfigError, InputError
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    from admbench.eval.trajectory_io import _atomic_write_text
+
+    _atomic_write_text(path, text)
+
+
+def _print_results(result) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title="admbench eval")
+    for col in ("sequence", "poses", "ATE raw (m)", f"ATE {result.params['align']} (m)", "RPE t (m)",
+                "RPE r (deg)", "t_rel (%)", "r_rel (deg/100 m)", "segments"):
+        table.add_column(col, justify="right")
+    fmt = lambda v: "--" if v is None or v != v else f"{v:.4f}"  # noqa: E731
+    for name, s in result.sequences.items():
+        table.add_row(name, str(s.n_poses), fmt(s.ate_raw["rmse"]),
+                      fmt(s.ate_aligned["rmse"] if s.ate_aligned else None), fmt(s.rpe["translation"]["rmse"]),
+                      fmt(s.rpe["rotation"]["rmse"]), fmt(s.drift.t_rel_percent), fmt(s.drift.r_rel_deg_per_100m),
+                      str(s.drift.count))
+    if len(result.sequences) > 1:
+        d = result.pooled_drift
+        table.add_row("pooled", "", "", "", "", "", fmt(d.t_rel_percent), fmt(d.r_rel_deg_per_100m), str(d.count))
+    Console().print(table)
+
+
+def eval_command(
+    predictions: Optional[Path] = typer.Argument(None, help="Folder with one prediction file per sequence (05.txt)."),
+    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder or one pose file."),
+    seq: Optional[list[str]] = typer.Option(None, "--seq", help="Sequences to score (default: every prediction file)."),
+    align: str = typer.Option("se3", "--align", help="Aligned ATE: se3 (the paper's *), sim3, or none."),
+    rpe_delta: float = typer.Option(1, "--rpe-delta", help="RPE pair distance."),
+    rpe_unit: str = typer.Option("frames", "--rpe-unit", help="Unit of --rpe-delta: frames or m."),
+    json_path: Optional[Path] = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
+    table: Optional[Path] = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
+    out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
+    fmt: str = typer.Option("all", "--format", help="With --table: md, latex, csv or all."),
+    no_reported: bool = typer.Option(False, "--no-reported", help="With --table: leave out the paper's rows."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for PNG plots (trajectories, drift)."),
+) -> None:
+    """Score trajectories: ATE (raw and aligned), RPE, KITTI t_rel / r_rel; or render the paper's tables."""
+    if table is not None:
+        _tables(table, out, fmt, not no_reported, plot)
+        return
+    if predictions is None or gt is None:
+        raise ConfigError("give a prediction folder and --gt (or --table SPEC)")
+    from admbench.eval import evaluate, load_ground_truth, load_predictions
+    from admbench.eval.trajectory_io import prediction_file
+
+    gt_all = load_ground_truth(gt)
+    if seq:
+        names = list(seq)
+    else:
+        if not predictions.is_dir():
+            raise InputError("prediction folder not found", path=predictions)
+        names = sorted(p.relative_to(predictions).with_suffix("").as_posix() for p in predictions.rglob("*.txt"))
+        if not names:
+            raise InputError("no prediction files (*.txt) in folder", path=predictions)
+    for name in names:
+        if name not in gt_all:
+            raise InputError(f"no ground truth for sequence {name!r} in {gt}", path=prediction_file(predictions, name))
+    pred = load_predictions(predictions, names)
+    if rpe_unit == "frames":
+        if not float(rpe_delta).is_integer() or rpe_delta < 1:
+            raise ConfigError(f"--rpe-delta in frames must be a positive integer, got {rpe_delta}")
+        rpe_delta = int(rpe_delta)
+    try:
+        result = evaluate(pred, {n: gt_all[n] for n in names}, rpe_delta=rpe_delta, rpe_unit=rpe_unit, align=align)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    _print_results(result)
+    if plot is not None:
+        from admbench.eval.plots import plot_drift_by_length, plot_trajectories
+
+        methods = {predictions.name or "prediction": pred}
+        plot_trajectories(gt_all, methods, plot)
+        plot_drift_by_length(gt_all, methods, plot)
+    if json_path is not None:
+        _atomic_write(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
+        typer.echo(f"wrote {json_path}")
+
+
+def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path]) -> None:
+    from admbench.eval import tables as tb
+
+    formats = list(tb.RENDERERS) if fmt == "all" else [fmt]
+    if any(f not in tb.RENDERERS for f in formats):
+        raise ConfigError(f"--format must be one of {', '.join(tb.RENDERERS)} or all, got {fmt!r}")
+    built, loaded = tb.build_tables(tb.load_spec(spec_path), include_reported=reported)
+    rendered = {f"{t.layout.kind}{tb.RENDERERS[f][1]}": tb.RENDERERS[f][0](t) for t in built for f in formats}
+    for t in built:
+        typer.echo(tb.to_markdown(t))
+    if plot is not None and loaded:
+        from admbench.eval.plots import plot_drift_by_length, plot_trajectories
+
+        gt_all = {}
+        for _, gt in loaded.values():
+            gt_all.update(gt)
+        methods = {name: pred for name, (pred, _) in loaded.items()}
+        plot_trajectories(gt_all, methods, plot)
+        plot_drift_by_length(gt_all, methods, plot)
+    if out is not None:
+        for name, text in rendered.items():
+            _atomic_write(out / name, text)
+        typer.echo(f"wrote {len(rendered)} files to {out}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("eval")(eval_command)

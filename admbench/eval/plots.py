@@ -1,0 +1,80 @@
+"""PNG plots: top-view trajectories (ground truth and every method) and drift per segment length."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from admbench.eval.kitti_drift import kitti_drift, pool
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _safe(name: str) -> str:
+    return name.replace("/", "_")
+
+
+def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path) -> list[Path]:
+    """One top-view (x-z for KITTI's camera frame: x right, z forward) PNG per sequence with every method."""
+    plt = _pyplot()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    sequences = list(dict.fromkeys(s for preds in methods.values() for s in preds))
+    for seq in sequences:
+        fig, ax = plt.subplots(figsize=(6, 6))
+        g = _poses(gt[seq])
+        ax.plot(g[:, 0, 3], g[:, 2, 3], "k-", lw=1.5, label="ground truth")
+        for method, preds in methods.items():
+            if seq in preds:
+                p = _poses(preds[seq])
+                ax.plot(p[:, 0, 3], p[:, 2, 3], lw=1.0, label=method)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("z (m)")
+        ax.set_title(f"sequence {seq}")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(loc="best", fontsize=8)
+        path = out_dir / f"trajectory_{_safe(seq)}.png"
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path) -> Path:
+    """t_rel (%) and r_rel (deg/100 m) against segment length, pooled over each method's sequences."""
+    plt = _pyplot()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
+    for method, preds in methods.items():
+        bins = pool([kitti_drift(_poses(gt[s]), _poses(p)) for s, p in preds.items()]).by_length()
+        if not bins:
+            continue
+        lengths = [b["length_m"] for b in bins]
+        ax_t.plot(lengths, [b["t_rel_percent"] for b in bins], "o-", label=method)
+        ax_r.plot(lengths, [b["r_rel_deg_per_100m"] for b in bins], "o-", label=method)
+    ax_t.set_xlabel("segment length (m)")
+    ax_t.set_ylabel("translation error t_rel (%)")
+    ax_r.set_xlabel("segment length (m)")
+    ax_r.set_ylabel("rotation error r_rel (deg/100 m)")
+    for ax in (ax_t, ax_r):
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    path = out_dir / "drift_by_length.png"
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _poses(value) -> np.ndarray:
+    return getattr(value, "poses", value)
