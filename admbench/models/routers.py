@@ -22,8 +22,11 @@ def masked_softmax(logits: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
     return torch.where(mask, weights, torch.zeros_like(weights))
 
 
-def mlp(din: int, hidden: int, dout: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(din, hidden), nn.GELU(), nn.Linear(hidden, dout))
+def mlp(din: int, hidden: int, dout: int, out_bias: bool = True) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(din, hidden), nn.GELU(), nn.Linear(hidden, dout, bias=out_bias))
+
+
+# A logit head shared by all sensors gets no output bias: the softmax over sensors cancels it.
 
 
 class _SensorAttention(nn.Module):
@@ -46,7 +49,7 @@ class AttentionRouter(nn.Module):
     def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
         super().__init__()
         self.attn = _SensorAttention(d_model, heads)
-        self.route = mlp(d_model, hidden, 1)
+        self.route = mlp(d_model, hidden, 1, out_bias=False)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
         return masked_softmax(self.route(self.attn(x, valid)), valid)
@@ -57,7 +60,7 @@ class FeatureAttentionRouter(AttentionRouter):
 
     def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
         super().__init__(d_model, heads, hidden, num_sensors)
-        self.route = mlp(d_model, hidden, d_model)
+        self.route = mlp(d_model, hidden, d_model, out_bias=False)
 
 
 class NNRouter(nn.Module):
@@ -92,7 +95,7 @@ class UncertaintyRouter(nn.Module):
 
     def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
         super().__init__()
-        self.log_var = mlp(d_model, hidden, 1)
+        self.log_var = mlp(d_model, hidden, 1, out_bias=False)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
         return masked_softmax(-self.log_var(x), valid)
@@ -108,7 +111,7 @@ class GATRouter(nn.Module):
         self.att_dst = nn.Parameter(torch.empty(hidden))
         nn.init.normal_(self.att_src, std=hidden ** -0.5)
         nn.init.normal_(self.att_dst, std=hidden ** -0.5)
-        self.route = nn.Linear(hidden, 1)
+        self.route = nn.Linear(hidden, 1, bias=False)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
         h = self.lin(x)                                                        # (N, S, H)
