@@ -10,6 +10,7 @@ import copy
 
 import numpy as np
 from evo.core import lie_algebra, metrics
+from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D
 
 ALIGNMENTS = ("none", "se3", "sim3")
@@ -55,7 +56,13 @@ def ate(gt: np.ndarray, pred: np.ndarray, align: str = "none") -> dict:
     if align == "none":
         ref, est = _rebased(ref), _rebased(est)
     else:
-        est.align(ref, correct_scale=(align == "sim3"))
+        try:
+            est.align(ref, correct_scale=(align == "sim3"))
+        except GeometryException as exc:
+            # e.g. collinear positions (a straight synthetic run): the alignment is undetermined
+            nan = float("nan")
+            return {"unit": "m", "align": align, "rmse": nan, "mean": nan, "median": nan, "std": nan, "min": nan,
+                    "max": nan, "count": 0, "note": f"alignment not possible: {exc}"}
     ape = metrics.APE(metrics.PoseRelation.translation_part)
     ape.process_data((ref, est))
     return {"unit": "m", "align": align, **_stats(ape)}
