@@ -14,6 +14,7 @@ attributes, and checked for leakage.
 
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -449,7 +450,9 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
             for dyn in dynamics or DYNAMICS:
                 wdir = root / town / weather / dyn
                 if not wdir.is_dir():
-                    if weathers or dynamics:
+                    asked = (weathers and not (root / town / weather).is_dir()) or (
+                        dynamics and (root / town / weather).is_dir())
+                    if asked:
                         raise InputError(f"missing sequence folder {weather}/{dyn}; present in {town}: "
                                          f"{_child_dirs(root / town)}", path=root / town)
                     continue
@@ -465,7 +468,14 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
     if leaks:
         raise AdmbenchError("split leakage: " + "; ".join(leaks))
     lidar = _lidar_geometry(sources, configs, lidar_channels, lidar_fov_up, lidar_fov_down, lidar_width, warnings)
-    attrs = {"dataset": "carla-loc", "root": str(root), "towns": town_list, "splits": splits,
+    params = {"towns": town_list, "weathers": list(weathers or WEATHERS), "dynamics": list(dynamics or DYNAMICS),
+              "sensors": list(sensors), "keys": asdict(keys), "test_towns": list(test_towns),
+              "input_handedness": input_handedness, "flip_gyro": flip_gyro, "handedness_check": handedness_check,
+              "imu_warmup": imu_warmup, "count_mismatch": count_mismatch,
+              "lidar_options": {"channels": lidar_channels, "fov_up": lidar_fov_up, "fov_down": lidar_fov_down,
+                                "width": lidar_width}}
+    attrs = {"params": params, "root": str(root), "inputs": _input_digest(root, sources),
+             "towns": town_list, "splits": splits, "lidar_projection": lidar_projection_params(lidar),
              "split_rule": f"test: {', '.join(test_towns)} (all its conditions); train: every other town",
              "keys": {k: v for k, v in asdict(keys).items()}, "common_data_layout": layouts,
              "input_handedness": input_handedness, "imu_warmup_dropped": imu_warmup,
@@ -473,12 +483,31 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
     return DatasetSpec(dataset="carla-loc", sources=list(sources), attrs=attrs, warnings=warnings)
 
 
+def _input_digest(root: Path, sources: list[CarlaLocSequence]) -> dict[str, Any]:
+    """Count, bytes and a hash of the input names and sizes (provenance; cheap: no file is read)."""
+    paths = sorted({p for s in sources for fl in s.files.values() for p in fl}
+                   | {s.town.path for s in sources})
+    digest = hashlib.sha256()
+    total = 0
+    for p in paths:
+        size = p.stat().st_size
+        total += size
+        digest.update(f"{p.relative_to(root)}:{size};".encode())
+    return {"files": len(paths), "bytes": total, "names_sizes_sha256": digest.hexdigest()}
+
+
+def lidar_projection_params(geometry: dict[str, Any]) -> dict[str, Any]:
+    """The `lidar` transform parameters (range-image H, W, FOV in degrees) for this dataset's LiDAR."""
+    return {"height": int(geometry["channels"]), "width": int(geometry["width"]),
+            "fov_up_deg": float(geometry["fov_up"]), "fov_down_deg": float(geometry["fov_down"])}
+
+
 def _lidar_geometry(sources: list[CarlaLocSequence], configs: dict[str, Any], channels: int | None,
                     fov_up: float | None, fov_down: float | None, width: int | None,
                     warnings: list[str]) -> dict[str, Any]:
     """Range-image H / W / FOV: CLI values win, the rest is estimated from a few clear-weather scans."""
     given = {"channels": channels, "fov_up": fov_up, "fov_down": fov_down, "width": width}
-    if all(v is not None for v in given.values()) or not sources:
+    if all(v is not None for v in given.values()):
         return {**given, "source": "options"}
     src = next((s for s in sources if s.lidar_source == "shared"), sources[0])
     n = len(src.files["lidar"])

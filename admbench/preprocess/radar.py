@@ -24,6 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from admbench.errors import ConfigError
+from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
+
 
 @dataclass(frozen=True)
 class RadarBEVParams:
@@ -90,3 +93,32 @@ def radar_bev(detections: np.ndarray, params: RadarBEVParams = RadarBEVParams())
     out[1] = height.reshape(hb, wb)
     out[2] = doppler.reshape(hb, wb)
     return out
+
+
+def _apply(detections: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    p = RadarBEVParams(**{k: params[k] for k in DEFAULTS})
+    bev = radar_bev(detections, p)
+    return {"radar_bev": bev}, {"detections": len(detections), "occupied_cells": int((bev[0] > 0).sum())}
+
+
+def _validate(params: dict[str, Any]) -> None:
+    unknown = sorted(set(params) - set(DEFAULTS))
+    if unknown:
+        raise ConfigError(f"unknown radar BEV parameter(s) {', '.join(unknown)}; known: {', '.join(DEFAULTS)}")
+    try:
+        RadarBEVParams(**params)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _shape(params: dict[str, Any]) -> tuple[int, int, int]:
+    return (3, *RadarBEVParams(**{k: params[k] for k in DEFAULTS}).shape)
+
+
+#: Transform parameters (store `params.radar`) = the RadarBEVParams fields.
+DEFAULTS: dict[str, Any] = {k: v for k, v in asdict(RadarBEVParams()).items()}
+
+register_transform(SensorTransform(
+    stream="radar", field="radar", apply=_apply, defaults=DEFAULTS, validate=_validate,
+    outputs=(OutputSpec("radar_bev", _shape, "float16", image=True,
+                        stats_mask=lambda bev: bev[0] > 0),)))  # statistics over occupied cells

@@ -33,7 +33,7 @@ def ego_motion(t: np.ndarray, speed: float, turn_rate: float, t_turn: float):
 
 def lidar_scan(channels=16, step_deg=2.0, radius=20.0, drop=()):
     elev = np.radians(np.linspace(10.0, -30.0, channels))
-    az = np.radians(np.arange(-180.0, 180.0, step_deg))
+    az = np.radians(np.arange(-180.0 + step_deg / 2, 180.0, step_deg))
     rows = []
     for i, e in enumerate(elev):  # channel-major, channel 0 = highest
         if i in drop:
