@@ -1,0 +1,101 @@
+"""`admbench preprocess <format>`: raw dataset -> Zarr store.
+
+Each format is one command function; the options every format shares (output, workers,
+resume, LiDAR image, RGB size, shard size) are the module-level `Option` objects below and
+`run_store`, so adding a format is one small function in `register`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
+WORKERS = typer.Option(2, "--workers", "-j", min=1, help="Worker processes reading and transforming frames.")
+RESUME = typer.Option(True, "--resume/--no-resume", help="Resume an interrupted store written with the same options.")
+OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing store at --out first.")
+SKIP_BAD = typer.Option(False, "--skip-bad-frames",
+                        help="Mark frames with bad input invalid (reported) instead of stopping.")
+SHARD = typer.Option(64, "--shard-frames", min=1, help="Frames per shard file (and per resumable write block).")
+PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
+LIDAR_H = typer.Option(64, "--lidar-height", help="Spherical image rows (HDL-64E: 64).")
+LIDAR_W = typer.Option(1024, "--lidar-width", help="Spherical image columns.")
+FOV_UP = typer.Option(3.0, "--fov-up", help="Upper vertical field of view, degrees.")
+FOV_DOWN = typer.Option(-25.0, "--fov-down", help="Lower vertical field of view, degrees.")
+MIN_RANGE = typer.Option(0.5, "--min-range", help="Drop points closer than this (m).")
+MAX_RANGE = typer.Option(120.0, "--max-range", help="Drop points farther than this (m).")
+DEPTH_JUMP = typer.Option(0.2, "--normal-depth-jump", help="Max relative range jump between normal neighbours.")
+RGB_H = typer.Option(192, "--rgb-height", help="Stored image height (pixels).")
+RGB_W = typer.Option(640, "--rgb-width", help="Stored image width (pixels).")
+
+
+def lidar_params(height: int, width: int, fov_up: float, fov_down: float, min_range: float, max_range: float,
+                 depth_jump: float) -> dict[str, Any]:
+    """The `lidar` transform parameters from the shared options."""
+    return {"height": height, "width": width, "fov_up_deg": fov_up, "fov_down_deg": fov_down,
+            "min_range": min_range, "max_range": max_range, "max_depth_jump": depth_jump}
+
+
+def parse_list(value: str) -> list[str]:
+    return [v.strip() for v in value.split(",") if v.strip()]
+
+
+def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
+              skip_bad: bool, shard_frames: int, progress: bool) -> None:
+    """Run the shared pipeline and print the summary."""
+    from admbench.preprocess.pipeline import run_preprocess
+
+    for w in spec.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    params = {**params, "store": {"shard_frames": shard_frames}}
+    summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
+                             progress=progress, on_error="mark" if skip_bad else "raise")
+    typer.echo(summary.format())
+
+
+def kitti(
+    odometry_root: Path = typer.Argument(..., help="KITTI odometry 'dataset' folder (sequences/, poses/)."),
+    out: Path = OUT,
+    raw: Optional[Path] = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_XXXX_{sync,extract})."),
+    sequences: Optional[str] = typer.Option(None, "--sequences", "-s", help="Comma list, e.g. 00,05 (default: all with poses)."),
+    sensors: str = typer.Option("lidar,rgb,imu", "--sensors", help="Streams to build: lidar, rgb, imu."),
+    mapping: Optional[Path] = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
+                                           "mapping.txt beside the odometry root, else the devkit table."),
+    imu_source: str = typer.Option("extract", "--imu-source", help="extract (100 Hz) or sync (10 Hz fallback, recorded)."),
+    allow_missing_imu: bool = typer.Option(False, "--allow-missing-imu",
+                                           help="Store all-invalid IMU windows for sequences without raw data."),
+    imu_max_gap: float = typer.Option(3.0, "--imu-max-gap", help="Largest IMU gap inside a valid window, in sample periods."),
+    workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
+    min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
+    rgb_height: int = RGB_H, rgb_width: int = RGB_W,
+) -> None:
+    """KITTI odometry (+ raw OXTS for IMU) -> store."""
+    from admbench.preprocess.base import open_dataset
+
+    streams = parse_list(sensors)
+    spec = open_dataset("kitti", odometry_root, parse_list(sequences) if sequences else None, raw_root=raw,
+                        sensors=streams, mapping=mapping, imu_source=imu_source,
+                        allow_missing_imu=allow_missing_imu, imu_max_gap=imu_max_gap)
+    params: dict[str, Any] = {}
+    if "lidar" in streams:
+        params["lidar"] = lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range, max_range, depth_jump)
+    if "rgb" in streams:
+        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+    run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
+              shard_frames=shard_frames, progress=progress)
+
+
+#: Format commands of the group: name -> function. Another format adds one entry.
+FORMATS = {"kitti": kitti}
+
+group = typer.Typer(help="Raw dataset -> versioned, resumable Zarr store.", no_args_is_help=True)
+
+
+def register(app: typer.Typer) -> None:
+    for name, fn in FORMATS.items():
+        group.command(name)(fn)
+    app.add_typer(group, name="preprocess")
