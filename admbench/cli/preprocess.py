@@ -89,8 +89,81 @@ def kitti(
               shard_frames=shard_frames, progress=progress)
 
 
+def carla_loc(
+    root: Path = typer.Argument(..., help="CARLA-Loc root holding <Town>/common_data.pkl folders."),
+    out: Path = OUT,
+    towns: Optional[str] = typer.Option(None, "--towns", help="Comma list (default: every town folder found)."),
+    weathers: Optional[str] = typer.Option(None, "--weathers", help="Comma list (default: ClearNoon,FoggyNoon,RainyNight found)."),
+    dynamics: Optional[str] = typer.Option(None, "--dynamics", help="Comma list of static,dynamic (default: both found)."),
+    sensors: str = typer.Option("lidar,rgb,imu,radar", "--sensors", help="Streams to build: lidar, rgb, imu, radar."),
+    test_towns: str = typer.Option("Town05", "--test-towns", help="Towns of the test split; every other town is train."),
+    gt_key: Optional[str] = typer.Option(None, "--gt-key", help="common_data.pkl key of the ground truth (default gt)."),
+    imu_key: Optional[str] = typer.Option(None, "--imu-key", help="common_data.pkl key of the IMU (default imu)."),
+    lidar_key: Optional[str] = typer.Option(None, "--lidar-key", help="common_data.pkl key of the LiDAR stamps (default lidar)."),
+    cam_key: Optional[str] = typer.Option(None, "--cam-key", help="common_data.pkl key of the left camera stamps (default cam_left)."),
+    radar_key: Optional[str] = typer.Option(None, "--radar-key", help="common_data.pkl key of the radar stamps (default radar)."),
+    lidar_dir: Optional[str] = typer.Option(None, "--lidar-dir", help="LiDAR folder name (default lidar)."),
+    radar_dir: Optional[str] = typer.Option(None, "--radar-dir", help="Radar folder name (default radar)."),
+    camera_dir: Optional[str] = typer.Option(None, "--camera-dir", help="Left camera folder name (default stereo_l)."),
+    key: Optional[list[str]] = typer.Option(None, "--key", help="Any key as FIELD=NAME, e.g. gt_location=loc (repeatable)."),
+    input_handedness: str = typer.Option("left", "--input-handedness", help="left: raw CARLA, converted; right: already converted."),
+    flip_gyro: bool = typer.Option(False, "--flip-gyro", help="Flip the gyro (x, z) when it alone is in the other handedness."),
+    handedness_check: str = typer.Option("error", "--handedness-check", help="Gyro vs ground-truth yaw-rate sign: error, warn, off."),
+    imu_warmup: int = typer.Option(2, "--imu-warmup", min=0, help="Leading IMU samples dropped (CARLA warm-up artefacts)."),
+    count_mismatch: str = typer.Option("error", "--count-mismatch", help="Files vs timestamps count differ: error or trim."),
+    lidar_height: Optional[int] = typer.Option(None, "--lidar-height", help="Range-image rows = channels (default: estimated)."),
+    lidar_width: Optional[int] = typer.Option(None, "--lidar-width", help="Range-image columns (default: estimated)."),
+    fov_up: Optional[float] = typer.Option(None, "--fov-up", help="Range-image upper FOV, degrees (default: estimated)."),
+    fov_down: Optional[float] = typer.Option(None, "--fov-down", help="Range-image lower FOV, degrees (default: estimated)."),
+    radar_x_min: float = typer.Option(0.0, "--radar-x-min", help="Radar BEV grid start ahead of the radar (m)."),
+    radar_x_max: float = typer.Option(100.0, "--radar-x-max", help="Radar BEV grid end ahead (m)."),
+    radar_y_min: float = typer.Option(-32.0, "--radar-y-min", help="Radar BEV grid right edge (m, y left)."),
+    radar_y_max: float = typer.Option(32.0, "--radar-y-max", help="Radar BEV grid left edge (m)."),
+    radar_resolution: float = typer.Option(1.0, "--radar-resolution", help="Radar BEV cell size (m)."),
+    radar_density: str = typer.Option("log1p", "--radar-density", help="Density channel: log1p or count."),
+    workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
+    rgb_height: int = RGB_H, rgb_width: int = RGB_W,
+) -> None:
+    """CARLA-Loc (towns x weathers x dynamics, radar BEV with Doppler) -> store."""
+    from admbench.errors import ConfigError
+    from admbench.preprocess.base import open_dataset
+
+    keys = {name: v for name, v in (("gt", gt_key), ("imu", imu_key), ("lidar", lidar_key), ("cam_left", cam_key),
+                                    ("radar", radar_key), ("lidar_dir", lidar_dir), ("radar_dir", radar_dir),
+                                    ("camera_dir", camera_dir)) if v is not None}
+    for item in key or []:
+        if "=" not in item:
+            raise ConfigError(f"--key expects FIELD=NAME, got {item!r}")
+        field, name = item.split("=", 1)
+        keys[field.strip()] = name.strip()
+    streams = parse_list(sensors)
+    spec = open_dataset("carla-loc", root, towns=parse_list(towns) if towns else None,
+                        weathers=parse_list(weathers) if weathers else None,
+                        dynamics=parse_list(dynamics) if dynamics else None, sensors=streams, keys=keys,
+                        test_towns=parse_list(test_towns), input_handedness=input_handedness, flip_gyro=flip_gyro,
+                        handedness_check=handedness_check, imu_warmup=imu_warmup, count_mismatch=count_mismatch,
+                        lidar_channels=lidar_height, lidar_fov_up=fov_up, lidar_fov_down=fov_down,
+                        lidar_width=lidar_width)
+    for town, layout in spec.attrs["common_data_layout"].items():
+        typer.echo(f"{town}/common_data.pkl: {layout}", err=True)
+    params: dict[str, Any] = {}
+    if "lidar" in streams:
+        g = spec.attrs["lidar_projection"]
+        params["lidar"] = lidar_params(g["height"], g["width"], g["fov_up_deg"], g["fov_down_deg"], min_range,
+                                       max_range, depth_jump)
+    if "rgb" in streams:
+        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+    if "radar" in streams:
+        params["radar"] = {"x_min": radar_x_min, "x_max": radar_x_max, "y_min": radar_y_min, "y_max": radar_y_max,
+                           "resolution": radar_resolution, "density": radar_density}
+    run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
+              shard_frames=shard_frames, progress=progress)
+
+
 #: Format commands of the group: name -> function. Another format adds one entry.
-FORMATS = {"kitti": kitti}
+FORMATS = {"kitti": kitti, "carla-loc": carla_loc}
 
 group = typer.Typer(help="Raw dataset -> versioned, resumable Zarr store.", no_args_is_help=True)
 

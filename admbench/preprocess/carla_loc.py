@@ -30,15 +30,14 @@ from admbench.preprocess.carla_conventions import (carla_poses_to_right_handed, 
                                                    poses_passthrough, radar_to_right_handed, rebase,
                                                    vectors_to_right_handed, yaw_rate_agreement)
 from admbench.preprocess.carla_lidar import estimate_lidar_geometry
-from admbench.preprocess.carla_timing import (estimate_rate, first_non_increasing, imu_window,
-                                              match_nearest)
+from admbench.preprocess.carla_timing import estimate_rate, first_non_increasing, match_nearest
+from admbench.preprocess.imu import N_SAMPLES, imu_windows
 from admbench.preprocess.safe_pickle import safe_load
 
 TOWNS = ("Town01", "Town02", "Town03", "Town04", "Town05", "Town06", "Town07", "Town10HD")
 WEATHERS = ("ClearNoon", "FoggyNoon", "RainyNight")
 DYNAMICS = ("static", "dynamic")
 TEST_TOWNS = ("Town05",)
-IMU_SAMPLES = 16
 
 
 @dataclass(frozen=True)
@@ -335,6 +334,7 @@ class CarlaLocSequence:
         poses = town.gt_poses[self.match["gt"]]
         self.poses = rebase(poses)
         self.origin = poses[0]
+        self.imu_windows, self.imu_valid, _ = imu_windows(town.imu_time, town.imu, self.times, N_SAMPLES)
 
     def __len__(self) -> int:
         return len(self.times)
@@ -368,11 +368,7 @@ class CarlaLocSequence:
         if "radar" in self.sensors:
             f.radar = _radar_detections(self.files["radar"][int(self.match["radar"][k])], self.input_handedness, k)
         if "imu" in self.sensors:
-            if k == 0:
-                f.imu, f.imu_valid = np.zeros((IMU_SAMPLES, 6), np.float32), False
-            else:
-                f.imu, f.imu_valid = imu_window(self.town.imu_time, self.town.imu, float(self.times[k - 1]), t,
-                                                IMU_SAMPLES)
+            f.imu, f.imu_valid = self.imu_windows[k].copy(), bool(self.imu_valid[k])
         return f
 
 
@@ -474,7 +470,8 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
               "imu_warmup": imu_warmup, "count_mismatch": count_mismatch,
               "lidar_options": {"channels": lidar_channels, "fov_up": lidar_fov_up, "fov_down": lidar_fov_down,
                                 "width": lidar_width}}
-    attrs = {"params": params, "root": str(root), "inputs": _input_digest(root, sources),
+    attrs = {"params": params, "root": str(root),
+             "licence": "CARLA-Loc: not stated in its public sources (check the dataset page); synthetic data: admbench", "inputs": _input_digest(root, sources),
              "towns": town_list, "splits": splits, "lidar_projection": lidar_projection_params(lidar),
              "split_rule": f"test: {', '.join(test_towns)} (all its conditions); train: every other town",
              "keys": {k: v for k, v in asdict(keys).items()}, "common_data_layout": layouts,
