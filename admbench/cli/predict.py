@@ -1,0 +1,33 @@
+"""`admbench predict`: whole-sequence trajectories and router weights from a checkpoint."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+
+def predict_command(
+    checkpoint: Path = typer.Argument(..., help="Checkpoint file, or a run folder (its 'latest')."),
+    store: Path = typer.Argument(..., help="Store to predict."),
+    out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, router_weights/."),
+    sequences: Optional[str] = typer.Option(None, help="Comma-separated sequences (default: all)."),
+    plots: bool = typer.Option(True, "--plots/--no-plots", help="Plot router weights along each sequence."),
+) -> None:
+    """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
+    from admbench.train.run import run_prediction
+
+    seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
+    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots)
+    frames = sum(len(p.poses) - 1 for p in preds)
+    seconds = sum(p.seconds for p in preds)
+    for p in preds:
+        typer.echo(f"{p.name}: {len(p.poses)} poses")
+    typer.echo(f"trajectories: {out / 'trajectories'}  (score: admbench eval {out / 'trajectories'} "
+               f"--gt {out / 'ground_truth'})")
+    typer.echo(f"{frames} frames in {seconds:.2f} s ({frames / max(seconds, 1e-9):.1f} frames/s)")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("predict")(predict_command)

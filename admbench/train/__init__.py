@@ -1,0 +1,1 @@
+"""Training, checkpoints and prediction for ADM-Fusion on admbench stores."""

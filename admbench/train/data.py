@@ -1,0 +1,194 @@
+"""Training windows over admbench stores.
+
+A window is T steps (T+1 frames) starting every ``stride`` frames of a sequence; windows are cut
+at load time from the per-frame arrays, never stored twice. Inputs are normalised with the
+store's per-channel statistics; targets are the T ground-truth relative motions
+``inv(T_{k-1}) @ T_k``. Augmentation / degradation is seeded per (seed, epoch, window) and
+recorded in the run config, so a run is reproducible and its robustness setting is explicit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from admbench.errors import AdmbenchError
+from admbench.geometry.se3 import relative_motions
+from admbench.store import open_store
+
+#: model sensor name -> store array name
+SENSOR_ARRAYS = {"lidar": "lidar", "rgb": "rgb", "imu": "imu", "radar": "radar_bev"}
+#: store arrays holding frame images (T+1 per window) as opposed to per-step windows (T per window)
+FRAME_STREAMS = ("lidar", "rgb", "radar")
+
+
+@dataclass(frozen=True)
+class WindowRef:
+    store: int
+    sequence: str
+    start: int
+
+
+@dataclass
+class Augment:
+    """Seeded augmentation and degradation injection (all off by default)."""
+
+    imu_noise: float = 0.0  #: std of white noise added to normalised IMU samples
+    sensor_dropout: float = 0.0  #: probability that one sensor is masked out for a whole window
+    lidar_max_range: float | None = None  #: metres; pixels beyond are emptied (fog-like attenuation)
+    lidar_attenuation_prob: float = 0.0  #: probability a window gets the range limit
+    image_darken: float = 1.0  #: multiply RGB intensities (night-like), applied with image_darken_prob
+    image_darken_prob: float = 0.0
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any] | None) -> "Augment":
+        cfg = dict(cfg or {})
+        unknown = set(cfg) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise AdmbenchError(f"unknown augmentation option(s): {', '.join(sorted(unknown))}")
+        return cls(**cfg)
+
+    @property
+    def active(self) -> bool:
+        return bool(self.imu_noise or self.sensor_dropout or self.lidar_attenuation_prob or self.image_darken_prob)
+
+
+def channel_stats(store, array: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(mean, std) per channel of a store array, or None when the store has no statistics for it."""
+    stats = store.statistics.get(array)
+    if not stats:
+        return None
+    mean = np.asarray(stats["mean"], dtype=np.float32)
+    std = np.asarray(stats["std"], dtype=np.float32)
+    return mean, np.where(std > 1e-6, std, 1.0).astype(np.float32)
+
+
+class WindowDataset(Dataset):
+    """Windows of T steps over one or more stores, for the chosen sensors only."""
+
+    def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = 10, stride: int = 1,
+                 sequences: Sequence[str] | None = None, split: str | None = None,
+                 augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False):
+        self.paths = [Path(p) for p in stores]
+        self.sensors = list(sensors)
+        self.window, self.stride = int(window), int(stride)
+        self.augment = augment or Augment()
+        self.seed, self.epoch = int(seed), 0
+        self._stores = [open_store(p, allow_incomplete=allow_incomplete) for p in self.paths]
+        for sensor in self.sensors:
+            if sensor not in SENSOR_ARRAYS:
+                raise AdmbenchError(f"unknown sensor {sensor!r}; known: {', '.join(SENSOR_ARRAYS)}")
+        self.windows: list[WindowRef] = []
+        self.sequence_names: list[tuple[int, str]] = []
+        for si, store in enumerate(self._stores):
+            for name in store.sequences():
+                view = store[name]
+                if sequences is not None and name not in sequences:
+                    continue
+                if split is not None and view.attrs.get("split") != split:
+                    continue
+                for sensor in self.sensors:
+                    if SENSOR_ARRAYS[sensor] not in view:
+                        raise AdmbenchError(
+                            f"{self.paths[si]}: sequence {name!r} has no {SENSOR_ARRAYS[sensor]!r} array for sensor "
+                            f"{sensor!r} (it has {', '.join(sorted(view.arrays))}); build the store with that sensor "
+                            f"or train without it")
+                self.sequence_names.append((si, name))
+                n = len(view)
+                for start in range(0, n - self.window, self.stride):
+                    self.windows.append(WindowRef(si, name, start))
+        if sequences is not None:
+            found = {name for _, name in self.sequence_names}
+            missing = [s for s in sequences if s not in found]
+            if missing:
+                raise AdmbenchError(f"sequence(s) {', '.join(missing)} not found in {', '.join(map(str, self.paths))}")
+        self._stats = [{s: channel_stats(store, SENSOR_ARRAYS[s]) for s in self.sensors} for store in self._stores]
+
+    def set_epoch(self, epoch: int) -> None:
+        """Reseed augmentation for an epoch (the trainer calls it, so resumed runs augment identically)."""
+        self.epoch = int(epoch)
+
+    def __len__(self) -> int:
+        return len(self.windows)
+
+    def store(self, index: int):
+        return self._stores[index]
+
+    def __getitem__(self, index: int) -> dict[str, Any]:
+        ref = self.windows[index]
+        return self.load(ref.store, ref.sequence, ref.start, self.window, rng=self._rng(index))
+
+    def _rng(self, index: int) -> np.random.Generator | None:
+        if not self.augment.active:
+            return None
+        return np.random.default_rng([self.seed, self.epoch, index])
+
+    def load(self, store_index: int, sequence: str, start: int, steps: int,
+             rng: np.random.Generator | None = None) -> dict[str, Any]:
+        """Window of ``steps`` steps starting at frame ``start``: normalised inputs, validity, targets."""
+        view = self._stores[store_index][sequence]
+        stop = start + steps + 1
+        inputs, valid = {}, {}
+        frame_ok = view.read("frame_valid", start, stop).astype(bool) if "frame_valid" in view else None
+        for sensor in self.sensors:
+            name = SENSOR_ARRAYS[sensor]
+            if sensor in FRAME_STREAMS:
+                raw = view.read(name, start, stop).astype(np.float32)
+            else:
+                raw = view.read(name, start + 1, stop).astype(np.float32)
+            flag = np.ones(steps, dtype=bool)
+            if sensor == "imu" and "imu_valid" in view:
+                flag = view.read("imu_valid", start + 1, stop).astype(bool)
+            elif sensor in FRAME_STREAMS and frame_ok is not None:
+                flag = frame_ok[:-1] & frame_ok[1:]  # a step needs both of its frames
+            raw = self._degrade_raw(sensor, raw, rng)
+            x = self._normalise(sensor, raw, self._stats[store_index][sensor])
+            if sensor == "imu":
+                x[~flag] = 0.0  # invalid windows are masked in the router, not fed as data
+            x, flag = self._degrade_normalised(sensor, x, flag, rng)
+            inputs[sensor] = torch.from_numpy(np.ascontiguousarray(x))
+            valid[sensor] = torch.from_numpy(flag)
+        poses = view.read("pose", start, stop)
+        target = relative_motions(poses).astype(np.float32)
+        return {"inputs": inputs, "valid": valid, "target": torch.from_numpy(target),
+                "sequence": sequence, "start": start}
+
+    @staticmethod
+    def _normalise(sensor: str, x: np.ndarray, stats) -> np.ndarray:
+        if stats is None:  # a store without statistics: only bring images to [0, 1]
+            return x / 255.0 if sensor == "rgb" else x
+        mean, std = stats
+        shape = (1, -1, 1, 1) if x.ndim == 4 else (1, 1, -1)
+        out = (x - mean.reshape(shape)) / std.reshape(shape)
+        if sensor == "lidar":
+            out[np.broadcast_to((x[:, 3:6] == 0).all(axis=1, keepdims=True), out.shape)] = 0.0  # empty pixels stay 0
+        return out.astype(np.float32)
+
+    def _degrade_raw(self, sensor: str, raw: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """Physical degradations, applied before normalisation: LiDAR range limit, image darkening."""
+        aug = self.augment
+        if rng is None:
+            return raw
+        if sensor == "lidar" and aug.lidar_max_range and rng.random() < aug.lidar_attenuation_prob:
+            far = np.linalg.norm(raw[:, 3:6], axis=1, keepdims=True) > aug.lidar_max_range
+            raw = np.where(far, 0.0, raw).astype(np.float32)
+        if sensor == "rgb" and aug.image_darken_prob and rng.random() < aug.image_darken_prob:
+            raw = raw * np.float32(aug.image_darken)
+        return raw
+
+    def _degrade_normalised(self, sensor: str, x: np.ndarray, flag: np.ndarray,
+                            rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+        """Sensor dropout (masked, never fed as if real) and IMU noise."""
+        aug = self.augment
+        if rng is None:
+            return x, flag
+        if aug.sensor_dropout and len(self.sensors) > 1 and rng.random() < aug.sensor_dropout:
+            return np.zeros_like(x), np.zeros_like(flag)
+        if sensor == "imu" and aug.imu_noise:
+            x = x + rng.normal(0.0, aug.imu_noise, size=x.shape).astype(np.float32)
+        return x, flag

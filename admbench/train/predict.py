@@ -1,0 +1,116 @@
+"""Whole-sequence prediction: windows stitched into one trajectory, router weights per frame.
+
+Windows of T steps start at frames 0, T, 2T, ...; the last window is aligned to the end of the
+sequence and only its new steps are kept, so every step is predicted exactly once and the chained
+relative motions form one consistent trajectory starting at the ground-truth pose of frame 0.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from admbench.geometry.se3 import accumulate, translation_euler_to_pose
+from admbench.train.data import WindowDataset
+
+
+@dataclass
+class SequencePrediction:
+    name: str
+    poses: np.ndarray  #: (N, 4, 4) predicted T_world_body, frame 0 = ground truth frame 0
+    gt: np.ndarray  #: (N, 4, 4)
+    weights: dict[str, np.ndarray]  #: branch -> (N, S) router weights (row 0 = NaN: no step ends at frame 0)
+    sensors: list[str]
+    seconds: float
+
+
+def window_starts(n_frames: int, window: int) -> list[tuple[int, int, int]]:
+    """(start, steps, first_new_step) covering steps 1..n-1 once; short sequences get one shorter window."""
+    steps_total = n_frames - 1
+    if steps_total < 1:
+        return []
+    window = min(window, steps_total)
+    out, start = [], 0
+    while start + window <= steps_total:
+        out.append((start, window, 0))
+        start += window
+    if start < steps_total:  # tail: last full window, keep only its new steps
+        last = steps_total - window
+        out.append((last, window, start - last))
+    return out
+
+
+@torch.no_grad()
+def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: int, sequence: str,
+                     window: int, batch_size: int = 8, device: str = "cpu") -> SequencePrediction:
+    """Predict one sequence of a store with the dataset's sensors and normalisation."""
+    model.eval()
+    view = data.store(store_index)[sequence]
+    n = len(view)
+    gt = view.read("pose")
+    plan = window_starts(n, window)
+    rel = np.zeros((n - 1, 4, 4))
+    sensors = list(model.sensors)
+    weights = {b: np.full((n, len(sensors)), np.nan) for b in ("translation", "rotation")}
+    t0 = time.perf_counter()
+    for i in range(0, len(plan), batch_size):
+        chunk = plan[i:i + batch_size]
+        items = [data.load(store_index, sequence, s, steps) for s, steps, _ in chunk]
+        inputs = {k: torch.stack([it["inputs"][k] for it in items]).to(device) for k in items[0]["inputs"]}
+        inputs["valid"] = {k: torch.stack([it["valid"][k] for it in items]).to(device) for k in items[0]["valid"]}
+        out = model(inputs)
+        trans = out["translation"].double().cpu().numpy()
+        euler = out["euler"].double().cpu().numpy()
+        for j, (start, steps, first_new) in enumerate(chunk):
+            sl = slice(start + first_new, start + steps)
+            rel[sl] = translation_euler_to_pose(trans[j, first_new:], euler[j, first_new:])
+            for branch in weights:
+                weights[branch][start + first_new + 1:start + steps + 1] = (
+                    out["weights"][branch][j, first_new:].double().cpu().numpy())
+    poses = accumulate(rel, gt[0])
+    return SequencePrediction(sequence, poses, gt, weights, sensors, time.perf_counter() - t0)
+
+
+def write_router_weights(path: Path, pred: SequencePrediction) -> Path:
+    """Per-frame router weights of both branches as Parquet (and CSV beside it)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    cols = {"frame": np.arange(len(pred.poses))}
+    for branch, w in pred.weights.items():
+        for s, sensor in enumerate(pred.sensors):
+            cols[f"{branch}/{sensor}"] = w[:, s]
+    table = pa.table(cols)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pq.write_table(table, path)
+    pacsv.write_csv(table, path.with_suffix(".csv"))
+    return path
+
+
+def plot_router_weights(path: Path, pred: SequencePrediction) -> Path:
+    """Router weights along the sequence, one panel per branch (like the paper's Fig. 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
+    for ax, (branch, w) in zip(axes, pred.weights.items()):
+        for s, sensor in enumerate(pred.sensors):
+            ax.plot(w[:, s], label=sensor, lw=1.2)
+        ax.set_ylabel(f"{branch}\nweight")
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=len(pred.sensors), loc="upper right", fontsize=8)
+    axes[0].set_title(f"ASMoE router weights, sequence {pred.name}")
+    axes[-1].set_xlabel("frame")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
