@@ -372,15 +372,26 @@ class CarlaLocSequence:
         return f
 
 
-def _extrinsics(config: dict[str, Any] | None) -> dict[str, Any]:
-    """Sensor poses in the vehicle frame from sensor_config.yaml, converted to right-handed 4x4."""
+def _extrinsics(config: dict[str, Any] | None, path: Path, warnings: list[str]) -> dict[str, Any]:
+    """Sensor poses in the vehicle frame from sensor_config.yaml, converted to right-handed 4x4.
+
+    Each ``extrinsics.<sensor>`` is ``{location: [x, y, z] m, rotation: [pitch, yaw, roll] deg}`` (CARLA
+    convention); an entry in another form is reported, not guessed.
+    """
     out: dict[str, Any] = {}
-    ext = (config or {}).get("extrinsics") or {}
-    for name, e in ext.items() if isinstance(ext, dict) else []:
+    ext = (config or {}).get("extrinsics") if isinstance(config, dict) else None
+    if ext is None:
+        return out
+    if not isinstance(ext, dict):
+        warnings.append(f"{path}: 'extrinsics' is a {type(ext).__name__}, not a mapping; extrinsics not stored")
+        return out
+    for name, e in ext.items():
         try:
             loc = [float(e["location"][i]) for i in range(3)]
             rot = [float(e["rotation"][i]) for i in range(3)]
         except (KeyError, TypeError, IndexError, ValueError):
+            warnings.append(f"{path}: extrinsics.{name} is not {{location: [x, y, z], rotation: [pitch, yaw, roll]}}; "
+                            "not stored")
             continue
         out[f"T_body_{name}"] = carla_poses_to_right_handed(np.array([loc]), np.array([rot]))[0].tolist()
     return out
@@ -440,7 +451,7 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
         cfg_path = root / town / "sensor_config.yaml"
         cfg = yaml.safe_load(cfg_path.read_text()) if cfg_path.is_file() else None
         configs[town] = cfg
-        ext = _extrinsics(cfg)
+        ext = _extrinsics(cfg, cfg_path, warnings)
         found = 0
         for weather in weathers or WEATHERS:
             for dyn in dynamics or DYNAMICS:

@@ -216,3 +216,19 @@ def test_non_increasing_timestamps_and_missing_root(tmp_path):
         open_dataset("carla-loc", root)
     with pytest.raises(AdmbenchError):
         open_dataset("carla-loc", root, sensors=("lidar", "sonar"))
+
+
+def test_extrinsics_from_sensor_config_are_converted_and_bad_entries_reported(tmp_path):
+    import yaml
+
+    root = make_fake_carla(tmp_path, towns=("Town01",))
+    (root / "Town01/sensor_config.yaml").write_text(yaml.safe_dump({
+        "lidar": {"channels": 16},
+        "extrinsics": {"lidar": {"location": [0.0, 0.5, 2.4], "rotation": [0.0, 90.0, 0.0]},
+                       "radar": {"xyz": [1, 2, 3]}}}))
+    spec = open_dataset("carla-loc", root)
+    t = np.array(spec.sources[0].attrs()["extrinsics"]["T_body_lidar"])
+    np.testing.assert_allclose(t[:3, 3], [0.0, -0.5, 2.4])
+    np.testing.assert_allclose(t[:3, 0], [0.0, -1.0, 0.0], atol=1e-12)  # CARLA yaw +90 (right) = facing -y
+    assert any("extrinsics.radar" in w for w in spec.warnings)
+    assert spec.attrs["lidar_geometry"]["channels"] == 16 and not any("differ" in w for w in spec.warnings)
