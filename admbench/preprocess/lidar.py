@@ -32,13 +32,14 @@ def spherical_projection(points: np.ndarray, height: int = 64, width: int = 1024
     outside the vertical field of view or the range limits are dropped.
     """
     xyz = np.asarray(points[:, :3], dtype=np.float32)
-    r = np.sqrt((xyz * xyz).sum(axis=1))
+    cx, cy, cz = (np.ascontiguousarray(xyz[:, i]) for i in range(3))
+    r = np.sqrt(cx * cx + cy * cy + cz * cz)
     fov_up, fov_down = math.radians(fov_up_deg), math.radians(fov_down_deg)
     keep = np.isfinite(r) & (r >= min_range) & (r <= max_range)
     idx = np.flatnonzero(keep)
-    p, rk = xyz[idx], r[idx]
-    yaw = np.arctan2(p[:, 1], p[:, 0])
-    pitch = np.arcsin(np.clip(p[:, 2] / rk, -1.0, 1.0))
+    rk = r[idx]
+    yaw = np.arctan2(cy[idx], cx[idx])
+    pitch = np.arcsin(np.clip(cz[idx] / rk, -1.0, 1.0))
     u = np.floor(0.5 * (1.0 - yaw / np.pi) * width).astype(np.int64)
     v = np.floor((1.0 - (pitch - fov_down) / (fov_up - fov_down)) * height).astype(np.int64)
     inside = (v >= 0) & (v < height)
@@ -51,7 +52,9 @@ def spherical_projection(points: np.ndarray, height: int = 64, width: int = 1024
     index = np.full(height * width, -1, dtype=np.int64)
     index[filled] = (best[filled] & np.uint64(0xFFFFFFFF)).astype(np.int64)
     vertex = np.zeros((3, height * width), dtype=np.float32)
-    vertex[:, filled] = xyz[index[filled]].T
+    win = index[filled]
+    for i, c in enumerate((cx, cy, cz)):
+        vertex[i, filled] = c[win]
     return vertex.reshape(3, height, width), filled.reshape(height, width), index.reshape(height, width)
 
 

@@ -21,33 +21,42 @@ def vertex_normals(vertex: np.ndarray, valid: np.ndarray, max_depth_jump: float 
     `vertex`: (3, H, W) float32 points per pixel; `valid`: (H, W) bool filled pixels.
     """
     v = np.asarray(vertex, dtype=np.float32)
-    r = np.sqrt((v * v).sum(axis=0))
-    # Neighbour differences and validity in four directions; rows do not wrap, columns do.
-    def shift(a: np.ndarray, dv: int, du: int, fill) -> np.ndarray:
-        out = np.roll(a, (-dv, -du), axis=(-2, -1))
-        if dv > 0:
-            out[..., -dv:, :] = fill
-        elif dv < 0:
-            out[..., :-dv, :] = fill
-        return out
-
-    dirs = {}
-    for key, (dv, du) in {"right": (0, 1), "down": (1, 0), "left": (0, -1), "up": (-1, 0)}.items():
-        nv = shift(v, dv, du, 0.0)
-        nr = shift(r, dv, du, 0.0)
-        ok = shift(valid, dv, du, False) & valid & (np.abs(nr - r) <= max_depth_jump * r)
-        dirs[key] = (nv - v, ok)
-    normal = np.zeros_like(v)
-    for a, b in (("right", "down"), ("down", "left"), ("left", "up"), ("up", "right")):
-        (da, oka), (db, okb) = dirs[a], dirs[b]
-        c = np.cross(da, db, axis=0)
-        # Normalise each quadrant so that long, grazing neighbour differences do not dominate.
-        n = np.sqrt((c * c).sum(axis=0))
-        ok = oka & okb & (n > 0)
-        normal += np.where(ok, c / np.where(n > 0, n, 1.0), 0.0)
-    norm = np.sqrt((normal * normal).sum(axis=0))
+    x, y, z = v[0], v[1], v[2]
+    r = np.sqrt(x * x + y * y + z * z)
+    tol = max_depth_jump * r
+    # Neighbour differences (dx, dy, dz) and validity in four directions; rows do not wrap, columns do.
+    dirs = []
+    for dv, du in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+        ok = _shift(valid, dv, du, False) & valid
+        nr = _shift(r, dv, du, 0.0)
+        ok &= np.abs(nr - r) <= tol
+        dirs.append((_shift(x, dv, du, 0.0) - x, _shift(y, dv, du, 0.0) - y, _shift(z, dv, du, 0.0) - z, ok))
+    nx = np.zeros_like(x)
+    ny = np.zeros_like(x)
+    nz = np.zeros_like(x)
+    for i in range(4):  # quadrants right/down, down/left, left/up, up/right
+        ax, ay, az, oka = dirs[i]
+        bx, by, bz, okb = dirs[(i + 1) % 4]
+        cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        n = np.sqrt(cx * cx + cy * cy + cz * cz)
+        # Unit quadrant normals, so long grazing neighbour differences do not dominate.
+        w = np.where(oka & okb & (n > 0), 1.0 / np.maximum(n, 1e-30), 0.0).astype(np.float32)
+        nx += cx * w
+        ny += cy * w
+        nz += cz * w
+    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
     has = norm > 1e-6
-    normal = np.where(has, normal / np.where(has, norm, 1.0), 0.0)
-    facing = (normal * v).sum(axis=0) > 0  # pointing away from the sensor at the origin
-    normal = np.where(facing, -normal, normal)
-    return normal.astype(np.float32)
+    # Unit length, and flipped to face the sensor at the origin.
+    sign = np.where((nx * x + ny * y + nz * z) > 0, -1.0, 1.0).astype(np.float32)
+    scale = np.where(has, sign / np.maximum(norm, 1e-30), 0.0).astype(np.float32)
+    return np.stack([nx * scale, ny * scale, nz * scale]).astype(np.float32)
+
+
+def _shift(a: np.ndarray, dv: int, du: int, fill) -> np.ndarray:
+    """a[v + dv, u + du] with columns wrapping and rows beyond the image set to `fill`."""
+    out = np.roll(a, (-dv, -du), axis=(0, 1)) if dv else np.roll(a, -du, axis=1)
+    if dv > 0:
+        out[-dv:, :] = fill
+    elif dv < 0:
+        out[:-dv, :] = fill
+    return out
