@@ -68,10 +68,10 @@ def test_homoscedastic_weighting_and_gradients():
     lt = terms["f2f_translation"] + terms["f2g_translation"]
     lr = terms["f2f_rotation"] + terms["f2g_rotation"]
     expected = math.exp(-0.4) * lt + math.exp(0.3) * lr + 0.4 - 0.3
-    assert float(terms["total"]) == pytest.approx(float(expected), rel=1e-6)
+    assert terms["total"].item() == pytest.approx(float(expected.detach()), rel=1e-6)
     terms["total"].backward()
     assert pred_t.grad is not None and torch.any(pred_t.grad != 0)
-    assert float(loss_fn.s_t.grad) == pytest.approx(1 - math.exp(-0.4) * float(lt), rel=1e-5)
+    assert float(loss_fn.s_t.grad) == pytest.approx(1 - math.exp(-0.4) * lt.item(), rel=1e-5)
 
 
 def test_balance_loss_formula_and_switch():
