@@ -81,9 +81,9 @@ def test_balance_loss_formula_and_switch():
     trans, euler = _random_motion(b=2, t=1)
     target = torch_se3.translation_euler_to_pose(trans, euler)
     out = {"translation": trans, "euler": euler, "weights": {"translation": w, "rotation": w}}
-    assert float(ADMFusionLoss(lambda_bal=2.0)(out, target)["total"]) == pytest.approx(
+    assert ADMFusionLoss(lambda_bal=2.0)(out, target)["total"].item() == pytest.approx(
         2.0 * np.mean((f - 1 / 3) ** 2), abs=1e-5)
-    assert abs(float(ADMFusionLoss(lambda_bal=2.0, balance=False)(out, target)["total"])) < 1e-5
+    assert abs(ADMFusionLoss(lambda_bal=2.0, balance=False)(out, target)["total"].item()) < 1e-5
 
 
 def test_target_shape_mismatch_is_an_error():
