@@ -36,6 +36,15 @@ NO_RAW = {"03": "2011_09_26_drive_0067 was removed from KITTI raw"}
 CALIB_KEYS = ("P0", "P1", "P2", "P3", "Tr")
 IMU_SOURCES = ("extract", "sync")
 
+#: The ADM-Fusion paper's KITTI split (§IV-A): train on these, test on 05, 07 and 10.
+PAPER_TRAIN = ("00", "01", "02", "04", "06", "08", "09")
+PAPER_TEST = ("05", "07", "10")
+
+
+def paper_split(sequence: str) -> str | None:
+    """'train' / 'test' per the paper's split; None for sequences it does not use (03, 11-21)."""
+    return "train" if sequence in PAPER_TRAIN else "test" if sequence in PAPER_TEST else None
+
 
 def read_mapping(path: str | Path) -> dict[str, tuple[str, int, int]]:
     """Parse a devkit-format mapping table (`NN: DATE_drive_XXXX SSSSSS EEEEEE`, one header line)."""
@@ -228,8 +237,10 @@ class KittiSequence:
         return self.n
 
     def attrs(self) -> dict[str, Any]:
+        """Calibration, extrinsics, time and IMU provenance, and the paper's split of this sequence."""
         tr = _homog(self.calib["Tr"])
         out: dict[str, Any] = {"rate_hz": 10.0, "body_frame": "rectified cam0 (poses/NN.txt)",
+                               "split": paper_split(self.name),
                                "T_cam0_velo": tr, "time_source": self.time_source, "time_origin": self.time_origin,
                                **{f"P{i}": self.calib[f"P{i}"] for i in range(4)}}
         p2 = self.calib["P2"]

@@ -100,8 +100,11 @@ class WindowDataset(Dataset):
                             f"or train without it")
                 self.sequence_names.append((si, name))
                 n = len(view)
+                ok = view.read("frame_valid").astype(bool) if "frame_valid" in view else np.ones(n, bool)
+                bad = np.concatenate([[0], np.cumsum(~ok)])  # windows holding an invalid frame are skipped
                 for start in range(0, n - self.window, self.stride):
-                    self.windows.append(WindowRef(si, name, start))
+                    if bad[start + self.window + 1] == bad[start]:
+                        self.windows.append(WindowRef(si, name, start))
         if sequences is not None:
             found = {name for _, name in self.sequence_names}
             missing = [s for s in sequences if s not in found]
