@@ -1,0 +1,58 @@
+"""`admbench synth kitti|carla-loc OUT`: synthetic raw datasets in the real on-disk layouts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from admbench.errors import InputError
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"image size {text!r} is not WIDTHxHEIGHT, e.g. 1241x376") from None
+    return w, h
+
+
+def _report(summary: dict) -> None:
+    for name, info in summary["sequences"].items():
+        typer.echo(f"{name}: {info['frames']} frames" + "".join(
+            f", {k}={v}" for k, v in info.items() if k in ("drive", "path_length_m", "mean_points_per_scan")))
+    typer.echo(f"wrote {summary['root']} ({summary['frames']} frames in {summary['seconds']:.1f} s, "
+               f"{summary['frames_per_second']:.2f} frames/s)")
+
+
+def register(app: typer.Typer) -> None:
+    synth = typer.Typer(help="Generate seeded synthetic raw datasets in the real KITTI / CARLA-Loc layouts.",
+                        no_args_is_help=True)
+    app.add_typer(synth, name="synth")
+
+    @synth.command("kitti")
+    def kitti(
+        out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets odometry/ and raw/."),
+        sequences: List[str] = typer.Option(["00"], "--sequence", "-s", help="Odometry sequence id(s), two digits; repeat for more."),
+        frames: int = typer.Option(300, help="Frames per sequence (10 Hz LiDAR sweeps)."),
+        seed: int = typer.Option(0, help="Seed of world, trajectory and noise; same seed -> byte-identical output."),
+        image_size: str = typer.Option("1241x376", help="image_2 size WIDTHxHEIGHT; intrinsics scale with it (KITTI 00-02: 1241x376)."),
+        lidar_beams: int = typer.Option(64, help="LiDAR beams, HDL-64E elevation profile +2.0..-24.8 deg resampled."),
+        lidar_columns: int = typer.Option(2083, help="Firings per beam per revolution (HDL-64E at 10 Hz: 2083)."),
+        trajectory: Optional[Path] = typer.Option(None, help="KITTI poses file to follow (e.g. real GT 05.txt) instead of a procedural drive."),
+        frame_period: float = typer.Option(0.1036, help="Seconds between frames (KITTI times.txt spacing)."),
+        date: str = typer.Option("2011_10_03", help="Raw drive date folder YYYY_MM_DD."),
+        first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
+        shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images (one extra ray per lit pixel)."),
+        moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
+        overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+    ) -> None:
+        """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
+        from admbench.synth.kitti import generate_kitti
+        from admbench.synth.world import WorldOptions
+
+        _report(generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed, image_size=_size(image_size),
+                               lidar_beams=lidar_beams, lidar_columns=lidar_columns, trajectory=trajectory,
+                               frame_period=frame_period, date=date, first_drive=first_drive, shadows=shadows,
+                               overwrite=overwrite, world=WorldOptions(moving_per_km=moving_per_km)))

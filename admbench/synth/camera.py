@@ -1,0 +1,94 @@
+"""Pinhole colour camera by ray casting: one ray per pixel, Lambert + ambient shading, cast shadows,
+procedural surface texture and sky, so consecutive images carry real parallax and flow cues."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from admbench.synth.raycast import cast
+from admbench.synth.world import World
+
+SKY_HORIZON = np.array([0.86, 0.88, 0.91])
+SKY_ZENITH = np.array([0.42, 0.60, 0.86])
+GLASS = np.array([0.14, 0.17, 0.21])
+
+
+@dataclass(frozen=True)
+class Render:
+    rgb: np.ndarray    # (H, W, 3) float in 0..1, linear-ish display values
+    depth: np.ndarray  # (H, W) distance along the ray in m, inf for sky
+
+
+def pixel_rays(K: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Unit ray directions (H*W, 3) in the OpenCV camera frame (x right, y down, z forward), pixel centres at integers."""
+    u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
+    d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], axis=-1).reshape(-1, 3)
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+_NOISE = np.random.default_rng(20110926).random((3, 256, 256)).astype(np.float32)
+"""Fixed value-noise tables (seeded constant, part of the renderer, not of the world)."""
+
+
+def _noise(points: np.ndarray, cell: float, table: int) -> np.ndarray:
+    """Value noise in [0, 1): a fixed random table looked up by the integer cell of each point."""
+    c = np.floor(points / cell).astype(np.int64)
+    return _NOISE[table][(c[:, 0] + 131 * c[:, 2]) & 255, (c[:, 1] - 71 * c[:, 2]) & 255]
+
+
+def texture(points: np.ndarray, normal: np.ndarray, kind: np.ndarray, albedo: np.ndarray) -> np.ndarray:
+    """Albedo modulated by two octaves of value noise, plus window grids on facades."""
+    coarse = _noise(points, 0.45, 0)
+    fine = _noise(points, 0.09, 1)
+    out = albedo * (0.71 + 0.30 * coarse + 0.14 * fine)[:, None]
+    facade = np.nonzero(kind == 1)[0]
+    if len(facade):
+        n = normal[facade]
+        tangent = np.stack([-n[:, 1], n[:, 0]], axis=1)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-6)
+        u = np.mod(np.einsum("ij,ij->i", points[facade, :2], tangent) / 3.0, 1.0)
+        z = np.mod(points[facade, 2] / 3.2, 1.0)
+        win = (u > 0.25) & (u < 0.72) & (z > 0.35) & (z < 0.82) & (np.abs(n[:, 2]) < 0.5)
+        wi = facade[win]
+        out[wi] = GLASS * (0.8 + 0.4 * coarse[wi])[:, None]
+    return out
+
+
+def render(world: World, T_world_cam: np.ndarray, K: np.ndarray, width: int, height: int, sun: np.ndarray,
+           time: float, dynamic=None, rays_cam: np.ndarray | None = None, shadows: bool = True) -> Render:
+    """Image of an OpenCV-convention camera with pose T_world_cam; ``sun`` is the unit direction to the sun."""
+    d_cam = pixel_rays(K, width, height) if rays_cam is None else rays_cam
+    d = (d_cam @ T_world_cam[:3, :3].T).astype(np.float32)
+    o = T_world_cam[:3, 3].astype(np.float32)
+    hits = cast(world, o, d, time, dynamic)
+    idx = hits.index
+    elev = np.clip(d[:, 2], 0.0, 1.0) ** 0.6
+    rgb = SKY_HORIZON.astype(np.float32) + (SKY_ZENITH - SKY_HORIZON).astype(np.float32) * elev[:, None]
+    if len(idx):
+        t = hits.t[idx].astype(np.float32)
+        dh = d[idx]
+        p = o + t[:, None] * dh
+        n = hits.normal
+        n = n * np.where(np.einsum("ij,ij->i", n, dh) > 0, -1.0, 1.0).astype(np.float32)[:, None]
+        sun32 = sun.astype(np.float32)
+        lit = np.clip(n @ sun32, 0.0, 1.0)
+        if shadows:
+            li = np.nonzero(lit > 0)[0]
+            if len(li):
+                sh = cast(world, p[li] + 0.02 * n[li], np.broadcast_to(sun32, (len(li), 3)), time, dynamic)
+                lit[li[sh.index]] = 0.0
+        alb = texture(p, n, hits.texture, hits.albedo)
+        col = alb * (0.38 + 0.85 * lit)[:, None]
+        haze = (1.0 - np.exp(-t / 900.0))[:, None]
+        rgb[idx] = col * (1 - haze) + SKY_HORIZON.astype(np.float32) * haze
+    return Render(np.clip(rgb, 0.0, 1.0).reshape(height, width, 3), hits.t.reshape(height, width))
+
+
+_GAMMA_LUT = (np.linspace(0, 1, 4096) ** (1 / 2.2) * 255.0 + 0.5).astype(np.uint8)
+
+
+def to_bgr8(rgb: np.ndarray) -> np.ndarray:
+    """Float RGB 0..1 -> 8-bit BGR (what cv2.imwrite expects); gamma 1/2.2 for display."""
+    return np.ascontiguousarray(_GAMMA_LUT[(np.clip(rgb, 0, 1) * 4095 + 0.5).astype(np.int32)][..., ::-1])

@@ -1,0 +1,344 @@
+"""A seeded procedural street scene built around the ego path: ground, buildings, poles, trees, cars.
+
+Everything is a triangle mesh assembled with numpy (instances of small template meshes), with one
+albedo, LiDAR reflectivity and CARLA semantic tag per triangle, so the sensors can look surface
+properties up from the ray caster's primitive ids. Moving vehicles drive along the ego road at
+constant speed in the lanes beside the ego lane and are meshed per instant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+from admbench.synth.trajectory import Trajectory
+
+# CARLA semantic tags, pre-0.9.14 table (what CARLA-Loc's seg_lidar uses).
+TAG_UNLABELED, TAG_BUILDING, TAG_OTHER, TAG_POLE, TAG_ROAD, TAG_SIDEWALK, TAG_VEGETATION, TAG_CAR = 0, 1, 3, 5, 7, 8, 9, 10
+
+ROAD_HALF_WIDTH = 7.5   # m: ego lane at 0, oncoming lane at +3.5 m, overtaking lane at -3.5 m
+SIDEWALK_EDGE = 9.5     # m from the path
+
+
+@dataclass(frozen=True)
+class WorldOptions:
+    """Density and size knobs of the scene; the defaults give KITTI-like LiDAR hit rates."""
+
+    building_spacing: float = 12.0     # m between building slots along each side
+    building_probability: float = 0.85
+    tree_spacing: float = 8.0
+    tree_probability: float = 0.6
+    pole_spacing: float = 30.0
+    parked_spacing: float = 10.0
+    parked_probability: float = 0.35
+    moving_per_km: float = 25.0        # moving vehicles per km of road
+    corridor: float = 110.0            # m of ground modelled either side of the path
+    ground_cell: float = 2.0           # m
+
+
+def _template_box() -> tuple[np.ndarray, np.ndarray]:
+    v = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    return v, f
+
+
+def _template_prism(sides: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-radius, unit-height vertical prism with its base at z = 0."""
+    a = np.arange(sides) * 2 * np.pi / sides
+    ring = np.stack([np.cos(a), np.sin(a)], axis=1)
+    v = np.vstack([np.c_[ring, np.zeros(sides)], np.c_[ring, np.ones(sides)], [[0, 0, 0], [0, 0, 1]]])
+    f = []
+    for i in range(sides):
+        j = (i + 1) % sides
+        f += [[i, j, sides + j], [i, sides + j, sides + i], [2 * sides, j, i], [2 * sides + 1, sides + i, sides + j]]
+    return v, np.array(f)
+
+
+def _template_sphere() -> tuple[np.ndarray, np.ndarray]:
+    m = o3d.geometry.TriangleMesh.create_icosahedron(radius=1.0).subdivide_midpoint(1)
+    v = np.asarray(m.vertices)
+    return v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(m.triangles)
+
+
+BOX, PRISM, SPHERE = _template_box(), _template_prism(), _template_sphere()
+
+
+def instances(template, scale: np.ndarray, yaw: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Place N scaled, yawed copies of a template mesh: (N*V, 3) vertices and (N*F, 3) triangles."""
+    v, f = template
+    n = len(centre)
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = v[None] * scale[:, None, :]
+    world = np.empty_like(local)
+    world[..., 0] = c[:, None] * local[..., 0] - s[:, None] * local[..., 1]
+    world[..., 1] = s[:, None] * local[..., 0] + c[:, None] * local[..., 1]
+    world[..., 2] = local[..., 2]
+    world += centre[:, None, :]
+    tris = f[None] + (np.arange(n) * len(v))[:, None, None]
+    return world.reshape(-1, 3), tris.reshape(-1, 3)
+
+
+@dataclass
+class MeshParts:
+    """Accumulates triangles with per-triangle albedo, reflectivity, tag and texture kind."""
+
+    vertices: list = field(default_factory=list)
+    triangles: list = field(default_factory=list)
+    albedo: list = field(default_factory=list)
+    reflectivity: list = field(default_factory=list)
+    tag: list = field(default_factory=list)
+    texture: list = field(default_factory=list)
+    _count: int = 0
+
+    def add(self, verts, tris, albedo, reflectivity, tag, texture=0, per_instance: int | None = None):
+        """Add triangles; albedo/reflectivity may be per instance when ``per_instance`` triangles each."""
+        nt = len(tris)
+        self.vertices.append(np.asarray(verts, dtype=np.float32))
+        self.triangles.append(np.asarray(tris, dtype=np.int64) + self._count)
+        self._count += len(verts)
+        alb = np.asarray(albedo, dtype=np.float32)
+        self.albedo.append(np.repeat(alb, per_instance, axis=0) if per_instance else np.broadcast_to(alb, (nt, 3)))
+        ref = np.asarray(reflectivity, dtype=np.float32)
+        self.reflectivity.append(np.repeat(ref, per_instance) if per_instance else np.broadcast_to(ref, (nt,)))
+        self.tag.append(np.full(nt, tag, dtype=np.uint32) if np.ndim(tag) == 0 else np.asarray(tag, np.uint32))
+        self.texture.append(np.full(nt, texture, dtype=np.uint8))
+
+    def mesh(self) -> "SceneMesh":
+        return SceneMesh(np.concatenate(self.vertices), np.concatenate(self.triangles).astype(np.uint32),
+                         np.ascontiguousarray(np.concatenate(self.albedo)), np.concatenate(self.reflectivity),
+                         np.concatenate(self.tag), np.concatenate(self.texture))
+
+
+@dataclass(frozen=True)
+class SceneMesh:
+    vertices: np.ndarray      # (V, 3) float32
+    triangles: np.ndarray     # (F, 3) uint32
+    albedo: np.ndarray        # (F, 3) float32 RGB in 0..1
+    reflectivity: np.ndarray  # (F,) float32 LiDAR reflectance 0..1
+    tag: np.ndarray           # (F,) uint32 CARLA semantic tag
+    texture: np.ndarray       # (F,) uint8: 0 plain noise, 1 facade with windows
+
+
+class Path:
+    """The ego path resampled by arc length: road height and heading at any station."""
+
+    def __init__(self, traj: Trajectory, body_height: float, step: float = 0.5):
+        t = np.arange(traj.t_min, traj.t_max, 0.02)
+        p = traj.pos(t)
+        seg = np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1)
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        keep = np.concatenate([[True], np.diff(s) > 1e-6])
+        s, p = s[keep], p[keep]
+        self.length = float(s[-1])
+        self.s = np.arange(0.0, self.length, step)
+        self.xyz = np.stack([np.interp(self.s, s, p[:, i]) for i in range(3)], axis=1)
+        self.xyz[:, 2] -= body_height
+        d = np.gradient(self.xyz[:, :2], axis=0)
+        self.heading = np.arctan2(d[:, 1], d[:, 0])
+        self.tree = cKDTree(self.xyz[:, :2])
+
+    def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Road point (..., 3) and heading at stations s (m)."""
+        xyz = np.stack([np.interp(s, self.s, self.xyz[:, i]) for i in range(3)], axis=-1)
+        h = np.interp(s, self.s, np.unwrap(self.heading))
+        return xyz, h
+
+    def offset(self, s: np.ndarray, lateral: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points ``lateral`` m left of the road at stations s, and the local heading."""
+        xyz, h = self.at(s)
+        return xyz + np.stack([-np.sin(h), np.cos(h), np.zeros_like(h)], axis=-1) * lateral[..., None], h
+
+    def clearance(self, xy: np.ndarray) -> np.ndarray:
+        """Distance (m) from points to the nearest part of the path, and the road height there."""
+        d, _ = self.tree.query(xy)
+        return d
+
+    def road_height(self, xy: np.ndarray) -> np.ndarray:
+        _, i = self.tree.query(xy)
+        return self.xyz[i, 2]
+
+
+@dataclass(frozen=True)
+class MovingVehicles:
+    """Cars driving along the road at constant speed: station s0 + v t, at a lateral lane offset."""
+
+    s0: np.ndarray
+    speed: np.ndarray      # m/s along the path direction (negative = oncoming)
+    lateral: np.ndarray    # m left of the path
+    size: np.ndarray       # (N, 3) length, width, height
+    colour: np.ndarray     # (N, 3)
+
+
+class World:
+    """Static scene mesh + moving vehicles, with ray-casting scenes ready for the sensors."""
+
+    def __init__(self, traj: Trajectory, rng: np.random.Generator, body_height: float,
+                 options: WorldOptions = WorldOptions(), dynamic: bool = True):
+        self.path = Path(traj, body_height)
+        self.options = options
+        parts = MeshParts()
+        self._ground(parts, rng)
+        self._buildings(parts, rng)
+        self._street_furniture(parts, rng)
+        self.static = parts.mesh()
+        self.scene = o3d.t.geometry.RaycastingScene()
+        self.scene.add_triangles(o3d.core.Tensor(self.static.vertices), o3d.core.Tensor(self.static.triangles))
+        self.moving = self._moving(rng) if dynamic else None
+
+    # -- static content ------------------------------------------------------------------------
+    def _ground(self, parts: MeshParts, rng: np.random.Generator) -> None:
+        o, c = self.options, self.options.ground_cell
+        lo = self.path.xyz[:, :2].min(0) - o.corridor
+        hi = self.path.xyz[:, :2].max(0) + o.corridor
+        area = np.prod(hi - lo)
+        c = max(c, float(np.sqrt(area / 1.5e6)))  # bound the vertex count for very long drives
+        gx, gy = np.arange(lo[0], hi[0] + c, c), np.arange(lo[1], hi[1] + c, c)
+        X, Y = np.meshgrid(gx, gy, indexing="xy")
+        xy = np.stack([X.ravel(), Y.ravel()], axis=1)
+        dist, idx = self.path.tree.query(xy, distance_upper_bound=o.corridor + 2 * c)
+        near = np.isfinite(dist)
+        z = np.zeros(len(xy))
+        z[near] = self.path.xyz[idx[near], 2] + 0.04 * np.maximum(dist[near] - SIDEWALK_EDGE, 0.0)
+        z[near & (dist > ROAD_HALF_WIDTH)] += 0.12  # kerb
+        verts = np.c_[xy, z]
+        nx = len(gx)
+        i, j = np.meshgrid(np.arange(len(gy) - 1), np.arange(nx - 1), indexing="ij")
+        a = (i * nx + j).ravel()
+        quads = np.stack([a, a + 1, a + nx + 1, a + nx], axis=1)
+        ok = near[quads].all(axis=1)
+        quads = quads[ok]
+        tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+        centroid_d = self.path.clearance(verts[tris].mean(axis=1)[:, :2])
+        tag = np.where(centroid_d < ROAD_HALF_WIDTH, TAG_ROAD, np.where(centroid_d < SIDEWALK_EDGE, TAG_SIDEWALK, TAG_OTHER))
+        albedo = np.array([[0.30, 0.42, 0.20], [0.23, 0.23, 0.24], [0.56, 0.54, 0.50]])[
+            np.where(tag == TAG_ROAD, 1, np.where(tag == TAG_SIDEWALK, 2, 0))]
+        albedo = albedo * rng.uniform(0.85, 1.15, (len(tris), 1))
+        refl = np.select([tag == TAG_ROAD, tag == TAG_SIDEWALK], [0.28, 0.36], 0.42) * rng.uniform(0.8, 1.2, len(tris))
+        parts.add(verts, tris, albedo, refl, tag)
+
+    def _slots(self, rng, spacing, probability, offsets_lo, offsets_hi, min_clear):
+        """Candidate positions on both sides of the path, kept where nothing of the road is closer than min_clear."""
+        s = np.arange(spacing / 2, self.path.length, spacing)
+        s = np.concatenate([s, s])
+        side = np.concatenate([np.ones(len(s) // 2), -np.ones(len(s) // 2)])
+        s = s + rng.uniform(-0.3, 0.3, len(s)) * spacing
+        lateral = side * rng.uniform(offsets_lo, offsets_hi, len(s))
+        keep = rng.random(len(s)) < probability
+        centre, heading = self.path.offset(np.clip(s, 0, self.path.length), lateral)
+        keep &= self.path.clearance(centre[:, :2]) >= np.minimum(np.abs(lateral), min_clear) - 0.5
+        return centre[keep], heading[keep], lateral[keep]
+
+    def _buildings(self, parts: MeshParts, rng) -> None:
+        o = self.options
+        n_try = 2 * int(self.path.length / o.building_spacing + 1)
+        width = rng.uniform(8, 20, n_try)
+        depth = rng.uniform(7, 15, n_try)
+        height = rng.uniform(5, 20, n_try)
+        setback = rng.uniform(12.5, 17, n_try)
+        s = np.tile(np.arange(o.building_spacing / 2, self.path.length + 1e-9, o.building_spacing), 2)[:n_try]
+        side = np.where(np.arange(n_try) < n_try // 2, 1.0, -1.0)
+        n = min(len(s), n_try)
+        s, side, width, depth, height, setback = s[:n], side[:n], width[:n], depth[:n], height[:n], setback[:n]
+        lateral = side * (setback + depth / 2)
+        centre, heading = self.path.offset(s, lateral)
+        half_diag = 0.5 * np.hypot(width, depth)
+        keep = (rng.random(n) < o.building_probability) & (self.path.clearance(centre[:, :2]) > half_diag + 8.0)
+        centre, heading, width, depth, height = centre[keep], heading[keep], width[keep], depth[keep], height[keep]
+        base = self.path.road_height(centre[:, :2]) - 1.0
+        centre = np.c_[centre[:, :2], base + (height + 1.0) / 2]
+        verts, tris = instances(BOX, np.c_[width, depth, height + 1.0], heading, centre)
+        palette = np.array([[0.62, 0.55, 0.47], [0.75, 0.72, 0.66], [0.55, 0.35, 0.28], [0.45, 0.47, 0.50],
+                            [0.80, 0.76, 0.60], [0.36, 0.33, 0.30]])
+        colour = palette[rng.integers(0, len(palette), len(centre))] * rng.uniform(0.85, 1.1, (len(centre), 1))
+        parts.add(verts, tris, colour, rng.uniform(0.25, 0.6, len(centre)), TAG_BUILDING, texture=1, per_instance=12)
+
+    def _street_furniture(self, parts: MeshParts, rng) -> None:
+        o = self.options
+        # Poles (street lights) just behind the kerb.
+        c, h, _ = self._slots(rng, o.pole_spacing, 1.0, 8.8, 9.2, 8.3)
+        if len(c):
+            hgt = rng.uniform(6.0, 8.5, len(c))
+            base = np.c_[c[:, :2], self.path.road_height(c[:, :2])]
+            v, f = instances(PRISM, np.c_[np.full(len(c), 0.12), np.full(len(c), 0.12), hgt], h, base)
+            parts.add(v, f, np.tile([0.55, 0.55, 0.57], (len(c), 1)), np.full(len(c), 0.55), TAG_POLE,
+                      per_instance=len(PRISM[1]))
+        # Trees: trunk + crown.
+        c, h, _ = self._slots(rng, o.tree_spacing, o.tree_probability, 10.0, 13.0, 9.5)
+        if len(c):
+            n = len(c)
+            base = np.c_[c[:, :2], self.path.road_height(c[:, :2])]
+            trunk_h = rng.uniform(2.0, 3.5, n)
+            v, f = instances(PRISM, np.c_[np.full(n, 0.2), np.full(n, 0.2), trunk_h + 0.5], h, base)
+            parts.add(v, f, np.tile([0.33, 0.24, 0.15], (n, 1)), np.full(n, 0.4), TAG_VEGETATION, per_instance=len(PRISM[1]))
+            r = rng.uniform(1.5, 3.0, n)
+            crown = np.c_[base[:, :2], base[:, 2] + trunk_h + 0.8 * r]
+            v, f = instances(SPHERE, np.c_[r, r, 0.9 * r], h, crown)
+            green = np.array([0.16, 0.38, 0.12]) * rng.uniform(0.7, 1.3, (n, 1))
+            parts.add(v, f, green, rng.uniform(0.3, 0.5, n), TAG_VEGETATION, per_instance=len(SPHERE[1]))
+        # Parked cars along both kerbs.
+        c, h, lat = self._slots(rng, o.parked_spacing, o.parked_probability, 6.2, 6.4, 5.5)
+        if len(c):
+            self._cars(parts, rng, c, h)
+
+    def _cars(self, parts: MeshParts, rng, centre_xy: np.ndarray, heading: np.ndarray,
+              size: np.ndarray | None = None, colour: np.ndarray | None = None) -> None:
+        n = len(centre_xy)
+        if size is None:
+            size = np.c_[rng.uniform(3.8, 4.8, n), rng.uniform(1.7, 1.9, n), rng.uniform(1.4, 1.6, n)]
+        if colour is None:
+            colour = rng.uniform(0.1, 0.9, (n, 3))
+        road = self.path.road_height(centre_xy[:, :2])
+        body_h = 0.55 * size[:, 2]
+        v, f = instances(BOX, np.c_[size[:, 0], size[:, 1], body_h], heading, np.c_[centre_xy[:, :2], road + 0.2 + body_h / 2])
+        parts.add(v, f, colour, np.full(n, 0.7), TAG_CAR, per_instance=12)
+        cab_h = size[:, 2] - body_h - 0.2
+        v, f = instances(BOX, np.c_[0.55 * size[:, 0], 0.9 * size[:, 1], cab_h], heading,
+                         np.c_[centre_xy[:, :2], road + 0.2 + body_h + cab_h / 2])
+        parts.add(v, f, colour * 0.5, np.full(n, 0.35), TAG_CAR, per_instance=12)
+
+    # -- moving vehicles -----------------------------------------------------------------------
+    def _moving(self, rng) -> MovingVehicles:
+        n = int(round(self.options.moving_per_km * self.path.length / 1000.0))
+        oncoming = rng.random(n) < 0.5
+        speed = rng.uniform(6.0, 14.0, n) * np.where(oncoming, -1.0, 1.0)
+        lateral = np.where(oncoming, 3.5, -3.5)
+        s0 = rng.uniform(0.0, self.path.length, n)
+        size = np.c_[rng.uniform(3.8, 4.8, n), rng.uniform(1.7, 1.9, n), rng.uniform(1.4, 1.6, n)]
+        return MovingVehicles(s0, speed, lateral, size, rng.uniform(0.1, 0.9, (n, 3)))
+
+    def vehicle_states(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Indices of vehicles on the road at time t, their centres (on the road), headings, velocities."""
+        m = self.moving
+        s = m.s0 + m.speed * t
+        on = (s > 0) & (s < self.path.length)
+        idx = np.nonzero(on)[0]
+        centre, heading = self.path.offset(s[idx], m.lateral[idx])
+        heading = heading + np.where(m.speed[idx] < 0, np.pi, 0.0)
+        h = 0.05
+        ahead, _ = self.path.offset(np.clip(s[idx] + m.speed[idx] * h, 0, self.path.length), m.lateral[idx])
+        behind, _ = self.path.offset(np.clip(s[idx] - m.speed[idx] * h, 0, self.path.length), m.lateral[idx])
+        return idx, centre, heading, (ahead - behind) / (2 * h)
+
+    def dynamic_scene(self, t: float):
+        """Ray-casting scene of the moving vehicles at time t, with per-triangle properties and velocities.
+
+        Returns None when no vehicle is on the road.
+        """
+        if self.moving is None or len(self.moving.s0) == 0:
+            return None
+        idx, centre, heading, vel = self.vehicle_states(t)
+        if len(idx) == 0:
+            return None
+        parts = MeshParts()
+        self._cars(parts, None, centre, heading, self.moving.size[idx], self.moving.colour[idx])
+        mesh = parts.mesh()
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(o3d.core.Tensor(mesh.vertices), o3d.core.Tensor(mesh.triangles))
+        n = len(idx)
+        tri_vel = np.concatenate([np.repeat(vel, 12, axis=0), np.repeat(vel, 12, axis=0)]).astype(np.float32)
+        assert len(tri_vel) == len(mesh.triangles) == 24 * n
+        return scene, mesh, tri_vel
