@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import statistics
 import time
 
 import torch
@@ -31,20 +32,23 @@ def window_batch(sensors, b, t, device):
 
 
 def timed(fn, reps, device):
-    for _ in range(2):  # warm-up: first calls pay for allocator and kernel set-up
+    """Median seconds per call (robust to other processes on a shared machine), after two warm-ups."""
+    for _ in range(2):  # first calls pay for allocator and kernel set-up
         fn()
-    if device == "cuda":
-        torch.cuda.synchronize()
-    start = time.perf_counter()
+    times = []
     for _ in range(reps):
+        if device == "cuda":
+            torch.cuda.synchronize()
+        start = time.perf_counter()
         fn()
-    if device == "cuda":
-        torch.cuda.synchronize()
-    return (time.perf_counter() - start) / reps
+        if device == "cuda":
+            torch.cuda.synchronize()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
-def train_step_time(name, reps, device, b=4, t=10):
-    model, loss_fn, _ = build_model(name, ["model.sensors=RLVIO"] if name == "tiny" else [])
+def train_step_time(name, sensors, reps, device, b=4, t=10):
+    model, loss_fn, _ = build_model(name, [f"model.sensors={sensors}"])
     model.to(device).train()
     loss_fn.to(device)
     opt = torch.optim.AdamW(list(model.parameters()) + list(loss_fn.parameters()), lr=1e-3)
@@ -90,10 +94,10 @@ def main() -> None:
 
     print("\ntraining step (forward + backward + AdamW), batch 4, T = 10:")
     base = None
-    for name in ("tiny", "paper"):
-        sec, n = train_step_time(name, args.reps, dev)
+    for name, sensors in (("tiny", "LIO"), ("tiny", "RLVIO"), ("paper", "LIO"), ("paper", "RLVIO")):
+        sec, n = train_step_time(name, sensors, args.reps, dev)
         base = base or sec
-        print(f"  {name:<6} RLVIO {n / 1e6:6.2f} M params  {sec:7.3f} s/batch  ({sec / base:4.1f}x tiny)")
+        print(f"  {name:<6} {sensors:<6} {n / 1e6:6.2f} M params  {sec:7.3f} s/batch  ({sec / base:5.1f}x tiny LIO)")
 
     print("\ninference, paper config, batch 1, T = 10 (frames/s for each new frame):")
     print(f"  {'sensors':<7} {'window':>8} {'streaming':>10} {'speed-up':>9} {'vs 60 FPS':>10}")
