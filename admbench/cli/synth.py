@@ -56,3 +56,35 @@ def register(app: typer.Typer) -> None:
                                lidar_beams=lidar_beams, lidar_columns=lidar_columns, trajectory=trajectory,
                                frame_period=frame_period, date=date, first_drive=first_drive, shadows=shadows,
                                overwrite=overwrite, world=WorldOptions(moving_per_km=moving_per_km)))
+
+    @synth.command("carla-loc")
+    def carla_loc(
+        out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets one folder per town."),
+        towns: List[str] = typer.Option(["Town01"], "--town", "-t", help="Town folder name(s) like Town01; repeat for more."),
+        frames: int = typer.Option(300, help="Frames per town (10 Hz LiDAR / cameras / radar; IMU and GT at 100 Hz)."),
+        weathers: List[str] = typer.Option(["ClearNoon", "FoggyNoon", "RainyNight"], "--weather", "-w",
+                                           help="Weathers to write (ClearNoon, FoggyNoon, RainyNight); repeat."),
+        dynamics: List[str] = typer.Option(["static", "dynamic"], "--dynamics", "-d", help="static and/or dynamic; repeat."),
+        seed: int = typer.Option(0, help="Seed of worlds, drives, noise and degradations; same seed -> byte-identical output."),
+        camera_size: str = typer.Option("800x600", help="Stereo camera size WIDTHxHEIGHT (CARLA default 800x600)."),
+        camera_fov: float = typer.Option(90.0, help="Horizontal camera FOV in degrees (CARLA default 90)."),
+        lidar_channels: int = typer.Option(64, help="LiDAR channels (uniform from upper to lower FOV)."),
+        lidar_points_per_second: int = typer.Option(1_310_720, help="LiDAR points per second (2048 per channel at 64 ch, 10 Hz)."),
+        lidar_upper_fov: float = typer.Option(2.0, help="LiDAR upper FOV, degrees."),
+        lidar_lower_fov: float = typer.Option(-24.8, help="LiDAR lower FOV, degrees."),
+        shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images."),
+        moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
+        overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+    ) -> None:
+        """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
+        from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc
+        from admbench.synth.world import WorldOptions
+
+        w, h = _size(camera_size)
+        sensors = CarlaSensors(camera_width=w, camera_height=h, camera_fov=camera_fov, lidar_channels=lidar_channels,
+                               lidar_points_per_second=lidar_points_per_second, lidar_upper_fov=lidar_upper_fov,
+                               lidar_lower_fov=lidar_lower_fov)
+        summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
+                                     dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
+                                     world=WorldOptions(moving_per_km=moving_per_km), overwrite=overwrite)
+        _report(summary)
