@@ -1,0 +1,49 @@
+"""Throughput of `admbench synth kitti`: a 300-frame KITTI-layout sequence, frames/s per configuration.
+
+Runs in one process: the real-sensor defaults (HDL-64E 64 x 2083, 1241x376 camera with shadows) are
+the baseline; each other configuration prints its time and its speed ratio against it.
+Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from admbench.synth import generate_kitti
+
+CONFIGS = {
+    "defaults (64x2083 LiDAR, 1241x376 camera, shadows)": {},
+    "no shadows": {"shadows": False},
+    "half-size camera 620x188": {"image_size": (620, 188)},
+    "CPU demo (32x512 LiDAR, 310x94 camera)": {"lidar_beams": 32, "lidar_columns": 512, "image_size": (310, 94)},
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--only", default=None, help="run only configurations whose name contains this text")
+    args = ap.parse_args()
+    base = None
+    for name, kw in CONFIGS.items():
+        if args.only and args.only not in name and base is not None:
+            continue
+        tmp = Path(tempfile.mkdtemp(prefix="bench_synth_"))
+        try:
+            t0 = time.perf_counter()
+            s = generate_kitti(tmp / "out", frames=args.frames, seed=0, **kw)
+            dt = time.perf_counter() - t0
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        base = base or dt
+        pts = s["sequences"]["00"]["mean_points_per_scan"]
+        print(f"{name:52s} {args.frames} frames {dt:7.1f} s  {args.frames / dt:6.2f} frames/s  "
+              f"{pts:9.0f} pts/scan  speed x{base / dt:.2f} vs defaults", flush=True)
+
+
+if __name__ == "__main__":
+    main()
