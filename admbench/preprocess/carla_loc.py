@@ -375,8 +375,9 @@ class CarlaLocSequence:
 def _extrinsics(config: dict[str, Any] | None, path: Path, warnings: list[str]) -> dict[str, Any]:
     """Sensor poses in the vehicle frame from sensor_config.yaml, converted to right-handed 4x4.
 
-    Each ``extrinsics.<sensor>`` is ``{location: [x, y, z] m, rotation: [pitch, yaw, roll] deg}`` (CARLA
-    convention); an entry in another form is reported, not guessed.
+    Each ``extrinsics.<sensor>`` is a carla.Transform in CARLA convention (m, deg), written either
+    ``{x, y, z, roll, pitch, yaw}`` or ``{location: [x, y, z], rotation: [pitch, yaw, roll]}``; plain
+    numbers are kept as they are; an entry in another form is reported, not guessed.
     """
     out: dict[str, Any] = {}
     ext = (config or {}).get("extrinsics") if isinstance(config, dict) else None
@@ -386,12 +387,19 @@ def _extrinsics(config: dict[str, Any] | None, path: Path, warnings: list[str]) 
         warnings.append(f"{path}: 'extrinsics' is a {type(ext).__name__}, not a mapping; extrinsics not stored")
         return out
     for name, e in ext.items():
+        if isinstance(e, (int, float)) and not isinstance(e, bool):
+            out[name] = float(e)
+            continue
         try:
-            loc = [float(e["location"][i]) for i in range(3)]
-            rot = [float(e["rotation"][i]) for i in range(3)]
-        except (KeyError, TypeError, IndexError, ValueError):
-            warnings.append(f"{path}: extrinsics.{name} is not {{location: [x, y, z], rotation: [pitch, yaw, roll]}}; "
-                            "not stored")
+            if isinstance(e, dict) and "location" in e:
+                loc = [float(e["location"][i]) for i in range(3)]
+                rot = [float(e["rotation"][i]) for i in range(3)]
+            else:
+                loc = [float(e[k]) for k in ("x", "y", "z")]
+                rot = [float(e.get(k, 0.0)) for k in ("pitch", "yaw", "roll")]
+        except (KeyError, TypeError, IndexError, ValueError, AttributeError):
+            warnings.append(f"{path}: extrinsics.{name} is neither {{x, y, z, roll, pitch, yaw}} nor "
+                            "{location: [x, y, z], rotation: [pitch, yaw, roll]}; not stored")
             continue
         out[f"T_body_{name}"] = carla_poses_to_right_handed(np.array([loc]), np.array([rot]))[0].tolist()
     return out

@@ -225,10 +225,14 @@ def test_extrinsics_from_sensor_config_are_converted_and_bad_entries_reported(tm
     (root / "Town01/sensor_config.yaml").write_text(yaml.safe_dump({
         "lidar": {"channels": 16},
         "extrinsics": {"lidar": {"location": [0.0, 0.5, 2.4], "rotation": [0.0, 90.0, 0.0]},
-                       "radar": {"xyz": [1, 2, 3]}}}))
+                       "radar": {"x": 2.3, "y": 0.1, "z": 1.0, "roll": 0.0, "pitch": 0.0, "yaw": 0.0},
+                       "cam": {"xyz": [1, 2, 3]}, "height": 0.5}}))
     spec = open_dataset("carla-loc", root)
     t = np.array(spec.sources[0].attrs()["extrinsics"]["T_body_lidar"])
     np.testing.assert_allclose(t[:3, 3], [0.0, -0.5, 2.4])
     np.testing.assert_allclose(t[:3, 0], [0.0, -1.0, 0.0], atol=1e-12)  # CARLA yaw +90 (right) = facing -y
-    assert any("extrinsics.radar" in w for w in spec.warnings)
+    ext = spec.sources[0].attrs()["extrinsics"]
+    np.testing.assert_allclose(np.array(ext["T_body_radar"])[:3, 3], [2.3, -0.1, 1.0])
+    assert ext["height"] == 0.5 and "T_body_cam" not in ext
+    assert any("extrinsics.cam" in w for w in spec.warnings)
     assert spec.attrs["lidar_geometry"]["channels"] == 16 and not any("differ" in w for w in spec.warnings)
