@@ -24,7 +24,8 @@ def _make_raw(source: str, out: Path, frames: int) -> Path:
     if source == "synth":
         from admbench.synth import generate_carla_loc
 
-        generate_carla_loc(out, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"], frames=frames)
+        generate_carla_loc(out, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"], frames=frames,
+                           shadows=False)
         return out
     sys.path.insert(0, str(REPO / "tests" / "preprocess"))
     from carla_fake_town import make_fake_carla
