@@ -9,6 +9,7 @@ model:
   imu_hidden: 32
   resnet_depth: 18
   resnet_weights: null
+  resnet_width: 16                    # a narrow ResNet-18 for CPU; 64 = torchvision's (weight files fit only it)
   lidar_channels: [8, 16, 16]
   lidar_motion_channels: [32, 32]
   radar_channels: [8, 16, 16]
@@ -38,3 +39,16 @@ train:
   window: 10
   stride: 1
   epochs: 50
+  weight_decay: 0.01
+  grad_clip: null                     # max gradient norm, null = off
+  seed: 0                             # model init, sample order and augmentation
+  num_workers: 0                      # DataLoader worker processes
+  device: cpu                         # cpu, cuda, cuda:1, ...
+data:
+  augment:                            # seeded augmentation / degradation injection (robustness runs)
+    imu_noise: 0.0                    # std of noise on normalised IMU samples
+    sensor_dropout: 0.0               # probability a window loses one sensor (masked in the router)
+    lidar_max_range: null             # metres: empty LiDAR pixels beyond (fog-like), with ...
+    lidar_attenuation_prob: 0.0       # ... this probability per window
+    image_darken: 1.0                 # RGB intensity factor (night-like), with ...
+    image_darken_prob: 0.0            # ... this probability per window

@@ -35,6 +35,7 @@ class ModelConfig:
     imu_hidden: int = 128
     resnet_depth: int = 18
     resnet_weights: str | None = None
+    resnet_width: int = 64  # channels of the first stage; 64 = torchvision's ResNet (weight files need it)
     lidar_channels: list[int] = field(default_factory=lambda: [16, 32, 64])
     lidar_motion_channels: list[int] = field(default_factory=lambda: [128, 128])
     radar_channels: list[int] = field(default_factory=lambda: [64, 96, 128])

@@ -45,10 +45,10 @@ class PairEncoder(nn.Module):
 class ImageEncoder(PairEncoder):
     """ResNet-18/34 on [I_{t-1}; I_t] (6 channels), global pool, linear projection."""
 
-    def __init__(self, d_model: int, depth: int, weights: str | None):
+    def __init__(self, d_model: int, depth: int, weights: str | None, width: int = 64):
         super().__init__()
-        self.backbone = pair_resnet(depth, weights, in_channels=6)
-        self.proj = nn.Linear(512, d_model)
+        self.backbone = pair_resnet(depth, weights, in_channels=6, width=width)
+        self.proj = nn.Linear(self.backbone.out_features, d_model)
 
     def forward(self, pair: torch.Tensor) -> torch.Tensor:
         return self.proj(self.backbone(pair))

@@ -25,7 +25,7 @@ def _make_encoder(sensor: str, cfg: ModelConfig) -> nn.Module:
     if sensor == "imu":
         return IMUEncoder(cfg.d_model, cfg.imu_hidden)
     if sensor == "rgb":
-        return ImageEncoder(cfg.d_model, cfg.resnet_depth, cfg.resnet_weights)
+        return ImageEncoder(cfg.d_model, cfg.resnet_depth, cfg.resnet_weights, cfg.resnet_width)
     if sensor == "lidar":
         return LidarEncoder(cfg.d_model, cfg.lidar_channels, cfg.lidar_motion_channels)
     return RadarEncoder(cfg.d_model, cfg.radar_channels, cfg.radar_blocks)

@@ -43,19 +43,19 @@ class BasicBlock(nn.Module):
 class ResNet(nn.Module):
     """torchvision.models.ResNet restricted to BasicBlock (depth 18 and 34), same names and init."""
 
-    def __init__(self, layers: list[int], num_classes: int = 1000):
+    def __init__(self, layers: list[int], num_classes: int = 1000, width: int = 64):
         super().__init__()
-        self.inplanes = 64
-        self.conv1 = nn.Conv2d(3, 64, 7, 2, 3, bias=False)
-        self.bn1 = nn.BatchNorm2d(64)
+        self.inplanes = width
+        self.conv1 = nn.Conv2d(3, width, 7, 2, 3, bias=False)
+        self.bn1 = nn.BatchNorm2d(width)
         self.relu = nn.ReLU(inplace=True)
         self.maxpool = nn.MaxPool2d(3, 2, 1)
-        self.layer1 = self._make_layer(64, layers[0])
-        self.layer2 = self._make_layer(128, layers[1], stride=2)
-        self.layer3 = self._make_layer(256, layers[2], stride=2)
-        self.layer4 = self._make_layer(512, layers[3], stride=2)
+        self.layer1 = self._make_layer(width, layers[0])
+        self.layer2 = self._make_layer(2 * width, layers[1], stride=2)
+        self.layer3 = self._make_layer(4 * width, layers[2], stride=2)
+        self.layer4 = self._make_layer(8 * width, layers[3], stride=2)
         self.avgpool = nn.AdaptiveAvgPool2d((1, 1))
-        self.fc = nn.Linear(512, num_classes)
+        self.fc = nn.Linear(8 * width, num_classes)
         for m in self.modules():
             if isinstance(m, nn.Conv2d):
                 nn.init.kaiming_normal_(m.weight, mode="fan_out", nonlinearity="relu")
@@ -78,15 +78,21 @@ class ResNet(nn.Module):
         return self.fc(torch.flatten(self.avgpool(x), 1))
 
 
-def plain_resnet(depth: int) -> ResNet:
-    """The plain-torch ResNet-18/34 (used when torchvision is not importable, and in tests)."""
+def plain_resnet(depth: int, width: int = 64) -> ResNet:
+    """The plain-torch ResNet-18/34 (used when torchvision is not importable, and in tests).
+
+    ``width`` < 64 narrows every stage (same names, smaller tensors) for CPU-sized configs; only
+    width 64 is the network that torchvision weight files fit.
+    """
     if depth not in _LAYERS:
         raise ValueError(f"ResNet depth must be one of {sorted(_LAYERS)}, got {depth}")
-    return ResNet(_LAYERS[depth])
+    return ResNet(_LAYERS[depth], width=width)
 
 
-def make_resnet(depth: int) -> nn.Module:
+def make_resnet(depth: int, width: int = 64) -> nn.Module:
     """torchvision's resnet18/34 (random init) when importable, else `plain_resnet`; same state-dict keys."""
+    if width != 64:
+        return plain_resnet(depth, width)
     try:
         from torchvision import models as tv_models  # noqa: PLC0415
     except ImportError:
@@ -125,9 +131,11 @@ def widen_first_conv(net: nn.Module, in_channels: int) -> None:
     net.conv1 = new
 
 
-def pair_resnet(depth: int, weights: str | Path | None, in_channels: int = 6) -> nn.Module:
+def pair_resnet(depth: int, weights: str | Path | None, in_channels: int = 6, width: int = 64) -> nn.Module:
     """ResNet trunk for stacked frame pairs: weights from a file (or random init, logged), wide conv1, no fc."""
-    net = make_resnet(depth)
+    if weights and width != 64:
+        raise InputError(f"a torchvision weight file fits only resnet_width 64, not {width}", path=weights)
+    net = make_resnet(depth, width)
     if weights:
         load_weight_file(net, weights)
         log.info("image encoder: ResNet-%d weights loaded from %s", depth, weights)
@@ -135,5 +143,6 @@ def pair_resnet(depth: int, weights: str | Path | None, in_channels: int = 6) ->
         log.warning("image encoder: ResNet-%d randomly initialised (no weight file given; "
                     "pretrained ImageNet weights are not downloaded)", depth)
     widen_first_conv(net, in_channels)
+    net.out_features = net.fc.in_features
     net.fc = nn.Identity()
     return net

@@ -1,0 +1,30 @@
+"""`admbench demo`: the whole pipeline on an embedded default (synthetic data, tiny model)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+
+def demo_command(
+    out: Path = typer.Argument(Path("demo-out"), help="Output folder for data, stores, runs, tables and plots."),
+    quick: bool = typer.Option(False, "--quick", help="An even smaller run (fewer frames and epochs), for smoke tests."),
+    epochs: int = typer.Option(None, "--epochs", help="Training epochs (default: 12, quick: 2)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the synthetic world and of training."),
+) -> None:
+    """Synthesise KITTI-layout data, preprocess, train tiny ADM-Fusion, predict, evaluate, write the paper tables.
+
+    Re-running the same command resumes: finished steps are reused.
+    """
+    from dataclasses import replace
+
+    from admbench.demo import DemoSettings, run_demo
+
+    settings = DemoSettings.quick() if quick else DemoSettings()
+    settings = replace(settings, seed=seed, **({"epochs": epochs} if epochs else {}))
+    run_demo(out, settings, log=typer.echo)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("demo")(demo_command)
