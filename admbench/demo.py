@@ -1,14 +1,17 @@
 """`admbench demo`: the whole pipeline on an embedded default, in minutes on a CPU.
 
-Synthesises small datasets in the real KITTI (and CARLA-Loc) layouts, preprocesses them into stores,
-trains the tiny ADM-Fusion configuration, predicts the held-out sequences, and writes the paper's tables
-(measured rows next to the paper's reported ones), plots and a summary into one folder. Every step
-skips work that a previous, interrupted run already finished, so re-running resumes.
+The paper's recipe at toy scale: synthesise small datasets in the real CARLA-Loc and KITTI layouts,
+preprocess both into stores, pretrain the tiny ADM-Fusion with all four sensors on CARLA-Loc
+(Town01; test Town05's six conditions), fine-tune it on KITTI without radar (train 00/01; test
+05/07/10), predict the held-out sequences, and write the paper's tables (measured rows next to the
+paper's reported ones), plots and a summary into one folder. Every step reuses what a previous,
+interrupted run of the same settings finished, so re-running resumes.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,27 +25,61 @@ from admbench.errors import AdmbenchError
 
 @dataclass(frozen=True)
 class DemoSettings:
-    """Sizes of the embedded default (all small enough for 2 CPU cores)."""
+    """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
     seed: int = 0
     kitti_train: tuple[str, ...] = ("00", "01")
     kitti_test: tuple[str, ...] = ("05", "07", "10")
-    kitti_frames: int = 220  #: per sequence; > 100 m of path so KITTI drift has segments
-    image_size: tuple[int, int] = (310, 94)  #: synthetic camera (w, h), KITTI's 1241x376 / 4
+    kitti_frames: int = 250  #: per sequence: ~200 m of path, so KITTI drift has 100-200 m segments
+    carla_train: tuple[str, ...] = ("Town01",)
+    carla_test: tuple[str, ...] = ("Town05",)
+    carla_frames: int = 120
+    image_size: tuple[int, int] = (310, 94)  #: synthetic KITTI camera (w, h): 1241x376 / 4
+    carla_image_size: tuple[int, int] = (320, 240)
     lidar_beams: int = 32
     lidar_columns: int = 512
     store_lidar_hw: tuple[int, int] = (32, 256)
     store_rgb_hw: tuple[int, int] = (64, 192)
     config: str = "tiny"
-    sensors: str = "LVIO"
-    epochs: int = 12
+    pretrain_sensors: str = "RLVIO"
+    finetune_sensors: str = "LVIO"
+    pretrain_epochs: int = 6
+    finetune_epochs: int = 10
+    stride: int = 2
     workers: int = 2
 
     @classmethod
     def quick(cls) -> "DemoSettings":
-        """A smaller run for tests."""
-        return cls(kitti_train=("00",), kitti_test=("05",), kitti_frames=160, epochs=2, image_size=(208, 63),
-                   store_rgb_hw=(48, 160), lidar_columns=384, store_lidar_hw=(32, 192))
+        """A much smaller run (smoke tests): one short sequence per split, one epoch each."""
+        return cls(kitti_train=("00",), kitti_test=("05",), kitti_frames=60, carla_frames=40, pretrain_epochs=1,
+                   finetune_epochs=1, image_size=(208, 63), carla_image_size=(160, 120), lidar_columns=384,
+                   store_lidar_hw=(32, 192), store_rgb_hw=(48, 160))
+
+
+class _Steps:
+    """Numbered progress lines with the time each step took."""
+
+    def __init__(self, total: int, log: Callable[[str], None]):
+        self.total, self.log, self.i, self.timings = total, log, 0, {}
+        self._name, self._t0 = None, 0.0
+
+    def start(self, name: str, text: str) -> None:
+        self._close()
+        self.i += 1
+        self._name, self._t0 = name, time.perf_counter()
+        self.log(f"[{self.i}/{self.total}] {text}")
+
+    def reused(self) -> None:
+        self.log("      already done, reused")
+
+    def _close(self) -> None:
+        if self._name:
+            self.timings[f"{self._name}_s"] = round(time.perf_counter() - self._t0, 2)
+
+    def finish(self) -> dict[str, float]:
+        self._close()
+        self._name = None
+        return self.timings
 
 
 def _check_settings(out: Path, s: DemoSettings) -> None:
@@ -58,131 +95,208 @@ def _check_settings(out: Path, s: DemoSettings) -> None:
         path.write_text(json.dumps(mine, indent=2))
 
 
-def _step(log: Callable[[str], None], i: int, n: int, text: str) -> float:
-    log(f"[{i}/{n}] {text}")
-    return time.perf_counter()
+def _store_done(path: Path) -> bool:
+    from admbench.store import open_store
+
+    return path.exists() and open_store(path, allow_incomplete=True).complete
+
+
+def _train(cfg: dict, run_dir: Path, epochs: int, **kwargs) -> None:
+    """Train, resume an interrupted run, or reuse a finished one."""
+    from admbench.train.checkpoint import load_checkpoint
+    from admbench.train.run import run_training
+
+    done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
+    if done < epochs:
+        run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, **kwargs)
 
 
 def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
     """Run the demo into ``out``; returns the summary also written to ``out/summary.json``."""
     from admbench.config import load_config
-    from admbench.eval.trajectory_io import prediction_file, write_kitti
     from admbench.preprocess.base import open_dataset
     from admbench.preprocess.pipeline import run_preprocess
-    from admbench.store import open_store
-    from admbench.synth import generate_kitti
-    from admbench.train import baselines
-    from admbench.train.checkpoint import load_checkpoint
-    from admbench.train.run import run_prediction, run_training
+    from admbench.synth import generate_carla_loc, generate_kitti
+    from admbench.synth.carla_loc import CarlaSensors
+    from admbench.synth.trajectory import MotionLimits
+    from admbench.train.run import run_prediction
 
     s = settings or DemoSettings()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _check_settings(out, s)
-    n = 6
-    timings: dict[str, float] = {}
+    steps = _Steps(9, log)
+    motion = MotionLimits(stop_probability=0.0)  # keep the short drives moving: drift needs > 100 m of path
+    store_params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
+                    "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
 
-    t = _step(log, 1, n, f"synthesising KITTI-layout data: sequences {', '.join(s.kitti_train + s.kitti_test)}, "
-              f"{s.kitti_frames} frames each")
-    raw = out / "raw" / "kitti"
-    if not (raw / "synth.yaml").is_file():
-        generate_kitti(raw, sequences=s.kitti_train + s.kitti_test, frames=s.kitti_frames, seed=s.seed,
+    raw_carla, raw_kitti = out / "raw" / "carla_loc", out / "raw" / "kitti"
+    store_carla, store_kitti = out / "stores" / "carla_loc.zarr", out / "stores" / "kitti.zarr"
+    towns = s.carla_train + s.carla_test
+    steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x ClearNoon/FoggyNoon/"
+                f"RainyNight x static/dynamic, {s.carla_frames} frames")
+    if not (raw_carla / "synth.yaml").is_file():
+        w, h = s.carla_image_size
+        sensors = CarlaSensors(lidar_channels=s.lidar_beams, camera_width=w, camera_height=h,
+                               lidar_points_per_second=s.lidar_beams * s.lidar_columns * 10)
+        generate_carla_loc(raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed, sensors=sensors,
+                           motion=motion, overwrite=True)
+    else:
+        steps.reused()
+
+    steps.start("synth_kitti", f"synthesising KITTI-layout data: sequences {', '.join(s.kitti_train + s.kitti_test)},"
+                f" {s.kitti_frames} frames each (odometry tree + raw drives with 100 Hz OXTS)")
+    if not (raw_kitti / "synth.yaml").is_file():
+        generate_kitti(raw_kitti, sequences=s.kitti_train + s.kitti_test, frames=s.kitti_frames, seed=s.seed,
                        image_size=s.image_size, lidar_beams=s.lidar_beams, lidar_columns=s.lidar_columns,
-                       overwrite=True)
+                       motion=motion, overwrite=True)
     else:
-        log("      already there, reused")
-    timings["synth_kitti_s"] = time.perf_counter() - t
+        steps.reused()
 
-    t = _step(log, 2, n, "preprocessing into a Zarr store (LiDAR vertex/normal images, RGB, IMU windows, poses)")
-    store = out / "stores" / "kitti.zarr"
-    if not (store.exists() and open_store(store, allow_incomplete=True).complete):
-        spec = open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw")
-        params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
-                  "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
-        run_preprocess(spec, store, params, workers=s.workers, resume=True, progress=False)
-    else:
-        log("      already there, reused")
-    timings["preprocess_kitti_s"] = time.perf_counter() - t
+    steps.start("preprocess", "preprocessing both into Zarr stores (LiDAR vertex/normal images, radar BEV, "
+                "RGB, IMU windows, poses)")
+    if not _store_done(store_carla):
+        run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
+                       {**store_params}, workers=s.workers, progress=False)
+    if not _store_done(store_kitti):
+        run_preprocess(open_dataset("kitti", raw_kitti / "odometry" / "dataset", raw_root=raw_kitti / "raw"),
+                       store_kitti, store_params, workers=s.workers, progress=False)
 
-    t = _step(log, 3, n, f"training the {s.config} ADM-Fusion ({s.sensors}) for {s.epochs} epochs "
-              f"on {', '.join(s.kitti_train)}")
-    run_dir = out / "runs" / f"kitti_{s.sensors.lower()}"
-    cfg = load_config(s.config, [f"model.sensors={s.sensors}", f"train.seed={s.seed}"])
-    done = 0
-    if (run_dir / "checkpoints" / "latest").is_file():
-        done = load_checkpoint(run_dir)["epoch"]
-    if done < s.epochs:
-        run_training(cfg, run_dir, stores=[store], train_sequences=list(s.kitti_train),
-                     val_sequences=list(s.kitti_test), resume=done > 0, epochs=s.epochs, progress=False)
-    else:
-        log("      already trained, reused")
-    timings["train_s"] = time.perf_counter() - t
+    pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
+    steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
+                f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
+    base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
+    _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run, s.pretrain_epochs,
+           stores=[store_carla])
 
-    t = _step(log, 4, n, f"predicting held-out sequences {', '.join(s.kitti_test)}")
-    pred_dir = out / "predictions" / f"kitti_{s.sensors.lower()}"
-    preds = run_prediction(run_dir, [store], pred_dir, sequences=list(s.kitti_test))
-    gt_dir = pred_dir / "ground_truth"
-    opened = open_store(store)
-    mean_step = baselines.mean_motion([opened[q].read("pose") for q in s.kitti_train])
-    for p in preds:
-        write_kitti(prediction_file(out / "predictions" / "zero_motion", p.name), baselines.zero_motion(p.gt))
-        write_kitti(prediction_file(out / "predictions" / "constant_velocity", p.name),
-                    baselines.constant_velocity(p.gt, mean_step))
-    frames = sum(len(p.poses) - 1 for p in preds)
-    timings["predict_s"] = time.perf_counter() - t
-    timings["predict_frames_per_s"] = frames / max(sum(p.seconds for p in preds), 1e-9)
+    fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
+    steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
+                f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
+    _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run, s.finetune_epochs,
+           stores=[store_kitti], train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test),
+           init_from=pre_run)
 
-    t = _step(log, 5, n, "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
-    results = _evaluate_methods(out, s, pred_dir, gt_dir)
-    spec_path = _write_spec(out, s, pred_dir, gt_dir)
+    steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
+    pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
+    pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
+    carla_seqs = _sequences(store_carla, "test")
+    preds_carla = run_prediction(pre_run, [store_carla], pred_carla, sequences=carla_seqs)
+    preds_kitti = run_prediction(fine_run, [store_kitti], pred_kitti, sequences=list(s.kitti_test))
+    frames = sum(len(p.poses) - 1 for p in preds_carla + preds_kitti)
+    predict_fps = frames / max(sum(p.seconds for p in preds_carla + preds_kitti), 1e-9)
+
+    steps.start("baselines", "zero-motion and constant-velocity baselines")
+    _write_baselines(out, store_kitti, s.kitti_train, preds_kitti)
+
+    steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
+    spec_path = _write_spec(out, s, pred_kitti, pred_carla, carla_seqs)
     from admbench.cli.main import main as cli
 
     code = cli(["eval", "--table", str(spec_path), "--out", str(out / "tables"), "--plot", str(out / "plots")])
     if code != 0:
         raise AdmbenchError(f"rendering the tables from {spec_path} failed (exit {code})")
-    timings["eval_s"] = time.perf_counter() - t
 
-    _step(log, 6, n, "summary")
-    summary = {"settings": asdict(s), "results": results, "timings": timings,
-               "paths": {"raw": str(raw), "store": str(store), "run": str(run_dir), "predictions": str(pred_dir),
-                         "tables": str(out / "tables"), "plots": str(out / "plots")}}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    steps.start("summary", "summary")
+    results = _kitti_results(out, s, pred_kitti)
+    routing = _routing_by_condition(preds_carla)
+    summary = {"settings": asdict(s), "kitti_test": results, "carla_router_weights": routing,
+               "predict_frames_per_s": predict_fps, "timings": steps.finish(),
+               "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
+                         "predictions": str(out / "predictions"), "tables": str(out / "tables"),
+                         "plots": str(out / "plots")}}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_nan_none))
+    log("      held-out KITTI-layout sequences (pooled drift, mean ATE):")
     for method, r in results.items():
-        log(f"      {method:>18}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
+        log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
             f"  ATE {r['ate_raw_m']:6.2f} m  ATE* {r['ate_aligned_m']:6.2f} m")
+    for branch, by_weather in routing.items():
+        text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
+        log(f"      mean LiDAR router weight ({branch}) on Town05: {text}")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
 
 
-def _evaluate_methods(out: Path, s: DemoSettings, pred_dir: Path, gt_dir: Path) -> dict[str, dict[str, float]]:
-    """Pooled drift and mean ATE of the model and the two baselines on the held-out sequences."""
+def _nan_none(obj):
+    return None if isinstance(obj, float) and math.isnan(obj) else obj
+
+
+def _sequences(store_path: Path, split: str) -> list[str]:
+    from admbench.store import open_store
+
+    store = open_store(store_path)
+    return [q for q in store.sequences() if store[q].attrs.get("split") == split]
+
+
+def _write_baselines(out: Path, store_path: Path, train: tuple[str, ...], preds) -> None:
+    from admbench.eval.trajectory_io import prediction_file, write_kitti
+    from admbench.store import open_store
+    from admbench.train import baselines
+
+    store = open_store(store_path)
+    step = baselines.mean_motion([store[q].read("pose") for q in train])
+    for p in preds:
+        write_kitti(prediction_file(out / "predictions" / "zero_motion", p.name), baselines.zero_motion(p.gt))
+        write_kitti(prediction_file(out / "predictions" / "constant_velocity", p.name),
+                    baselines.constant_velocity(p.gt, step))
+
+
+def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, dict[str, float]]:
+    """Pooled drift and mean ATE of the model and both baselines on the held-out KITTI-layout sequences."""
     from admbench.eval.evaluate import evaluate
     from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
-    gt = load_ground_truth(gt_dir)
-    folders = {f"ADM-Fusion {s.sensors}": pred_dir / "trajectories", "zero motion": out / "predictions" / "zero_motion",
+    gt = load_ground_truth(pred_kitti / "ground_truth")
+    folders = {f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
+               "zero motion": out / "predictions" / "zero_motion",
                "constant velocity": out / "predictions" / "constant_velocity"}
     results = {}
     for method, folder in folders.items():
         res = evaluate(load_predictions(folder, list(s.kitti_test)), gt)
-        results[method] = {
-            "t_rel_percent": res.pooled_drift.t_rel_percent,
-            "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
-            "drift_segments": res.pooled_drift.count,
-            "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"]),
-            "ate_aligned_m": res.mean_over_sequences(lambda q: q.ate_aligned["rmse"]),
-        }
+        results[method] = {"t_rel_percent": res.pooled_drift.t_rel_percent,
+                           "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
+                           "drift_segments": res.pooled_drift.count,
+                           "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"]),
+                           "ate_aligned_m": res.mean_over_sequences(lambda q: q.ate_aligned["rmse"])}
     return results
 
 
-def _write_spec(out: Path, s: DemoSettings, pred_dir: Path, gt_dir: Path) -> Path:
+def _routing_by_condition(preds) -> dict[str, dict[str, float]]:
+    """Mean LiDAR router weight per weather over the CARLA-Loc test sequences (does fog lower it?)."""
+    out: dict[str, dict[str, float]] = {}
+    for branch in ("translation", "rotation"):
+        by_weather: dict[str, list[np.ndarray]] = {}
+        for p in preds:
+            if "lidar" not in p.sensors:
+                continue
+            weather = p.name.split("/")[1] if p.name.count("/") == 2 else p.name
+            by_weather.setdefault(weather, []).append(p.weights[branch][1:, p.sensors.index("lidar")])
+        out[branch] = {w: float(np.mean(np.concatenate(v))) for w, v in sorted(by_weather.items())}
+    return out
+
+
+def _write_spec(out: Path, s: DemoSettings, pred_kitti: Path, pred_carla: Path, carla_seqs: list[str]) -> Path:
     """The results spec of the demo's tables (paths relative to the spec file)."""
     rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
-    cols = {c: (c if c in s.kitti_test else s.kitti_test[0]) for c in ("05", "07", "10")}
-    rows = [{"table": "kitti_drift", "method": f"ADM-Fusion tiny (measured, synthetic)", "config": s.sensors,
-             "predictions": rel(pred_dir / "trajectories"), "gt": rel(gt_dir), "sequences": cols},
-            {"table": "kitti_drift", "method": "constant velocity (measured, synthetic)", "config": s.sensors,
-             "predictions": rel(out / "predictions" / "constant_velocity"), "gt": rel(gt_dir), "sequences": cols}]
+    kitti_cols = {c: (c if c in s.kitti_test else s.kitti_test[0]) for c in ("05", "07", "10")}
+    town = s.carla_test[0]
+    carla_cols = {f"{a}({b})": f"{town}/{w}/{d}" for a, w in (("CN", "ClearNoon"), ("FN", "FoggyNoon"),
+                                                              ("RN", "RainyNight"))
+                  for b, d in (("S", "static"), ("D", "dynamic"))}
+    method = "ADM-Fusion tiny, synthetic"
+    rows = [
+        {"table": "kitti_drift", "method": method, "config": s.finetune_sensors,
+         "predictions": rel(pred_kitti / "trajectories"), "gt": rel(pred_kitti / "ground_truth"),
+         "sequences": kitti_cols},
+        {"table": "kitti_drift", "method": "constant velocity, synthetic", "config": s.finetune_sensors,
+         "predictions": rel(out / "predictions" / "constant_velocity"), "gt": rel(pred_kitti / "ground_truth"),
+         "sequences": kitti_cols},
+        {"table": "carla_ate", "method": method, "config": s.pretrain_sensors,
+         "predictions": rel(pred_carla / "trajectories"), "gt": rel(pred_carla / "ground_truth"),
+         "sequences": {k: v for k, v in carla_cols.items() if v in carla_seqs}},
+        {"table": "rpe", "method": method, "config": s.pretrain_sensors,
+         "predictions": rel(pred_carla / "trajectories"), "gt": rel(pred_carla / "ground_truth"),
+         "sequences": {k: v for k, v in carla_cols.items() if v in carla_seqs}},
+    ]
     path = out / "results_spec.yaml"
     path.write_text(yaml.safe_dump({"spec_version": 1, "rows": rows}, sort_keys=False))
     return path

@@ -10,10 +10,9 @@ import typer
 def demo_command(
     out: Path = typer.Argument(Path("demo-out"), help="Output folder for data, stores, runs, tables and plots."),
     quick: bool = typer.Option(False, "--quick", help="An even smaller run (fewer frames and epochs), for smoke tests."),
-    epochs: int = typer.Option(None, "--epochs", help="Training epochs (default: 12, quick: 2)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the synthetic world and of training."),
 ) -> None:
-    """Synthesise KITTI-layout data, preprocess, train tiny ADM-Fusion, predict, evaluate, write the paper tables.
+    """Synthesise CARLA-Loc and KITTI layouts, preprocess, pretrain + fine-tune tiny ADM-Fusion, predict, write tables.
 
     Re-running the same command resumes: finished steps are reused.
     """
@@ -22,7 +21,7 @@ def demo_command(
     from admbench.demo import DemoSettings, run_demo
 
     settings = DemoSettings.quick() if quick else DemoSettings()
-    settings = replace(settings, seed=seed, **({"epochs": epochs} if epochs else {}))
+    settings = replace(settings, seed=seed)
     run_demo(out, settings, log=typer.echo)
 
 

@@ -12,6 +12,7 @@ import json
 import logging
 import math
 import os
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +27,7 @@ from admbench.errors import AdmbenchError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
 
 log = logging.getLogger(__name__)
+_EXPERT = re.compile(r"\.experts\.(\d+)\.")
 
 
 @dataclass
@@ -49,9 +51,48 @@ def to_model_batch(batch: dict[str, Any], device: torch.device) -> tuple[dict[st
     return inputs, batch["target"].to(device)
 
 
+def _sensor_order(cfg: dict[str, Any] | None) -> list[str] | None:
+    if not cfg or "model" not in cfg:
+        return None
+    from admbench.models.config import ModelConfig
+
+    return list(ModelConfig.from_dict(cfg["model"]).sensors)
+
+
+def remap_sensors(state: dict[str, torch.Tensor], src: list[str], dst: list[str]) -> dict[str, torch.Tensor]:
+    """Re-index per-sensor weights (ASMoE experts, missing-step tokens) from ``src``'s sensor order to ``dst``'s.
+
+    Experts are numbered by sensor position, so RLVIO's expert 0 (radar) must not become LVIO's
+    expert 0 (lidar); sensors the target lacks are dropped, new ones keep their fresh init.
+    """
+    pos = {name: i for i, name in enumerate(src)}
+    out = {}
+    for key, value in state.items():
+        match = _EXPERT.search(key)
+        if match:
+            sensor = src[int(match.group(1))] if int(match.group(1)) < len(src) else None
+            if sensor in dst:
+                out[_EXPERT.sub(f".experts.{dst.index(sensor)}.", key, count=1)] = value
+            continue
+        if key == "missing" and value.shape[0] == len(src):
+            keep = [s for s in dst if s in pos]
+            if len(keep) == len(dst):
+                out[key] = value[[pos[s] for s in dst]]
+            continue
+        out[key] = value
+    return out
+
+
 def init_from_checkpoint(model: torch.nn.Module, path: Path) -> dict[str, list[str]]:
-    """Load every parameter whose name and shape match (fine-tuning across datasets / sensor sets)."""
-    state = load_checkpoint(path)["model"]
+    """Load every parameter whose name and shape match (fine-tuning across datasets / sensor sets).
+
+    Per-sensor weights are matched by sensor name, not position (see `remap_sensors`).
+    """
+    ckpt = load_checkpoint(path)
+    state = ckpt["model"]
+    src, dst = _sensor_order(ckpt["config"]), list(getattr(model, "sensors", []) or [])
+    if src and dst and src != dst:
+        state = remap_sensors(state, src, dst)
     own = model.state_dict()
     loaded, shape_mismatch = [], []
     for name, value in state.items():
@@ -62,9 +103,9 @@ def init_from_checkpoint(model: torch.nn.Module, path: Path) -> dict[str, list[s
             shape_mismatch.append(name)
     model.load_state_dict(own)
     not_in_ckpt = [n for n in own if n not in state]
-    unused = [n for n in state if n not in own]
-    return {"loaded": loaded, "shape_mismatch": shape_mismatch, "not_in_checkpoint": not_in_ckpt,
-            "unused_from_checkpoint": unused}
+    unused = [n for n in ckpt["model"] if n not in own and not _EXPERT.search(n)]
+    return {"source_sensors": src, "target_sensors": dst, "loaded": loaded, "shape_mismatch": shape_mismatch,
+            "not_in_checkpoint": not_in_ckpt, "unused_from_checkpoint": unused}
 
 
 def train(

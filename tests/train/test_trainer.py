@@ -87,6 +87,16 @@ def test_init_from_other_sensor_set_reports_loaded_weights(store, tmp_path):
     report = json.loads((tmp_path / "lio" / "init_from.json").read_text())
     assert any(n.startswith("encoders.imu.") for n in report["loaded"])
     assert any(n.startswith("encoders.lidar.") for n in report["not_in_checkpoint"])
+    # per-sensor experts follow the sensor, not the position: imu is expert 0 there, expert 1 in LIO
+    key = "branch_translation.asmoe.experts.{}.mlp.0.weight"
+    src = load_checkpoint(src.last_checkpoint)["model"]
+    from admbench.train.trainer import init_from_checkpoint
+
+    model, _ = model_from_config(cfg2)
+    init_from_checkpoint(model, tmp_path / "imu")
+    assert torch.equal(model.state_dict()[key.format(1)], src[key.format(0)])
+    assert not torch.equal(model.state_dict()[key.format(0)], src[key.format(0)])
+    assert key.format(0) in report["not_in_checkpoint"]
 
 
 def test_checkpoint_of_incompatible_config_is_refused(store, tmp_path):
