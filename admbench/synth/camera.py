@@ -7,12 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from admbench.synth.raycast import cast
+from admbench.synth.raycast import cast, occluded
 from admbench.synth.world import World
 
 SKY_HORIZON = np.array([0.86, 0.88, 0.91])
 SKY_ZENITH = np.array([0.42, 0.60, 0.86])
 GLASS = np.array([0.14, 0.17, 0.21])
+SHADOW_REACH = 45.0  # m
 
 
 @dataclass(frozen=True)
@@ -60,29 +61,36 @@ def render(world: World, T_world_cam: np.ndarray, K: np.ndarray, width: int, hei
            time: float, dynamic=None, rays_cam: np.ndarray | None = None, shadows: bool = True) -> Render:
     """Image of an OpenCV-convention camera with pose T_world_cam; ``sun`` is the unit direction to the sun."""
     d_cam = pixel_rays(K, width, height) if rays_cam is None else rays_cam
-    d = (d_cam @ T_world_cam[:3, :3].T).astype(np.float32)
+    d = d_cam.astype(np.float32, copy=False) @ T_world_cam[:3, :3].T.astype(np.float32)
     o = T_world_cam[:3, 3].astype(np.float32)
     hits = cast(world, o, d, time, dynamic)
     idx = hits.index
-    elev = np.clip(d[:, 2], 0.0, 1.0) ** 0.6
-    rgb = SKY_HORIZON.astype(np.float32) + (SKY_ZENITH - SKY_HORIZON).astype(np.float32) * elev[:, None]
+    rgb = np.empty((len(d), 3), dtype=np.float32)
+    miss = np.nonzero(~np.isfinite(hits.t))[0]
+    if len(miss):
+        elev = np.sqrt(np.clip(d[miss, 2], 0.0, 1.0))
+        rgb[miss] = SKY_HORIZON.astype(np.float32) + (SKY_ZENITH - SKY_HORIZON).astype(np.float32) * elev[:, None]
     if len(idx):
         t = hits.t[idx].astype(np.float32)
         dh = d[idx]
         p = o + t[:, None] * dh
         n = hits.normal
-        n = n * np.where(np.einsum("ij,ij->i", n, dh) > 0, -1.0, 1.0).astype(np.float32)[:, None]
+        back = np.einsum("ij,ij->i", n, dh) > 0
+        n[back] *= -1.0
         sun32 = sun.astype(np.float32)
         lit = np.clip(n @ sun32, 0.0, 1.0)
         if shadows:
             li = np.nonzero(lit > 0)[0]
             if len(li):
-                sh = cast(world, p[li] + 0.02 * n[li], np.broadcast_to(sun32, (len(li), 3)), time, dynamic)
-                lit[li[sh.index]] = 0.0
+                # Occluders beyond SHADOW_REACH m towards the sun are ignored: the tallest buildings (20 m)
+                # cast shadows shorter than that at the sun elevations used (>= 25 deg) near their base.
+                sun_rays = np.broadcast_to(sun32, (len(li), 3))
+                lit[li[occluded(world, p[li] + 0.02 * n[li], sun_rays, dynamic, SHADOW_REACH)]] = 0.0
         alb = texture(p, n, hits.texture, hits.albedo)
         col = alb * (0.38 + 0.85 * lit)[:, None]
-        haze = (1.0 - np.exp(-t / 900.0))[:, None]
-        rgb[idx] = col * (1 - haze) + SKY_HORIZON.astype(np.float32) * haze
+        haze = (1.0 - np.exp(-t / 900.0))[:, None]   # aerial perspective
+        col += (SKY_HORIZON.astype(np.float32) - col) * haze
+        rgb[idx] = col
     return Render(np.clip(rgb, 0.0, 1.0).reshape(height, width, 3), hits.t.reshape(height, width))
 
 

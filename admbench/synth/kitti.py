@@ -205,7 +205,7 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
     # Sensors, frame by frame.
     w, h = opts.image_size
     K2 = calib.P[2][:, :3]
-    rays = pixel_rays(K2, w, h)
+    rays = pixel_rays(K2, w, h).astype(np.float32)
     cam2_offset = calib.cam_offset(2)
     elev = hdl64e_elevations(opts.lidar_beams)
     T_imu_velo = calib.T_imu_velo

@@ -63,3 +63,15 @@ def cast(world: World, origins: np.ndarray, dirs: np.ndarray, time: float | None
         q = p[sel]
         albedo[sel], refl[sel], tag[sel], tex[sel], vel[sel] = dm.albedo[q], dm.reflectivity[q], dm.tag[q], dm.texture[q], tri_vel[q]
     return Hits(t.astype(np.float64), index, normal[index], albedo, refl, tag, tex, vel)
+
+
+def occluded(world: World, origins: np.ndarray, dirs: np.ndarray, dynamic=None, max_distance: float = np.inf) -> np.ndarray:
+    """Any-hit test (cheaper than a closest-hit cast): True where something lies within max_distance along the ray."""
+    rays = np.empty((len(dirs), 6), dtype=np.float32)
+    rays[:, :3] = origins
+    rays[:, 3:] = dirs
+    rays_t = o3d.core.Tensor(rays)
+    hit = world.scene.test_occlusions(rays_t, tfar=max_distance).numpy().astype(bool)
+    if dynamic is not None:
+        hit |= dynamic[0].test_occlusions(rays_t, tfar=max_distance).numpy().astype(bool)
+    return hit
