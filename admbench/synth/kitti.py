@@ -23,7 +23,6 @@ import numpy as np
 import yaml
 
 from admbench.errors import InputError
-from admbench.geometry.se3 import invert
 from admbench.synth.camera import pixel_rays, render, to_bgr8
 from admbench.synth.common import staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
