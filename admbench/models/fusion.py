@@ -52,11 +52,23 @@ class CrossTaskAttention(nn.Module):
 
 
 class Head(nn.Module):
-    """LayerNorm + two-layer GELU MLP -> 3 values per step."""
+    """LayerNorm + two-layer GELU MLP -> 3 values per step.
+
+    The output layer starts near zero (weights x `OUTPUT_INIT_SCALE`, zero bias), so an untrained model
+    predicts almost no motion. With the default init a step's Euler angles start at ~0.5 rad; chained over a
+    window in the F2G loss they pass the geodesic's antipode (pi), where its gradient vanishes, and training
+    stalls with large per-step rotations.
+    """
+
+    OUTPUT_INIT_SCALE = 0.01
 
     def __init__(self, d_model: int, hidden: int):
         super().__init__()
         self.net = nn.Sequential(nn.LayerNorm(d_model), mlp(d_model, hidden, 3))
+        out = self.net[-1][-1]
+        with torch.no_grad():
+            out.weight.mul_(self.OUTPUT_INIT_SCALE)
+            out.bias.zero_()
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
         return self.net(h)
