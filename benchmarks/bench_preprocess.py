@@ -31,12 +31,19 @@ def _best(fn, repeat: int) -> float:
 def bench_scan(repeat: int) -> None:
     import open3d as o3d
 
-    from admbench.preprocess.lidar import DEFAULTS, lidar_image
+    from admbench.preprocess.lidar import DEFAULTS, lidar_image, spherical_projection
+    from admbench.preprocess.normals import vertex_normals
 
     pts = np.fromfile(FIXTURE / "sequences/00/velodyne/000000.bin", dtype=np.float32).reshape(-1, 4)
     best, med = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
     print(f"projection + normals, {len(pts)} points: best {best * 1e3:.1f} ms, median {med * 1e3:.1f} ms "
           "(target <= 10 ms)")
+    proj = {k: DEFAULTS[k] for k in ("height", "width", "fov_up_deg", "fov_down_deg", "min_range", "max_range")}
+    pb, pm = _best(lambda: spherical_projection(pts, **proj), repeat)
+    vertex, filled, _ = spherical_projection(pts, **proj)
+    nb, nm = _best(lambda: vertex_normals(vertex, filled, DEFAULTS["max_depth_jump"]), repeat)
+    print(f"  of which projection: best {pb * 1e3:.1f} ms, median {pm * 1e3:.1f} ms; normals: best {nb * 1e3:.1f} ms, "
+          f"median {nm * 1e3:.1f} ms (the rest: float16 image)")
 
     def o3d_normals():
         pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[:, :3].astype(np.float64)))

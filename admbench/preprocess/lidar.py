@@ -3,13 +3,22 @@
 yaw = atan2(y, x), pitch = asin(z / r); u = ½(1 − yaw/π)·W, v = (1 − (pitch − fov_down)/fov)·H.
 The nearest point wins each pixel: packed (range in mm, point index) keys reduced with
 ``np.minimum.at``, which is exact and deterministic (ties go to the lower index).
+
+Speed: every point goes through the same arithmetic without being compacted first (points
+outside the field of view or the range limits are sent to one spare pixel that is thrown
+away), pixel ids are formed in float32 (exact below 2^24 pixels) and the vertex image is one
+gather from a coordinate array whose extra zero column serves the empty pixels. The float16
+image is written by OpenCV's vectorised conversion (numpy's cast is scalar, ~2 ns a value);
+both round to nearest even, bit for bit.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
+import cv2
 import numpy as np
 
 from admbench.errors import ConfigError
@@ -20,7 +29,9 @@ from admbench.preprocess.transforms import OutputSpec, SensorTransform, register
 DEFAULTS: dict[str, Any] = {"height": 64, "width": 1024, "fov_up_deg": 3.0, "fov_down_deg": -25.0,
                             "min_range": 0.5, "max_range": 120.0, "max_depth_jump": DEFAULT_MAX_DEPTH_JUMP}
 
-_EMPTY = np.iinfo(np.uint64).max
+_LOW32 = np.int64(0xFFFFFFFF)
+#: High half of the key of an empty pixel: above any real range in mm (< 2^31 mm, i.e. 2147 km).
+_EMPTY_HIGH = np.int64(0x7FFFFFFF)
 
 
 def spherical_projection(points: np.ndarray, height: int = 64, width: int = 1024, fov_up_deg: float = 3.0,
@@ -31,30 +42,54 @@ def spherical_projection(points: np.ndarray, height: int = 64, width: int = 1024
     Returns (vertex, filled (H, W) bool, index (H, W) int64 of the winning point or -1). Points
     outside the vertical field of view or the range limits are dropped.
     """
-    xyz = np.asarray(points[:, :3], dtype=np.float32)
-    cx, cy, cz = (np.ascontiguousarray(xyz[:, i]) for i in range(3))
+    pts = np.asarray(points)
+    n, pixels = len(pts), height * width
+    if n >= 1 << 32:
+        raise ValueError(f"at most 2^32 - 1 points per scan, got {n}")
+    coords = np.empty((3, n + 1), dtype=np.float32)  # column n: the zero vertex of empty pixels
+    for i in range(3):
+        coords[i, :n] = pts[:, i]
+    coords[:, n] = 0.0
+    cx, cy, cz = coords[0, :n], coords[1, :n], coords[2, :n]
     r = np.sqrt(cx * cx + cy * cy + cz * cz)
     fov_up, fov_down = math.radians(fov_up_deg), math.radians(fov_down_deg)
-    keep = np.isfinite(r) & (r >= min_range) & (r <= max_range)
-    idx = np.flatnonzero(keep)
-    rk = r[idx]
-    yaw = np.arctan2(cy[idx], cx[idx])
-    pitch = np.arcsin(np.clip(cz[idx] / rk, -1.0, 1.0))
-    u = np.floor(0.5 * (1.0 - yaw / np.pi) * width).astype(np.int64)
-    v = np.floor((1.0 - (pitch - fov_down) / (fov_up - fov_down)) * height).astype(np.int64)
-    inside = (v >= 0) & (v < height)
-    u = np.clip(u[inside], 0, width - 1)  # yaw = -pi maps to u = W
-    v, idx, rk = v[inside], idx[inside], rk[inside]
-    key = (np.round(rk * 1000.0).astype(np.uint64) << np.uint64(32)) | idx.astype(np.uint64)
-    best = np.full(height * width, _EMPTY, dtype=np.uint64)
-    np.minimum.at(best, v * width + u, key)
-    filled = best != _EMPTY
-    index = np.full(height * width, -1, dtype=np.int64)
-    index[filled] = (best[filled] & np.uint64(0xFFFFFFFF)).astype(np.int64)
-    vertex = np.zeros((3, height * width), dtype=np.float32)
-    win = index[filled]
-    for i, c in enumerate((cx, cy, cz)):
-        vertex[i, filled] = c[win]
+    with np.errstate(invalid="ignore", divide="ignore"):  # non-finite points are dropped below
+        u = np.arctan2(cy, cx)
+        u /= np.pi
+        np.subtract(1.0, u, out=u)
+        u *= 0.5
+        u *= width
+        np.floor(u, out=u)
+        v = np.divide(cz, r)
+        np.clip(v, -1.0, 1.0, out=v)
+        np.arcsin(v, out=v)
+        v -= fov_down
+        v /= fov_up - fov_down
+        np.subtract(1.0, v, out=v)
+        v *= height
+        np.floor(v, out=v)
+        drop = ~(np.isfinite(r) & (r >= min_range) & (r <= max_range) & (v >= 0) & (v < height))
+        np.clip(u, 0, width - 1, out=u)  # yaw = -pi maps to u = W
+        if pixels >= 1 << 24:  # float32 pixel ids are exact below 2^24
+            u, v = u.astype(np.float64), v.astype(np.float64)
+        pix = v * width
+        pix += u
+        pix[drop] = pixels  # the spare pixel
+        pix = pix.astype(np.intp)
+        key = np.multiply(r, 1000.0)
+        np.round(key, out=key)
+        key[drop] = 0.0
+        key = key.astype(np.int64)
+    key <<= 32
+    key |= np.arange(n, dtype=np.int64)
+    empty = (_EMPTY_HIGH << 32) | np.int64(n)  # above every real key; its low bits index the zero column
+    best = np.full(pixels + 1, empty, dtype=np.int64)
+    np.minimum.at(best, pix, key)
+    best = best[:pixels]
+    filled = best != empty
+    index = best & _LOW32
+    vertex = np.take(coords, index, axis=1)
+    index[~filled] = -1
     return vertex.reshape(3, height, width), filled.reshape(height, width), index.reshape(height, width)
 
 
@@ -64,10 +99,39 @@ def lidar_image(points: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, n
         raise ValueError(f"points must be (N, >=3), got {points.shape}")
     p = {k: params[k] for k in ("height", "width", "fov_up_deg", "fov_down_deg", "min_range", "max_range")}
     vertex, filled, _ = spherical_projection(points, **p)
-    normals = vertex_normals(vertex, filled, params["max_depth_jump"])
-    image = np.concatenate([normals, vertex]).astype(np.float16)
+    image = np.empty((6, *filled.shape), dtype=np.float16)
+    to_float16(vertex_normals(vertex, filled, params["max_depth_jump"]), image[:3])
+    to_float16(vertex, image[3:])
     n_filled = int(filled.sum())
     return {"lidar": image}, {"points": len(points), "filled": n_filled, "pixels": filled.size}
+
+
+def to_float16(src: np.ndarray, out: np.ndarray) -> None:
+    """out[...] = src (float32) rounded to float16, as ``src.astype(np.float16)`` but vectorised."""
+    if _opencv_float16_exact() and src.ndim >= 2 and src.flags.c_contiguous and out.flags.c_contiguous:
+        width = src.shape[-1]
+        flat_out = out.reshape(-1, width)
+        got = cv2.multiply(np.asarray(src, dtype=np.float32).reshape(-1, width), 1.0, dtype=cv2.CV_16F,
+                           dst=flat_out)
+        if not np.shares_memory(got, out):
+            flat_out[...] = got
+        return
+    out[...] = src
+
+
+@functools.cache
+def _opencv_float16_exact() -> bool:
+    """Whether this OpenCV converts float32 -> float16 exactly as numpy (ties to even, subnormals, overflow)."""
+    probe = np.array([0.0, -0.0, 1.0, 1 / 3, -2.5e-3, 1.0 + 2.0 ** -11, 1.0 + 3 * 2.0 ** -11, 6.0e-8, 2.0 ** -25,
+                      3.0e-5, 65504.0, 65519.0, 65520.0, 1e9, -1e9, 119.99, -79.5001], dtype=np.float32)
+    try:
+        got = cv2.multiply(probe.reshape(1, -1), 1.0, dtype=cv2.CV_16F)
+    except cv2.error:
+        return False
+    with np.errstate(over="ignore"):
+        want = probe.astype(np.float16)
+    return got.dtype == np.float16 and got.shape == (1, probe.size) and \
+        np.array_equal(got.ravel().view(np.uint16), want.view(np.uint16))
 
 
 def _validate(params: dict[str, Any]) -> None:
