@@ -145,12 +145,14 @@ def write_tum(path: str | Path, poses: np.ndarray, timestamps: np.ndarray) -> No
 
 
 def load_ground_truth(path: str | Path) -> dict[str, Trajectory]:
-    """Ground truth by sequence name, from a KITTI `poses/` folder (`NN.txt`) or from one pose file.
+    """Ground truth by sequence name, from a KITTI `poses/` folder (`NN.txt`), one pose file, or an admbench store.
 
     Files in subfolders are named by their relative path, so `Town05/FoggyNoon/dynamic.txt` is the
     sequence `Town05/FoggyNoon/dynamic`.
     """
     path = Path(path)
+    if (path / "zarr.json").is_file():
+        return _ground_truth_from_store(path)
     if path.is_dir():
         files = sorted(p for p in path.rglob("*.txt") if p.is_file() and not p.name.startswith("."))
         if not files:
@@ -159,6 +161,25 @@ def load_ground_truth(path: str | Path) -> dict[str, Trajectory]:
     if path.is_file():
         return {path.stem: read_trajectory(path)}
     raise InputError("ground truth not found", path=path)
+
+
+def _ground_truth_from_store(path: Path) -> dict[str, Trajectory]:
+    """Ground-truth poses (and frame times) of every sequence of an admbench store."""
+    from admbench.store import open_store
+
+    store = open_store(path)
+    out = {}
+    for name in store.sequences():
+        view = store[name]
+        poses = view.read("pose")
+        stamps = view.read("time") if "time" in view else None
+        bad = ~np.isfinite(poses).all(axis=(1, 2))
+        if bad.any():
+            raise InputError(f"sequence {name} has {int(bad.sum())} frames without a ground-truth pose (marked "
+                             "invalid when the store was built); score it against a pose file instead",
+                             path=path, frame=int(np.argmax(bad)))
+        out[name] = Trajectory(poses=poses, timestamps=stamps, path=path)
+    return out
 
 
 def prediction_file(folder: str | Path, sequence: str) -> Path:

@@ -97,3 +97,17 @@ def test_stitched_prediction_of_perfect_steps_reproduces_ground_truth(store, mon
     np.testing.assert_allclose(pred.poses, pred.gt, atol=1e-5)
     assert np.isnan(pred.weights["translation"][0]).all()
     assert np.allclose(pred.weights["rotation"][1:], 1.0)
+
+
+def test_eval_takes_ground_truth_from_a_store(store, tmp_path):
+    from admbench.cli.main import main
+    from admbench.eval.trajectory_io import load_ground_truth, prediction_file, write_kitti
+
+    gt = load_ground_truth(store)
+    assert set(gt) == {"a", "b", "c"} and gt["a"].poses.shape == (36, 4, 4) and gt["a"].timestamps is not None
+    write_kitti(prediction_file(tmp_path / "pred", "c"), gt["c"].poses)
+    assert main(["eval", str(tmp_path / "pred"), "--gt", str(store), "--json", str(tmp_path / "r.json")]) == 0
+    import json
+
+    res = json.loads((tmp_path / "r.json").read_text())["sequences"]["c"]
+    assert res["ate_raw"]["rmse"] < 1e-9
