@@ -43,8 +43,8 @@ class DemoSettings:
     config: str = "tiny"
     pretrain_sensors: str = "RLVIO"
     finetune_sensors: str = "LVIO"
-    pretrain_epochs: int = 6
-    finetune_epochs: int = 10
+    pretrain_epochs: int = 5
+    finetune_epochs: int = 8
     stride: int = 2
     workers: int = 2
 
@@ -95,6 +95,16 @@ def _check_settings(out: Path, s: DemoSettings) -> None:
         path.write_text(json.dumps(mine, indent=2))
 
 
+def _done(out: Path, step: str) -> bool:
+    return (out / "steps" / f"{step}.json").is_file()
+
+
+def _mark(out: Path, step: str, info: dict) -> None:
+    """Record a finished step (with the generator's summary) so that a re-run reuses it."""
+    (out / "steps").mkdir(exist_ok=True)
+    (out / "steps" / f"{step}.json").write_text(json.dumps(info, indent=2, default=str))
+
+
 def _store_done(path: Path) -> bool:
     from admbench.store import open_store
 
@@ -135,21 +145,22 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     towns = s.carla_train + s.carla_test
     steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x ClearNoon/FoggyNoon/"
                 f"RainyNight x static/dynamic, {s.carla_frames} frames")
-    if not (raw_carla / "synth.yaml").is_file():
+    if not _done(out, "synth_carla"):
         w, h = s.carla_image_size
         sensors = CarlaSensors(lidar_channels=s.lidar_beams, camera_width=w, camera_height=h,
                                lidar_points_per_second=s.lidar_beams * s.lidar_columns * 10)
-        generate_carla_loc(raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed, sensors=sensors,
-                           motion=motion, overwrite=True)
+        _mark(out, "synth_carla", generate_carla_loc(raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed,
+                                                     sensors=sensors, motion=motion, overwrite=True))
     else:
         steps.reused()
 
     steps.start("synth_kitti", f"synthesising KITTI-layout data: sequences {', '.join(s.kitti_train + s.kitti_test)},"
                 f" {s.kitti_frames} frames each (odometry tree + raw drives with 100 Hz OXTS)")
-    if not (raw_kitti / "synth.yaml").is_file():
-        generate_kitti(raw_kitti, sequences=s.kitti_train + s.kitti_test, frames=s.kitti_frames, seed=s.seed,
-                       image_size=s.image_size, lidar_beams=s.lidar_beams, lidar_columns=s.lidar_columns,
-                       motion=motion, overwrite=True)
+    if not _done(out, "synth_kitti"):
+        summary = generate_kitti(raw_kitti, sequences=s.kitti_train + s.kitti_test, frames=s.kitti_frames,
+                                 seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams,
+                                 lidar_columns=s.lidar_columns, motion=motion, overwrite=True)
+        _mark(out, "synth_kitti", summary)
     else:
         steps.reused()
 
@@ -180,13 +191,17 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
     pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
     carla_seqs = _sequences(store_carla, "test")
-    preds_carla = run_prediction(pre_run, [store_carla], pred_carla, sequences=carla_seqs)
-    preds_kitti = run_prediction(fine_run, [store_kitti], pred_kitti, sequences=list(s.kitti_test))
-    frames = sum(len(p.poses) - 1 for p in preds_carla + preds_kitti)
-    predict_fps = frames / max(sum(p.seconds for p in preds_carla + preds_kitti), 1e-9)
+    for run, store, folder, seqs in ((pre_run, store_carla, pred_carla, carla_seqs),
+                                     (fine_run, store_kitti, pred_kitti, list(s.kitti_test))):
+        if not (folder / "predict_summary.json").is_file():
+            run_prediction(run, [store], folder, sequences=seqs)
+        else:
+            steps.reused()
+    predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
+    predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
     steps.start("baselines", "zero-motion and constant-velocity baselines")
-    _write_baselines(out, store_kitti, s.kitti_train, preds_kitti)
+    _write_baselines(out, store_kitti, s.kitti_train, s.kitti_test)
 
     steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
     spec_path = _write_spec(out, s, pred_kitti, pred_carla, carla_seqs)
@@ -198,7 +213,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
-    routing = _routing_by_condition(preds_carla)
+    routing = _routing_by_condition(pred_carla / "router_weights", carla_seqs)
     summary = {"settings": asdict(s), "kitti_test": results, "carla_router_weights": routing,
                "predict_frames_per_s": predict_fps, "timings": steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
@@ -227,17 +242,18 @@ def _sequences(store_path: Path, split: str) -> list[str]:
     return [q for q in store.sequences() if store[q].attrs.get("split") == split]
 
 
-def _write_baselines(out: Path, store_path: Path, train: tuple[str, ...], preds) -> None:
+def _write_baselines(out: Path, store_path: Path, train: tuple[str, ...], test: tuple[str, ...]) -> None:
     from admbench.eval.trajectory_io import prediction_file, write_kitti
     from admbench.store import open_store
     from admbench.train import baselines
 
     store = open_store(store_path)
     step = baselines.mean_motion([store[q].read("pose") for q in train])
-    for p in preds:
-        write_kitti(prediction_file(out / "predictions" / "zero_motion", p.name), baselines.zero_motion(p.gt))
-        write_kitti(prediction_file(out / "predictions" / "constant_velocity", p.name),
-                    baselines.constant_velocity(p.gt, step))
+    for q in test:
+        gt = store[q].read("pose")
+        write_kitti(prediction_file(out / "predictions" / "zero_motion", q), baselines.zero_motion(gt))
+        write_kitti(prediction_file(out / "predictions" / "constant_velocity", q),
+                    baselines.constant_velocity(gt, step))
 
 
 def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, dict[str, float]]:
@@ -260,16 +276,20 @@ def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, di
     return results
 
 
-def _routing_by_condition(preds) -> dict[str, dict[str, float]]:
+def _routing_by_condition(folder: Path, sequences: list[str]) -> dict[str, dict[str, float]]:
     """Mean LiDAR router weight per weather over the CARLA-Loc test sequences (does fog lower it?)."""
+    import pyarrow.parquet as pq
+
     out: dict[str, dict[str, float]] = {}
+    tables = {q: pq.read_table((folder / q).with_suffix(".parquet")) for q in sequences}
     for branch in ("translation", "rotation"):
         by_weather: dict[str, list[np.ndarray]] = {}
-        for p in preds:
-            if "lidar" not in p.sensors:
+        for q, table in tables.items():
+            column = f"{branch}/lidar"
+            if column not in table.column_names:
                 continue
-            weather = p.name.split("/")[1] if p.name.count("/") == 2 else p.name
-            by_weather.setdefault(weather, []).append(p.weights[branch][1:, p.sensors.index("lidar")])
+            weather = q.split("/")[1] if q.count("/") == 2 else q
+            by_weather.setdefault(weather, []).append(table.column(column).to_numpy()[1:])
         out[branch] = {w: float(np.mean(np.concatenate(v))) for w, v in sorted(by_weather.items())}
     return out
 

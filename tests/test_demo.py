@@ -1,0 +1,67 @@
+"""The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
+
+The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
+demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
+with other settings is refused, so a reused run is always the default one.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from admbench.demo import DemoSettings, run_demo
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = Path(os.environ.get("ADMBENCH_DEMO_OUT", REPO / ".admbench-cache" / "demo"))
+    return out, run_demo(out, DemoSettings(), log=lambda *_: None)
+
+
+@pytest.mark.slow
+def test_tables_hold_measured_rows_next_to_reported_ones(demo):
+    out, _ = demo
+    for table in ("kitti_drift", "carla_ate", "rpe"):
+        md = (out / "tables" / f"{table}.md").read_text()
+        rows = [line for line in md.splitlines() if line.startswith("| ") and "---" not in line]
+        measured = [r for r in rows if "| measured |" in r]
+        assert measured and any("| reported |" in r for r in rows), table
+        assert all("--" not in r.split("|")[3] for r in measured), f"{table}: a measured cell is empty"
+        tex = (out / "tables" / f"{table}.tex").read_text()
+        assert "\\toprule" in tex and "\\textbf{" in tex and "measured" in tex
+        assert "measured" in (out / "tables" / f"{table}.csv").read_text()
+    assert list((out / "plots").glob("trajectory_*.png")) and (out / "plots" / "drift_by_length.png").is_file()
+
+
+@pytest.mark.slow
+def test_learning_beats_zero_motion_and_constant_velocity(demo):
+    _, summary = demo
+    res = summary["kitti_test"]
+    model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
+    assert model["drift_segments"] > 0
+    for baseline in ("zero motion", "constant velocity"):
+        assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
+        assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
+
+
+@pytest.mark.slow
+def test_router_weights_are_logged_per_frame_for_every_condition(demo):
+    out, summary = demo
+    files = sorted((out / "predictions" / "carla_rlvio" / "router_weights").rglob("*.parquet"))
+    assert len(files) == 6
+    table = pq.read_table(files[0]).to_pandas()
+    for branch in ("translation", "rotation"):
+        cols = [c for c in table.columns if c.startswith(branch + "/")]
+        assert len(cols) == 4
+        total = table[cols].iloc[1:].sum(axis=1)
+        assert ((total - 1.0).abs() < 1e-5).all()
+    weights = summary["carla_router_weights"]["translation"]
+    assert set(weights) == {"ClearNoon", "FoggyNoon", "RainyNight"}
+    assert all(0.0 < v < 1.0 and not math.isnan(v) for v in weights.values())
+    assert json.loads((out / "summary.json").read_text())["timings"]
