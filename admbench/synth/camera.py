@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from admbench.synth.raycast import cast, occluded
-from admbench.synth.world import World
+from admbench.synth.common import rotate
+from admbench.synth.raycast import CastScene, cast, occluded
 
 SKY_HORIZON = np.array([0.86, 0.88, 0.91])
 SKY_ZENITH = np.array([0.42, 0.60, 0.86])
@@ -57,13 +57,14 @@ def texture(points: np.ndarray, normal: np.ndarray, kind: np.ndarray, albedo: np
     return out
 
 
-def render(world: World, T_world_cam: np.ndarray, K: np.ndarray, width: int, height: int, sun: np.ndarray,
-           time: float, dynamic=None, rays_cam: np.ndarray | None = None, shadows: bool = True) -> Render:
-    """Image of an OpenCV-convention camera with pose T_world_cam; ``sun`` is the unit direction to the sun."""
+def render(scene: CastScene, T_world_cam: np.ndarray, K: np.ndarray, width: int, height: int, sun: np.ndarray,
+           rays_cam: np.ndarray | None = None, shadows: bool = True) -> Render:
+    """Image of an OpenCV-convention camera with pose T_world_cam in ``scene`` (world.scene_at(t));
+    ``sun`` is the unit direction to the sun."""
     d_cam = pixel_rays(K, width, height) if rays_cam is None else rays_cam
-    d = d_cam.astype(np.float32, copy=False) @ T_world_cam[:3, :3].T.astype(np.float32)
+    d = rotate(d_cam.astype(np.float32, copy=False), T_world_cam[:3, :3].astype(np.float32))
     o = T_world_cam[:3, 3].astype(np.float32)
-    hits = cast(world, o, d, time, dynamic)
+    hits = cast(scene, o, d)
     idx = hits.index
     rgb = np.empty((len(d), 3), dtype=np.float32)
     miss = np.nonzero(~np.isfinite(hits.t))[0]
@@ -78,14 +79,14 @@ def render(world: World, T_world_cam: np.ndarray, K: np.ndarray, width: int, hei
         back = np.einsum("ij,ij->i", n, dh) > 0
         n[back] *= -1.0
         sun32 = sun.astype(np.float32)
-        lit = np.clip(n @ sun32, 0.0, 1.0)
+        lit = np.clip(np.einsum("ij,j->i", n, sun32), 0.0, 1.0)
         if shadows:
             li = np.nonzero(lit > 0)[0]
             if len(li):
                 # Occluders beyond SHADOW_REACH m towards the sun are ignored: the tallest buildings (20 m)
                 # cast shadows shorter than that at the sun elevations used (>= 25 deg) near their base.
                 sun_rays = np.broadcast_to(sun32, (len(li), 3))
-                lit[li[occluded(world, p[li] + 0.02 * n[li], sun_rays, dynamic, SHADOW_REACH)]] = 0.0
+                lit[li[occluded(scene, p[li] + 0.02 * n[li], sun_rays, SHADOW_REACH)]] = 0.0
         alb = texture(p, n, hits.texture, hits.albedo)
         col = alb * (0.38 + 0.85 * lit)[:, None]
         haze = (1.0 - np.exp(-t / 900.0))[:, None]   # aerial perspective

@@ -189,9 +189,9 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
     for k in range(n):
         tk = float(tau_frames[k])
         for dyn in dynamics:
-            dynamic = world.dynamic_scene(tk) if dyn == "dynamic" else None
+            frame_scene = world.scene_at(tk) if dyn == "dynamic" else world.static_scene
             times = np.full(per_channel, tk)   # CARLA LiDAR: one physics snapshot per measurement
-            sw = sweep(world, traj, T_lidar, elev, -az_ue, times, tk, lidar_noise, stream(seed, "carla-lidar", town, dyn, k), dynamic)
+            sw = sweep(frame_scene, traj, T_lidar, elev, -az_ue, times, tk, lidar_noise, stream(seed, "carla-lidar", town, dyn, k))
             r = np.where(sw.valid, sw.range, 0.0)
             inten = np.exp(-sensors.lidar_atmosphere_attenuation_rate * r)
             tags = np.zeros(len(sw.range), dtype=np.uint32)
@@ -205,12 +205,12 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
                     continue
                 rr, ii, ok = degrade_lidar(sw.range, inten, sw.valid, degr[w], stream(seed, "carla-lidar-weather", town, w, dyn, k))
                 _dump(tdir / w / dyn / "lidar" / f"{k}.pkl", _lidar_array(sw.dirs_sensor[ok], rr[ok], ii[ok]))
-            det = detect(world, traj, T_radar, tk, sensors.radar, stream(seed, "carla-radar", town, dyn, k), dynamic)
+            det = detect(frame_scene, traj, T_radar, tk, sensors.radar, stream(seed, "carla-radar", town, dyn, k))
             radar = np.stack([det.velocity, -det.azimuth, det.altitude, det.depth], axis=1).astype(np.float32)
             _dump(tdir / "radar" / dyn / f"{k}.pkl", radar)
             for cam, T_bc in cams.items():
                 T_wc = traj.pose(np.array([tk]))[0] @ T_bc
-                img = render(world, T_wc, K, W, H, sun, tk, dynamic, rays_cam=rays, shadows=shadows)
+                img = render(frame_scene, T_wc, K, W, H, sun, rays_cam=rays, shadows=shadows)
                 for w in weathers:
                     rgb = degrade_image(img.rgb, img.depth, rays, degr[w], stream(seed, "carla-image", town, w, dyn, cam, k))
                     out = tdir / w / dyn / cam / f"{k}.png"
@@ -225,7 +225,7 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
 
 def _lidar_array(dirs_sensor: np.ndarray, r: np.ndarray, intensity: np.ndarray) -> np.ndarray:
     """(N, 4) float32 x, y, z, intensity in CARLA's left-handed sensor frame."""
-    xyz = (dirs_sensor * r[:, None]) @ FLIP
+    xyz = (dirs_sensor * r[:, None]) * np.diag(FLIP)   # flip y (elementwise: no BLAS)
     return np.hstack([xyz, intensity[:, None]]).astype(np.float32)
 
 

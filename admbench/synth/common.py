@@ -42,6 +42,12 @@ def staged_output(out_dir: Path, overwrite: bool = False):
     stage.rename(out_dir)
 
 
+def rotate(points: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """points (N, 3) @ R.T as an einsum: numpy's BLAS path for this shape is 10-100x slower when its
+    threads compete for the cores, and its last bits depend on the machine's BLAS kernel."""
+    return np.einsum("ij,kj->ik", points, R)
+
+
 def write_text(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)

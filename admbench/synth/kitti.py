@@ -214,9 +214,9 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
     counts = []
     for k, tk in enumerate(t_frames):
         rng = stream(opts.seed, "lidar", seq, k)
-        dynamic = world.dynamic_scene(tk)
+        frame_scene = world.scene_at(tk)
         az, col_t = spinning_columns(opts.lidar_columns, tk, period)
-        sw = sweep(world, traj, T_imu_velo, elev, az, col_t, tk, opts.lidar_noise, rng, dynamic)
+        sw = sweep(frame_scene, traj, T_imu_velo, elev, az, col_t, tk, opts.lidar_noise, rng)
         v = sw.valid
         inten = sw.intensity[v, None]
         np.hstack([sw.points_ref[v], inten]).astype("<f4").tofile(seq_dir / "velodyne" / f"{k:06d}.bin")
@@ -224,7 +224,7 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
         counts.append(int(v.sum()))
         T_w_cam2 = T_w_cam0[k].copy()
         T_w_cam2[:3, 3] = T_w_cam0[k, :3, :3] @ cam2_offset + T_w_cam0[k, :3, 3]
-        img = render(world, T_w_cam2, K2, w, h, sun, tk, dynamic, rays_cam=rays, shadows=opts.shadows)
+        img = render(frame_scene, T_w_cam2, K2, w, h, sun, rays_cam=rays, shadows=opts.shadows)
         ok, png = cv2.imencode(".png", to_bgr8(img.rgb))
         if not ok:
             raise RuntimeError(f"PNG encoding failed for frame {k}")

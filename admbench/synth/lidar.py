@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from admbench.geometry.se3 import invert
-from admbench.synth.raycast import Hits, cast
+from admbench.synth.common import rotate
+from admbench.synth.raycast import CastScene, Hits, cast
 from admbench.synth.trajectory import Trajectory
-from admbench.synth.world import World
 
 
 def hdl64e_elevations(beams: int = 64) -> np.ndarray:
@@ -54,10 +54,12 @@ class Sweep:
     hits: Hits
 
 
-def sweep(world: World, traj: Trajectory, T_body_sensor: np.ndarray, elevations: np.ndarray,
+def sweep(scene: CastScene, traj: Trajectory, T_body_sensor: np.ndarray, elevations: np.ndarray,
           azimuths: np.ndarray, times: np.ndarray, t_ref: float, noise: LidarNoise,
-          rng: np.random.Generator, dynamic=None) -> Sweep:
-    """Cast every beam at every column; column c at azimuth azimuths[c] (rad, CCW from x) and time times[c]."""
+          rng: np.random.Generator) -> Sweep:
+    """Cast every beam at every column; column c at azimuth azimuths[c] (rad, CCW from x) and time times[c].
+
+    ``scene`` is world.scene_at(t_ref): moving cars are frozen at the reference time of the sweep."""
     B, W = len(elevations), len(azimuths)
     T_ws = traj.pose(times) @ T_body_sensor                     # (W, 4, 4)
     ce = np.cos(elevations)[:, None]
@@ -65,7 +67,7 @@ def sweep(world: World, traj: Trajectory, T_body_sensor: np.ndarray, elevations:
                   np.broadcast_to(np.sin(elevations)[:, None], (B, W))], axis=-1)  # (B, W, 3)
     dw = np.einsum("wij,bwj->bwi", T_ws[:, :3, :3], d)
     origins = np.broadcast_to(T_ws[None, :, :3, 3], (B, W, 3))
-    hits = cast(world, origins.reshape(-1, 3), dw.reshape(-1, 3), t_ref, dynamic)
+    hits = cast(scene, origins.reshape(-1, 3), dw.reshape(-1, 3))
     n = B * W
     r = hits.t + rng.normal(0.0, noise.range_sigma, n)
     valid = hits.hit & (r >= noise.min_range) & (r <= noise.max_range) & (rng.random(n) >= noise.dropout)
@@ -75,7 +77,7 @@ def sweep(world: World, traj: Trajectory, T_body_sensor: np.ndarray, elevations:
     dw = dw.reshape(-1, 3)
     pw = origins.reshape(-1, 3) + rr[:, None] * dw
     T_sw_ref = invert(traj.pose(np.array([t_ref]))[0] @ T_body_sensor)
-    p_ref = pw @ T_sw_ref[:3, :3].T + T_sw_ref[:3, 3]
+    p_ref = rotate(pw, T_sw_ref[:3, :3]) + T_sw_ref[:3, 3]
     refl = np.zeros(n)
     cos_inc = np.zeros(n)
     refl[hits.index] = hits.reflectivity

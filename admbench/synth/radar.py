@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from admbench.synth.raycast import cast
+from admbench.synth.common import rotate
+from admbench.synth.raycast import CastScene, cast
 from admbench.synth.trajectory import Trajectory
-from admbench.synth.world import World
 
 
 @dataclass(frozen=True)
@@ -37,8 +37,8 @@ class RadarDetections:
     tag: np.ndarray        # (M,) semantic tag of the hit (for checks)
 
 
-def detect(world: World, traj: Trajectory, T_body_radar: np.ndarray, t: float, model: RadarModel,
-           rng: np.random.Generator, dynamic=None) -> RadarDetections:
+def detect(scene: CastScene, traj: Trajectory, T_body_radar: np.ndarray, t: float, model: RadarModel,
+           rng: np.random.Generator) -> RadarDetections:
     n = int(model.points_per_second / model.rate)
     r, a = rng.random(n), rng.uniform(0.0, 2 * np.pi, n)
     end = np.stack([np.full(n, model.range),
@@ -46,8 +46,8 @@ def detect(world: World, traj: Trajectory, T_body_radar: np.ndarray, t: float, m
                     np.tan(np.deg2rad(model.vertical_fov) / 2) * model.range * r * np.sin(a)], axis=1)
     d = end / np.linalg.norm(end, axis=1, keepdims=True)
     T = traj.pose(np.array([t]))[0] @ T_body_radar
-    dw = d @ T[:3, :3].T
-    hits = cast(world, T[:3, 3], dw, t, dynamic)
+    dw = rotate(d, T[:3, :3])
+    hits = cast(scene, T[:3, 3], dw)
     idx = hits.index
     keep = hits.t[idx] <= model.range
     idx = idx[keep]

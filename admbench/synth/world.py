@@ -14,6 +14,7 @@ import numpy as np
 import open3d as o3d
 from scipy.spatial import cKDTree
 
+from admbench.synth.raycast import CastScene, build_scene
 from admbench.synth.trajectory import Trajectory
 
 # CARLA semantic tags, pre-0.9.14 table (what CARLA-Loc's seg_lidar uses).
@@ -185,8 +186,8 @@ class World:
         self._buildings(parts, rng)
         self._street_furniture(parts, rng)
         self.static = parts.mesh()
-        self.scene = o3d.t.geometry.RaycastingScene()
-        self.scene.add_triangles(o3d.core.Tensor(self.static.vertices), o3d.core.Tensor(self.static.triangles))
+        self._static_tensors = (o3d.core.Tensor(self.static.vertices), o3d.core.Tensor(self.static.triangles))
+        self.static_scene = build_scene([self.static], [None], self._static_tensors)
         self.moving = self._moving(rng) if dynamic else None
 
     # -- static content ------------------------------------------------------------------------
@@ -323,22 +324,19 @@ class World:
         behind, _ = self.path.offset(np.clip(s[idx] - m.speed[idx] * h, 0, self.path.length), m.lateral[idx])
         return idx, centre, heading, (ahead - behind) / (2 * h)
 
-    def dynamic_scene(self, t: float):
-        """Ray-casting scene of the moving vehicles at time t, with per-triangle properties and velocities.
+    def scene_at(self, t: float) -> CastScene:
+        """Ray-casting scene at time t: the static world plus the moving vehicles on the road then.
 
-        Returns None when no vehicle is on the road.
+        The cars carry per-triangle velocities (for Doppler); without cars it is the static scene.
         """
         if self.moving is None or len(self.moving.s0) == 0:
-            return None
+            return self.static_scene
         idx, centre, heading, vel = self.vehicle_states(t)
         if len(idx) == 0:
-            return None
+            return self.static_scene
         parts = MeshParts()
         self._cars(parts, None, centre, heading, self.moving.size[idx], self.moving.colour[idx])
         mesh = parts.mesh()
-        scene = o3d.t.geometry.RaycastingScene()
-        scene.add_triangles(o3d.core.Tensor(mesh.vertices), o3d.core.Tensor(mesh.triangles))
-        n = len(idx)
-        tri_vel = np.concatenate([np.repeat(vel, 12, axis=0), np.repeat(vel, 12, axis=0)]).astype(np.float32)
-        assert len(tri_vel) == len(mesh.triangles) == 24 * n
-        return scene, mesh, tri_vel
+        tri_vel = np.concatenate([np.repeat(vel, 12, axis=0), np.repeat(vel, 12, axis=0)])
+        assert len(tri_vel) == len(mesh.triangles) == 24 * len(idx)
+        return build_scene([self.static, mesh], [None, tri_vel], self._static_tensors)
