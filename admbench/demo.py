@@ -111,14 +111,21 @@ def _store_done(path: Path) -> bool:
     return path.exists() and open_store(path, allow_incomplete=True).complete
 
 
-def _train(cfg: dict, run_dir: Path, epochs: int, **kwargs) -> None:
-    """Train, resume an interrupted run, or reuse a finished one."""
+def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> None:
+    """Train, resume an interrupted run, or reuse a finished one; one line per epoch."""
     from admbench.train.checkpoint import load_checkpoint
     from admbench.train.run import run_training
 
+    def epoch_line(r: dict) -> None:
+        val = (f", val ATE {r['val/ate_raw_m']:.2f} m, RPE {r['val/rpe_translation_m']:.3f} m / "
+               f"{r['val/rpe_rotation_deg']:.3f} deg" if "val/ate_raw_m" in r else "")
+        log(f"      epoch {r['epoch']}/{epochs}: loss {r['loss']:.4f}, {r['samples_per_s']:.1f} samples/s{val}")
+
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
     if done < epochs:
-        run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, **kwargs)
+        run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, on_epoch=epoch_line, **kwargs)
+    else:
+        log("      already trained, reused")
 
 
 def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
@@ -168,7 +175,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 "RGB, IMU windows, poses)")
     if not _store_done(store_carla):
         run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
-                       {**store_params}, workers=s.workers, progress=False)
+                       store_params, workers=s.workers, progress=False)
     if not _store_done(store_kitti):
         run_preprocess(open_dataset("kitti", raw_kitti / "odometry" / "dataset", raw_root=raw_kitti / "raw"),
                        store_kitti, store_params, workers=s.workers, progress=False)
@@ -178,13 +185,13 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
     _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run, s.pretrain_epochs,
-           stores=[store_carla])
+           log, stores=[store_carla])
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run, s.finetune_epochs,
-           stores=[store_kitti], train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test),
+           log, stores=[store_kitti], train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test),
            init_from=pre_run)
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")

@@ -79,7 +79,7 @@ def score(preds: list[SequencePrediction]) -> dict[str, float]:
 def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
                  train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
-                 progress: bool = True) -> TrainResult:
+                 progress: bool = True, on_epoch=None) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
 
     With ``resume`` the run's own checkpointed config is used (``cfg`` is ignored) and ``epochs`` may
@@ -107,7 +107,7 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
     return train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
-                 init_from=init_from, progress=progress)
+                 init_from=init_from, progress=progress, on_epoch=on_epoch)
 
 
 def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[str, Any]]:

@@ -120,6 +120,7 @@ def train(
     init_from: Path | None = None,
     epochs: int | None = None,
     progress: bool = True,
+    on_epoch: Callable[[dict[str, Any]], None] | None = None,
 ) -> TrainResult:
     """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest)."""
     tcfg = cfg["train"]
@@ -219,6 +220,8 @@ def train(
                                         extra={"loss": loss_fn.state_dict(), "record": json.dumps(record)})
             with open(run_dir / "metrics.jsonl", "a") as fh:
                 fh.write(json.dumps(record) + "\n")
+            if on_epoch is not None:
+                on_epoch(record)
         else:
             last_ckpt = ckpt_dir / f"epoch_{epoch + 1:04d}.pt"
         if world > 1:
