@@ -2,6 +2,7 @@
 
 import json
 import pickle
+from pathlib import Path
 
 import pytest
 import torch
@@ -117,11 +118,13 @@ class _Evil:
         return (os.system, ("touch /tmp/admbench_pwned",))
 
 
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol")
 def test_checkpoints_never_unpickle_arbitrary_objects(tmp_path):
     evil = tmp_path / "evil.pt"
     torch.save({"format": 1, "model": _Evil()}, evil)
     with pytest.raises(AdmbenchError, match="not a loadable admbench checkpoint"):
         load_checkpoint(evil)
+    assert not Path("/tmp/admbench_pwned").exists()
     (tmp_path / "junk.pt").write_bytes(pickle.dumps([1, 2]) + b"garbage")
     with pytest.raises(AdmbenchError):
         load_checkpoint(tmp_path / "junk.pt")
