@@ -1,7 +1,8 @@
 """Throughput of `admbench synth kitti`: a 300-frame KITTI-layout sequence, frames/s per configuration.
 
-Runs in one process: the real-sensor defaults (HDL-64E 64 x 2083, 1241x376 camera with shadows) are
-the baseline; each other configuration prints its time and its speed ratio against it.
+All configurations run from this one process. The baseline is the real-sensor defaults (HDL-64E
+64 x 2083, 1241x376 camera with shadows) rendered without frame workers; each other configuration
+prints its time and its speed ratio against it.
 Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME]
 """
 
@@ -16,10 +17,13 @@ from pathlib import Path
 from admbench.synth import generate_kitti
 
 CONFIGS = {
-    "defaults (64x2083 LiDAR, 1241x376 camera, shadows)": {},
-    "no shadows": {"shadows": False},
-    "half-size camera 620x188": {"image_size": (620, 188)},
-    "CPU demo (32x512 LiDAR, 310x94 camera)": {"lidar_beams": 32, "lidar_columns": 512, "image_size": (310, 94)},
+    "defaults, 1 process (64x2083 LiDAR, 1241x376 cam)": {"workers": 1},
+    "defaults, one process per core": {},
+    "no shadows, 1 process": {"shadows": False, "workers": 1},
+    "half-size camera 620x188, 1 process": {"image_size": (620, 188), "workers": 1},
+    "CPU demo (32x512 LiDAR, 310x94 camera), 1 process": {"lidar_beams": 32, "lidar_columns": 512,
+                                                          "image_size": (310, 94), "workers": 1},
+    "CPU demo, one process per core": {"lidar_beams": 32, "lidar_columns": 512, "image_size": (310, 94)},
 }
 
 

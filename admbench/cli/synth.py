@@ -46,6 +46,8 @@ def register(app: typer.Typer) -> None:
         first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images (one extra ray per lit pixel)."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
+        workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
+                                              "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
     ) -> None:
         """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
@@ -55,7 +57,7 @@ def register(app: typer.Typer) -> None:
         _report(generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed, image_size=_size(image_size),
                                lidar_beams=lidar_beams, lidar_columns=lidar_columns, trajectory=trajectory,
                                frame_period=frame_period, date=date, first_drive=first_drive, shadows=shadows,
-                               overwrite=overwrite, world=WorldOptions(moving_per_km=moving_per_km)))
+                               workers=workers, overwrite=overwrite, world=WorldOptions(moving_per_km=moving_per_km)))
 
     @synth.command("carla-loc")
     def carla_loc(

@@ -29,6 +29,7 @@ from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib, build_calib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
 from admbench.synth.oxts import DATAFORMAT, format_packet, oxts_packets
+from admbench.synth.parallel import FramePool, auto_workers
 from admbench.synth.trajectory import MotionLimits, Trajectory, procedural_trajectory, read_kitti_poses, trajectory_from_poses
 from admbench.synth.world import World, WorldOptions
 
@@ -99,11 +100,14 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
                    image_size: tuple[int, int] = KITTI_IMAGE_SIZE, lidar_beams: int = 64,
                    lidar_columns: int = HDL64E_COLUMNS, trajectory=None, frame_period: float = KITTI_FRAME_PERIOD,
                    date: str = "2011_10_03", first_drive: int = 1, shadows: bool = True, overwrite: bool = False,
-                   progress: Callable[[str, int, int], None] | None = None, **extra) -> dict:
+                   progress: Callable[[str, int, int], None] | None = None, workers: int | None = None,
+                   **extra) -> dict:
     """Generate synthetic KITTI odometry sequences and their raw drives under ``out_dir``.
 
     ``trajectory`` is None (seeded procedural drive) or a KITTI poses file to follow (e.g. a real
     ground truth). ``extra`` may hold imu_noise / lidar_noise / world / motion option objects.
+    ``workers`` processes render the frames (None: one per core for long sequences); the output
+    is byte-identical whatever their number.
     Returns a summary dict (paths, frames, drive names, timing).
     """
     opts = KittiSynthOptions(frames=int(frames), seed=int(seed), image_size=tuple(int(v) for v in image_size),
@@ -124,7 +128,7 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
         mapping = ["Nr.     Sequence name     Start   End"]
         for i, seq in enumerate(sequences):
             drive = f"{opts.first_drive + i:04d}"
-            info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress)
+            info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress, workers)
             mapping.append(f"{seq}: {opts.date}_drive_{drive} {0:06d} {info['frames'] - 1:06d}")
             summary["sequences"][seq] = info
         write_text(root / "odometry" / "mapping.txt", "\n".join(mapping) + "\n")
@@ -155,9 +159,77 @@ def scene(opts: KittiSynthOptions, seq: str, calib: KittiCalib, trajectory=None)
     return traj, World(traj, stream(opts.seed, "world", seq), body_height, opts.world), n
 
 
+@dataclass(frozen=True)
+class _FrameJob:
+    """Everything a process needs to render and write any frame of one sequence (picklable)."""
+
+    opts: KittiSynthOptions
+    seq: str
+    calib: KittiCalib
+    trajectory: object
+    seq_dir: Path
+    sync: Path
+
+
+class _FrameWriter:
+    """Renders frame k of a sequence (LiDAR sweep + camera image) and writes its four files."""
+
+    def __init__(self, job: _FrameJob):
+        opts, calib = job.opts, job.calib
+        self.job = job
+        self.traj, self.world, n = scene(opts, job.seq, calib, job.trajectory)
+        self.T_w_cam0 = self.traj.pose(np.arange(n) * opts.frame_period) @ np.linalg.inv(calib.T_cam0_imu)
+        self.K2 = calib.P[2][:, :3]
+        self.rays = pixel_rays(self.K2, *opts.image_size).astype(np.float32)
+        self.elev = hdl64e_elevations(opts.lidar_beams)
+        sun_rng = stream(opts.seed, "sun", job.seq)
+        sun_az, sun_el = sun_rng.uniform(-np.pi, np.pi), sun_rng.uniform(np.deg2rad(25), np.deg2rad(60))
+        self.sun = np.array([np.cos(sun_el) * np.cos(sun_az), np.cos(sun_el) * np.sin(sun_az), np.sin(sun_el)])
+
+    def __call__(self, k: int) -> int:
+        job, opts, calib = self.job, self.job.opts, self.job.calib
+        tk = k * opts.frame_period
+        frame_scene = self.world.scene_at(tk)
+        az, col_t = spinning_columns(opts.lidar_columns, tk, opts.frame_period)
+        sw = sweep(frame_scene, self.traj, calib.T_imu_velo, self.elev, az, col_t, tk, opts.lidar_noise,
+                   stream(opts.seed, "lidar", job.seq, k))
+        v = sw.valid
+        inten = sw.intensity[v, None]
+        np.hstack([sw.points_ref[v], inten]).astype("<f4").tofile(job.seq_dir / "velodyne" / f"{k:06d}.bin")
+        np.hstack([sw.points_raw[v], inten]).astype("<f4").tofile(job.sync / "velodyne_points" / "data" / f"{k:010d}.bin")
+        T_w_cam2 = self.T_w_cam0[k].copy()
+        T_w_cam2[:3, 3] = self.T_w_cam0[k, :3, :3] @ calib.cam_offset(2) + self.T_w_cam0[k, :3, 3]
+        w, h = opts.image_size
+        img = render(frame_scene, T_w_cam2, self.K2, w, h, self.sun, rays_cam=self.rays, shadows=opts.shadows)
+        ok, png = cv2.imencode(".png", to_bgr8(img.rgb))
+        if not ok:
+            raise RuntimeError(f"PNG encoding failed for frame {k}")
+        (job.seq_dir / "image_2" / f"{k:06d}.png").write_bytes(png.tobytes())
+        (job.sync / "image_02" / "data" / f"{k:010d}.png").write_bytes(png.tobytes())
+        return int(v.sum())
+
+
 def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: KittiSynthOptions, calib: KittiCalib,
-              trajectory, progress) -> dict:
-    traj, world, n = scene(opts, seq, calib, trajectory)
+              trajectory, progress, workers: int | None) -> dict:
+    traj, n = _trajectory(opts, seq, calib, trajectory)
+    seq_dir = odo / "sequences" / seq
+    sync = raw / f"{opts.date}_drive_{drive}_sync"
+    extract = raw / f"{opts.date}_drive_{drive}_extract"
+    for d in (seq_dir / "velodyne", seq_dir / "image_2", sync / "image_02" / "data",
+              sync / "velodyne_points" / "data", sync / "oxts" / "data", extract / "oxts" / "data", odo / "poses"):
+        d.mkdir(parents=True, exist_ok=True)
+    # Frame workers start first: they import and build the scene while this process writes the rest.
+    job = _FrameJob(opts, seq, calib, trajectory, seq_dir, sync)
+    with FramePool(_FrameWriter, job, auto_workers(n, workers)) as pool:
+        info = _sequence_tables(odo, seq_dir, sync, extract, seq, index, opts, calib, traj, n)
+        counts = pool.map(n, None if progress is None else (lambda done: progress(seq, done, n)))
+    return {**info, "frames": n, "drive": f"{opts.date}_drive_{drive}", "raw_start": 0, "raw_end": n - 1,
+            "mean_points_per_scan": round(float(np.mean(counts)), 1)}
+
+
+def _sequence_tables(odo: Path, seq_dir: Path, sync: Path, extract: Path, seq: str, index: int,
+                     opts: KittiSynthOptions, calib: KittiCalib, traj: Trajectory, n: int) -> dict:
+    """Calibration, timestamps, OXTS packets and ground-truth poses of one sequence."""
     period = opts.frame_period
     t_frames = np.arange(n) * period
     clock0 = 12 * 3600.0 + 600.0 * index + 0.25       # seconds after midnight of frame 0 (no wall clock)
@@ -170,13 +242,6 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
     packets = oxts_packets(traj, imu, stream(opts.seed, "oxts", seq), origin=traj.pos(np.array([0.0]))[0])
     nearest = np.clip(np.searchsorted(t_oxts, t_frames), 1, len(t_oxts) - 1)
     nearest -= (t_frames - t_oxts[nearest - 1]) < (t_oxts[nearest] - t_frames)
-
-    seq_dir = odo / "sequences" / seq
-    sync = raw / f"{opts.date}_drive_{drive}_sync"
-    extract = raw / f"{opts.date}_drive_{drive}_extract"
-    for d in (seq_dir / "velodyne", seq_dir / "image_2", sync / "image_02" / "data",
-              sync / "velodyne_points" / "data", sync / "oxts" / "data", extract / "oxts" / "data", odo / "poses"):
-        d.mkdir(parents=True, exist_ok=True)
 
     write_text(seq_dir / "calib.txt", calib.odometry)
     write_text(seq_dir / "times.txt", "".join(f"{t:e}\n" for t in t_frames - t_frames[0]))
@@ -201,38 +266,5 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
     poses = np.linalg.inv(T_w_cam0[0]) @ T_w_cam0
     write_text(odo / "poses" / f"{seq}.txt", "".join(" ".join(f"{v:.9e}" for v in p[:3].ravel()) + "\n" for p in poses))
 
-    # Sensors, frame by frame.
-    w, h = opts.image_size
-    K2 = calib.P[2][:, :3]
-    rays = pixel_rays(K2, w, h).astype(np.float32)
-    cam2_offset = calib.cam_offset(2)
-    elev = hdl64e_elevations(opts.lidar_beams)
-    T_imu_velo = calib.T_imu_velo
-    sun_rng = stream(opts.seed, "sun", seq)
-    sun_az, sun_el = sun_rng.uniform(-np.pi, np.pi), sun_rng.uniform(np.deg2rad(25), np.deg2rad(60))
-    sun = np.array([np.cos(sun_el) * np.cos(sun_az), np.cos(sun_el) * np.sin(sun_az), np.sin(sun_el)])
-    counts = []
-    for k, tk in enumerate(t_frames):
-        rng = stream(opts.seed, "lidar", seq, k)
-        frame_scene = world.scene_at(tk)
-        az, col_t = spinning_columns(opts.lidar_columns, tk, period)
-        sw = sweep(frame_scene, traj, T_imu_velo, elev, az, col_t, tk, opts.lidar_noise, rng)
-        v = sw.valid
-        inten = sw.intensity[v, None]
-        np.hstack([sw.points_ref[v], inten]).astype("<f4").tofile(seq_dir / "velodyne" / f"{k:06d}.bin")
-        np.hstack([sw.points_raw[v], inten]).astype("<f4").tofile(sync / "velodyne_points" / "data" / f"{k:010d}.bin")
-        counts.append(int(v.sum()))
-        T_w_cam2 = T_w_cam0[k].copy()
-        T_w_cam2[:3, 3] = T_w_cam0[k, :3, :3] @ cam2_offset + T_w_cam0[k, :3, 3]
-        img = render(frame_scene, T_w_cam2, K2, w, h, sun, rays_cam=rays, shadows=opts.shadows)
-        ok, png = cv2.imencode(".png", to_bgr8(img.rgb))
-        if not ok:
-            raise RuntimeError(f"PNG encoding failed for frame {k}")
-        (seq_dir / "image_2" / f"{k:06d}.png").write_bytes(png.tobytes())
-        (sync / "image_02" / "data" / f"{k:010d}.png").write_bytes(png.tobytes())
-        if progress is not None:
-            progress(seq, k + 1, n)
     path = np.sum(np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1))
-    return {"frames": n, "drive": f"{opts.date}_drive_{drive}", "raw_start": 0, "raw_end": n - 1,
-            "oxts_samples": len(t_oxts), "path_length_m": round(float(path), 3),
-            "mean_points_per_scan": round(float(np.mean(counts)), 1)}
+    return {"oxts_samples": len(t_oxts), "path_length_m": round(float(path), 3)}

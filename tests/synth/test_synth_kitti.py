@@ -68,9 +68,9 @@ def test_sync_oxts_is_nearest_extract_sample_and_frame_time_is_velodyne_time(dri
     assert np.allclose(times, t_velo - t_velo[0], atol=1e-5)
 
 
-def test_same_seed_is_byte_identical_and_other_seed_differs(drive, tmp_path):
+def test_same_seed_is_byte_identical_whatever_the_worker_count_and_other_seed_differs(drive, tmp_path):
     again = tmp_path / "again"
-    generate_kitti(again, seed=7, world=STATIC_WORLD, **SMALL)
+    generate_kitti(again, seed=7, world=STATIC_WORLD, workers=2, **SMALL)   # the fixture ran in one process
     files = _all_files(drive)
     assert files == _all_files(again)
     match, mismatch, errors = filecmp.cmpfiles(drive, again, [str(f) for f in files], shallow=False)
@@ -226,8 +226,30 @@ def test_bad_inputs_are_clear_errors_and_leave_nothing(tmp_path):
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o1.partial").exists()
     with pytest.raises(InputError, match="two digits"):
         generate_kitti(tmp_path / "o2", sequences=("5",), frames=2)
+    with pytest.raises(InputError, match="workers must be at least 1"):
+        generate_kitti(tmp_path / "o3", frames=2, workers=0)
+    assert not (tmp_path / "o3").exists() and not (tmp_path / "o3.partial").exists()
     full = tmp_path / "full"
     full.mkdir()
     (full / "x").write_text("x")
     with pytest.raises(InputError, match="not empty"):
         generate_kitti(full, frames=2)
+
+
+def test_a_failing_frame_worker_fails_the_run_and_leaves_nothing(tmp_path, monkeypatch):
+    # A frame that cannot be written (its folder replaced by a file) must stop the run in a worker process too.
+    from admbench.synth import parallel
+
+    out = tmp_path / "broken"
+    real_map = parallel.FramePool.map
+
+    def sabotage(self, frames, progress=None):
+        velodyne = next((tmp_path).rglob("sequences/00/velodyne"))
+        velodyne.rename(velodyne.with_name("velodyne_moved"))
+        velodyne.write_text("not a folder")
+        return real_map(self, frames, progress)
+
+    monkeypatch.setattr(parallel.FramePool, "map", sabotage)
+    with pytest.raises(Exception, match="velodyne"):
+        generate_kitti(out, seed=1, workers=2, **SMALL)
+    assert not out.exists() and not out.with_name("broken.partial").exists()

@@ -1,0 +1,156 @@
+"""Frames of a sequence rendered by several processes; output never depends on the scheduling.
+
+Each frame draws its noise from its own named seeded stream and writes its own files, so a frame's
+bytes are the same whichever process renders it. The ray caster runs one thread per call and holds
+the GIL, so processes (not threads) are what use the cores. Workers are fresh interpreters
+(``python -m admbench.synth.parallel``): no fork of a process holding ray-caster or BLAS threads,
+and, unlike multiprocessing's spawn, no re-import of the caller's main script, so a plain script
+without an ``if __name__ == "__main__"`` guard can call the generators. Each worker gets one BLAS /
+OpenMP thread and builds its own copy of the scene from the same seed.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import queue
+import subprocess
+import sys
+import threading
+from pathlib import Path
+from typing import Callable
+
+from admbench.errors import InputError
+
+MIN_FRAMES_PER_WORKER = 40
+"""Below this many frames per process, starting one (about 2 s of imports) costs more than it saves."""
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def usable_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1
+
+
+def auto_workers(frames: int, workers: int | None) -> int:
+    """``workers`` if given (>= 1), else one process per usable core, each with at least MIN_FRAMES_PER_WORKER frames."""
+    if workers is not None:
+        if int(workers) < 1:
+            raise InputError(f"workers must be at least 1, got {workers}")
+        return int(workers)
+    return max(1, min(usable_cpus(), frames // MIN_FRAMES_PER_WORKER))
+
+
+class FramePool:
+    """Calls ``factory(job)(k)`` for every frame k, in this process or in ``workers`` child processes.
+
+    Worker w renders frames w, w + workers, ... Create the pool before other per-sequence work so the
+    children import and build the scene meanwhile; ``map`` returns the per-frame results in frame order.
+    """
+
+    def __init__(self, factory: Callable, job, workers: int):
+        self._factory, self._job, self._children = factory, job, []
+        if workers > 1:
+            env = dict(os.environ, **{k: "1" for k in _THREAD_VARS})
+            root = str(Path(__file__).resolve().parents[2])
+            env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")] if p])
+            for _ in range(workers):
+                child = subprocess.Popen([sys.executable, "-m", "admbench.synth.parallel"], stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, env=env)
+                pickle.dump((factory, job), child.stdin)
+                child.stdin.flush()
+                self._children.append(child)
+
+    def map(self, frames: int, progress: Callable[[int], None] | None = None) -> list:
+        if not self._children:
+            writer = self._factory(self._job)
+            results = []
+            for k in range(frames):
+                results.append(writer(k))
+                if progress is not None:
+                    progress(k + 1)
+            return results
+        n = len(self._children)
+        inbox: queue.Queue = queue.Queue()
+        for w, child in enumerate(self._children):
+            try:
+                pickle.dump(list(range(w, frames, n)), child.stdin)
+                child.stdin.close()
+            except BrokenPipeError:   # the child failed while starting; its message is in the pipe
+                pass
+            threading.Thread(target=_drain, args=(child, inbox), daemon=True).start()
+        results, done = [None] * frames, 0
+        while done < frames:
+            status, k, value = inbox.get()
+            if status != "ok":
+                raise value
+            results[k] = value
+            done += 1
+            if progress is not None:
+                progress(done)
+        return results
+
+    def close(self, failed: bool = False) -> None:
+        for child in self._children:
+            if failed:
+                child.kill()
+            elif child.stdin and not child.stdin.closed:
+                child.stdin.close()
+            child.wait()
+        self._children = []
+
+    def __enter__(self) -> "FramePool":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(failed=exc_type is not None)
+
+
+def _drain(child: subprocess.Popen, inbox: queue.Queue) -> None:
+    """Forward a child's (status, frame, value) messages; a child that dies without a message is an error."""
+    try:
+        while True:
+            inbox.put(pickle.load(child.stdout))
+    except EOFError:
+        code = child.wait()
+        if code != 0:
+            inbox.put(("error", -1, RuntimeError(f"frame worker exited with status {code}")))
+    except Exception as e:  # noqa: BLE001 - a broken pipe must reach the waiting parent, not die in this thread
+        inbox.put(("error", -1, e))
+
+
+def _child() -> None:
+    """Worker main: read (factory, job), build the writer, read the frame list, send one message per frame."""
+    out = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)   # anything a library prints goes to stderr, not into the result pipe
+    inp = sys.stdin.buffer
+    factory, job = pickle.load(inp)
+    try:
+        writer = factory(job)
+        frames = pickle.load(inp)
+    except EOFError:   # the parent failed before sending the frames
+        return
+    except Exception as e:  # noqa: BLE001 - reported to the parent, which raises it
+        _send(out, ("error", -1, e))
+        sys.exit(1)
+    for k in frames:
+        try:
+            _send(out, ("ok", k, writer(k)))
+        except Exception as e:  # noqa: BLE001
+            _send(out, ("error", k, e))
+            sys.exit(1)
+
+
+def _send(out, message) -> None:
+    try:
+        data = pickle.dumps(message)
+    except Exception:  # noqa: BLE001 - an exception that cannot be pickled is sent as text
+        data = pickle.dumps((message[0], message[1], RuntimeError(repr(message[2]))))
+    out.write(data)
+    out.flush()
+
+
+if __name__ == "__main__":
+    _child()
