@@ -3,7 +3,8 @@
 All configurations run from this one process. The baseline is the real-sensor defaults (HDL-64E
 64 x 2083, 1241x376 camera with shadows) rendered without frame workers; each other configuration
 prints its time and its speed ratio against it.
-Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME]
+Then one CARLA-Loc-layout town (3 weathers x static/dynamic) at the demo's sensor sizes, one process
+against one per core. Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME]
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from admbench.synth import generate_kitti
+from admbench.synth import generate_carla_loc, generate_kitti
+from admbench.synth.carla_loc import CarlaSensors
 
 CONFIGS = {
     "defaults, 1 process (64x2083 LiDAR, 1241x376 cam)": {"workers": 1},
@@ -47,6 +49,23 @@ def main() -> None:
         pts = s["sequences"]["00"]["mean_points_per_scan"]
         print(f"{name:52s} {args.frames} frames {dt:7.1f} s  {args.frames / dt:6.2f} frames/s  "
               f"{pts:9.0f} pts/scan  speed x{base / dt:.2f} vs defaults", flush=True)
+
+    demo_sensors = CarlaSensors(lidar_channels=32, lidar_points_per_second=32 * 512 * 10, camera_width=320,
+                                camera_height=240)
+    carla_base = None
+    for workers in (1, None):
+        tmp = Path(tempfile.mkdtemp(prefix="bench_synth_carla_"))
+        try:
+            t0 = time.perf_counter()
+            generate_carla_loc(tmp / "out", towns=("Town01",), frames=args.frames, seed=0, sensors=demo_sensors,
+                               workers=workers)
+            dt = time.perf_counter() - t0
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        carla_base = carla_base or dt
+        name = f"CARLA-Loc town, demo sizes, {'1 process' if workers == 1 else 'one process per core'}"
+        print(f"{name:52s} {args.frames} frames {dt:7.1f} s  {args.frames / dt:6.2f} frames/s  "
+              f"speed x{carla_base / dt:.2f} vs 1 process", flush=True)
 
 
 if __name__ == "__main__":

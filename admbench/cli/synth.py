@@ -76,6 +76,8 @@ def register(app: typer.Typer) -> None:
         lidar_lower_fov: float = typer.Option(-24.8, help="LiDAR lower FOV, degrees."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
+        workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
+                                              "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
@@ -88,5 +90,6 @@ def register(app: typer.Typer) -> None:
                                lidar_lower_fov=lidar_lower_fov)
         summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
                                      dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
-                                     world=WorldOptions(moving_per_km=moving_per_km), overwrite=overwrite)
+                                     world=WorldOptions(moving_per_km=moving_per_km), workers=workers,
+                                     overwrite=overwrite)
         _report(summary)

@@ -30,6 +30,7 @@ from admbench.synth.camera import pixel_rays, render, to_bgr8
 from admbench.synth.common import staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
+from admbench.synth.parallel import FramePool, auto_workers
 from admbench.synth.radar import RadarModel, detect
 from admbench.synth.trajectory import MotionLimits, procedural_trajectory
 from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image, degrade_lidar
@@ -103,21 +104,24 @@ def generate_carla_loc(out_dir, *, towns=("Town01",), frames: int = 300, weather
                        seed: int = 0, sensors: CarlaSensors | None = None, shadows: bool = True,
                        imu_noise: ImuNoise | None = None, world: WorldOptions | None = None,
                        motion: MotionLimits | None = None, overwrite: bool = False,
-                       progress: Callable[[str, int, int], None] | None = None) -> dict:
+                       progress: Callable[[str, int, int], None] | None = None, workers: int | None = None) -> dict:
     """Generate CARLA-Loc-layout towns; one ego drive per town shared by every weather and dynamics.
 
+    ``workers`` processes render the frames (None: one per core for long drives); the output is
+    byte-identical whatever their number.
     Returns a summary dict (paths, frames, sequences, timing).
     """
     sensors = sensors or CarlaSensors()
     imu_noise, world_opts, motion = imu_noise or ImuNoise(), world or WorldOptions(), motion or MotionLimits()
     towns, weathers, dynamics = tuple(towns), tuple(weathers), tuple(dynamics)
     _validate(towns, weathers, dynamics, int(frames), sensors)
+    auto_workers(int(frames), workers)   # a bad count fails before anything is written
     started = time.perf_counter()
     summary = {"layout": "carla-loc", "root": str(Path(out_dir)), "seed": int(seed), "sequences": {}}
     with staged_output(Path(out_dir), overwrite) as root:
         for town in towns:
             info = _town(root / town, town, int(frames), weathers, dynamics, int(seed), sensors, shadows,
-                         imu_noise, world_opts, motion, progress)
+                         imu_noise, world_opts, motion, progress, workers)
             for w in weathers:
                 for d in dynamics:
                     summary["sequences"][f"{town}/{w}/{d}"] = info
@@ -132,20 +136,56 @@ def carla_rotation_deg(rpy: np.ndarray) -> np.ndarray:
     return np.rad2deg(np.stack([-rpy[:, 1], -rpy[:, 2], rpy[:, 0]], axis=1))
 
 
+@dataclass(frozen=True)
+class _TownJob:
+    """Everything a process needs to rebuild a town's drive and world and write any of its frames (picklable)."""
+
+    tdir: Path
+    town: str
+    n: int
+    weathers: tuple
+    dynamics: tuple
+    seed: int
+    sensors: CarlaSensors
+    shadows: bool
+    world_opts: WorldOptions
+    motion: MotionLimits
+
+
+def _town_scene(job: _TownJob):
+    """The seeded ego drive and world of a town: rebuilt identically in every process."""
+    traj = procedural_trajectory((job.n - 1) * SENSOR_EVERY * TICK, stream(job.seed, "carla-trajectory", job.town), job.motion)
+    world = World(traj, stream(job.seed, "carla-world", job.town), job.sensors.vehicle_origin_height, job.world_opts)
+    degr = {w: degradation_parameters(w, stream(job.seed, "carla-weather", job.town, w)) for w in job.weathers}
+    return traj, world, degr
+
+
 def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors: CarlaSensors, shadows: bool,
-          imu_noise: ImuNoise, world_opts: WorldOptions, motion: MotionLimits, progress) -> dict:
-    period = SENSOR_EVERY * TICK
-    traj = procedural_trajectory((n - 1) * period, stream(seed, "carla-trajectory", town), motion)
-    world = World(traj, stream(seed, "carla-world", town), sensors.vehicle_origin_height, world_opts)
+          imu_noise: ImuNoise, world_opts: WorldOptions, motion: MotionLimits, progress, workers: int | None) -> dict:
+    job = _TownJob(tdir, town, n, tuple(weathers), tuple(dynamics), seed, sensors, shadows, world_opts, motion)
+    # Frame workers start first: they import and build the scene while this process writes the tables.
+    with FramePool(_TownFrameWriter, job, auto_workers(n, workers)) as pool:
+        traj, world, degr = _town_scene(job)
+        _town_tables(job, traj, degr, imu_noise)
+        counts = pool.map(n, None if progress is None else (lambda done: progress(town, done, n)))
+    return {"frames": n, "town": town, "mean_points_per_scan": round(float(np.mean(np.concatenate(counts))), 1),
+            "path_length_m": round(float(world.path.length), 3)}
+
+
+def _frame_times(n: int):
+    """Sim time and trajectory time of every tick, and the ticks of the n sensor frames."""
     # Clock: sim time s = SIM_T0 + tick * TICK; trajectory time tau = 0 at sensor frame 0.
-    n_ticks = FIRST_SENSOR_TICK + (n - 1) * SENSOR_EVERY + 1
-    ticks = np.arange(n_ticks)
+    ticks = np.arange(FIRST_SENSOR_TICK + (n - 1) * SENSOR_EVERY + 1)
     sim = SIM_T0 + ticks * TICK
     tau = (ticks - FIRST_SENSOR_TICK) * TICK
-    frame_ticks = FIRST_SENSOR_TICK + np.arange(n) * SENSOR_EVERY
-    t_sensor, tau_frames = sim[frame_ticks], tau[frame_ticks]
+    return sim, tau, FIRST_SENSOR_TICK + np.arange(n) * SENSOR_EVERY
 
-    imu = measure(traj, tau, stream(seed, "carla-imu", town), imu_noise)
+
+def _town_tables(job: _TownJob, traj, degr: dict, imu_noise: ImuNoise) -> None:
+    """common_data.pkl (100 Hz IMU and GT, sensor timestamps) and sensor_config.yaml of one town."""
+    sim, tau, frame_ticks = _frame_times(job.n)
+    t_sensor = sim[frame_ticks]
+    imu = measure(traj, tau, stream(job.seed, "carla-imu", job.town), imu_noise)
     acc = imu.acc @ FLIP              # (x, -y, z)
     gyro = -(imu.gyro @ FLIP)         # (-x, y, -z)
     loc = traj.pos(tau) @ FLIP
@@ -158,40 +198,53 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
         "lidar": {"timestamp": t_sensor.copy()}, "cam_left": {"timestamp": t_sensor.copy()},
         "cam_right": {"timestamp": t_sensor.copy()}, "radar": {"timestamp": t_sensor.copy()},
     }
-    _dump(tdir / "common_data.pkl", common)
+    _dump(job.tdir / "common_data.pkl", common)
+    cfg = _sensor_config(job.town, job.seed, job.n, job.sensors, imu_noise, degr)
+    write_text(job.tdir / "sensor_config.yaml", yaml.safe_dump(cfg, sort_keys=True))
 
-    degr = {w: degradation_parameters(w, stream(seed, "carla-weather", town, w)) for w in weathers}
-    cfg = _sensor_config(town, seed, n, sensors, imu_noise, degr)
-    write_text(tdir / "sensor_config.yaml", yaml.safe_dump(cfg, sort_keys=True))
 
-    W, H = sensors.camera_width, sensors.camera_height
-    f = W / (2 * np.tan(np.deg2rad(sensors.camera_fov) / 2))
-    K = np.array([[f, 0, W / 2], [0, f, H / 2], [0, 0, 1.0]])
-    rays = pixel_rays(K, W, H)
-    # OpenCV camera axes (x right, y down, z forward) in the right-handed body frame (x fwd, y left, z up).
-    R_body_cv = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-    cams = {}
-    for name, side in (("stereo_l", -0.5), ("stereo_r", 0.5)):
-        x, y, z = sensors.camera_xyz
-        T = _mount((x, y + side * sensors.stereo_baseline, z))
-        T[:3, :3] = R_body_cv
-        cams[name] = T
-    T_lidar, T_radar = _mount(sensors.lidar_xyz), _mount(sensors.radar_xyz)
-    per_channel = int(round(sensors.lidar_points_per_second / (sensors.lidar_channels * sensors.lidar_rotation_frequency)))
-    az_ue = -np.pi + 2 * np.pi * (np.arange(per_channel) + 0.5) / per_channel   # increasing, clockwise from above
-    elev = uniform_elevations(sensors.lidar_channels, sensors.lidar_upper_fov, sensors.lidar_lower_fov)
-    lidar_noise = LidarNoise(range_sigma=0.0, intensity_sigma=0.0, min_range=0.0, max_range=sensors.lidar_range, dropout=0.0)
-    sun_rng = stream(seed, "carla-sun", town)
-    sun_az, sun_el = sun_rng.uniform(-np.pi, np.pi), sun_rng.uniform(np.deg2rad(30), np.deg2rad(65))
-    sun = np.array([np.cos(sun_el) * np.cos(sun_az), np.cos(sun_el) * np.sin(sun_az), np.sin(sun_el)])
-    counts = []
+class _TownFrameWriter:
+    """Renders sensor frame k of a town (LiDAR, segmentation, radar, stereo per weather) for every dynamics."""
 
-    for k in range(n):
-        tk = float(tau_frames[k])
-        for dyn in dynamics:
-            frame_scene = world.scene_at(tk) if dyn == "dynamic" else world.static_scene
-            times = np.full(per_channel, tk)   # CARLA LiDAR: one physics snapshot per measurement
-            sw = sweep(frame_scene, traj, T_lidar, elev, -az_ue, times, tk, lidar_noise, stream(seed, "carla-lidar", town, dyn, k))
+    def __init__(self, job: _TownJob):
+        self.job = job
+        sensors = job.sensors
+        self.traj, self.world, self.degr = _town_scene(job)
+        _, tau, frame_ticks = _frame_times(job.n)
+        self.tau_frames = tau[frame_ticks]
+        W, H = sensors.camera_width, sensors.camera_height
+        f = W / (2 * np.tan(np.deg2rad(sensors.camera_fov) / 2))
+        self.K = np.array([[f, 0, W / 2], [0, f, H / 2], [0, 0, 1.0]])
+        self.rays = pixel_rays(self.K, W, H)
+        # OpenCV camera axes (x right, y down, z forward) in the right-handed body frame (x fwd, y left, z up).
+        R_body_cv = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+        self.cams = {}
+        for name, side in (("stereo_l", -0.5), ("stereo_r", 0.5)):
+            x, y, z = sensors.camera_xyz
+            T = _mount((x, y + side * sensors.stereo_baseline, z))
+            T[:3, :3] = R_body_cv
+            self.cams[name] = T
+        self.T_lidar, self.T_radar = _mount(sensors.lidar_xyz), _mount(sensors.radar_xyz)
+        per_channel = int(round(sensors.lidar_points_per_second / (sensors.lidar_channels * sensors.lidar_rotation_frequency)))
+        self.az_ue = -np.pi + 2 * np.pi * (np.arange(per_channel) + 0.5) / per_channel   # increasing, clockwise from above
+        self.elev = uniform_elevations(sensors.lidar_channels, sensors.lidar_upper_fov, sensors.lidar_lower_fov)
+        self.lidar_noise = LidarNoise(range_sigma=0.0, intensity_sigma=0.0, min_range=0.0,
+                                      max_range=sensors.lidar_range, dropout=0.0)
+        sun_rng = stream(job.seed, "carla-sun", job.town)
+        sun_az, sun_el = sun_rng.uniform(-np.pi, np.pi), sun_rng.uniform(np.deg2rad(30), np.deg2rad(65))
+        self.sun = np.array([np.cos(sun_el) * np.cos(sun_az), np.cos(sun_el) * np.sin(sun_az), np.sin(sun_el)])
+
+    def __call__(self, k: int) -> list[int]:
+        job, sensors, traj, degr = self.job, self.job.sensors, self.traj, self.degr
+        seed, town, tdir = job.seed, job.town, job.tdir
+        W, H = sensors.camera_width, sensors.camera_height
+        tk = float(self.tau_frames[k])
+        counts = []
+        for dyn in job.dynamics:
+            frame_scene = self.world.scene_at(tk) if dyn == "dynamic" else self.world.static_scene
+            times = np.full(len(self.az_ue), tk)   # CARLA LiDAR: one physics snapshot per measurement
+            sw = sweep(frame_scene, traj, self.T_lidar, self.elev, -self.az_ue, times, tk, self.lidar_noise,
+                       stream(seed, "carla-lidar", town, dyn, k))
             r = np.where(sw.valid, sw.range, 0.0)
             inten = np.exp(-sensors.lidar_atmosphere_attenuation_rate * r)
             tags = np.zeros(len(sw.range), dtype=np.uint32)
@@ -200,27 +253,25 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
             _dump(tdir / "lidar" / dyn / f"{k}.pkl", _lidar_array(sw.dirs_sensor[v], r[v], inten[v]))
             _dump(tdir / "seg_lidar" / dyn / f"{k}.pkl", tags[v])
             counts.append(int(v.sum()))
-            for w in weathers:
+            for w in job.weathers:
                 if degr[w]["kind"] == "none":
                     continue
                 rr, ii, ok = degrade_lidar(sw.range, inten, sw.valid, degr[w], stream(seed, "carla-lidar-weather", town, w, dyn, k))
                 _dump(tdir / w / dyn / "lidar" / f"{k}.pkl", _lidar_array(sw.dirs_sensor[ok], rr[ok], ii[ok]))
-            det = detect(frame_scene, traj, T_radar, tk, sensors.radar, stream(seed, "carla-radar", town, dyn, k))
+            det = detect(frame_scene, traj, self.T_radar, tk, sensors.radar, stream(seed, "carla-radar", town, dyn, k))
             radar = np.stack([det.velocity, -det.azimuth, det.altitude, det.depth], axis=1).astype(np.float32)
             _dump(tdir / "radar" / dyn / f"{k}.pkl", radar)
-            for cam, T_bc in cams.items():
+            for cam, T_bc in self.cams.items():
                 T_wc = traj.pose(np.array([tk]))[0] @ T_bc
-                img = render(frame_scene, T_wc, K, W, H, sun, rays_cam=rays, shadows=shadows)
-                for w in weathers:
-                    rgb = degrade_image(img.rgb, img.depth, rays, degr[w], stream(seed, "carla-image", town, w, dyn, cam, k))
+                img = render(frame_scene, T_wc, self.K, W, H, self.sun, rays_cam=self.rays, shadows=job.shadows)
+                for w in job.weathers:
+                    rgb = degrade_image(img.rgb, img.depth, self.rays, degr[w],
+                                        stream(seed, "carla-image", town, w, dyn, cam, k))
                     out = tdir / w / dyn / cam / f"{k}.png"
                     out.parent.mkdir(parents=True, exist_ok=True)
                     if not cv2.imwrite(str(out), to_bgr8(rgb)):
                         raise RuntimeError(f"could not write {out}")
-        if progress is not None:
-            progress(town, k + 1, n)
-    return {"frames": n, "town": town, "mean_points_per_scan": round(float(np.mean(counts)), 1),
-            "path_length_m": round(float(world.path.length), 3)}
+        return counts
 
 
 def _lidar_array(dirs_sensor: np.ndarray, r: np.ndarray, intensity: np.ndarray) -> np.ndarray:

@@ -182,9 +182,9 @@ def test_weather_degrades_sensors_and_dynamic_scenes_move(town):
     assert max(car_diff) > 10   # a moving car is seen (~30 returns at this small LiDAR size)
 
 
-def test_same_seed_identical_other_seed_differs_and_bad_input(town, tmp_path):
+def test_same_seed_identical_whatever_the_worker_count_other_seed_differs_and_bad_input(town, tmp_path):
     again = tmp_path / "again"
-    generate_carla_loc(again, towns=("Town05",), frames=N, seed=11, sensors=SENSORS)
+    generate_carla_loc(again, towns=("Town05",), frames=N, seed=11, sensors=SENSORS, workers=2)   # fixture: 1 process
     files = sorted(str(p.relative_to(town)) for p in town.rglob("*") if p.is_file())
     assert files == sorted(str(p.relative_to(again / "Town05")) for p in (again / "Town05").rglob("*") if p.is_file())
     _, mismatch, errors = filecmp.cmpfiles(town, again / "Town05", files, shallow=False)
@@ -195,4 +195,7 @@ def test_same_seed_identical_other_seed_differs_and_bad_input(town, tmp_path):
     assert not np.array_equal(_load(other / "Town05" / "lidar" / "static" / "0.pkl"), _load(town / "lidar" / "static" / "0.pkl"))
     with pytest.raises(InputError, match="unknown weather"):
         generate_carla_loc(tmp_path / "bad", weathers=("Sunny",), frames=3)
+    assert not (tmp_path / "bad").exists()
+    with pytest.raises(InputError, match="workers must be at least 1"):
+        generate_carla_loc(tmp_path / "bad", frames=3, workers=0)
     assert not (tmp_path / "bad").exists()
