@@ -26,6 +26,36 @@ def _report(summary: dict) -> None:
                f"{summary['frames_per_second']:.2f} frames/s)")
 
 
+class _Bar:
+    """A tqdm bar per sequence / town, fed by the generators' ``progress(name, done, total)`` callback."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.bar, self.name = enabled, None, None
+
+    def __call__(self, name: str, done: int, total: int) -> None:
+        from tqdm import tqdm
+
+        if name != self.name:
+            self.close()
+            self.name = name
+            self.bar = tqdm(total=total, desc=name, unit="frame", disable=not self.enabled, dynamic_ncols=True)
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def __enter__(self) -> "_Bar":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
+
+
 def register(app: typer.Typer) -> None:
     synth = typer.Typer(help="Generate seeded synthetic raw datasets in the real KITTI / CARLA-Loc layouts.",
                         no_args_is_help=True)
@@ -49,15 +79,19 @@ def register(app: typer.Typer) -> None:
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+        progress: bool = PROGRESS,
     ) -> None:
         """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
         from admbench.synth.kitti import generate_kitti
         from admbench.synth.world import WorldOptions
 
-        _report(generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed, image_size=_size(image_size),
-                               lidar_beams=lidar_beams, lidar_columns=lidar_columns, trajectory=trajectory,
-                               frame_period=frame_period, date=date, first_drive=first_drive, shadows=shadows,
-                               workers=workers, overwrite=overwrite, world=WorldOptions(moving_per_km=moving_per_km)))
+        with _Bar(progress) as bar:
+            summary = generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed,
+                                     image_size=_size(image_size), lidar_beams=lidar_beams, lidar_columns=lidar_columns,
+                                     trajectory=trajectory, frame_period=frame_period, date=date,
+                                     first_drive=first_drive, shadows=shadows, workers=workers, overwrite=overwrite,
+                                     world=WorldOptions(moving_per_km=moving_per_km), progress=bar)
+        _report(summary)
 
     @synth.command("carla-loc")
     def carla_loc(
@@ -79,6 +113,7 @@ def register(app: typer.Typer) -> None:
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+        progress: bool = PROGRESS,
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
         from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc
@@ -88,8 +123,9 @@ def register(app: typer.Typer) -> None:
         sensors = CarlaSensors(camera_width=w, camera_height=h, camera_fov=camera_fov, lidar_channels=lidar_channels,
                                lidar_points_per_second=lidar_points_per_second, lidar_upper_fov=lidar_upper_fov,
                                lidar_lower_fov=lidar_lower_fov)
-        summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
-                                     dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
-                                     world=WorldOptions(moving_per_km=moving_per_km), workers=workers,
-                                     overwrite=overwrite)
+        with _Bar(progress) as bar:
+            summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
+                                         dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
+                                         world=WorldOptions(moving_per_km=moving_per_km), workers=workers,
+                                         overwrite=overwrite, progress=bar)
         _report(summary)

@@ -116,6 +116,7 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
                              shadows=bool(shadows), **extra)
     sequences = tuple(str(s) for s in sequences)
     _validate(sequences, opts, trajectory)
+    auto_workers(opts.frames, workers)   # a bad count fails before anything is written
     calib = build_calib(opts.image_size)
     started = time.perf_counter()
     summary = {"layout": "kitti", "root": str(Path(out_dir)), "seed": opts.seed, "sequences": {}}
