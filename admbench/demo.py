@@ -57,29 +57,41 @@ class DemoSettings:
 
 
 class _Steps:
-    """Numbered progress lines with the time each step took."""
+    """Numbered progress lines with the time each step took.
 
-    def __init__(self, total: int, log: Callable[[str], None]):
-        self.total, self.log, self.i, self.timings = total, log, 0, {}
-        self._name, self._t0 = None, 0.0
+    Times are recorded in ``record`` as steps finish; a step that a re-run reuses keeps the time of
+    the run that did it, so the summary of a resumed demo still says what each step cost.
+    """
+
+    def __init__(self, total: int, log: Callable[[str], None], record: Path):
+        self.total, self.log, self.i, self.record = total, log, 0, record
+        self.timings: dict[str, float] = json.loads(record.read_text()) if record.is_file() else {}
+        self._name, self._t0, self._reused = None, 0.0, False
 
     def start(self, name: str, text: str) -> None:
         self._close()
         self.i += 1
-        self._name, self._t0 = name, time.perf_counter()
+        self._name, self._t0, self._reused = name, time.perf_counter(), False
         self.log(f"[{self.i}/{self.total}] {text}")
 
-    def reused(self) -> None:
-        self.log("      already done, reused")
+    def reused(self, say: bool = True) -> None:
+        """The current step's work was all found done: keep the time recorded when it was done."""
+        self._reused = True
+        if say:
+            self.log("      already done, reused")
 
     def _close(self) -> None:
         if self._name:
-            self.timings[f"{self._name}_s"] = round(time.perf_counter() - self._t0, 2)
+            key = f"{self._name}_s"
+            if not (self._reused and key in self.timings):
+                self.timings[key] = round(time.perf_counter() - self._t0, 2)
+                self.record.parent.mkdir(parents=True, exist_ok=True)
+                self.record.write_text(json.dumps(self.timings, indent=2))
 
     def finish(self) -> dict[str, float]:
         self._close()
         self._name = None
-        return self.timings
+        return dict(self.timings)
 
 
 def _check_settings(out: Path, s: DemoSettings) -> None:
@@ -111,8 +123,8 @@ def _store_done(path: Path) -> bool:
     return path.exists() and open_store(path, allow_incomplete=True).complete
 
 
-def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> None:
-    """Train, resume an interrupted run, or reuse a finished one; one line per epoch."""
+def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
+    """Train, resume an interrupted run, or reuse a finished one (returns False); one line per epoch."""
     from admbench.train.checkpoint import load_checkpoint
     from admbench.train.run import run_training
 
@@ -124,8 +136,9 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
     if done < epochs:
         run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, on_epoch=epoch_line, **kwargs)
-    else:
-        log("      already trained, reused")
+        return True
+    log("      already trained, reused")
+    return False
 
 
 def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
@@ -142,7 +155,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _check_settings(out, s)
-    steps = _Steps(9, log)
+    steps = _Steps(9, log, out / "steps" / "timings.json")
     motion = MotionLimits(stop_probability=0.0)  # keep the short drives moving: drift needs > 100 m of path
     store_params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
                     "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
@@ -173,6 +186,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
     steps.start("preprocess", "preprocessing both into Zarr stores (LiDAR vertex/normal images, radar BEV, "
                 "RGB, IMU windows, poses)")
+    if _store_done(store_carla) and _store_done(store_kitti):
+        steps.reused()
     if not _store_done(store_carla):
         run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
                        store_params, workers=s.workers, progress=False)
@@ -184,26 +199,29 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
-    _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run, s.pretrain_epochs,
-           log, stores=[store_carla])
+    if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
+                  s.pretrain_epochs, log, stores=[store_carla]):
+        steps.reused(say=False)
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
-    _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run, s.finetune_epochs,
-           log, stores=[store_kitti], train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test),
-           init_from=pre_run)
+    if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
+                  s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
+                  val_sequences=list(s.kitti_test), init_from=pre_run):
+        steps.reused(say=False)
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
     pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
     pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
     carla_seqs = _sequences(store_carla, "test")
-    for run, store, folder, seqs in ((pre_run, store_carla, pred_carla, carla_seqs),
-                                     (fine_run, store_kitti, pred_kitti, list(s.kitti_test))):
-        if not (folder / "predict_summary.json").is_file():
-            run_prediction(run, [store], folder, sequences=seqs)
-        else:
-            steps.reused()
+    todo = [(run, store, folder, seqs) for run, store, folder, seqs in
+            ((pre_run, store_carla, pred_carla, carla_seqs), (fine_run, store_kitti, pred_kitti, list(s.kitti_test)))
+            if not (folder / "predict_summary.json").is_file()]
+    if not todo:
+        steps.reused()
+    for run, store, folder, seqs in todo:
+        run_prediction(run, [store], folder, sequences=seqs)
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 

@@ -64,4 +64,29 @@ def test_router_weights_are_logged_per_frame_for_every_condition(demo):
     weights = summary["carla_router_weights"]["translation"]
     assert set(weights) == {"ClearNoon", "FoggyNoon", "RainyNight"}
     assert all(0.0 < v < 1.0 and not math.isnan(v) for v in weights.values())
-    assert json.loads((out / "summary.json").read_text())["timings"]
+    timings = json.loads((out / "summary.json").read_text())["timings"]
+    # a reused run (as in CI) keeps the times of the run that did the work, not the near-zero reuse times
+    assert timings["synth_carla_s"] > 1.0 and timings["pretrain_s"] > 1.0 and timings["finetune_s"] > 1.0, timings
+
+
+def test_a_reused_step_keeps_the_time_of_the_run_that_did_it(tmp_path):
+    from admbench.demo import _Steps
+
+    record = tmp_path / "steps" / "timings.json"
+    first = _Steps(2, lambda *_: None, record)
+    first.start("slow", "the work")
+    first.start("other", "more work")
+    first.finish()
+    recorded = json.loads(record.read_text())
+    again = _Steps(2, lambda *_: None, record)
+    again.start("slow", "the work")
+    again.reused()
+    again.start("other", "more work")   # not reused: measured again
+    timings = again.finish()
+    assert timings["slow_s"] == recorded["slow_s"] and set(timings) == {"slow_s", "other_s"}
+    record.write_text(json.dumps({"slow_s": 123.0, "other_s": 456.0}))
+    third = _Steps(2, lambda *_: None, record)
+    third.start("slow", "the work")
+    third.reused()
+    third.start("other", "more work")
+    assert third.finish() == {"slow_s": 123.0, "other_s": third.timings["other_s"]} and third.timings["other_s"] < 456
