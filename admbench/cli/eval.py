@@ -34,16 +34,26 @@ def _print_results(result) -> None:
     if len(result.sequences) > 1:
         d = result.pooled_drift
         table.add_row("pooled", "", "", "", "", "", fmt(d.t_rel_percent), fmt(d.r_rel_deg_per_100m), str(d.count))
-    Console().print(table)
+    console = Console()
+    console.print(table)
+    for name, s in result.sequences.items():
+        if s.matched_by == "timestamps" and (s.unmatched_pred or s.unmatched_gt):
+            console.print(f"{name}: paired {s.n_poses} poses by timestamp (within "
+                          f"{result.params['association']['max_diff_s']:g} s); {s.unmatched_pred} prediction and "
+                          f"{s.unmatched_gt} ground-truth poses have no partner")
 
 
 def eval_command(
     predictions: Optional[Path] = typer.Argument(None, help="Folder with one prediction file per sequence (05.txt)."),
-    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder or one pose file."),
+    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
+                                      "(KITTI or TUM) or an admbench store."),
     seq: Optional[list[str]] = typer.Option(None, "--seq", help="Sequences to score (default: every prediction file)."),
     align: str = typer.Option("se3", "--align", help="Aligned ATE: se3 (the paper's *), sim3, or none."),
     rpe_delta: float = typer.Option(1, "--rpe-delta", help="RPE pair distance."),
     rpe_unit: str = typer.Option("frames", "--rpe-unit", help="Unit of --rpe-delta: frames or m."),
+    t_max_diff: float = typer.Option(0.01, "--t-max-diff", help="Where prediction and ground truth both have "
+                                     "timestamps (TUM files, stores), pair poses by nearest stamp within this "
+                                     "many seconds (as evo_ape tum); otherwise frame by frame."),
     json_path: Optional[Path] = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
     table: Optional[Path] = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
     out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
@@ -78,7 +88,8 @@ def eval_command(
             raise ConfigError(f"--rpe-delta in frames must be a positive integer, got {rpe_delta}")
         rpe_delta = int(rpe_delta)
     try:
-        result = evaluate(pred, {n: gt_all[n] for n in names}, rpe_delta=rpe_delta, rpe_unit=rpe_unit, align=align)
+        result = evaluate(pred, {n: gt_all[n] for n in names}, rpe_delta=rpe_delta, rpe_unit=rpe_unit, align=align,
+                          max_diff_s=t_max_diff)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     _print_results(result)
@@ -87,7 +98,7 @@ def eval_command(
 
         methods = {predictions.name or "prediction": pred}
         plot_trajectories(gt_all, methods, plot)
-        plot_drift_by_length(gt_all, methods, plot)
+        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff)
     if json_path is not None:
         _atomic_write(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
         typer.echo(f"wrote {json_path}")

@@ -1,7 +1,8 @@
 """`evaluate()`: every metric of every sequence, plus the pooled results, as one `EvalResult`.
 
 This is the library entry point (the CLI, prediction and training validation all call it). Inputs
-are pose arrays (N, 4, 4) or `Trajectory` objects by sequence name; lengths must agree frame for frame.
+are pose arrays (N, 4, 4) or `Trajectory` objects by sequence name; poses are paired by timestamp
+when both sides have them (as `evo_ape tum`), else frame by frame with equal lengths (`association`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 
 from admbench.errors import InputError
 from admbench.eval import evo_metrics
+from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 from admbench.eval.kitti_drift import DriftSegments, kitti_drift, pool, protocol_params
 from admbench.eval.trajectory_io import Trajectory
 
@@ -24,11 +26,14 @@ class SequenceResult:
     """Metrics of one sequence."""
 
     name: str
-    n_poses: int
+    n_poses: int             # paired poses the metrics use
     ate_raw: dict
     ate_aligned: dict | None
     rpe: dict
     drift: DriftSegments
+    matched_by: str = "index"
+    unmatched_pred: int = 0
+    unmatched_gt: int = 0
 
 
 @dataclass
@@ -47,7 +52,8 @@ class EvalResult:
 
     def to_dict(self) -> dict:
         """JSON-ready results with units; NaN (no segment) becomes null."""
-        seqs = {name: {"n_poses": s.n_poses, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned, "rpe": s.rpe,
+        seqs = {name: {"n_poses": s.n_poses, "matched_by": s.matched_by, "unmatched_pred_poses": s.unmatched_pred,
+                       "unmatched_gt_poses": s.unmatched_gt, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned, "rpe": s.rpe,
                        "kitti_drift": _drift_dict(s.drift)} for name, s in self.sequences.items()}
         pooled_rmse = lambda key: _pooled_rmse([key(s) for s in self.sequences.values()])  # noqa: E731
         pooled = {
@@ -87,30 +93,23 @@ def _nan_to_none(obj):
     return obj
 
 
-def _poses(value) -> tuple[np.ndarray, object]:
-    if isinstance(value, Trajectory):
-        return value.poses, value.path
-    return np.asarray(value, dtype=np.float64), None
-
-
 def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "frames", align: str = "se3",
-             frame_period_s: float = 0.1) -> EvalResult:
+             frame_period_s: float = 0.1, max_diff_s: float = DEFAULT_MAX_DIFF_S) -> EvalResult:
     """Score predictions against ground truth, sequence by sequence (every key of `pred`).
 
     `align` picks the aligned ATE ("se3" = the paper's `*`, "sim3", or "none" for raw only). A sequence
     shorter than 100 m has no KITTI drift segment: its drift is NaN with a count of 0, not an error.
+    `max_diff_s` bounds the stamp difference of a prediction / ground-truth pair when both have stamps.
     """
     if align not in evo_metrics.ALIGNMENTS:
         raise ValueError(f"align must be one of {evo_metrics.ALIGNMENTS}, got {align!r}")
     results = {}
     for name in pred:
-        p, p_path = _poses(pred[name])
+        p_path = pred[name].path if isinstance(pred[name], Trajectory) else None
         if name not in gt:
             raise InputError(f"no ground truth for sequence {name!r}", path=p_path)
-        g, g_path = _poses(gt[name])
-        if len(p) != len(g):
-            raise InputError(f"prediction has {len(p)} poses but ground truth {g_path or name} has {len(g)}",
-                             path=p_path or f"prediction {name}", line=min(len(p), len(g)) + 1)
+        m = match(pred[name], gt[name], max_diff_s=max_diff_s, name=name)
+        p, g = m.pred.poses, m.gt.poses
         if len(p) < 2:
             raise InputError("need at least 2 poses", path=p_path or f"prediction {name}")
         results[name] = SequenceResult(
@@ -119,8 +118,11 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
             ate_aligned=None if align == "none" else evo_metrics.ate(g, p, align),
             rpe=evo_metrics.rpe(g, p, rpe_delta, rpe_unit),
             drift=kitti_drift(g, p, frame_period_s=frame_period_s),
+            matched_by=m.method, unmatched_pred=m.unmatched_pred, unmatched_gt=m.unmatched_gt,
         )
     params = {"align": align, "ate": "evo APE translation part; raw = both rebased at their first pose",
               "rpe": {"delta": rpe_delta, "delta_unit": rpe_unit, "pairs": "consecutive", "library": "evo"},
-              "kitti_drift": protocol_params(frame_period_s=frame_period_s)}
+              "kitti_drift": protocol_params(frame_period_s=frame_period_s),
+              "association": {"with_timestamps": "nearest stamp within max_diff_s (evo's matcher, as evo_ape tum)",
+                              "without": "frame by frame, equal lengths (KITTI devkit)", "max_diff_s": max_diff_s}}
     return EvalResult(results, pool([r.drift for r in results.values()]), params)

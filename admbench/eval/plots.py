@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 from admbench.eval.kitti_drift import kitti_drift, pool
 
 
@@ -49,14 +50,18 @@ def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path) -
     return written
 
 
-def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path) -> Path:
-    """t_rel (%) and r_rel (deg/100 m) against segment length, pooled over each method's sequences."""
+def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path,
+                         max_diff_s: float = DEFAULT_MAX_DIFF_S) -> Path:
+    """t_rel (%) and r_rel (deg/100 m) against segment length, pooled over each method's sequences.
+
+    Poses are paired as `evaluate` pairs them (by timestamp where both sides have them)."""
     plt = _pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
     for method, preds in methods.items():
-        bins = pool([kitti_drift(_poses(gt[s]), _poses(p)) for s, p in preds.items()]).by_length()
+        pairs = [match(p, gt[s], max_diff_s=max_diff_s, name=s) for s, p in preds.items()]
+        bins = pool([kitti_drift(m.gt.poses, m.pred.poses) for m in pairs]).by_length()
         if not bins:
             continue
         lengths = [b["length_m"] for b in bins]
