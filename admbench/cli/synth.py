@@ -27,10 +27,11 @@ def _report(summary: dict) -> None:
 
 
 class _Bar:
-    """A tqdm bar per sequence / town, fed by the generators' ``progress(name, done, total)`` callback."""
+    """A tqdm bar per sequence / town, fed by the generators' ``progress(name, done, total)`` callback;
+    on Ctrl-C it says where the finished frames are and how to resume."""
 
-    def __init__(self, enabled: bool):
-        self.enabled, self.bar, self.name = enabled, None, None
+    def __init__(self, enabled: bool, out: Path):
+        self.enabled, self.bar, self.name, self.out = enabled, None, None, out
 
     def __call__(self, name: str, done: int, total: int) -> None:
         from tqdm import tqdm
@@ -49,8 +50,12 @@ class _Bar:
     def __enter__(self) -> "_Bar":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, *exc) -> None:
         self.close()
+        if exc_type is KeyboardInterrupt:
+            typer.echo(f"interrupted: finished frames are kept in {self.out}.partial; run the same command "
+                       "again to resume", err=True)
+            raise typer.Exit(130)
 
 
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
@@ -85,7 +90,7 @@ def register(app: typer.Typer) -> None:
         from admbench.synth.kitti import generate_kitti
         from admbench.synth.world import WorldOptions
 
-        with _Bar(progress) as bar:
+        with _Bar(progress, out) as bar:
             summary = generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed,
                                      image_size=_size(image_size), lidar_beams=lidar_beams, lidar_columns=lidar_columns,
                                      trajectory=trajectory, frame_period=frame_period, date=date,
@@ -123,7 +128,7 @@ def register(app: typer.Typer) -> None:
         sensors = CarlaSensors(camera_width=w, camera_height=h, camera_fov=camera_fov, lidar_channels=lidar_channels,
                                lidar_points_per_second=lidar_points_per_second, lidar_upper_fov=lidar_upper_fov,
                                lidar_lower_fov=lidar_lower_fov)
-        with _Bar(progress) as bar:
+        with _Bar(progress, out) as bar:
             summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
                                          dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
                                          world=WorldOptions(moving_per_km=moving_per_km), workers=workers,

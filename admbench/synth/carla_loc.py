@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import pickle
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -27,7 +27,7 @@ import yaml
 
 from admbench.errors import InputError
 from admbench.synth.camera import pixel_rays, render, to_bgr8
-from admbench.synth.common import staged_output, stream, write_text
+from admbench.synth.common import frame_markers, staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
 from admbench.synth.parallel import FramePool, auto_workers
@@ -118,10 +118,14 @@ def generate_carla_loc(out_dir, *, towns=("Town01",), frames: int = 300, weather
     auto_workers(int(frames), workers)   # a bad count fails before anything is written
     started = time.perf_counter()
     summary = {"layout": "carla-loc", "root": str(Path(out_dir)), "seed": int(seed), "sequences": {}}
-    with staged_output(Path(out_dir), overwrite) as root:
+    request = {"generator": "admbench synth carla-loc", "towns": list(towns), "frames": int(frames),
+               "weathers": list(weathers), "dynamics": list(dynamics), "seed": int(seed), "shadows": bool(shadows),
+               "sensors": asdict(sensors), "imu_noise": asdict(imu_noise), "world": asdict(world_opts),
+               "motion": asdict(motion)}
+    with staged_output(Path(out_dir), overwrite, request) as root:
         for town in towns:
             info = _town(root / town, town, int(frames), weathers, dynamics, int(seed), sensors, shadows,
-                         imu_noise, world_opts, motion, progress, workers)
+                         imu_noise, world_opts, motion, progress, workers, frame_markers(root, town))
             for w in weathers:
                 for d in dynamics:
                     summary["sequences"][f"{town}/{w}/{d}"] = info
@@ -161,13 +165,14 @@ def _town_scene(job: _TownJob):
 
 
 def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors: CarlaSensors, shadows: bool,
-          imu_noise: ImuNoise, world_opts: WorldOptions, motion: MotionLimits, progress, workers: int | None) -> dict:
+          imu_noise: ImuNoise, world_opts: WorldOptions, motion: MotionLimits, progress, workers: int | None,
+          markers: Path) -> dict:
     job = _TownJob(tdir, town, n, tuple(weathers), tuple(dynamics), seed, sensors, shadows, world_opts, motion)
     # Frame workers start first: they import and build the scene while this process writes the tables.
     with FramePool(_TownFrameWriter, job, auto_workers(n, workers)) as pool:
         traj, world, degr = _town_scene(job)
         _town_tables(job, traj, degr, imu_noise)
-        counts = pool.map(n, None if progress is None else (lambda done: progress(town, done, n)))
+        counts = pool.map(n, None if progress is None else (lambda done: progress(town, done, n)), markers)
     return {"frames": n, "town": town, "mean_points_per_scan": round(float(np.mean(np.concatenate(counts))), 1),
             "path_length_m": round(float(world.path.length), 3)}
 

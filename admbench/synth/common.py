@@ -1,7 +1,8 @@
-"""Helpers shared by the dataset writers: named seeded streams, all-or-nothing output folders."""
+"""Helpers shared by the dataset writers: named seeded streams, all-or-nothing resumable output folders."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import zlib
 from contextlib import contextmanager
@@ -18,28 +19,56 @@ def stream(seed: int, *names) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(keys))
 
 
+RESUME_DIR = ".resume"
+"""Inside OUT.partial: the request being generated and one marker per finished frame."""
+
+
 @contextmanager
-def staged_output(out_dir: Path, overwrite: bool = False):
+def staged_output(out_dir: Path, overwrite: bool = False, request: dict | None = None):
     """Write into OUT.partial and move it to OUT only when everything succeeded.
 
-    An interrupted or failed run leaves no OUT that looks complete.
+    An interrupted or failed run leaves no OUT that looks complete. With a ``request`` (every option
+    that changes the bytes written), a run cut short by Ctrl-C or a kill leaves OUT.partial behind and
+    the same request resumes it: frames with a marker in ``frame_markers`` are not rendered again. A
+    different request, or a run that failed with an error, starts from nothing.
     """
     out_dir = Path(out_dir)
     if out_dir.exists() and any(out_dir.iterdir()):
         if not overwrite:
             raise InputError("output folder exists and is not empty (use --overwrite, or overwrite=True, to replace it)", path=out_dir)
     stage = out_dir.with_name(out_dir.name + ".partial")
-    if stage.exists():
+    record = stage / RESUME_DIR / "request.json"
+    wanted = json.dumps(request, sort_keys=True, default=str) if request is not None else None
+    resumable = wanted is not None and record.is_file() and record.read_text() == wanted
+    if stage.exists() and not resumable:
         shutil.rmtree(stage)
-    stage.mkdir(parents=True)
+    stage.mkdir(parents=True, exist_ok=True)
+    if wanted is not None:
+        record.parent.mkdir(exist_ok=True)
+        record.write_text(wanted)
     try:
         yield stage
+    except KeyboardInterrupt:
+        if wanted is None:
+            shutil.rmtree(stage, ignore_errors=True)
+        raise
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    shutil.rmtree(stage / RESUME_DIR, ignore_errors=True)
     if out_dir.exists():
         shutil.rmtree(out_dir)
     stage.rename(out_dir)
+
+
+def frame_markers(stage: Path, name: str) -> Path:
+    """The folder of finished-frame markers of sequence / town ``name`` inside a stage."""
+    return stage / RESUME_DIR / "frames" / name
+
+
+def file_digest(path) -> str:
+    """CRC32 of a file's bytes: part of a resume request when the output follows an input file."""
+    return f"{zlib.crc32(Path(path).read_bytes()):08x}"
 
 
 def rotate(points: np.ndarray, R: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ import yaml
 
 from admbench.errors import InputError
 from admbench.synth.camera import pixel_rays, render, to_bgr8
-from admbench.synth.common import staged_output, stream, write_text
+from admbench.synth.common import file_digest, frame_markers, staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib, build_calib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
@@ -120,7 +120,9 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
     calib = build_calib(opts.image_size)
     started = time.perf_counter()
     summary = {"layout": "kitti", "root": str(Path(out_dir)), "seed": opts.seed, "sequences": {}}
-    with staged_output(Path(out_dir), overwrite) as root:
+    request = {"generator": "admbench synth kitti", "options": _plain(asdict(opts)), "sequences": list(sequences),
+               "trajectory": None if trajectory is None else file_digest(trajectory)}
+    with staged_output(Path(out_dir), overwrite, request) as root:
         odo = root / "odometry" / "dataset"
         raw = root / "raw" / opts.date
         write_text(raw / "calib_cam_to_cam.txt", calib.cam_to_cam)
@@ -129,7 +131,8 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
         mapping = ["Nr.     Sequence name     Start   End"]
         for i, seq in enumerate(sequences):
             drive = f"{opts.first_drive + i:04d}"
-            info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress, workers)
+            info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress, workers,
+                             frame_markers(root, seq))
             mapping.append(f"{seq}: {opts.date}_drive_{drive} {0:06d} {info['frames'] - 1:06d}")
             summary["sequences"][seq] = info
         write_text(root / "odometry" / "mapping.txt", "\n".join(mapping) + "\n")
@@ -211,7 +214,7 @@ class _FrameWriter:
 
 
 def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: KittiSynthOptions, calib: KittiCalib,
-              trajectory, progress, workers: int | None) -> dict:
+              trajectory, progress, workers: int | None, markers: Path) -> dict:
     traj, n = _trajectory(opts, seq, calib, trajectory)
     seq_dir = odo / "sequences" / seq
     sync = raw / f"{opts.date}_drive_{drive}_sync"
@@ -223,7 +226,7 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
     job = _FrameJob(opts, seq, calib, trajectory, seq_dir, sync)
     with FramePool(_FrameWriter, job, auto_workers(n, workers)) as pool:
         info = _sequence_tables(odo, seq_dir, sync, extract, seq, index, opts, calib, traj, n)
-        counts = pool.map(n, None if progress is None else (lambda done: progress(seq, done, n)))
+        counts = pool.map(n, None if progress is None else (lambda done: progress(seq, done, n)), markers)
     return {**info, "frames": n, "drive": f"{opts.date}_drive_{drive}", "raw_start": 0, "raw_end": n - 1,
             "mean_points_per_scan": round(float(np.mean(counts)), 1)}
 

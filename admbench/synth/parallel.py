@@ -11,6 +11,7 @@ OpenMP thread and builds its own copy of the scene from the same seed.
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import queue
@@ -46,8 +47,9 @@ def auto_workers(frames: int, workers: int | None) -> int:
 class FramePool:
     """Calls ``factory(job)(k)`` for every frame k, in this process or in ``workers`` child processes.
 
-    Worker w renders frames w, w + workers, ... Create the pool before other per-sequence work so the
-    children import and build the scene meanwhile; ``map`` returns the per-frame results in frame order.
+    Worker w renders every workers-th frame still to do. Create the pool before other per-sequence work
+    so the children import and build the scene meanwhile; ``map`` returns the per-frame results (JSON
+    values) in frame order.
     """
 
     def __init__(self, factory: Callable, job, workers: int):
@@ -63,33 +65,55 @@ class FramePool:
                 child.stdin.flush()
                 self._children.append(child)
 
-    def map(self, frames: int, progress: Callable[[int], None] | None = None) -> list:
+    def map(self, frames: int, progress: Callable[[int], None] | None = None, markers: Path | None = None) -> list:
+        """Results of frames 0..frames-1. With ``markers`` (a folder), a frame whose marker exists is not
+        rendered again (its recorded result is used) and each newly finished frame gets one, written after
+        all its files: a resumed run re-renders exactly the frames that may be incomplete."""
+        results: list = [None] * frames
+        pending = []
+        if markers is not None:
+            markers.mkdir(parents=True, exist_ok=True)
+        for k in range(frames):
+            marker = None if markers is None else markers / f"{k}.json"
+            if marker is not None and marker.is_file():
+                results[k] = json.loads(marker.read_text())
+            else:
+                pending.append(k)
+        done = frames - len(pending)
+        if progress is not None and done:
+            progress(done)
+
+        def finished(k: int, value) -> None:
+            nonlocal done
+            results[k] = value
+            if markers is not None:
+                tmp = markers / f".{k}.json.tmp"
+                tmp.write_text(json.dumps(value))
+                os.replace(tmp, markers / f"{k}.json")
+            done += 1
+            if progress is not None:
+                progress(done)
+
         if not self._children:
-            writer = self._factory(self._job)
-            results = []
-            for k in range(frames):
-                results.append(writer(k))
-                if progress is not None:
-                    progress(k + 1)
+            if pending:
+                writer = self._factory(self._job)
+                for k in pending:
+                    finished(k, writer(k))
             return results
         n = len(self._children)
         inbox: queue.Queue = queue.Queue()
         for w, child in enumerate(self._children):
             try:
-                pickle.dump(list(range(w, frames, n)), child.stdin)
+                pickle.dump(pending[w::n], child.stdin)
                 child.stdin.close()
             except BrokenPipeError:   # the child failed while starting; its message is in the pipe
                 pass
             threading.Thread(target=_drain, args=(child, inbox), daemon=True).start()
-        results, done = [None] * frames, 0
         while done < frames:
             status, k, value = inbox.get()
             if status != "ok":
                 raise value
-            results[k] = value
-            done += 1
-            if progress is not None:
-                progress(done)
+            finished(k, value)
         return results
 
     def close(self, failed: bool = False) -> None:

@@ -199,3 +199,32 @@ def test_same_seed_identical_whatever_the_worker_count_other_seed_differs_and_ba
     with pytest.raises(InputError, match="workers must be at least 1"):
         generate_carla_loc(tmp_path / "bad", frames=3, workers=0)
     assert not (tmp_path / "bad").exists()
+
+
+def test_interrupted_run_resumes_from_its_finished_frames_to_identical_bytes(town, tmp_path, monkeypatch):
+    from admbench.synth import carla_loc
+
+    real_call = carla_loc._TownFrameWriter.__call__
+    rendered: list[int] = []
+
+    def interrupt_at_5(self, k):
+        if k == 5:
+            raise KeyboardInterrupt
+        return real_call(self, k)
+
+    def counting(self, k):
+        rendered.append(k)
+        return real_call(self, k)
+
+    out = tmp_path / "resumed"
+    monkeypatch.setattr(carla_loc._TownFrameWriter, "__call__", interrupt_at_5)
+    with pytest.raises(KeyboardInterrupt):
+        generate_carla_loc(out, towns=("Town05",), frames=N, seed=11, sensors=SENSORS, workers=1)
+    assert not out.exists() and out.with_name("resumed.partial").is_dir()
+    monkeypatch.setattr(carla_loc._TownFrameWriter, "__call__", counting)
+    generate_carla_loc(out, towns=("Town05",), frames=N, seed=11, sensors=SENSORS, workers=1)
+    assert rendered == list(range(5, N))
+    files = sorted(str(p.relative_to(town)) for p in town.rglob("*") if p.is_file())
+    assert files == sorted(str(p.relative_to(out / "Town05")) for p in (out / "Town05").rglob("*") if p.is_file())
+    _, mismatch, errors = filecmp.cmpfiles(town, out / "Town05", files, shallow=False)
+    assert not mismatch and not errors and not (out / ".resume").exists()

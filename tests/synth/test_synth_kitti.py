@@ -243,13 +243,91 @@ def test_a_failing_frame_worker_fails_the_run_and_leaves_nothing(tmp_path, monke
     out = tmp_path / "broken"
     real_map = parallel.FramePool.map
 
-    def sabotage(self, frames, progress=None):
+    def sabotage(self, frames, progress=None, markers=None):
         velodyne = next((tmp_path).rglob("sequences/00/velodyne"))
         velodyne.rename(velodyne.with_name("velodyne_moved"))
         velodyne.write_text("not a folder")
-        return real_map(self, frames, progress)
+        return real_map(self, frames, progress, markers)
 
     monkeypatch.setattr(parallel.FramePool, "map", sabotage)
     with pytest.raises(Exception, match="velodyne"):
         generate_kitti(out, seed=1, workers=2, **SMALL)
     assert not out.exists() and not out.with_name("broken.partial").exists()
+
+
+def _count_renders(monkeypatch, real_call) -> list[int]:
+    """Record the frames rendered from now on (``real_call``: the unpatched frame writer)."""
+    from admbench.synth import kitti
+
+    rendered: list[int] = []
+
+    def counting(self, k):
+        rendered.append(k)
+        return real_call(self, k)
+
+    monkeypatch.setattr(kitti._FrameWriter, "__call__", counting)
+    return rendered
+
+
+def test_ctrl_c_keeps_the_stage_and_the_same_request_resumes_to_identical_bytes(drive, tmp_path, monkeypatch):
+    from admbench.synth import kitti
+
+    out = tmp_path / "resumed"
+    real_call = kitti._FrameWriter.__call__
+
+    def interrupt_at_10(self, k):
+        if k == 10:
+            raise KeyboardInterrupt
+        return real_call(self, k)
+
+    monkeypatch.setattr(kitti._FrameWriter, "__call__", interrupt_at_10)
+    with pytest.raises(KeyboardInterrupt):
+        generate_kitti(out, seed=7, world=STATIC_WORLD, workers=1, **SMALL)
+    stage = out.with_name("resumed.partial")
+    assert not out.exists() and len(list((stage / ".resume" / "frames" / "00").glob("*.json"))) == 10
+
+    rendered = _count_renders(monkeypatch, real_call)
+    generate_kitti(out, seed=7, world=STATIC_WORLD, workers=1, **SMALL)
+    assert rendered == list(range(10, SMALL["frames"]))   # only the frames without a marker
+    assert not stage.exists() and not (out / ".resume").exists()
+    files = _all_files(drive)
+    assert files == _all_files(out)
+    _, mismatch, errors = filecmp.cmpfiles(drive, out, [str(f) for f in files], shallow=False)
+    assert not mismatch and not errors
+
+    # another request does not reuse the markers of an interrupted one
+    monkeypatch.setattr(kitti._FrameWriter, "__call__", interrupt_at_10)
+    with pytest.raises(KeyboardInterrupt):
+        generate_kitti(tmp_path / "other", seed=7, world=STATIC_WORLD, workers=1, **SMALL)
+    rendered = _count_renders(monkeypatch, real_call)
+    generate_kitti(tmp_path / "other", seed=8, world=STATIC_WORLD, workers=1, **SMALL)
+    assert rendered == list(range(SMALL["frames"]))
+
+
+def test_sigkill_with_frame_workers_then_resume_gives_the_bytes_of_an_uninterrupted_run(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    kw = dict(frames=160, image_size=(160, 48), lidar_beams=32, lidar_columns=512)
+    out = tmp_path / "killed"
+    code = (f"from admbench.synth import generate_kitti\n"
+            f"generate_kitti({str(out)!r}, seed=3, workers=2, **{kw!r})\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
+    markers = out.with_name("killed.partial") / ".resume" / "frames" / "00"
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(markers.glob("*.json"))) < 40 and proc.poll() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = len(list(markers.glob("*.json")))
+    assert 40 <= done < kw["frames"], f"{done} frames finished before the kill"
+    generate_kitti(out, seed=3, workers=1, **kw)
+    clean = tmp_path / "clean"
+    generate_kitti(clean, seed=3, workers=1, **kw)
+    files = _all_files(clean)
+    assert files == _all_files(out)
+    _, mismatch, errors = filecmp.cmpfiles(clean, out, [str(f) for f in files], shallow=False)
+    assert not mismatch and not errors
