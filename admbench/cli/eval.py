@@ -54,6 +54,8 @@ def eval_command(
     t_max_diff: float = typer.Option(0.01, "--t-max-diff", help="Where prediction and ground truth both have "
                                      "timestamps (TUM files, stores), pair poses by nearest stamp within this "
                                      "many seconds (as evo_ape tum); otherwise frame by frame."),
+    t_offset: float = typer.Option(0.0, "--t-offset", help="Seconds added to the prediction's timestamps for "
+                                   "that pairing (evo's --t_offset)."),
     json_path: Optional[Path] = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
     table: Optional[Path] = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
     out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
@@ -89,7 +91,7 @@ def eval_command(
         rpe_delta = int(rpe_delta)
     try:
         result = evaluate(pred, {n: gt_all[n] for n in names}, rpe_delta=rpe_delta, rpe_unit=rpe_unit, align=align,
-                          max_diff_s=t_max_diff)
+                          max_diff_s=t_max_diff, offset_s=t_offset)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     _print_results(result)
@@ -98,7 +100,7 @@ def eval_command(
 
         methods = {predictions.name or "prediction": pred}
         plot_trajectories(gt_all, methods, plot)
-        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff)
+        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff, offset_s=t_offset)
     if json_path is not None:
         _atomic_write(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
         typer.echo(f"wrote {json_path}")

@@ -36,8 +36,10 @@ def _trajectory(value) -> Trajectory:
     return value if isinstance(value, Trajectory) else Trajectory(np.asarray(value, dtype=np.float64))
 
 
-def match(pred, gt, *, max_diff_s: float = DEFAULT_MAX_DIFF_S, name: str = "") -> Matched:
-    """Pair `pred` with `gt` (arrays (N, 4, 4) or `Trajectory`); errors name the prediction file."""
+def match(pred, gt, *, max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0, name: str = "") -> Matched:
+    """Pair `pred` with `gt` (arrays (N, 4, 4) or `Trajectory`); errors name the prediction file.
+
+    `offset_s` is added to the prediction's stamps for the pairing only (evo's `--t_offset`)."""
     p, g = _trajectory(pred), _trajectory(gt)
     where = p.path or f"prediction {name}".strip()
     if p.timestamps is None or g.timestamps is None:
@@ -51,13 +53,14 @@ def match(pred, gt, *, max_diff_s: float = DEFAULT_MAX_DIFF_S, name: str = "") -
     # As evo's associate_trajectories(gt, pred): walk the shorter one (the prediction on a tie) and take each
     # stamp's nearest partner in the other.
     if len(p) > len(g):
-        ig, ip = matching_time_indices(g.timestamps, p.timestamps, max_diff_s)
+        ig, ip = matching_time_indices(g.timestamps, p.timestamps, max_diff_s, offset_s)
     else:
-        ip, ig = matching_time_indices(p.timestamps, g.timestamps, max_diff_s)
+        ip, ig = matching_time_indices(p.timestamps, g.timestamps, max_diff_s, -offset_s)
     ip, ig = np.asarray(ip, dtype=int), np.asarray(ig, dtype=int)
     if len(ip) < 2:
         raise InputError(f"only {len(ip)} of {len(p)} poses have a ground-truth pose within {max_diff_s:g} s "
-                         f"(prediction stamps {p.timestamps[0]:.3f}..{p.timestamps[-1]:.3f} s, ground truth "
+                         f"(prediction stamps {p.timestamps[0]:.3f}..{p.timestamps[-1]:.3f} s"
+                         f"{f' with offset {offset_s:+g} s' if offset_s else ''}, ground truth "
                          f"{g.timestamps[0]:.3f}..{g.timestamps[-1]:.3f} s)", path=where)
     return Matched(Trajectory(p.poses[ip], p.timestamps[ip], p.path), Trajectory(g.poses[ig], g.timestamps[ig], g.path),
                    "timestamps", len(p) - len(ip), len(g) - len(ig))

@@ -94,12 +94,13 @@ def _nan_to_none(obj):
 
 
 def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "frames", align: str = "se3",
-             frame_period_s: float = 0.1, max_diff_s: float = DEFAULT_MAX_DIFF_S) -> EvalResult:
+             frame_period_s: float = 0.1, max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0) -> EvalResult:
     """Score predictions against ground truth, sequence by sequence (every key of `pred`).
 
     `align` picks the aligned ATE ("se3" = the paper's `*`, "sim3", or "none" for raw only). A sequence
     shorter than 100 m has no KITTI drift segment: its drift is NaN with a count of 0, not an error.
-    `max_diff_s` bounds the stamp difference of a prediction / ground-truth pair when both have stamps.
+    `max_diff_s` bounds the stamp difference of a prediction / ground-truth pair when both have stamps;
+    `offset_s` is added to the prediction's stamps for that pairing (evo's `--t_offset`).
     """
     if align not in evo_metrics.ALIGNMENTS:
         raise ValueError(f"align must be one of {evo_metrics.ALIGNMENTS}, got {align!r}")
@@ -108,7 +109,7 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
         p_path = pred[name].path if isinstance(pred[name], Trajectory) else None
         if name not in gt:
             raise InputError(f"no ground truth for sequence {name!r}", path=p_path)
-        m = match(pred[name], gt[name], max_diff_s=max_diff_s, name=name)
+        m = match(pred[name], gt[name], max_diff_s=max_diff_s, offset_s=offset_s, name=name)
         p, g = m.pred.poses, m.gt.poses
         if len(p) < 2:
             raise InputError("need at least 2 poses", path=p_path or f"prediction {name}")
@@ -124,5 +125,6 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
               "rpe": {"delta": rpe_delta, "delta_unit": rpe_unit, "pairs": "consecutive", "library": "evo"},
               "kitti_drift": protocol_params(frame_period_s=frame_period_s),
               "association": {"with_timestamps": "nearest stamp within max_diff_s (evo's matcher, as evo_ape tum)",
-                              "without": "frame by frame, equal lengths (KITTI devkit)", "max_diff_s": max_diff_s}}
+                              "without": "frame by frame, equal lengths (KITTI devkit)", "max_diff_s": max_diff_s,
+                              "prediction_time_offset_s": offset_s}}
     return EvalResult(results, pool([r.drift for r in results.values()]), params)

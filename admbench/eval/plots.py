@@ -51,7 +51,7 @@ def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path) -
 
 
 def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path,
-                         max_diff_s: float = DEFAULT_MAX_DIFF_S) -> Path:
+                         max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0) -> Path:
     """t_rel (%) and r_rel (deg/100 m) against segment length, pooled over each method's sequences.
 
     Poses are paired as `evaluate` pairs them (by timestamp where both sides have them)."""
@@ -60,7 +60,7 @@ def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path
     out_dir.mkdir(parents=True, exist_ok=True)
     fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
     for method, preds in methods.items():
-        pairs = [match(p, gt[s], max_diff_s=max_diff_s, name=s) for s, p in preds.items()]
+        pairs = [match(p, gt[s], max_diff_s=max_diff_s, offset_s=offset_s, name=s) for s, p in preds.items()]
         bins = pool([kitti_drift(m.gt.poses, m.pred.poses) for m in pairs]).by_length()
         if not bins:
             continue

@@ -86,3 +86,28 @@ def test_tum_estimate_with_dropped_and_jittered_stamps_is_paired_as_evo_pairs_it
     expected_pairs = int((np.abs(t_est - t)[keep] <= 0.001).sum())
     assert seq["n_poses"] == expected_pairs < keep.sum()
     assert seq["ate_aligned"]["rmse"] == pytest.approx(tight["rmse"], abs=1e-6)
+
+
+def test_a_clock_offset_of_the_estimate_is_undone_as_evo_undoes_it(real_fixtures, tmp_path):
+    import numpy as np
+
+    from admbench.cli.main import main
+    from admbench.eval import write_tum
+
+    folder = real_fixtures / "evo_kitti00"
+    gt = read_kitti(folder / "KITTI_00_gt.txt").poses[:1500]
+    est = read_kitti(folder / "KITTI_00_ORB.txt").poses[:1500]
+    t = np.loadtxt(folder / "KITTI_00_gt_times.txt")[:1500]
+    (tmp_path / "gt").mkdir()
+    (tmp_path / "pred").mkdir()
+    gt_file, est_file = tmp_path / "gt" / "00.txt", tmp_path / "pred" / "00.txt"
+    write_tum(gt_file, gt, t)
+    write_tum(est_file, est[100:], t[100:] + 1000.0)   # estimate on another clock, starting 100 frames late
+    expected = _evo("evo_ape", ["tum", str(gt_file), str(est_file), "-a", "--t_offset", "-1000"], tmp_path)
+    out = tmp_path / "offset.json"
+    assert main(["eval", str(tmp_path / "pred"), "--gt", str(tmp_path / "gt"), "--t-offset", "-1000",
+                 "--json", str(out)]) == 0
+    seq = json.loads(out.read_text())["sequences"]["00"]
+    assert seq["n_poses"] == 1400 and seq["unmatched_gt_poses"] == 100
+    assert seq["ate_aligned"]["rmse"] == pytest.approx(expected["rmse"], abs=1e-6)
+    assert main(["eval", str(tmp_path / "pred"), "--gt", str(tmp_path / "gt")]) == 2   # no offset: nothing pairs
