@@ -20,6 +20,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError
 
 
@@ -74,19 +75,17 @@ class _Steps:
         self._name, self._t0, self._reused = name, time.perf_counter(), False
         self.log(f"[{self.i}/{self.total}] {text}")
 
-    def reused(self, say: bool = True) -> None:
+    def reused(self) -> None:
         """The current step's work was all found done: keep the time recorded when it was done."""
         self._reused = True
-        if say:
-            self.log("      already done, reused")
+        self.log("      already done, reused")
 
     def _close(self) -> None:
         if self._name:
             key = f"{self._name}_s"
             if not (self._reused and key in self.timings):
                 self.timings[key] = round(time.perf_counter() - self._t0, 2)
-                self.record.parent.mkdir(parents=True, exist_ok=True)
-                self.record.write_text(json.dumps(self.timings, indent=2))
+                write_text_atomic(self.record, json.dumps(self.timings, indent=2))
 
     def finish(self) -> dict[str, float]:
         self._close()
@@ -113,8 +112,7 @@ def _done(out: Path, step: str) -> bool:
 
 def _mark(out: Path, step: str, info: dict) -> None:
     """Record a finished step (with the generator's summary) so that a re-run reuses it."""
-    (out / "steps").mkdir(exist_ok=True)
-    (out / "steps" / f"{step}.json").write_text(json.dumps(info, indent=2, default=str))
+    write_text_atomic(out / "steps" / f"{step}.json", json.dumps(info, indent=2, default=str))
 
 
 def _store_done(path: Path) -> bool:
@@ -137,7 +135,6 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
     if done < epochs:
         run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, on_epoch=epoch_line, **kwargs)
         return True
-    log("      already trained, reused")
     return False
 
 
@@ -201,7 +198,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
     if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla]):
-        steps.reused(say=False)
+        steps.reused()
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
@@ -209,12 +206,12 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
                   val_sequences=list(s.kitti_test), init_from=pre_run):
-        steps.reused(say=False)
+        steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
     pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
     pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
-    carla_seqs = _sequences(store_carla, "test")
+    carla_seqs = split_sequences(store_carla, "test")
     todo = [(run, store, folder, seqs) for run, store, folder, seqs in
             ((pre_run, store_carla, pred_carla, carla_seqs), (fine_run, store_kitti, pred_kitti, list(s.kitti_test)))
             if not (folder / "predict_summary.json").is_file()]
@@ -238,7 +235,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
-    routing = _routing_by_condition(pred_carla / "router_weights", carla_seqs)
+    routing = routing_by_condition(pred_carla / "router_weights", carla_seqs)
     summary = {"settings": asdict(s), "kitti_test": results, "carla_router_weights": routing,
                "predict_frames_per_s": predict_fps, "timings": steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
@@ -260,7 +257,8 @@ def _nan_none(obj):
     return None if isinstance(obj, float) and math.isnan(obj) else obj
 
 
-def _sequences(store_path: Path, split: str) -> list[str]:
+def split_sequences(store_path: Path, split: str) -> list[str]:
+    """The sequences of a store in split ``split`` ('train' / 'test')."""
     from admbench.store import open_store
 
     store = open_store(store_path)
@@ -301,8 +299,8 @@ def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, di
     return results
 
 
-def _routing_by_condition(folder: Path, sequences: list[str]) -> dict[str, dict[str, float]]:
-    """Mean LiDAR router weight per weather over the CARLA-Loc test sequences (does fog lower it?)."""
+def routing_by_condition(folder: Path, sequences: list[str]) -> dict[str, dict[str, float]]:
+    """Mean LiDAR router weight per weather over the given CARLA-Loc sequences (does fog lower it?)."""
     import pyarrow.parquet as pq
 
     out: dict[str, dict[str, float]] = {}

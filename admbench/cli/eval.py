@@ -8,13 +8,8 @@ from typing import Optional
 
 import typer
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    from admbench.eval.trajectory_io import _atomic_write_text
-
-    _atomic_write_text(path, text)
 
 
 def _print_results(result) -> None:
@@ -102,7 +97,7 @@ def eval_command(
         plot_trajectories(gt_all, methods, plot)
         plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff, offset_s=t_offset)
     if json_path is not None:
-        _atomic_write(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
+        write_text_atomic(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
         typer.echo(f"wrote {json_path}")
 
 
@@ -127,7 +122,7 @@ def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot
         plot_drift_by_length(gt_all, methods, plot)
     if out is not None:
         for name, text in rendered.items():
-            _atomic_write(out / name, text)
+            write_text_atomic(out / name, text)
         typer.echo(f"wrote {len(rendered)} files to {out}")
 
 

@@ -7,14 +7,13 @@ Ground truth goes through `load_ground_truth(path)`, the one place that decides 
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation, make_pose
 
@@ -111,26 +110,13 @@ def read_trajectory(path: str | Path) -> Trajectory:
     raise InputError("no poses in file", path=path)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    """Write via a temp file in the same folder and rename, so a crash never leaves half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_kitti(path: str | Path, poses: np.ndarray) -> None:
     """Write (N, 4, 4) poses as KITTI 12-number lines (full float64 precision), atomically."""
     poses = np.asarray(poses, dtype=np.float64)
     if poses.ndim != 3 or poses.shape[1:] != (4, 4):
         raise ValueError(f"poses must be (N, 4, 4), got {poses.shape}")
     rows = poses[:, :3, :].reshape(len(poses), 12)
-    _atomic_write_text(Path(path), "".join(" ".join(f"{v:.12e}" for v in row) + "\n" for row in rows))
+    write_text_atomic(Path(path), "".join(" ".join(f"{v:.12e}" for v in row) + "\n" for row in rows))
 
 
 def write_tum(path: str | Path, poses: np.ndarray, timestamps: np.ndarray) -> None:
@@ -141,7 +127,7 @@ def write_tum(path: str | Path, poses: np.ndarray, timestamps: np.ndarray) -> No
         raise ValueError(f"{len(stamps)} timestamps for {len(poses)} poses")
     quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
     lines = [" ".join(f"{v:.12e}" for v in (s, *p[:3, 3], *q)) + "\n" for s, p, q in zip(stamps, poses, quats)]
-    _atomic_write_text(Path(path), "".join(lines))
+    write_text_atomic(Path(path), "".join(lines))
 
 
 def load_ground_truth(path: str | Path) -> dict[str, Trajectory]:

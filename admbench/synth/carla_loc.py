@@ -169,10 +169,10 @@ def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors:
           markers: Path) -> dict:
     job = _TownJob(tdir, town, n, tuple(weathers), tuple(dynamics), seed, sensors, shadows, world_opts, motion)
     # Frame workers start first: they import and build the scene while this process writes the tables.
-    with FramePool(_TownFrameWriter, job, auto_workers(n, workers)) as pool:
+    with FramePool(_TownFrameWriter, job, auto_workers(n, workers), n, markers) as pool:
         traj, world, degr = _town_scene(job)
         _town_tables(job, traj, degr, imu_noise)
-        counts = pool.map(n, None if progress is None else (lambda done: progress(town, done, n)), markers)
+        counts = pool.map(None if progress is None else (lambda done: progress(town, done, n)))
     return {"frames": n, "town": town, "mean_points_per_scan": round(float(np.mean(np.concatenate(counts))), 1),
             "path_length_m": round(float(world.path.length), 3)}
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
 
 
@@ -44,16 +45,12 @@ def staged_output(out_dir: Path, overwrite: bool = False, request: dict | None =
         shutil.rmtree(stage)
     stage.mkdir(parents=True, exist_ok=True)
     if wanted is not None:
-        record.parent.mkdir(exist_ok=True)
-        record.write_text(wanted)
+        write_text_atomic(record, wanted)
     try:
         yield stage
-    except KeyboardInterrupt:
-        if wanted is None:
+    except BaseException as exc:
+        if not (isinstance(exc, KeyboardInterrupt) and wanted is not None):   # keep a resumable stage
             shutil.rmtree(stage, ignore_errors=True)
-        raise
-    except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
         raise
     shutil.rmtree(stage / RESUME_DIR, ignore_errors=True)
     if out_dir.exists():

@@ -224,9 +224,9 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
         d.mkdir(parents=True, exist_ok=True)
     # Frame workers start first: they import and build the scene while this process writes the rest.
     job = _FrameJob(opts, seq, calib, trajectory, seq_dir, sync)
-    with FramePool(_FrameWriter, job, auto_workers(n, workers)) as pool:
+    with FramePool(_FrameWriter, job, auto_workers(n, workers), n, markers) as pool:
         info = _sequence_tables(odo, seq_dir, sync, extract, seq, index, opts, calib, traj, n)
-        counts = pool.map(n, None if progress is None else (lambda done: progress(seq, done, n)), markers)
+        counts = pool.map(None if progress is None else (lambda done: progress(seq, done, n)))
     return {**info, "frames": n, "drive": f"{opts.date}_drive_{drive}", "raw_start": 0, "raw_end": n - 1,
             "mean_points_per_scan": round(float(np.mean(counts)), 1)}
 

@@ -21,6 +21,7 @@ import threading
 from pathlib import Path
 from typing import Callable
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
 
 MIN_FRAMES_PER_WORKER = 40
@@ -45,15 +46,29 @@ def auto_workers(frames: int, workers: int | None) -> int:
 
 
 class FramePool:
-    """Calls ``factory(job)(k)`` for every frame k, in this process or in ``workers`` child processes.
+    """Calls ``factory(job)(k)`` for the frames 0..frames-1 still to do, here or in ``workers`` child processes.
 
-    Worker w renders every workers-th frame still to do. Create the pool before other per-sequence work
-    so the children import and build the scene meanwhile; ``map`` returns the per-frame results (JSON
-    values) in frame order.
+    With ``markers`` (a folder), a frame whose marker exists is done: its recorded result is used and it is
+    not rendered again; each newly finished frame gets a marker, written after all its files, so a resumed
+    run re-renders exactly the frames that may be incomplete. Worker w renders every workers-th frame to do
+    (no workers start when nothing is left). Create the pool before other per-sequence work so the
+    children import and build the scene meanwhile; ``map`` returns the per-frame results (JSON values)
+    in frame order.
     """
 
-    def __init__(self, factory: Callable, job, workers: int):
-        self._factory, self._job, self._children = factory, job, []
+    def __init__(self, factory: Callable, job, workers: int, frames: int, markers: Path | None = None):
+        self._factory, self._job, self._children, self._markers = factory, job, [], markers
+        self._results: list = [None] * frames
+        self._pending = []
+        if markers is not None:
+            markers.mkdir(parents=True, exist_ok=True)
+        for k in range(frames):
+            marker = None if markers is None else markers / f"{k}.json"
+            if marker is not None and marker.is_file():
+                self._results[k] = json.loads(marker.read_text())
+            else:
+                self._pending.append(k)
+        workers = min(workers, len(self._pending))
         if workers > 1:
             env = dict(os.environ, **{k: "1" for k in _THREAD_VARS})
             root = str(Path(__file__).resolve().parents[2])
@@ -65,20 +80,10 @@ class FramePool:
                 child.stdin.flush()
                 self._children.append(child)
 
-    def map(self, frames: int, progress: Callable[[int], None] | None = None, markers: Path | None = None) -> list:
-        """Results of frames 0..frames-1. With ``markers`` (a folder), a frame whose marker exists is not
-        rendered again (its recorded result is used) and each newly finished frame gets one, written after
-        all its files: a resumed run re-renders exactly the frames that may be incomplete."""
-        results: list = [None] * frames
-        pending = []
-        if markers is not None:
-            markers.mkdir(parents=True, exist_ok=True)
-        for k in range(frames):
-            marker = None if markers is None else markers / f"{k}.json"
-            if marker is not None and marker.is_file():
-                results[k] = json.loads(marker.read_text())
-            else:
-                pending.append(k)
+    def map(self, progress: Callable[[int], None] | None = None) -> list:
+        """Render the frames to do; ``progress(done)`` counts finished frames, those done before included."""
+        results, pending = self._results, self._pending
+        frames = len(results)
         done = frames - len(pending)
         if progress is not None and done:
             progress(done)
@@ -86,10 +91,8 @@ class FramePool:
         def finished(k: int, value) -> None:
             nonlocal done
             results[k] = value
-            if markers is not None:
-                tmp = markers / f".{k}.json.tmp"
-                tmp.write_text(json.dumps(value))
-                os.replace(tmp, markers / f"{k}.json")
+            if self._markers is not None:
+                write_text_atomic(self._markers / f"{k}.json", json.dumps(value))
             done += 1
             if progress is not None:
                 progress(done)

@@ -243,11 +243,11 @@ def test_a_failing_frame_worker_fails_the_run_and_leaves_nothing(tmp_path, monke
     out = tmp_path / "broken"
     real_map = parallel.FramePool.map
 
-    def sabotage(self, frames, progress=None, markers=None):
+    def sabotage(self, progress=None):
         velodyne = next((tmp_path).rglob("sequences/00/velodyne"))
         velodyne.rename(velodyne.with_name("velodyne_moved"))
         velodyne.write_text("not a folder")
-        return real_map(self, frames, progress, markers)
+        return real_map(self, progress)
 
     monkeypatch.setattr(parallel.FramePool, "map", sabotage)
     with pytest.raises(Exception, match="velodyne"):
@@ -331,3 +331,15 @@ def test_sigkill_with_frame_workers_then_resume_gives_the_bytes_of_an_uninterrup
     assert files == _all_files(out)
     _, mismatch, errors = filecmp.cmpfiles(clean, out, [str(f) for f in files], shallow=False)
     assert not mismatch and not errors
+
+
+def test_a_pool_with_every_frame_marked_done_starts_no_worker_and_returns_the_recorded_results(tmp_path):
+    from admbench.synth.parallel import FramePool
+
+    markers = tmp_path / "markers"
+    markers.mkdir()
+    for k in range(5):
+        (markers / f"{k}.json").write_text(str(10 * k))
+    with FramePool(lambda job: pytest.fail("nothing to render"), None, 2, 5, markers) as pool:
+        assert not pool._children
+        assert pool.map() == [0, 10, 20, 30, 40]
