@@ -43,7 +43,7 @@ def loop_drift(gt: np.ndarray, pred: np.ndarray) -> tuple[float, float, int]:
 
 
 def main() -> None:
-    root = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared" / "fixtures"
+    root = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[1] / "tests" / "data"
     gt = read_kitti(root / "evo_kitti00" / "KITTI_00_gt.txt").poses
     pred = read_kitti(root / "evo_kitti00" / "KITTI_00_ORB.txt").poses
 

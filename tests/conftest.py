@@ -1,27 +1,27 @@
-"""Shared test fixtures: the real KITTI samples in ../shared/fixtures (used when present)."""
+"""Shared test fixtures: the real KITTI samples committed under tests/data (see tests/data/README.md)."""
 
 from __future__ import annotations
 
-import os
+import lzma
+import shutil
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "tests" / "data"
 
 
-def _fixtures_root() -> Path | None:
-    env = os.environ.get("ADMBENCH_FIXTURES")
-    for cand in ([Path(env)] if env else []) + [REPO.parent / "shared" / "fixtures"]:
-        if cand.is_dir():
-            return cand
-    return None
+def unpack_real_data(dest: Path) -> Path:
+    """Copy tests/data to ``dest`` with every ``*.xz`` file decompressed beside it (the scans are stored xz'd)."""
+    shutil.copytree(DATA, dest)
+    for packed in sorted(dest.rglob("*.xz")):
+        packed.with_suffix("").write_bytes(lzma.decompress(packed.read_bytes()))
+        packed.unlink()
+    return dest
 
 
 @pytest.fixture(scope="session")
-def real_fixtures() -> Path:
-    """Root of the real KITTI fixture data; tests needing it are skipped, visibly, without it."""
-    root = _fixtures_root()
-    if root is None:
-        pytest.skip("real KITTI fixtures not found (set ADMBENCH_FIXTURES or provide ../shared/fixtures)")
-    return root
+def real_fixtures(tmp_path_factory) -> Path:
+    """Root of the real KITTI samples, laid out as the original datasets (scans decompressed)."""
+    return unpack_real_data(tmp_path_factory.mktemp("real") / "data")

@@ -7,7 +7,8 @@ import pytest
 
 from admbench.eval.tables import reported_numbers
 
-PAPER = Path(__file__).resolve().parents[3] / "shared" / "paper" / "adm_fusion.tex"
+# The paper's five results tables, copied verbatim from adm_fusion.tex.
+PAPER = Path(__file__).resolve().parents[1] / "data" / "paper" / "adm_fusion_tables.tex"
 LABELS = {"kitti_drift": "tab:kitti_grouped", "lio_ate": "tab:lio_imu_ate", "carla_ate": "tab:carla_map05_ate",
           "rpe": "tab:rpe_town05_vlio_rvlio", "ablation": "tab:ablation_carla"}
 
@@ -38,8 +39,6 @@ def _latex_rows(label: str) -> list[list]:
 
 @pytest.mark.parametrize("kind", list(LABELS))
 def test_reported_numbers_equal_the_latex(kind):
-    if not PAPER.is_file():
-        pytest.skip(f"paper source not found at {PAPER}")
     data = reported_numbers()[kind]
     shipped = []
     for row in data["rows"]:
