@@ -52,6 +52,7 @@ def kiss_icp_command(
     lidar_topic: Optional[str] = typer.Option(None, "--lidar-topic", help="rosbag: PointCloud2 topic."),
     gt: Optional[Path] = typer.Option(None, "--gt", help="rosbag: ground-truth TUM/KITTI file."),
     gt_topic: Optional[str] = typer.Option(None, "--gt-topic", help="rosbag: ground-truth odometry/pose topic."),
+    extrinsics: Optional[Path] = typer.Option(None, "--extrinsics", help="rosbag: YAML with T_body_lidar (4x4)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s."),
 ) -> None:
     """Run KISS-ICP over the raw LiDAR scans; the result is scored by `admbench eval` like any prediction."""
@@ -62,10 +63,10 @@ def kiss_icp_command(
     if not deskew:
         overrides["data.deskew"] = False
     wanted = _parse_sequences(sequences)
-    bag_options = {k: v for k, v in (("lidar_topic", lidar_topic), ("gt_path", gt), ("gt_topic", gt_topic))
-                   if v is not None}
+    bag_options = {k: v for k, v in (("lidar_topic", lidar_topic), ("gt_path", gt), ("gt_topic", gt_topic),
+                                              ("extrinsics", extrinsics)) if v is not None}
     if bag_options and dataset != "rosbag":
-        raise ConfigError("--lidar-topic / --gt / --gt-topic apply to --dataset rosbag only")
+        raise ConfigError("--lidar-topic / --gt / --gt-topic / --extrinsics apply to --dataset rosbag only")
     spec = open_lidar_dataset(dataset, data, wanted if dataset == "kitti" else None, **bag_options)
     result = run_kiss_icp(spec, out, sequences=wanted if dataset != "kitti" else None, overrides=overrides,
                           config_file=config, kitti_correction=kitti_correction,

@@ -162,8 +162,45 @@ def carla_loc(
               shard_frames=shard_frames, progress=progress)
 
 
+def rosbag(
+    bags: list[Path] = typer.Argument(..., help="ROS1 .bag file(s) or ROS2 bag folder(s) (sqlite3 or mcap); one "
+                                      "sequence each, named after the bag."),
+    out: Path = OUT,
+    lidar_topic: str = typer.Option("/velodyne", "--lidar-topic", help="sensor_msgs/PointCloud2 topic (the frame clock)."),
+    imu_topic: Optional[str] = typer.Option(None, "--imu-topic", help="sensor_msgs/Imu topic."),
+    camera_topic: Optional[str] = typer.Option(None, "--camera-topic", help="sensor_msgs/Image topic (mono8, rgb8, bgr8)."),
+    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: TUM file (matched by stamp) or KITTI file "
+                                      "(one pose per sweep)."),
+    gt_topic: Optional[str] = typer.Option(None, "--gt-topic", help="Ground-truth topic: nav_msgs/Odometry, "
+                                           "geometry_msgs/PoseStamped or PoseWithCovarianceStamped."),
+    extrinsics: Optional[Path] = typer.Option(None, "--extrinsics", help="YAML with T_body_lidar, T_body_imu, "
+                                              "T_body_camera (4x4 each)."),
+    names: Optional[str] = typer.Option(None, "--names", help="Comma list of sequence names, one per bag "
+                                        "(default: the bag names)."),
+    imu_max_gap: float = typer.Option(3.0, "--imu-max-gap", help="Largest IMU gap inside a valid window, in sample periods."),
+    workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
+    min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
+    rgb_height: int = RGB_H, rgb_width: int = RGB_W,
+) -> None:
+    """ROS bags (LiDAR clock; IMU, camera and ground truth matched by stamp) -> store."""
+    from admbench.preprocess.base import open_dataset
+
+    spec = open_dataset("rosbag", bags, lidar_topic=lidar_topic, imu_topic=imu_topic, camera_topic=camera_topic,
+                        gt_path=gt, gt_topic=gt_topic, extrinsics=extrinsics,
+                        names=parse_list(names) if names else None, imu_max_gap=imu_max_gap)
+    streams = spec.attrs["params"]["sensors"]
+    params: dict[str, Any] = {"lidar": lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range,
+                                                    max_range, depth_jump)}
+    if "rgb" in streams:
+        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+    run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
+              shard_frames=shard_frames, progress=progress)
+
+
 #: Format commands of the group: name -> function. Another format adds one entry.
-FORMATS = {"kitti": kitti, "carla-loc": carla_loc}
+FORMATS = {"kitti": kitti, "carla-loc": carla_loc, "rosbag": rosbag}
 
 group = typer.Typer(help="Raw dataset -> versioned, resumable Zarr store.", no_args_is_help=True)
 

@@ -85,11 +85,16 @@ def register(app: typer.Typer) -> None:
                                               "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
         progress: bool = PROGRESS,
+        fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
+                                "rosbag2 (sqlite3) or rosbag2-mcap."),
     ) -> None:
         """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
         from admbench.synth.kitti import generate_kitti
+        from admbench.synth.rosbag_writer import FORMATS
         from admbench.synth.world import WorldOptions
 
+        if fmt not in ("native", *FORMATS):
+            raise InputError(f"--format must be native, {', '.join(FORMATS)}; got {fmt!r}")
         with _Bar(progress, out) as bar:
             summary = generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed,
                                      image_size=_size(image_size), lidar_beams=lidar_beams, lidar_columns=lidar_columns,
@@ -97,6 +102,11 @@ def register(app: typer.Typer) -> None:
                                      first_drive=first_drive, shadows=shadows, workers=workers, overwrite=overwrite,
                                      world=WorldOptions(moving_per_km=moving_per_km), progress=bar)
         _report(summary)
+        if fmt != "native":
+            from admbench.synth.rosbag_writer import write_kitti_bags
+
+            bags = write_kitti_bags(out / "odometry" / "dataset", out / "raw", out / "bags", fmt)
+            typer.echo(f"wrote {len(bags)} {fmt} bag(s) and extrinsics.yaml to {out / 'bags'}")
 
     @synth.command("carla-loc")
     def carla_loc(

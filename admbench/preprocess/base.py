@@ -35,6 +35,7 @@ class RawFrame:
     imu_valid: bool = False  #: False where the raw IMU does not cover the window
     radar: np.ndarray | None = None  #: (M, 4) float32 detections (velocity, azimuth, altitude, depth), right-handed
     invalid_reason: str | None = None  #: set when the user asked to continue past a bad frame
+    point_times: np.ndarray | None = None  #: (N,) float64 per-point capture times where the raw data has them
 
 
 class SequenceSource(Protocol):
@@ -98,6 +99,6 @@ def _load_builtin_readers() -> None:
     import importlib
     import importlib.util
 
-    for mod in ("kitti", "carla_loc"):
+    for mod in ("kitti", "carla_loc", "rosbag"):
         if importlib.util.find_spec(f"admbench.preprocess.{mod}") is not None:
             importlib.import_module(f"admbench.preprocess.{mod}")
