@@ -56,11 +56,15 @@ def eval_command(
     out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
     fmt: str = typer.Option("all", "--format", help="With --table: md, latex, csv or all."),
     no_reported: bool = typer.Option(False, "--no-reported", help="With --table: leave out the paper's rows."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for PNG plots (trajectories, drift)."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for plots (trajectories, coloured by error, "
+                                        "drift)."),
+    plot_format: str = typer.Option("png", "--plot-format", help="Plot file format: png, pdf or svg."),
+    save_results: Optional[Path] = typer.Option(None, "--save-results", help="Folder for evo result zips, one per "
+                                                "sequence and metric (compare with evo_res)."),
 ) -> None:
     """Score trajectories: ATE (raw and aligned), RPE, KITTI t_rel / r_rel; or render the paper's tables."""
     if table is not None:
-        _tables(table, out, fmt, not no_reported, plot)
+        _tables(table, out, fmt, not no_reported, plot, plot_format)
         return
     if predictions is None or gt is None:
         raise ConfigError("give a prediction folder and --gt (or --table SPEC)")
@@ -91,17 +95,25 @@ def eval_command(
         raise ConfigError(str(exc)) from None
     _print_results(result)
     if plot is not None:
-        from admbench.eval.plots import plot_drift_by_length, plot_trajectories
+        from admbench.eval.plots import plot_drift_by_length, plot_trajectories, plot_trajectory_errors
 
         methods = {predictions.name or "prediction": pred}
-        plot_trajectories(gt_all, methods, plot)
-        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff, offset_s=t_offset)
+        plot_trajectories(gt_all, methods, plot, fmt=plot_format)
+        plot_trajectory_errors(gt_all, methods, plot, fmt=plot_format, max_diff_s=t_max_diff, offset_s=t_offset)
+        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff, offset_s=t_offset, fmt=plot_format)
+    if save_results is not None:
+        from admbench.eval.evo_results import save_results as write_zips
+
+        zips = write_zips(pred, gt_all, save_results, method=predictions.name or "prediction", align=align,
+                          rpe_delta=rpe_delta, rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
+        typer.echo(f"wrote {len(zips)} evo result zips to {save_results}")
     if json_path is not None:
         write_text_atomic(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
         typer.echo(f"wrote {json_path}")
 
 
-def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path]) -> None:
+def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path],
+            plot_format: str = "png") -> None:
     from admbench.eval import tables as tb
 
     formats = list(tb.RENDERERS) if fmt == "all" else [fmt]
@@ -118,8 +130,8 @@ def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot
         for _, gt in loaded.values():
             gt_all.update(gt)
         methods = {name: pred for name, (pred, _) in loaded.items()}
-        plot_trajectories(gt_all, methods, plot)
-        plot_drift_by_length(gt_all, methods, plot)
+        plot_trajectories(gt_all, methods, plot, fmt=plot_format)
+        plot_drift_by_length(gt_all, methods, plot, fmt=plot_format)
     if out is not None:
         for name, text in rendered.items():
             write_text_atomic(out / name, text)

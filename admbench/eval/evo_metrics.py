@@ -50,22 +50,28 @@ def ate(gt: np.ndarray, pred: np.ndarray, align: str = "none") -> dict:
     `align="none"` rebases both at their first pose; "se3" / "sim3" align the prediction to the ground truth
     with evo's Umeyama (`correct_scale` for sim3), as `evo_ape -a` / `-as`.
     """
+    try:
+        ape, _, _ = ape_metric(gt, pred, align)
+    except GeometryException as exc:
+        # e.g. collinear positions (a straight synthetic run): the alignment is undetermined
+        nan = float("nan")
+        return {"unit": "m", "align": align, "rmse": nan, "mean": nan, "median": nan, "std": nan, "min": nan,
+                "max": nan, "count": 0, "note": f"alignment not possible: {exc}"}
+    return {"unit": "m", "align": align, **_stats(ape)}
+
+
+def ape_metric(gt: np.ndarray, pred: np.ndarray, align: str = "none"):
+    """evo's processed APE (translation part) and the reference / estimate paths it compared (`ate`'s rules)."""
     if align not in ALIGNMENTS:
         raise ValueError(f"align must be one of {ALIGNMENTS}, got {align!r}")
     ref, est = _path(gt), _path(pred)
     if align == "none":
         ref, est = _rebased(ref), _rebased(est)
     else:
-        try:
-            est.align(ref, correct_scale=(align == "sim3"))
-        except GeometryException as exc:
-            # e.g. collinear positions (a straight synthetic run): the alignment is undetermined
-            nan = float("nan")
-            return {"unit": "m", "align": align, "rmse": nan, "mean": nan, "median": nan, "std": nan, "min": nan,
-                    "max": nan, "count": 0, "note": f"alignment not possible: {exc}"}
+        est.align(ref, correct_scale=(align == "sim3"))
     ape = metrics.APE(metrics.PoseRelation.translation_part)
     ape.process_data((ref, est))
-    return {"unit": "m", "align": align, **_stats(ape)}
+    return ape, ref, est
 
 
 def rpe(gt: np.ndarray, pred: np.ndarray, delta: float = 1, unit: str = "frames") -> dict:
@@ -73,14 +79,22 @@ def rpe(gt: np.ndarray, pred: np.ndarray, delta: float = 1, unit: str = "frames"
 
     evo's RPE with consecutive (not all) pairs, no alignment: the numbers `evo_rpe kitti` prints.
     """
+    out = {"delta": delta, "delta_unit": unit}
+    for key, metric in rpe_metrics(gt, pred, delta, unit).items():
+        out[key] = {"unit": "m" if key == "translation" else "deg", **_stats(metric)}
+    return out
+
+
+def rpe_metrics(gt: np.ndarray, pred: np.ndarray, delta: float = 1, unit: str = "frames") -> dict:
+    """evo's processed RPE metrics, {"translation": m, "rotation": deg}, consecutive pairs (`rpe`'s rules)."""
     if unit not in RPE_UNITS:
         raise ValueError(f"unit must be one of {RPE_UNITS}, got {unit!r}")
     evo_unit = metrics.Unit.frames if unit == "frames" else metrics.Unit.meters
     ref, est = _path(gt), _path(pred)
-    out = {"delta": delta, "delta_unit": unit}
-    for key, relation, metric_unit in (("translation", metrics.PoseRelation.translation_part, "m"),
-                                       ("rotation", metrics.PoseRelation.rotation_angle_deg, "deg")):
+    out = {}
+    for key, relation in (("translation", metrics.PoseRelation.translation_part),
+                          ("rotation", metrics.PoseRelation.rotation_angle_deg)):
         metric = metrics.RPE(relation, delta=delta, delta_unit=evo_unit, all_pairs=False)
         metric.process_data((ref, est))
-        out[key] = {"unit": metric_unit, **_stats(metric)}
+        out[key] = metric
     return out

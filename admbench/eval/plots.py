@@ -1,4 +1,5 @@
-"""PNG plots: top-view trajectories (ground truth and every method) and drift per segment length."""
+"""Plots (PNG, PDF or SVG): top-view trajectories, the same coloured by position error (evo's plot module),
+and drift per segment length."""
 
 from __future__ import annotations
 
@@ -19,12 +20,23 @@ def _pyplot():
     return plt
 
 
+PLOT_FORMATS = ("png", "pdf", "svg")
+
+
 def _safe(name: str) -> str:
     return name.replace("/", "_")
 
 
-def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path) -> list[Path]:
+def _check_format(fmt: str) -> None:
+    if fmt not in PLOT_FORMATS:
+        from admbench.errors import ConfigError
+
+        raise ConfigError(f"plot format must be one of {', '.join(PLOT_FORMATS)}, got {fmt!r}")
+
+
+def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path, fmt: str = "png") -> list[Path]:
     """One top-view (x-z for KITTI's camera frame: x right, z forward) PNG per sequence with every method."""
+    _check_format(fmt)
     plt = _pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -43,18 +55,55 @@ def plot_trajectories(gt: dict, methods: dict[str, dict], out_dir: str | Path) -
         ax.set_title(f"sequence {seq}")
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(loc="best", fontsize=8)
-        path = out_dir / f"trajectory_{_safe(seq)}.png"
+        path = out_dir / f"trajectory_{_safe(seq)}.{fmt}"
         fig.savefig(path, dpi=120, bbox_inches="tight")
         plt.close(fig)
         written.append(path)
     return written
 
 
+def plot_trajectory_errors(gt: dict, methods: dict[str, dict], out_dir: str | Path, fmt: str = "png",
+                           max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0) -> list[Path]:
+    """Per method and sequence: the estimate's top view coloured by its raw ATE per pose (m), evo's colormap.
+
+    Both trajectories are rebased at their first pose, as for the raw ATE; the view drops the axis along
+    which the ground truth varies least (KITTI cam0: y, down; CARLA: z, up).
+    """
+    from evo.tools import plot as evo_plot
+
+    from admbench.eval import evo_metrics
+
+    _check_format(fmt)
+    plt = _pyplot()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for method, preds in methods.items():
+        for seq, traj in preds.items():
+            m = match(traj, gt[seq], max_diff_s=max_diff_s, offset_s=offset_s, name=seq)
+            ape, ref, est = evo_metrics.ape_metric(m.gt.poses, m.pred.poses, "none")
+            flat = int(np.argmin(np.ptp(ref.positions_xyz, axis=0)))
+            mode = {0: evo_plot.PlotMode.yz, 1: evo_plot.PlotMode.xz, 2: evo_plot.PlotMode.xy}[flat]
+            fig = plt.figure(figsize=(6, 6))
+            ax = evo_plot.prepare_axis(fig, mode)
+            evo_plot.traj(ax, mode, ref, style="--", color="gray", label="ground truth")
+            evo_plot.traj_colormap(ax, est, ape.error, mode, min_map=float(ape.error.min()),
+                                   max_map=float(ape.error.max()), title=f"{method}, sequence {seq}: ATE raw (m)",
+                                   fig=fig)
+            ax.legend(loc="best", fontsize=8)
+            path = out_dir / f"trajectory_error_{_safe(method)}_{_safe(seq)}.{fmt}"
+            fig.savefig(path, dpi=120, bbox_inches="tight")
+            plt.close(fig)
+            written.append(path)
+    return written
+
+
 def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path,
-                         max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0) -> Path:
+                         max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float = 0.0, fmt: str = "png") -> Path:
     """t_rel (%) and r_rel (deg/100 m) against segment length, pooled over each method's sequences.
 
     Poses are paired as `evaluate` pairs them (by timestamp where both sides have them)."""
+    _check_format(fmt)
     plt = _pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -75,7 +124,7 @@ def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
-    path = out_dir / "drift_by_length.png"
+    path = out_dir / f"drift_by_length.{fmt}"
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
