@@ -88,7 +88,8 @@ def test_plots_written(folders, tmp_path):
     gt, pred = folders
     assert main(["eval", str(pred), "--gt", str(gt), "--plot", str(tmp_path / "plots")]) == 0
     pngs = sorted(p.name for p in (tmp_path / "plots").iterdir())
-    assert pngs == ["drift_by_length.png", "trajectory_05.png", "trajectory_07.png"]
+    assert pngs == ["drift_by_length.png", "trajectory_05.png", "trajectory_07.png",
+                    f"trajectory_error_{pred.name}_05.png", f"trajectory_error_{pred.name}_07.png"]
     assert all((tmp_path / "plots" / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
