@@ -42,7 +42,9 @@ def eval_command(
     predictions: Optional[Path] = typer.Argument(None, help="Folder with one prediction file per sequence (05.txt)."),
     gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
                                       "(KITTI or TUM) or an admbench store."),
-    seq: Optional[list[str]] = typer.Option(None, "--seq", help="Sequences to score (default: every prediction file)."),
+    sequences: Optional[list[str]] = typer.Option(None, "--sequences", "-s", help="Sequences to score, comma list "
+                                                  "(default: every prediction file)."),
+    seq: Optional[list[str]] = typer.Option(None, "--seq", hidden=True, help="Older spelling of --sequences."),
     align: str = typer.Option("se3", "--align", help="Aligned ATE: se3 (the paper's *), sim3, or none."),
     rpe_delta: float = typer.Option(1, "--rpe-delta", help="RPE pair distance."),
     rpe_unit: str = typer.Option("frames", "--rpe-unit", help="Unit of --rpe-delta: frames or m."),
@@ -71,9 +73,14 @@ def eval_command(
     from admbench.eval import evaluate, load_ground_truth, load_predictions
     from admbench.eval.trajectory_io import prediction_file
 
-    gt_all = load_ground_truth(gt)
+    from admbench.cli.vocabulary import legacy_notice, parse_sequences
+
     if seq:
-        names = list(seq)
+        legacy_notice("--seq", "--sequences 05,07")
+    wanted = parse_sequences(sequences, seq)
+    gt_all = load_ground_truth(gt)
+    if wanted:
+        names = wanted
     else:
         if not predictions.is_dir():
             raise InputError("prediction folder not found", path=predictions)
@@ -116,25 +123,11 @@ def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot
             plot_format: str = "png") -> None:
     from admbench.eval import tables as tb
 
-    formats = list(tb.RENDERERS) if fmt == "all" else [fmt]
-    if any(f not in tb.RENDERERS for f in formats):
-        raise ConfigError(f"--format must be one of {', '.join(tb.RENDERERS)} or all, got {fmt!r}")
-    built, loaded = tb.build_tables(tb.load_spec(spec_path), include_reported=reported)
-    rendered = {f"{t.layout.kind}{tb.RENDERERS[f][1]}": tb.RENDERERS[f][0](t) for t in built for f in formats}
+    built, rendered = tb.render_tables(spec_path, out, fmt, include_reported=reported, plot_dir=plot,
+                                       plot_format=plot_format)
     for t in built:
         typer.echo(tb.to_markdown(t))
-    if plot is not None and loaded:
-        from admbench.eval.plots import plot_drift_by_length, plot_trajectories
-
-        gt_all = {}
-        for _, gt in loaded.values():
-            gt_all.update(gt)
-        methods = {name: pred for name, (pred, _) in loaded.items()}
-        plot_trajectories(gt_all, methods, plot, fmt=plot_format)
-        plot_drift_by_length(gt_all, methods, plot, fmt=plot_format)
     if out is not None:
-        for name, text in rendered.items():
-            write_text_atomic(out / name, text)
         typer.echo(f"wrote {len(rendered)} files to {out}")
 
 

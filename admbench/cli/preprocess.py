@@ -12,23 +12,28 @@ from typing import Any, Optional
 
 import typer
 
+from admbench.defaults import LIDAR, RGB
+from admbench.defaults import SHARD_FRAMES as DEFAULT_SHARD_FRAMES
+
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
 WORKERS = typer.Option(2, "--workers", "-j", min=1, help="Worker processes reading and transforming frames.")
 RESUME = typer.Option(True, "--resume/--no-resume", help="Resume an interrupted store written with the same options.")
 OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing store at --out first.")
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
                         help="Mark frames with bad input invalid (reported) instead of stopping.")
-SHARD = typer.Option(64, "--shard-frames", min=1, help="Frames per shard file (and per resumable write block).")
+SHARD = typer.Option(DEFAULT_SHARD_FRAMES, "--shard-frames", min=1,
+                     help="Frames per shard file (and per resumable write block).")
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
-LIDAR_H = typer.Option(64, "--lidar-height", help="Spherical image rows (HDL-64E: 64).")
-LIDAR_W = typer.Option(1024, "--lidar-width", help="Spherical image columns.")
-FOV_UP = typer.Option(3.0, "--fov-up", help="Upper vertical field of view, degrees.")
-FOV_DOWN = typer.Option(-25.0, "--fov-down", help="Lower vertical field of view, degrees.")
-MIN_RANGE = typer.Option(0.5, "--min-range", help="Drop points closer than this (m).")
-MAX_RANGE = typer.Option(120.0, "--max-range", help="Drop points farther than this (m).")
-DEPTH_JUMP = typer.Option(0.2, "--normal-depth-jump", help="Max relative range jump between normal neighbours.")
-RGB_H = typer.Option(192, "--rgb-height", help="Stored image height (pixels).")
-RGB_W = typer.Option(640, "--rgb-width", help="Stored image width (pixels).")
+LIDAR_H = typer.Option(LIDAR["height"], "--lidar-height", help="Spherical image rows (HDL-64E: 64).")
+LIDAR_W = typer.Option(LIDAR["width"], "--lidar-width", help="Spherical image columns.")
+FOV_UP = typer.Option(LIDAR["fov_up_deg"], "--fov-up", help="Upper vertical field of view, degrees.")
+FOV_DOWN = typer.Option(LIDAR["fov_down_deg"], "--fov-down", help="Lower vertical field of view, degrees.")
+MIN_RANGE = typer.Option(LIDAR["min_range"], "--min-range", help="Drop points closer than this (m).")
+MAX_RANGE = typer.Option(LIDAR["max_range"], "--max-range", help="Drop points farther than this (m).")
+DEPTH_JUMP = typer.Option(LIDAR["max_depth_jump"], "--normal-depth-jump",
+                          help="Max relative range jump between normal neighbours.")
+RGB_H = typer.Option(RGB["height"], "--rgb-height", help="Stored image height (pixels).")
+RGB_W = typer.Option(RGB["width"], "--rgb-width", help="Stored image width (pixels).")
 
 
 def lidar_params(height: int, width: int, fov_up: float, fov_down: float, min_range: float, max_range: float,

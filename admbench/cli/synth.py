@@ -69,7 +69,9 @@ def register(app: typer.Typer) -> None:
     @synth.command("kitti")
     def kitti(
         out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets odometry/ and raw/."),
-        sequences: List[str] = typer.Option(["00"], "--sequence", "-s", help="Odometry sequence id(s), two digits; repeat for more."),
+        sequences: List[str] = typer.Option([], "--sequences", "-s", help="Odometry sequence ids, two digits, comma "
+                                            "list (default 00)."),
+        sequence: List[str] = typer.Option([], "--sequence", hidden=True, help="Older spelling of --sequences."),
         frames: int = typer.Option(300, help="Frames per sequence (10 Hz LiDAR sweeps)."),
         seed: int = typer.Option(0, help="Seed of world, trajectory and noise; same seed -> byte-identical output."),
         image_size: str = typer.Option("1241x376", help="image_2 size WIDTHxHEIGHT; intrinsics scale with it (KITTI 00-02: 1241x376)."),
@@ -93,6 +95,11 @@ def register(app: typer.Typer) -> None:
         from admbench.synth.rosbag_writer import FORMATS
         from admbench.synth.world import WorldOptions
 
+        from admbench.cli.vocabulary import legacy_notice, parse_sequences
+
+        if sequence:
+            legacy_notice("--sequence", "--sequences 00,05")
+        sequences = parse_sequences(sequences, sequence) or ["00"]
         if fmt not in ("native", *FORMATS):
             raise InputError(f"--format must be native, {', '.join(FORMATS)}; got {fmt!r}")
         with _Bar(progress, out) as bar:

@@ -16,7 +16,7 @@ def _split(value: Optional[str]) -> Optional[list[str]]:
 
 def train_command(
     config: str = typer.Argument(..., help="Bundled config name (tiny, paper) or a YAML file."),
-    store: List[Path] = typer.Option(..., "--store", "-s", help="Training store(s); repeat for several."),
+    store: List[Path] = typer.Option(..., "--store", help="Training store(s); repeat for several."),
     val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s) (default: the training stores)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
     set_: List[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),

@@ -324,3 +324,32 @@ def to_csv(table: Table) -> str:
 
 
 RENDERERS = {"md": (to_markdown, ".md"), "latex": (to_latex, ".tex"), "csv": (to_csv, ".csv")}
+
+
+def render_tables(spec_path: str | Path, out: str | Path | None = None, formats: str = "all",
+                  include_reported: bool = True, plot_dir: str | Path | None = None,
+                  plot_format: str = "png") -> tuple[list[Table], dict[str, str]]:
+    """The tables of a results spec, rendered (``{file name: text}``), written to ``out`` and plotted.
+
+    The one entry point the CLI (`eval --table`) and the demo both call. ``formats``: md, latex, csv or all.
+    """
+    from admbench.atomic import write_text_atomic
+
+    chosen = list(RENDERERS) if formats == "all" else [formats]
+    if any(f not in RENDERERS for f in chosen):
+        raise ConfigError(f"--format must be one of {', '.join(RENDERERS)} or all, got {formats!r}")
+    built, loaded = build_tables(load_spec(spec_path), include_reported=include_reported)
+    rendered = {f"{t.layout.kind}{RENDERERS[f][1]}": RENDERERS[f][0](t) for t in built for f in chosen}
+    if plot_dir is not None and loaded:
+        from admbench.eval.plots import plot_drift_by_length, plot_trajectories
+
+        gt_all: dict = {}
+        for _, gt in loaded.values():
+            gt_all.update(gt)
+        methods = {name: pred for name, (pred, _) in loaded.items()}
+        plot_trajectories(gt_all, methods, plot_dir, fmt=plot_format)
+        plot_drift_by_length(gt_all, methods, plot_dir, fmt=plot_format)
+    if out is not None:
+        for name, text in rendered.items():
+            write_text_atomic(Path(out) / name, text)
+    return built, rendered

@@ -7,11 +7,12 @@ from typing import Any
 import cv2
 import numpy as np
 
+from admbench import defaults as LIBRARY_DEFAULTS
 from admbench.errors import ConfigError
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 
 #: Default stored size: KITTI's 1241x376 halved, rounded to multiples of 32 (CNN-friendly).
-DEFAULTS: dict[str, Any] = {"height": 192, "width": 640}
+DEFAULTS: dict[str, Any] = dict(LIBRARY_DEFAULTS.RGB)
 
 
 def resize_rgb(image: np.ndarray, height: int, width: int) -> np.ndarray:

@@ -22,12 +22,12 @@ import cv2
 import numpy as np
 
 from admbench.errors import ConfigError
-from admbench.preprocess.normals import DEFAULT_MAX_DEPTH_JUMP, vertex_normals
+from admbench import defaults as LIBRARY_DEFAULTS
+from admbench.preprocess.normals import vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 
 #: KITTI HDL-64E defaults; every one is a CLI option and recorded in the store.
-DEFAULTS: dict[str, Any] = {"height": 64, "width": 1024, "fov_up_deg": 3.0, "fov_down_deg": -25.0,
-                            "min_range": 0.5, "max_range": 120.0, "max_depth_jump": DEFAULT_MAX_DEPTH_JUMP}
+DEFAULTS: dict[str, Any] = dict(LIBRARY_DEFAULTS.LIDAR)
 
 _LOW32 = np.int64(0xFFFFFFFF)
 #: High half of the key of an empty pixel: above any real range in mm (< 2^31 mm, i.e. 2147 km).

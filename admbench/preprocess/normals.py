@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from admbench import defaults as LIBRARY_DEFAULTS
+
 #: Default largest allowed |r_neighbour - r| / r for a neighbour to count as the same surface.
-DEFAULT_MAX_DEPTH_JUMP = 0.2
+DEFAULT_MAX_DEPTH_JUMP = LIBRARY_DEFAULTS.LIDAR["max_depth_jump"]
 
 _TINY = np.float32(1e-30)
 

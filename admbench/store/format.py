@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import zarr
 
+from admbench import defaults as LIBRARY_DEFAULTS
 from admbench.errors import AdmbenchError
 
 #: Root attribute holding the integer format version.
@@ -18,7 +19,7 @@ FORMAT_VERSION = 1
 #: Progress journal kept in the store directory while it is being written (deleted on completion).
 PROGRESS_FILE = "admbench_progress.json"
 #: Default frames per shard (and per write block): one shard is one file per array.
-DEFAULT_SHARD_FRAMES = 64
+DEFAULT_SHARD_FRAMES = LIBRARY_DEFAULTS.SHARD_FRAMES
 
 
 class StoreError(AdmbenchError):

@@ -76,7 +76,7 @@ def test_bad_input_one_message_no_output(folders, tmp_path, capsys, case):
         target.unlink()
     out = tmp_path / "res.json"
     plots = tmp_path / "plots"
-    assert main(["eval", str(pred), "--gt", str(gt), "--seq", "05", "--seq", "07", "--json", str(out),
+    assert main(["eval", str(pred), "--gt", str(gt), "--sequences", "05,07", "--json", str(out),
                  "--plot", str(plots)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(target) in err[0] and expect in err[0], err
