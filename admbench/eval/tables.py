@@ -23,7 +23,7 @@ from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
 SPEC_VERSION = 1
 CONFIG_GROUPS = {"LIO": "LiDAR–IMU", "VIO": "Vision–IMU", "LVIO": "LiDAR–Vision–IMU",
-                 "RLVIO": "Radar–LiDAR–Vision–IMU"}
+                 "RLVIO": "Radar–LiDAR–Vision–IMU", "LO": "LiDAR only (classical)"}
 _CONDITIONS = {"CN": "ClearNoon", "FN": "FoggyNoon", "RN": "RainyNight"}
 _DYN = {"S": "static", "D": "dynamic"}
 
