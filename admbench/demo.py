@@ -222,22 +222,24 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
-    steps.start("baselines", "zero-motion and constant-velocity baselines")
+    steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
     _write_baselines(out, store_kitti, s.kitti_train, s.kitti_test)
+    from admbench.baseline.demo_step import run_demo_kiss_icp
+
+    kiss_icp = run_demo_kiss_icp(out, raw_kitti / "odometry" / "dataset", raw_carla, s.kitti_test, s.carla_test)
 
     steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
     spec_path = _write_spec(out, s, pred_kitti, pred_carla, carla_seqs)
-    from admbench.cli.main import main as cli
+    kiss_icp.add_to_spec(spec_path)
+    from admbench.eval.tables import render_tables
 
-    code = cli(["eval", "--table", str(spec_path), "--out", str(out / "tables"), "--plot", str(out / "plots")])
-    if code != 0:
-        raise AdmbenchError(f"rendering the tables from {spec_path} failed (exit {code})")
+    render_tables(spec_path, out / "tables", plot_dir=out / "plots")
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
     routing = routing_by_condition(pred_carla / "router_weights", carla_seqs)
     summary = {"settings": asdict(s), "kitti_test": results, "carla_router_weights": routing,
-               "predict_frames_per_s": predict_fps, "timings": steps.finish(),
+               "predict_frames_per_s": predict_fps, "kiss_icp": kiss_icp.summary, "timings": steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
                          "predictions": str(out / "predictions"), "tables": str(out / "tables"),
                          "plots": str(out / "plots")}}
