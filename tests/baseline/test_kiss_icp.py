@@ -61,3 +61,61 @@ def test_synthetic_kitti_layout_drift_below_two_percent(tmp_path):
     assert s.drift.count > 0
     assert s.drift.t_rel_percent < 2.0, s.drift
     assert np.allclose(np.loadtxt(out / "ground_truth" / "05.txt"), np.loadtxt(root / "poses" / "05.txt"))
+
+
+def _scene_bag(path, n=5, step=0.5):
+    """A bag of n sweeps of a static box room seen from a sensor moving +x during each sweep; every point has
+    its capture time (field t, s into the sweep) and is seen from where the sensor was at that time."""
+    from admbench.synth.rosbag_writer import _BagOut
+
+    rng = np.random.default_rng(0)
+    walls = np.concatenate([np.c_[rng.uniform(-20, 20, 3000), np.full(3000, s * 8.0), rng.uniform(-1, 3, 3000)]
+                            for s in (-1, 1)] + [np.c_[np.full(1500, s * 20.0), rng.uniform(-8, 8, 1500),
+                                                       rng.uniform(-1, 3, 1500)] for s in (-1, 1)] +
+                           [np.c_[rng.uniform(-20, 20, 4000), rng.uniform(-8, 8, 4000), np.full(4000, -1.0)]] +
+                           [np.c_[rng.uniform(-1, 1, 300) + x, rng.uniform(-1, 1, 300) + y, rng.uniform(-1, 2, 300)]
+                            for x, y in ((5, 3), (-6, -4), (12, -2))])
+    bag = _BagOut(path, "rosbag1")
+    field = bag.T["sensor_msgs/msg/PointField"]
+    for k in range(n):
+        ns = 10**9 + k * 10**8
+        pts = np.zeros(len(walls), dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"), ("t", "<f4")])
+        t = np.sort(rng.uniform(0.0, 0.1, len(walls))).astype(np.float32)
+        local = walls - np.c_[(k + t / 0.1) * step, np.zeros(len(t)), np.zeros(len(t))]  # skewed: moving sweep
+        pts["x"], pts["y"], pts["z"] = local.T
+        pts["t"] = t
+        msg = bag.T["sensor_msgs/msg/PointCloud2"](
+            header=bag.header(ns, "lidar"), height=1, width=len(pts),
+            fields=[field(name=nm, offset=4 * i, datatype=7, count=1) for i, nm in
+                    enumerate(("x", "y", "z", "intensity", "t"))],
+            is_bigendian=False, point_step=20, row_step=20 * len(pts), data=pts.view(np.uint8).reshape(-1),
+            is_dense=True)
+        bag.write("/points", "sensor_msgs/msg/PointCloud2", ns, msg)
+        pose = np.eye(4)
+        pose[0, 3] = k * step
+        bag.write("/gt", "geometry_msgs/msg/PoseStamped", ns, bag.pose(ns, pose))
+    bag.close()
+    return path
+
+
+def test_bag_with_per_point_times_is_deskewed(tmp_path):
+    bag = _scene_bag(tmp_path / "room.bag", n=6)
+    from admbench.preprocess.base import open_dataset
+
+    frame = open_dataset("rosbag", [bag], lidar_topic="/points", gt_topic="/gt").sources[0].frame(1)
+    assert frame.point_times is not None and 0.0 <= frame.point_times.min() < frame.point_times.max() <= 0.1
+    steps = {}
+    for deskew in ("--deskew", "--no-deskew"):
+        out = tmp_path / deskew
+        assert main(["baseline", "kiss-icp", str(bag), "--dataset", "rosbag", "--lidar-topic", "/points",
+                     "--gt-topic", "/gt", "-o", str(out), "--no-progress", deskew]) == 0
+        cfg = yaml.safe_load((out / "config.yaml").read_text())
+        assert cfg["sequences"]["room"]["deskew"] == ("per-point times from the reader" if deskew == "--deskew"
+                                                     else "off")
+        steps[deskew] = np.diff(np.loadtxt(out / "trajectories" / "room.txt").reshape(-1, 3, 4)[:, 0, 3])
+    # The times reach KISS-ICP's deskewing (the estimates differ) and both runs track the 0.5 m steps. At constant
+    # velocity every sweep is skewed alike, so registration without deskewing is already accurate here; deskewing
+    # starts from KISS-ICP's zero-motion prior and overshoots once (~0.18 m) before it settles.
+    assert not np.allclose(steps["--deskew"], steps["--no-deskew"], rtol=0, atol=1e-6)
+    for v in steps.values():
+        assert np.abs(v - 0.5).mean() < 0.1 and np.abs(v[-2:] - 0.5).max() < 0.06, steps
