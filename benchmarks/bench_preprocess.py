@@ -7,6 +7,8 @@ Targets: <= 10 ms per 124k-point scan for projection + normals; >= 20 frames/s w
 from __future__ import annotations
 
 import argparse
+import atexit
+import shutil
 import sys
 import tempfile
 import time
@@ -16,7 +18,11 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-FIXTURE = REPO.parent / "shared" / "fixtures" / "kitti_odom_seq00_velodyne"
+from tests.conftest import unpack_real_data  # noqa: E402  (the real KITTI samples of tests/data)
+
+_DATA = Path(tempfile.mkdtemp(prefix="admbench-bench-"))
+atexit.register(shutil.rmtree, _DATA, ignore_errors=True)
+FIXTURE = unpack_real_data(_DATA / "data") / "kitti_odom_seq00_velodyne"
 
 
 def _best(fn, repeat: int) -> float:
