@@ -15,9 +15,9 @@ def describe(path: Path) -> str:
     """Human-readable listing: sequences, arrays, shapes, dtypes, chunking, statistics, validity, provenance."""
     import numpy as np
 
-    from admbench.store import open_store
+    from admbench.store import StoreError, open_store
 
-    store = open_store(path, allow_incomplete=True)
+    store = open_store(path, allow_incomplete=True, verify=False)  # damage is reported by --check, not here
     a = store.attrs
     lines = [f"{path}: admbench_format {a.get('admbench_format')}, dataset {a.get('dataset')}, "
              f"{'complete' if store.complete else 'INCOMPLETE'}"]
@@ -27,10 +27,15 @@ def describe(path: Path) -> str:
         for arr_name, arr in sorted(seq.arrays.items()):
             shards = f", shards {arr.shards}" if arr.shards else ""
             lines.append(f"  {arr_name:12s} {str(tuple(arr.shape)):22s} {str(arr.dtype):8s} chunks {arr.chunks}{shards}")
-        valid = seq.read("frame_valid")
-        line = f"  valid frames {int(valid.sum())}/{len(valid)}"
-        if "imu_valid" in seq:
-            line += f", valid IMU windows {int(np.sum(seq.read('imu_valid')))}/{len(valid)}"
+        try:
+            valid = seq.read("frame_valid")
+            line = f"  valid frames {int(valid.sum())}/{len(valid)}"
+            for stream in ("lidar", "rgb", "radar", "imu"):
+                if f"{stream}_valid" in seq:
+                    what = "IMU windows" if stream == "imu" else f"{stream} frames"
+                    line += f", valid {what} {int(np.sum(seq.read(f'{stream}_valid')))}/{len(valid)}"
+        except StoreError as exc:
+            line = f"  validity unreadable: {exc}"
         if seq.attrs.get("imu_source"):
             line += f" (IMU source {seq.attrs['imu_source']})"
         lines.append(line)

@@ -13,7 +13,12 @@ from typing import Any, Optional
 import typer
 
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
-WORKERS = typer.Option(2, "--workers", "-j", min=1, help="Worker processes reading and transforming frames.")
+WORKERS = typer.Option(2, "--workers", "-j", min=1,
+                       help="Worker processes (local engine; Dask: size of the local cluster started).")
+ENGINE = typer.Option("local", "--engine", help="local: processes on this machine; dask: a Dask cluster "
+                      "(--dask-address, else a LocalCluster of --workers processes).")
+DASK_ADDRESS = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, tcp://HOST:PORT "
+                            "(workers need the raw data and --out on a shared filesystem).")
 RESUME = typer.Option(True, "--resume/--no-resume", help="Resume an interrupted store written with the same options.")
 OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing store at --out first.")
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
@@ -43,15 +48,23 @@ def parse_list(value: str) -> list[str]:
 
 
 def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
-              skip_bad: bool, shard_frames: int, progress: bool) -> None:
+              skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
+              dask_address: Optional[str] = None) -> None:
     """Run the shared pipeline and print the summary."""
+    from admbench.errors import ConfigError
+    from admbench.preprocess.engines import ENGINES
     from admbench.preprocess.pipeline import run_preprocess
 
+    if engine not in ENGINES:
+        raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if dask_address and engine != "dask":
+        raise ConfigError("--dask-address needs --engine dask")
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
     params = {**params, "store": {"shard_frames": shard_frames}}
     summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
-                             progress=progress, on_error="mark" if skip_bad else "raise")
+                             progress=progress, on_error="mark" if skip_bad else "raise", engine=engine,
+                             dask_address=dask_address, echo=lambda line: typer.echo(line, err=True))
     typer.echo(summary.format())
 
 
@@ -67,7 +80,7 @@ def kitti(
     allow_missing_imu: bool = typer.Option(False, "--allow-missing-imu",
                                            help="Store all-invalid IMU windows for sequences without raw data."),
     imu_max_gap: float = typer.Option(3.0, "--imu-max-gap", help="Largest IMU gap inside a valid window, in sample periods."),
-    workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
@@ -86,7 +99,7 @@ def kitti(
     if "rgb" in streams:
         params["rgb"] = {"height": rgb_height, "width": rgb_width}
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress)
+              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address)
 
 
 def carla_loc(
@@ -121,7 +134,7 @@ def carla_loc(
     radar_y_max: float = typer.Option(32.0, "--radar-y-max", help="Radar BEV grid left edge (m)."),
     radar_resolution: float = typer.Option(1.0, "--radar-resolution", help="Radar BEV cell size (m)."),
     radar_density: str = typer.Option("log1p", "--radar-density", help="Density channel: log1p or count."),
-    workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
@@ -159,7 +172,7 @@ def carla_loc(
         params["radar"] = {"x_min": radar_x_min, "x_max": radar_x_max, "y_min": radar_y_min, "y_max": radar_y_max,
                            "resolution": radar_resolution, "density": radar_density}
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress)
+              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address)
 
 
 #: Format commands of the group: name -> function. Another format adds one entry.

@@ -16,9 +16,9 @@ from admbench.models.config import ModelConfig
 from admbench.models.encoders import IMUEncoder, ImageEncoder, LidarEncoder, RadarEncoder
 from admbench.models.fusion import Branch, CrossTaskAttention, Head
 from admbench.models.temporal import GRUTemporal, MambaTemporal
+from admbench.store.schema import IMU_SHAPE
 
 FRAME_CHANNELS = {"lidar": 6, "rgb": 3, "radar": 3}
-IMU_SHAPE = (16, 6)
 
 
 def _make_encoder(sensor: str, cfg: ModelConfig) -> nn.Module:

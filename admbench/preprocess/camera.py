@@ -9,6 +9,7 @@ import numpy as np
 
 from admbench.errors import ConfigError
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
+from admbench.store.schema import SENSOR_DATA
 
 #: Default stored size: KITTI's 1241x376 halved, rounded to multiples of 32 (CNN-friendly).
 DEFAULTS: dict[str, Any] = {"height": 192, "width": 640}
@@ -34,5 +35,5 @@ def _validate(params: dict[str, Any]) -> None:
 
 register_transform(SensorTransform(
     stream="rgb", field="rgb", apply=_apply, defaults=DEFAULTS, validate=_validate,
-    outputs=(OutputSpec("rgb", lambda p: (3, p["height"], p["width"]), "uint8", image=True,
+    outputs=(OutputSpec("rgb", SENSOR_DATA["rgb"].shape, SENSOR_DATA["rgb"].dtype, image=True,
                         stats_mask=lambda img: np.ones(img.shape[1:], dtype=bool)),)))

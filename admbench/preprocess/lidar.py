@@ -24,6 +24,7 @@ import numpy as np
 from admbench.errors import ConfigError
 from admbench.preprocess.normals import DEFAULT_MAX_DEPTH_JUMP, vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
+from admbench.store.schema import SENSOR_DATA
 
 #: KITTI HDL-64E defaults; every one is a CLI option and recorded in the store.
 DEFAULTS: dict[str, Any] = {"height": 64, "width": 1024, "fov_up_deg": 3.0, "fov_down_deg": -25.0,
@@ -150,5 +151,5 @@ def _filled(image: np.ndarray) -> np.ndarray:
 
 register_transform(SensorTransform(
     stream="lidar", field="points", apply=lidar_image, defaults=DEFAULTS, validate=_validate,
-    outputs=(OutputSpec("lidar", lambda p: (6, p["height"], p["width"]), "float16", image=True,
+    outputs=(OutputSpec("lidar", SENSOR_DATA["lidar"].shape, SENSOR_DATA["lidar"].dtype, image=True,
                         stats_mask=_filled),)))

@@ -26,6 +26,7 @@ import numpy as np
 
 from admbench.errors import ConfigError
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
+from admbench.store.schema import SENSOR_DATA
 
 
 @dataclass(frozen=True)
@@ -120,5 +121,5 @@ DEFAULTS: dict[str, Any] = {k: v for k, v in asdict(RadarBEVParams()).items()}
 
 register_transform(SensorTransform(
     stream="radar", field="radar", apply=_apply, defaults=DEFAULTS, validate=_validate,
-    outputs=(OutputSpec("radar_bev", _shape, "float16", image=True,
+    outputs=(OutputSpec("radar_bev", _shape, SENSOR_DATA["radar"].dtype, image=True,
                         stats_mask=lambda bev: bev[0] > 0),)))  # statistics over occupied cells

@@ -1,44 +1,36 @@
 """`admbench inspect --check`: verify a store end to end, one precise message per problem.
 
-Checks the format version and completeness, that every sequence has its arrays with the
-shapes and dtypes of DESIGN §3, no NaN/inf in valid frames, unit-length sensor-facing normals,
-increasing times, proper SE(3) poses without jumps, the content hash of every block, and
-finite statistics.
+Checks the format version and completeness, that every sequence has its arrays (none missing,
+every shard file present) with the shapes and dtypes of the schema, that every block decodes
+and matches the hash recorded when it was written, no NaN/inf in valid frames, unit-length
+sensor-facing normals, increasing times, proper SE(3) poses without jumps, and finite statistics.
+A damaged block is reported as a problem of its array and shard, never as a traceback.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from admbench.geometry.se3 import is_rotation
-from admbench.store.format import FORMAT_VERSION, PROGRESS_FILE, StoreError
+from admbench.store import integrity
+from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_VERSION, PROGRESS_FILE, StoreError
+from admbench.store.hashing import array_hash, block_hash, sequence_hash
 from admbench.store.reader import SequenceView, open_store
+from admbench.store.schema import DTYPES, SENSOR_ARRAYS, VALID_ARRAY, expected_shapes
 
-#: dtype of every array a store may hold (DESIGN §3).
-DTYPES = {"time": "float64", "pose": "float64", "frame_valid": "bool", "imu": "float32", "imu_valid": "bool",
-          "lidar": "float16", "rgb": "uint8", "radar_bev": "float16"}
 #: Largest plausible translation between consecutive frames (m); 10 m at 10 Hz is 360 km/h.
 MAX_STEP_M = 10.0
-
-
-def _expected_shapes(params: dict[str, Any]) -> dict[str, tuple[int, ...]]:
-    shapes: dict[str, tuple[int, ...]] = {"time": (), "pose": (4, 4), "frame_valid": (), "imu": (16, 6),
-                                          "imu_valid": ()}
-    if "lidar" in params:
-        shapes["lidar"] = (6, params["lidar"]["height"], params["lidar"]["width"])
-    if "rgb" in params:
-        shapes["rgb"] = (3, params["rgb"]["height"], params["rgb"]["width"])
-    return shapes
+#: data array -> its validity array
+_VALIDITY = {SENSOR_ARRAYS[s]: VALID_ARRAY[s] for s in SENSOR_ARRAYS}
 
 
 def check_store(path: str | Path, max_step_m: float = MAX_STEP_M) -> list[str]:
     """All problems found in the store at `path` (empty list: the store is sound)."""
     path = Path(path)
     try:
-        store = open_store(path, allow_incomplete=True)
+        store = open_store(path, allow_incomplete=True, verify=False)
     except StoreError as exc:
         return [str(exc)]
     problems: list[str] = []
@@ -46,9 +38,8 @@ def check_store(path: str | Path, max_step_m: float = MAX_STEP_M) -> list[str]:
         problems.append(f"{path}: incomplete store (complete=false); re-run the preprocess command to finish it")
     if (path / PROGRESS_FILE).exists() and store.complete:
         problems.append(f"{path}: complete store still holds its progress journal {PROGRESS_FILE}")
-    params = store.attrs.get("params", {})
-    shapes = _expected_shapes(params)
-    block = int(store.attrs.get("shard_frames", 64))
+    shapes = expected_shapes(store.attrs.get("params", {}))
+    block = int(store.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES))
     listed = store.attrs.get("sequences", [])
     if not listed:
         problems.append(f"{path}: no sequences")
@@ -56,7 +47,7 @@ def check_store(path: str | Path, max_step_m: float = MAX_STEP_M) -> list[str]:
         if name not in store.root:
             problems.append(f"{path}: sequence {name!r} is listed but has no group")
             continue
-        problems += _check_sequence(store[name], shapes, block, max_step_m, store.complete)
+        problems += _check_sequence(path, store[name], shapes, block, max_step_m, store.complete)
     for stream, stats in store.statistics.items():
         for key in ("mean", "std"):
             if not np.all(np.isfinite(stats.get(key, [np.nan]))):
@@ -66,18 +57,19 @@ def check_store(path: str | Path, max_step_m: float = MAX_STEP_M) -> list[str]:
     return problems
 
 
-def _check_sequence(seq: SequenceView, shapes: dict[str, tuple[int, ...]], block: int, max_step_m: float,
-                    complete: bool) -> list[str]:
-    from admbench.preprocess.pipeline import block_hash, sequence_hash
-
+def _check_sequence(path: Path, seq: SequenceView, shapes: dict[str, tuple[int, ...]], block: int,
+                    max_step_m: float, complete: bool) -> list[str]:
     where = seq.name
     problems: list[str] = []
     n = len(seq)
+    for name in integrity.missing_arrays(seq.attrs.get("arrays", []), seq.arrays):
+        problems.append(f"sequence {where}, array {name}: missing (its zarr.json is gone)")
     for name in ("time", "pose", "frame_valid"):
-        if name not in seq.arrays:
+        if name not in seq.arrays and name not in seq.attrs.get("arrays", []):
             problems.append(f"{where}: missing array {name!r}")
-    if "imu" in seq.arrays and "imu_valid" not in seq.arrays:
-        problems.append(f"{where}: has imu but no imu_valid")
+    for data_name, valid_name in _VALIDITY.items():
+        if data_name in seq.arrays and valid_name not in seq.arrays and valid_name not in seq.attrs.get("arrays", []):
+            problems.append(f"{where}: has {data_name} but no {valid_name}")
     for name, arr in seq.arrays.items():
         if arr.shape[0] != n:
             problems.append(f"{where}/{name}: {arr.shape[0]} frames, the sequence has {n}")
@@ -87,24 +79,48 @@ def _check_sequence(seq: SequenceView, shapes: dict[str, tuple[int, ...]], block
             problems.append(f"{where}/{name}: dtype {arr.dtype}, expected {DTYPES[name]}")
     if problems or n == 0:
         return problems + ([f"{where}: no frames"] if n == 0 else [])
-    hashes = []
+    missing = {name: set(integrity.missing_shards(path, where, arr, n, block)) for name, arr in seq.arrays.items()}
+    for name, gone in sorted(missing.items()):
+        for index in sorted(gone)[:5]:
+            problems.append(f"{integrity.where(where, name, index, block, n)}: shard file missing")
+    recorded = seq.attrs.get("block_hashes", {})
+    block_hashes = []
     last_time, last_pose = None, None
-    for start in range(0, n, block):
-        stop = min(start + block, n)
-        data = {name: arr[start:stop] for name, arr in seq.arrays.items()}
-        hashes.append(block_hash(data))
+    for index, start in enumerate(range(0, n, block)):
+        data, hashes = {}, {}
+        for name, arr in sorted(seq.arrays.items()):
+            if index in missing[name]:
+                continue
+            try:
+                values = integrity.read_block(arr, index, block, n)
+            except ValueError as exc:
+                problems.append(f"{integrity.where(where, name, index, block, n)}: {exc}")
+                continue
+            expected = recorded.get(name, [])
+            if complete:
+                why = integrity.hash_problem(values, expected[index] if index < len(expected) else None)
+                if why:
+                    problems.append(f"{integrity.where(where, name, index, block, n)}: {why}")
+            data[name] = values
+            hashes[name] = array_hash(values)
+        block_hashes.append(block_hash(hashes))
+        if not {"time", "pose", "frame_valid"} <= set(data):
+            continue
         valid = data["frame_valid"]
         for name, values in data.items():
             if values.dtype.kind == "f":
-                bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1) & valid
+                ok = valid & data[_VALIDITY[name]] if _VALIDITY.get(name) in data else valid
+                bad = ~np.isfinite(values.reshape(len(values), -1)).all(axis=1) & ok
                 for i in np.flatnonzero(bad)[:3]:
                     problems.append(f"{where}/{name} frame {start + i}: NaN or inf in a valid frame")
-        if "imu" in data:
-            bad = ~data["frame_valid"] & data["imu_valid"]
-            for i in np.flatnonzero(bad)[:3]:
-                problems.append(f"{where}/imu_valid frame {start + i}: IMU window valid in an invalid frame")
+        for valid_name in _VALIDITY.values():
+            if valid_name in data:
+                bad = ~valid & data[valid_name]
+                for i in np.flatnonzero(bad)[:3]:
+                    problems.append(f"{where}/{valid_name} frame {start + i}: sensor valid in an invalid frame")
         if "lidar" in data:
-            problems += _check_lidar(where, data["lidar"], valid, start)
+            lidar_ok = valid & data["lidar_valid"] if "lidar_valid" in data else valid
+            problems += _check_lidar(where, data["lidar"], lidar_ok, start)
         for i in np.flatnonzero(valid):
             k, t, pose = start + i, float(data["time"][i]), data["pose"][i]
             if not (np.allclose(pose[3], [0, 0, 0, 1]) and is_rotation(pose[:3, :3])):
@@ -117,11 +133,11 @@ def _check_sequence(seq: SequenceView, shapes: dict[str, tuple[int, ...]], block
                 problems.append(f"{where}/time frame {k}: {t:.9f} s is not after the previous valid frame "
                                 f"({last_time:.9f} s)")
             last_time, last_pose = t, pose
-    if complete:
+    if complete and not any(p.startswith(f"sequence {where},") for p in problems):
         stored = seq.attrs.get("content_hash")
-        if stored != sequence_hash(hashes):
+        if stored != sequence_hash(block_hashes):
             problems.append(f"{where}: content hash {str(stored)[:12]}… does not match the arrays "
-                            f"({sequence_hash(hashes)[:12]}…): the data was modified or is corrupt")
+                            f"({sequence_hash(block_hashes)[:12]}…): the data was modified or is corrupt")
     return problems
 
 

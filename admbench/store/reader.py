@@ -1,7 +1,10 @@
-"""Lazy read access to a store: the API the trainer uses.
+"""Lazy read access to a store: the API the trainer, predict and `eval --gt STORE` use.
 
-Nothing is loaded on open; `read(seq, name, start, stop)` decompresses only the chunks of that
-frame range.
+Opening a complete store checks that every array and every shard file is there; the first read
+of a block of an array decodes the whole block and checks it against the hash journalled when it
+was written, so damaged data stops the run with sequence, array and shard named instead of being
+used (a missing shard would otherwise read as zeros). Otherwise nothing is loaded on open;
+`read(seq, name, start, stop)` decompresses only the chunks of that frame range.
 """
 
 from __future__ import annotations
@@ -12,17 +15,51 @@ from typing import Any, Iterator
 import numpy as np
 import zarr
 
-from admbench.store.format import FORMAT_KEY, FORMAT_VERSION, StoreError
+from admbench.store import integrity
+from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, StoreError
 
 
 class SequenceView:
     """One sequence group: its arrays (lazy zarr arrays), attributes and frame count."""
 
-    def __init__(self, name: str, group: zarr.Group):
+    def __init__(self, name: str, group: zarr.Group, store_path: Path | None = None,
+                 shard_frames: int = DEFAULT_SHARD_FRAMES, verify: bool = False):
         self.name = name
         self.group = group
         self.attrs: dict[str, Any] = dict(group.attrs)
         self.arrays: dict[str, zarr.Array] = dict(group.arrays())
+        self.store_path = store_path
+        self.shard_frames = int(shard_frames)
+        self.verify = verify
+        self._verified: set[tuple[str, int]] = set()
+
+    def check_files(self) -> None:
+        """Every listed array and every shard file present, else StoreError naming the first missing one."""
+        for name in integrity.missing_arrays(self.attrs.get("arrays", []), self.arrays):
+            raise StoreError(f"{self.store_path}: sequence {self.name}, array {name}: missing (no zarr.json); "
+                             "the store is damaged, rebuild it with `admbench preprocess --overwrite`")
+        for name, arr in sorted(self.arrays.items()):
+            gone = integrity.missing_shards(self.store_path, self.name, arr, len(self), self.shard_frames)
+            if gone:
+                raise StoreError(f"{self.store_path}: {integrity.where(self.name, name, gone[0], self.shard_frames, len(self))}"
+                                 f": shard file missing ({len(gone)} missing in this array); the store is damaged, "
+                                 "rebuild it with `admbench preprocess --overwrite`")
+
+    def _check_blocks(self, name: str, start: int, stop: int) -> None:
+        hashes = self.attrs.get("block_hashes", {}).get(name)
+        n, step = len(self), self.shard_frames
+        for index in range(start // step, -(-stop // step) if stop > start else start // step):
+            if (name, index) in self._verified:
+                continue
+            place = f"{self.store_path}: {integrity.where(self.name, name, index, step, n)}"
+            try:
+                values = integrity.read_block(self.arrays[name], index, step, n)
+            except ValueError as exc:
+                raise StoreError(f"{place}: {exc}; the store is damaged, rebuild it") from None
+            problem = integrity.hash_problem(values, hashes[index] if hashes and index < len(hashes) else None)
+            if problem:
+                raise StoreError(f"{place}: {problem}; the store is damaged, rebuild it")
+            self._verified.add((name, index))
 
     def __len__(self) -> int:
         return int(self.attrs["frames"])
@@ -37,16 +74,24 @@ class SequenceView:
         stop = len(self) if stop is None else stop
         if not 0 <= start <= stop <= len(self):
             raise StoreError(f"sequence {self.name!r}: frame range [{start}, {stop}) outside [0, {len(self)})")
-        return self.arrays[name][start:stop]
+        if self.verify:
+            self._check_blocks(name, start, stop)
+        try:
+            return self.arrays[name][start:stop]
+        except Exception as exc:  # noqa: BLE001 - decoding failures of unverified reads
+            raise StoreError(f"{self.store_path}: sequence {self.name}, array {name}, frames {start}-{stop - 1}: "
+                             f"cannot be decoded ({type(exc).__name__}); the store is damaged") from None
 
 
 class Store:
     """An opened store; index it with a sequence name."""
 
-    def __init__(self, path: Path, root: zarr.Group):
+    def __init__(self, path: Path, root: zarr.Group, verify: bool = False):
         self.path = path
         self.root = root
         self.attrs: dict[str, Any] = dict(root.attrs)
+        self.verify = verify
+        self._views: dict[str, SequenceView] = {}
 
     @property
     def complete(self) -> bool:
@@ -67,15 +112,22 @@ class Store:
     def __getitem__(self, name: str) -> SequenceView:
         if name not in self.attrs.get("sequences", []):
             raise StoreError(f"{self.path}: no sequence {name!r}; it has {', '.join(self.sequences()) or 'none'}")
-        return SequenceView(name, self.root[name])
+        if name not in self._views:  # one view per sequence, so each block is verified once
+            self._views[name] = SequenceView(name, self.root[name], self.path,
+                                             int(self.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES)), self.verify)
+        return self._views[name]
 
     def read(self, seq: str, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Frames [start, stop) of array `name` of sequence `seq`."""
         return self[seq].read(name, start, stop)
 
 
-def open_store(path: str | Path, allow_incomplete: bool = False) -> Store:
-    """Open a store read-only; refuses other format versions and (unless allowed) incomplete stores."""
+def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = True) -> Store:
+    """Open a store read-only; refuses other format versions and (unless allowed) incomplete stores.
+
+    ``verify`` (complete stores): check every array and shard file now, and each block's content
+    hash on its first read.
+    """
     path = Path(path)
     if not path.exists():
         raise StoreError(f"{path}: no such store")
@@ -89,8 +141,12 @@ def open_store(path: str | Path, allow_incomplete: bool = False) -> Store:
     if version != FORMAT_VERSION:
         raise StoreError(f"{path}: store format {version}, this admbench reads format {FORMAT_VERSION}; "
                          "re-create it with this version's `admbench preprocess`")
-    store = Store(path, root)
+    store = Store(path, root, verify=False)
     if not store.complete and not allow_incomplete:
         raise StoreError(f"{path}: incomplete store (preprocessing was interrupted or failed); re-run the same "
                          "`admbench preprocess` command to resume it, or open with allow_incomplete=True")
+    if verify and store.complete:
+        store.verify = True
+        for name in store.sequences():
+            store[name].check_files()
     return store

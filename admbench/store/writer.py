@@ -1,11 +1,13 @@
-"""Resumable, crash-safe writing of a store.
+"""Resumable, crash-safe writing of a store, by one writer holding the store's lock.
 
 Frames are written in blocks that coincide with shards, so each block write replaces whole
-shard files (zarr writes them atomically). After a block is on disk its index and the caller's
-per-block record (statistics sums, counters, content hash) are appended to a progress journal,
-replaced atomically. A run killed at any point therefore resumes at the first unjournalled block
-and rewrites it from scratch, giving the same arrays as an uninterrupted run. The store is
-marked ``complete`` only by `finish`.
+shard files (zarr writes them atomically), and blocks may be written by any process, in any
+order: `write_block_arrays` writes the data of one block and touches no metadata. Only the
+`StoreWriter` (the parent) creates arrays, journals blocks and writes attributes. After a block
+is on disk its record (per-array content hashes, statistics sums, counters, invalid frames) is
+journalled, replaced atomically. A run killed at any point therefore resumes by redoing the
+unjournalled blocks, giving the same bytes as an uninterrupted run. The store is marked
+``complete`` only by `finish`, which also writes every block's hashes for the readers' checks.
 """
 
 from __future__ import annotations
@@ -21,6 +23,27 @@ import zarr
 
 from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
                                    StoreError, compressor)
+from admbench.store.hashing import array_hash, block_hash, sequence_hash
+from admbench.store.lock import StoreLock
+
+
+def write_block_arrays(store: str | Path, sequence: str, start: int, data: dict[str, np.ndarray]) -> dict[str, str]:
+    """Write frames [start, start+n) of each array of `sequence`; return each array's block hash.
+
+    Safe to run in many processes at once on different blocks (each block is its own shard or
+    chunk files); it only opens existing arrays and never writes metadata.
+    """
+    hashes = {}
+    n = None
+    with zarr.config.set({"array.write_empty_chunks": True}):  # every block has its files: a missing one is damage
+        for key, values in data.items():
+            n = len(values) if n is None else n
+            if len(values) != n:
+                raise RuntimeError(f"block of {sequence}: {key} has {len(values)} frames, others {n}")
+            arr = zarr.open_array(str(Path(store) / sequence / key), mode="r+", zarr_format=3)
+            arr[start:start + n] = values
+            hashes[key] = array_hash(values)
+    return hashes
 
 
 def _jsonable(obj: Any) -> Any:
@@ -50,17 +73,30 @@ class StoreWriter:
         self.params = _jsonable(params)
         self.dataset = dataset
         self._progress_path = self.path / PROGRESS_FILE
+        self.lock = StoreLock(self.path)
+        self.lock.check_free()  # before anything is touched, --overwrite included
         if self.path.exists() and overwrite:
             shutil.rmtree(self.path)
-        if self.path.exists():
+        fresh = not self.path.exists()
+        self.lock.acquire()
+        try:
+            self._open(fresh, resume)
+        except BaseException:
+            self.lock.release()
+            if fresh:
+                shutil.rmtree(self.path, ignore_errors=True)
+            raise
+        self.resumed_frames = sum(s["frames_done"] for s in self.progress["sequences"].values())
+
+    def _open(self, fresh: bool, resume: bool) -> None:
+        if not fresh:
             self._open_existing(resume)
         else:
-            self.root = zarr.open_group(str(self.path), mode="w-", zarr_format=3)
-            self.root.attrs.update({FORMAT_KEY: FORMAT_VERSION, "dataset": dataset, "params": self.params,
+            self.root = zarr.open_group(str(self.path), mode="a", zarr_format=3)  # holds only our lock file
+            self.root.attrs.update({FORMAT_KEY: FORMAT_VERSION, "dataset": self.dataset, "params": self.params,
                                     "shard_frames": self.shard_frames, "complete": False, "sequences": []})
             self.progress: dict[str, Any] = {"sequences": {}}
             self._save_progress()
-        self.resumed_frames = sum(s["frames_done"] for s in self.progress["sequences"].values())
 
     def _open_existing(self, resume: bool) -> None:
         where = str(self.path)
@@ -85,7 +121,11 @@ class StoreWriter:
         if not self._progress_path.exists():
             raise StoreError(f"{where}: incomplete store without its progress journal {PROGRESS_FILE}; "
                              "pass --overwrite to rebuild it")
-        self.progress = json.loads(self._progress_path.read_text())
+        try:
+            self.progress = json.loads(self._progress_path.read_text())
+        except ValueError:
+            raise StoreError(f"{where}/{PROGRESS_FILE}: unreadable progress journal; pass --overwrite to rebuild "
+                             "the store") from None
 
     def _save_progress(self) -> None:
         tmp = self._progress_path.with_suffix(".tmp")
@@ -97,7 +137,7 @@ class StoreWriter:
 
     def sequence(self, name: str, n_frames: int, arrays: list[ArraySpec], attrs: dict[str, Any]) -> None:
         """Create the group and arrays of a sequence (or check them against an interrupted run)."""
-        attrs = _jsonable({**attrs, "frames": int(n_frames)})
+        attrs = _jsonable({**attrs, "frames": int(n_frames), "arrays": sorted(a.name for a in arrays)})
         if name in self.progress["sequences"]:
             group = self.root[name]
             for spec in arrays:
@@ -113,46 +153,63 @@ class StoreWriter:
                                shards=shards, compressors=compressor(), fill_value=0, overwrite=True)
         group.attrs.update(attrs)
         self.root.attrs["sequences"] = [*self.root.attrs["sequences"], name]
-        self.progress["sequences"][name] = {"frames": int(n_frames), "frames_done": 0, "blocks": []}
+        self.progress["sequences"][name] = {"frames": int(n_frames), "frames_done": 0, "blocks": {}}
         self._save_progress()
 
     def frames_done(self, name: str) -> int:
-        """Frames of `name` already written by this or an interrupted run."""
+        """Frames of `name` in blocks already journalled by this or an interrupted run."""
         entry = self.progress["sequences"].get(name)
         return 0 if entry is None else int(entry["frames_done"])
 
+    def pending_blocks(self, name: str) -> list[tuple[int, int]]:
+        """(start, stop) of every block of `name` not journalled yet, in frame order."""
+        entry = self.progress["sequences"][name]
+        n, step = entry["frames"], self.shard_frames
+        return [(s, min(s + step, n)) for s in range(0, n, step) if str(s) not in entry["blocks"]]
+
     def blocks(self, name: str) -> list[dict[str, Any]]:
         """The per-block records journalled for `name`, in frame order."""
-        return list(self.progress["sequences"][name]["blocks"])
+        journal = self.progress["sequences"][name]["blocks"]
+        return [journal[k] for k in sorted(journal, key=int)]
 
-    def write_block(self, name: str, start: int, data: dict[str, np.ndarray], record: dict[str, Any]) -> None:
-        """Write frames [start, start+n) of every array, then journal the block with `record`."""
+    def journal(self, name: str, start: int, stop: int, record: dict[str, Any]) -> None:
+        """Record that frames [start, stop) of every array are on disk; `record["hashes"]` per array."""
         entry = self.progress["sequences"][name]
-        if start != entry["frames_done"]:
-            raise RuntimeError(f"block of {name} starts at {start}, expected {entry['frames_done']}")
-        if start % self.shard_frames:
-            raise RuntimeError(f"block start {start} is not aligned to shards of {self.shard_frames} frames")
-        group = self.root[name]
-        n = None
-        for key, values in data.items():
-            n = len(values) if n is None else n
-            if len(values) != n:
-                raise RuntimeError(f"block of {name}: {key} has {len(values)} frames, others {n}")
-            group[key][start:start + n] = values
-        entry["frames_done"] = start + n
-        entry["blocks"].append(_jsonable(record))
+        if start % self.shard_frames or (stop - start != self.shard_frames and stop != entry["frames"]):
+            raise RuntimeError(f"block [{start}, {stop}) of {name} is not one shard of {self.shard_frames} frames")
+        if str(start) in entry["blocks"]:
+            raise RuntimeError(f"block of {name} at frame {start} written twice")
+        if "hashes" not in record:
+            raise RuntimeError(f"block record of {name} at frame {start} has no array hashes")
+        entry["blocks"][str(start)] = _jsonable(record)
+        entry["frames_done"] += stop - start
         self._save_progress()
 
+    def write_block(self, name: str, start: int, data: dict[str, np.ndarray], record: dict[str, Any]) -> None:
+        """Write frames [start, start+n) of every array here, then journal the block with `record`."""
+        hashes = write_block_arrays(self.path, name, start, data)
+        self.journal(name, start, start + len(next(iter(data.values()))), {**record, "hashes": hashes})
+
     def finish(self, root_attrs: dict[str, Any], sequence_attrs: dict[str, dict[str, Any]]) -> None:
-        """Write the final attributes, mark the store complete and drop the journal."""
+        """Write the final attributes and block hashes, mark the store complete, drop journal and lock."""
         for name, entry in self.progress["sequences"].items():
             if entry["frames_done"] != entry["frames"]:
                 raise RuntimeError(f"sequence {name}: {entry['frames_done']} of {entry['frames']} frames written")
-        for name, attrs in sequence_attrs.items():
+        for name in self.progress["sequences"]:
+            blocks = self.blocks(name)
+            arrays = sorted(blocks[0]["hashes"]) if blocks else []
+            per_array = {a: [b["hashes"][a] for b in blocks] for a in arrays}
+            attrs = {"block_hashes": per_array, "content_hash": sequence_hash(block_hash(b["hashes"]) for b in blocks),
+                     **sequence_attrs.get(name, {})}
             self.root[name].attrs.update(_jsonable(attrs))
         self.root.attrs.update(_jsonable(root_attrs))
         self.root.attrs["complete"] = True
         self._progress_path.unlink()
+        self.lock.release()
+
+    def close(self) -> None:
+        """Give up the lock (the store stays resumable)."""
+        self.lock.release()
 
 
 def _param_diff(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> str:

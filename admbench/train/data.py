@@ -20,11 +20,7 @@ from torch.utils.data import Dataset
 from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
-
-#: model sensor name -> store array name
-SENSOR_ARRAYS = {"lidar": "lidar", "rgb": "rgb", "imu": "imu", "radar": "radar_bev"}
-#: store arrays holding frame images (T+1 per window) as opposed to per-step windows (T per window)
-FRAME_STREAMS = ("lidar", "rgb", "radar")
+from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
 
 
 @dataclass(frozen=True)
@@ -147,12 +143,17 @@ class WindowDataset(Dataset):
             flag = np.ones(steps, dtype=bool)
             if sensor == "imu" and "imu_valid" in view:
                 flag = view.read("imu_valid", start + 1, stop).astype(bool)
-            elif sensor in FRAME_STREAMS and frame_ok is not None:
-                flag = frame_ok[:-1] & frame_ok[1:]  # a step needs both of its frames
+            elif sensor in FRAME_STREAMS:
+                ok = np.ones(steps + 1, dtype=bool) if frame_ok is None else frame_ok.copy()
+                if VALID_ARRAY[sensor] in view:  # this sensor's own frames (a bad scan or image)
+                    ok &= view.read(VALID_ARRAY[sensor], start, stop).astype(bool)
+                flag = ok[:-1] & ok[1:]  # a step needs both of its frames
             raw = self._degrade_raw(sensor, raw, rng)
             x = self._normalise(sensor, raw, self._stats[store_index][sensor])
             if sensor == "imu":
                 x[~flag] = 0.0  # invalid windows are masked in the router, not fed as data
+            elif sensor in FRAME_STREAMS:
+                x[~ok] = 0.0  # an invalid sensor frame is masked, not fed as data
             x, flag = self._degrade_normalised(sensor, x, flag, rng)
             inputs[sensor] = torch.from_numpy(np.ascontiguousarray(x))
             valid[sensor] = torch.from_numpy(flag)

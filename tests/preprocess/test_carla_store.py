@@ -69,7 +69,7 @@ def test_resumed_run_gives_the_same_store(built, tmp_path):
     part = tmp_path / "b.zarr"
     import admbench.preprocess.pipeline as pl
 
-    real = pl.StoreWriter.write_block
+    real = pl.StoreWriter.journal
     calls = {"n": 0}
 
     def crash_after_one(self, *a, **k):
@@ -78,12 +78,12 @@ def test_resumed_run_gives_the_same_store(built, tmp_path):
         calls["n"] += 1
         return real(self, *a, **k)
 
-    pl.StoreWriter.write_block = crash_after_one
+    pl.StoreWriter.journal = crash_after_one
     try:
         with pytest.raises(KeyboardInterrupt):
             run_preprocess(spec, part, _params(spec), progress=False)
     finally:
-        pl.StoreWriter.write_block = real
+        pl.StoreWriter.journal = real
     assert check_store(part) != []  # incomplete
     resumed = run_preprocess(spec, part, _params(spec), progress=False)
     assert resumed.resumed_frames == 8 and check_store(part) == []

@@ -44,10 +44,12 @@ def test_empty_scan_marked_invalid_when_asked(tree, tmp_path, capsys):
     assert _run(tree, tmp_path / "a.zarr") == 2
     assert "000002.bin, frame 2: empty velodyne scan" in capsys.readouterr().err
     assert _run(tree, tmp_path / "b.zarr", "--skip-bad-frames") == 0
-    assert "invalid frame 2" in capsys.readouterr().out
+    assert "lidar frame 2: " in capsys.readouterr().out
     store = open_store(tmp_path / "b.zarr")
-    assert store.read("00", "frame_valid").tolist() == [True, True, False, True, True, True]
-    assert "empty velodyne scan" in store["00"].attrs["invalid_frames"]["2"]
+    assert store.read("00", "frame_valid").all()  # time and pose were readable: the frame keeps them
+    assert store.read("00", "lidar_valid").tolist() == [True, True, False, True, True, True]
+    assert np.isfinite(store.read("00", "pose")).all() and np.isfinite(store.read("00", "time")).all()
+    assert "empty velodyne scan" in store["00"].attrs["invalid_sensor_frames"]["lidar"]["2"]
     assert check_store(tmp_path / "b.zarr") == []
 
 

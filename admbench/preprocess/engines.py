@@ -1,0 +1,102 @@
+"""Where blocks run: processes on this machine (`local`) or a Dask cluster (`dask`).
+
+Both take the same tasks — (plan index, start, stop) of one shard-aligned block — run
+`blocks.run_block` on them and yield the records as blocks finish, in any order. The store
+bytes do not depend on the engine or the number of workers. Dask reruns the task of a worker
+that dies; the parent journals only finished blocks, so nothing is counted twice.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+from admbench.errors import AdmbenchError
+from admbench.preprocess.blocks import Plan, run_block
+
+ENGINES = ("local", "dask")
+Task = tuple[int, int, int]
+
+# Worker state of the local engine, inherited through fork (sources need not be picklable there).
+_STATE: dict[str, Any] = {}
+
+
+def _local_task(task: Task) -> dict[str, Any]:
+    si, start, stop = task
+    return run_block(_STATE["plans"][si], _STATE["store"], start, stop, _STATE["params"], _STATE["on_error"])
+
+
+def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
+              workers: int) -> Iterator[dict[str, Any]]:
+    """Blocks in this process (workers=1) or in `workers` forked processes."""
+    _STATE.update(plans=plans, store=str(store), params=params, on_error=on_error)
+    try:
+        if workers <= 1 or len(tasks) <= 1:
+            for task in tasks:
+                yield _local_task(task)
+            return
+        with mp.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+            yield from pool.imap_unordered(_local_task, tasks, chunksize=1)
+    finally:
+        _STATE.clear()
+
+
+def _dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise AdmbenchError("--engine dask needs the 'distributed' package (pip install 'dask[distributed]')") from None
+    if address:
+        try:
+            client = Client(address, timeout="20s")
+        except (OSError, TimeoutError) as exc:
+            raise AdmbenchError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        echo(f"dask: joined {address} ({len(client.scheduler_info()['workers'])} workers)")
+        return client, None
+    import importlib.util
+
+    dashboard = ":0" if importlib.util.find_spec("bokeh") else None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=dashboard,
+                           silence_logs=40)
+    client = Client(cluster)
+    link = client.dashboard_link if dashboard else "none (install bokeh for the dashboard)"
+    echo(f"dask: local cluster of {workers} worker process(es), scheduler {cluster.scheduler_address}, "
+         f"dashboard {link}")
+    return client, cluster
+
+
+def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
+             workers: int, address: str | None = None,
+             echo: Callable[[str], None] = print) -> Iterator[dict[str, Any]]:
+    """Blocks as tasks of a Dask cluster: the one at `address`, else a LocalCluster of `workers` processes.
+
+    Workers on other machines must see the raw data and the store at the same paths (a shared
+    filesystem); each writes its blocks' shard files there.
+    """
+    from distributed import as_completed
+
+    client, cluster = _dask_client(address, workers, echo)
+    futures = []
+    try:
+        shared = [client.scatter(p, broadcast=True, hash=False) for p in plans]
+        futures = [client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
+                                 pure=False)
+                   for si, start, stop in tasks]
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - a cluster failure that is not a user error
+                from distributed import KilledWorker
+
+                if isinstance(exc, KilledWorker):
+                    raise AdmbenchError(f"dask: a block task killed its workers repeatedly ({exc}); "
+                                        "see the worker logs") from None
+                raise
+            fut.release()
+    finally:
+        for fut in futures:
+            fut.cancel()
+        client.close()
+        if cluster is not None:
+            cluster.close()
