@@ -67,9 +67,9 @@ def _check_sequence(path: Path, seq: SequenceView, shapes: dict[str, tuple[int, 
     for name in ("time", "pose", "frame_valid"):
         if name not in seq.arrays and name not in seq.attrs.get("arrays", []):
             problems.append(f"{where}: missing array {name!r}")
-    for data_name, valid_name in _VALIDITY.items():
-        if data_name in seq.arrays and valid_name not in seq.arrays and valid_name not in seq.attrs.get("arrays", []):
-            problems.append(f"{where}: has {data_name} but no {valid_name}")
+    # the IMU's validity is part of its data (frame 0 has no window); other sensors' default to all valid
+    if "imu" in seq.arrays and "imu_valid" not in seq.arrays and "imu_valid" not in seq.attrs.get("arrays", []):
+        problems.append(f"{where}: has imu but no imu_valid")
     for name, arr in seq.arrays.items():
         if arr.shape[0] != n:
             problems.append(f"{where}/{name}: {arr.shape[0]} frames, the sequence has {n}")

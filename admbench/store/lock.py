@@ -58,7 +58,7 @@ class StoreLock:
             return
         same_host = holder.get("host") == socket.gethostname()
         pid = holder.get("pid")
-        if same_host and isinstance(pid, int) and (pid == os.getpid() or not _alive(pid)):
+        if same_host and isinstance(pid, int) and pid != os.getpid() and not _alive(pid):
             self.notice = (f"{self.path}: took over the lock of a run that no longer runs ({describe(holder)})")
             return
         raise StoreError(f"{self.path}: another preprocess run is writing this store ({describe(holder)}); "

@@ -9,6 +9,7 @@ used (a missing shard would otherwise read as zeros). Otherwise nothing is loade
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -27,7 +28,9 @@ class SequenceView:
         self.name = name
         self.group = group
         self.attrs: dict[str, Any] = dict(group.attrs)
-        self.arrays: dict[str, zarr.Array] = dict(group.arrays())
+        with warnings.catch_warnings():  # a member without zarr.json is reported as a missing array instead
+            warnings.simplefilter("ignore")
+            self.arrays: dict[str, zarr.Array] = dict(group.arrays())
         self.store_path = store_path
         self.shard_frames = int(shard_frames)
         self.verify = verify

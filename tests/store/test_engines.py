@@ -1,0 +1,99 @@
+"""The store's bytes do not depend on the engine or worker count; a Dask worker killed mid-block is redone."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from admbench.errors import InputError
+from admbench.preprocess.pipeline import run_preprocess
+from admbench.store import StoreError, open_store
+from tests.store.helpers import SMALL, toy_spec
+
+SENSORS = ("lidar", "imu", "rgb")
+
+
+def store_bytes(path: Path) -> dict[str, bytes]:
+    """Every file of a store (metadata, shards) by relative path."""
+    return {p.relative_to(path).as_posix(): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "one.zarr"
+    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark")
+    return store_bytes(out)
+
+
+def test_local_workers_give_identical_bytes(reference, tmp_path):
+    out = tmp_path / "two.zarr"
+    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
+                   workers=2)
+    got = store_bytes(out)
+    assert sorted(got) == sorted(reference)
+    assert [k for k in reference if got[k] != reference[k]] == []
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_identical_bytes(reference, tmp_path):
+    lines = []
+    out = tmp_path / "dask.zarr"
+    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
+                   engine="dask", workers=2, echo=lines.append)
+    assert any("local cluster of 2 worker" in line and "dashboard" in line for line in lines)
+    got = store_bytes(out)
+    assert sorted(got) == sorted(reference)
+    assert [k for k in reference if got[k] != reference[k]] == []
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=50) as running:
+        yield running
+
+
+@pytest.mark.slow
+def test_bad_input_on_dask_fails_with_the_usual_message(cluster, tmp_path):
+    with pytest.raises(InputError, match="toy/6.bin, frame 6: toy failure"):
+        run_preprocess(toy_spec(10, bad={6}), tmp_path / "s.zarr", SMALL, progress=False, engine="dask",
+                       dask_address=cluster.scheduler_address, echo=lambda line: None)
+    with pytest.raises(StoreError, match="incomplete"):
+        open_store(tmp_path / "s.zarr")
+
+
+@pytest.mark.slow
+def test_killed_dask_worker_block_is_redone(cluster, tmp_path):
+    from distributed import Client
+
+    ref = tmp_path / "ref.zarr"
+    run_preprocess(toy_spec(24, sensors=SENSORS), ref, SMALL, progress=False)
+    log = tmp_path / "reads.log"
+    with Client(cluster.scheduler_address) as client:
+        pids = list(client.run(os.getpid).values())
+
+        def kill_one_mid_block():
+            deadline = time.time() + 60
+            while time.time() < deadline:  # a block is underway once frames of the 3rd block are read
+                if log.exists() and len(log.read_text().splitlines()) >= 10:
+                    os.kill(pids[0], signal.SIGKILL)
+                    return
+                time.sleep(0.01)
+
+        killer = threading.Thread(target=kill_one_mid_block)
+        killer.start()
+        out = tmp_path / "killed.zarr"
+        run_preprocess(toy_spec(24, sensors=SENSORS, delay=0.05, log=str(log)), out, SMALL, progress=False,
+                       engine="dask", dask_address=cluster.scheduler_address, echo=lambda line: None)
+        killer.join()
+    reads = log.read_text().splitlines()
+    assert len(reads) > len(set(reads)), "no frame was read twice: the killed worker's block was not redone"
+    a, b = store_bytes(ref), store_bytes(out)
+    assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
