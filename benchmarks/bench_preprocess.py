@@ -1,7 +1,8 @@
 """Preprocessing speed: projection + normals per real scan vs open3d KD-tree normals; pipeline frames/s.
 
-Run: .venv/bin/python benchmarks/bench_preprocess.py [--frames 128]
-Targets: <= 10 ms per 124k-point scan for projection + normals; >= 20 frames/s with 2 workers.
+Run: .venv/bin/python benchmarks/bench_preprocess.py [--frames 256] [--engines local1,local2,dask1,dask2]
+Targets: <= 10 ms per 124k-point scan for projection + normals; x1.7 from 1 to 2 workers and
+>= 45 frames/s with 2 on 2 quiet cores (local and Dask LocalCluster, compared in one run).
 """
 
 from __future__ import annotations
@@ -55,45 +56,63 @@ def bench_scan(repeat: int) -> None:
           f"ratio open3d / admbench (median) = {om / med:.1f}x")
 
 
-def bench_pipeline(frames: int) -> None:
-    from admbench.preprocess.base import DatasetSpec, RawFrame
-    from admbench.preprocess.pipeline import run_preprocess
+_FILES = sorted((FIXTURE / "sequences/00/velodyne").glob("*.bin"))
+_IMAGE = np.random.default_rng(0).integers(0, 255, (376, 1241, 3), dtype=np.uint8)
 
-    scans = [np.fromfile(p, dtype=np.float32).reshape(-1, 4)
-             for p in sorted((FIXTURE / "sequences/00/velodyne").glob("*.bin"))]
-    rng = np.random.default_rng(0)
-    image = rng.integers(0, 255, (376, 1241, 3), dtype=np.uint8)
 
-    class Scans:
-        """Real scans cycled, a KITTI-sized image and IMU window per frame (reading cost excluded)."""
-        name, sensors = "00", ("lidar", "rgb", "imu")
+class Scans:
+    """Real scans read from disk (cycled), a KITTI-sized image and IMU window per frame."""
+    name, sensors = "00", ("lidar", "rgb", "imu")
 
-        def __len__(self):
-            return frames
+    def __init__(self, frames: int):
+        self.frames = frames
 
-        def attrs(self):
-            return {}
+    def __len__(self):
+        return self.frames
 
-        def frame(self, k):
-            return RawFrame(index=k, time=0.1 * k, pose=np.eye(4), points=scans[k % len(scans)], rgb=image,
-                            imu=np.zeros((16, 6), np.float32), imu_valid=k > 0)
+    def attrs(self):
+        return {}
 
-    for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp:
-            s = run_preprocess(DatasetSpec("bench", [Scans()]), Path(tmp) / "s.zarr", progress=False,
-                               workers=workers)
-            print(f"pipeline, {workers} worker(s): {s.frames / s.seconds:.1f} frames/s "
-                  f"({s.frames} frames, {s.seconds:.1f} s); {s.bytes_written / s.frames / 1e3:.0f} kB per frame "
-                  "in the store (lidar 64x1024 + rgb 192x640 + imu)")
-            if workers == 2:
-                eta = 23201 / (s.frames / s.seconds) / 60
-                print(f"  -> KITTI odometry 00-10 (23 201 frames) at this rate: {eta:.0f} min (target < 20 min)")
+    def frame(self, k):
+        from admbench.preprocess.base import RawFrame
+
+        points = np.fromfile(_FILES[k % len(_FILES)], dtype=np.float32).reshape(-1, 4)
+        return RawFrame(index=k, time=0.1 * k, pose=np.eye(4), points=points, rgb=_IMAGE,
+                        imu=np.zeros((16, 6), np.float32), imu_valid=k > 0)
+
+
+def bench_one(frames: int, engine: str, workers: int) -> None:
+    from admbench.preprocess.base import DatasetSpec
+    from engine_bench import compare_engines
+
+    compare_engines(lambda: DatasetSpec("bench", [Scans(frames)]), {},
+                    "KITTI default (lidar 64x1024, rgb 192x640, imu)", [(engine, workers)])
+
+
+def bench_pipeline(frames: int, configs) -> None:
+    from engine_bench import run_isolated
+
+    rates = run_isolated(__file__, configs, ["--frames", str(frames)])
+    best2 = max((r for (e, w), r in rates.items() if w == 2), default=None)
+    if best2:
+        print(f"  -> KITTI odometry 00-10 (23 201 frames) at the best 2-worker rate: {23201 / best2 / 60:.0f} min; "
+              "targets: x1.7 from 1 to 2 workers, >= 45 frames/s with 2")
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=128)
     ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--engines", default="local1,local2,dask1,dask2", help="subset, e.g. local1,local2")
+    ap.add_argument("--no-scan", action="store_true", help="skip the per-scan projection/normals timing")
+    ap.add_argument("--one", help=argparse.SUPPRESS)  # ENGINE:WORKERS, one run in this interpreter
     args = ap.parse_args()
-    bench_scan(args.repeat)
-    bench_pipeline(args.frames)
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    if args.one:
+        engine, workers = args.one.split(":")
+        bench_one(args.frames, engine, int(workers))
+        sys.exit(0)
+    configs = [(c.rstrip("0123456789"), int(c[len(c.rstrip("0123456789")):])) for c in args.engines.split(",")]
+    if not args.no_scan:
+        bench_scan(args.repeat)
+    bench_pipeline(args.frames, configs)

@@ -36,8 +36,15 @@ def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[st
             for task in tasks:
                 yield _local_task(task)
             return
-        with mp.get_context("fork").Pool(min(workers, len(tasks))) as pool:
-            yield from pool.imap_unordered(_local_task, tasks, chunksize=1)
+        import cv2
+
+        threads = cv2.getNumThreads()
+        cv2.setNumThreads(1)  # before fork: OpenCV's thread pool does not survive fork (children would hang)
+        try:
+            with mp.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+                yield from pool.imap_unordered(_local_task, tasks, chunksize=1)
+        finally:
+            cv2.setNumThreads(threads)
     finally:
         _STATE.clear()
 
@@ -81,7 +88,7 @@ def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str
     try:
         shared = [client.scatter(p, broadcast=True, hash=False) for p in plans]
         futures = [client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
-                                 pure=False)
+                                 True, pure=False)
                    for si, start, stop in tasks]
         for fut in as_completed(futures):
             try:

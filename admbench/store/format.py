@@ -47,5 +47,5 @@ class ArraySpec:
 
 
 def compressor() -> zarr.codecs.BloscCodec:
-    """Blosc-zstd with bit-shuffle (DESIGN §4)."""
-    return zarr.codecs.BloscCodec(cname="zstd", clevel=3, shuffle="bitshuffle")
+    """Blosc-zstd with bit-shuffle (DESIGN §4), level 1: as small as level 3 on LiDAR images, 2.5x faster."""
+    return zarr.codecs.BloscCodec(cname="zstd", clevel=1, shuffle="bitshuffle")
