@@ -70,11 +70,26 @@ def bench_radar(n_det: int, reps: int) -> None:
           f"{slow * 1e6:.0f} us/frame, speed-up x{slow / fast:.1f})")
 
 
+def bench_one(raw: Path, engine: str, workers: int) -> None:
+    from admbench.preprocess.base import open_dataset
+    from engine_bench import compare_engines
+
+    spec = open_dataset("carla-loc", raw)
+    params = {"lidar": spec.attrs["lidar_projection"]}
+    compare_engines(lambda: open_dataset("carla-loc", raw), params,
+                    f"CARLA-Loc (lidar {params['lidar']['height']}x{params['lidar']['width']}, rgb, imu, radar)",
+                    [(engine, workers)])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--source", choices=("fake", "synth"), default=None)
     ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--engines", default="local1,local2,dask1,dask2", help="subset, e.g. local1,local2")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    ap.add_argument("--raw", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
     source = args.source
     if source is None:
         try:
@@ -83,22 +98,17 @@ def main() -> None:
             source = "synth"
         except ImportError:
             source = "fake"
-    from admbench.preprocess.base import open_dataset
-    from admbench.preprocess.pipeline import run_preprocess
+    if args.one:  # one configuration in this interpreter, on raw data made by the parent
+        engine, workers = args.one.split(":")
+        bench_one(Path(args.raw), engine, int(workers))
+        return
+    from engine_bench import run_isolated
 
     with tempfile.TemporaryDirectory() as tmp:
         raw = _make_raw(source, Path(tmp) / "raw", args.frames)
-        spec = open_dataset("carla-loc", raw)
-        n = sum(len(s) for s in spec)
-        params = {"lidar": spec.attrs["lidar_projection"]}
-        print(f"data: {source}, {n} frames, lidar image {params['lidar']['height']}x{params['lidar']['width']}")
-        rates = {}
-        for workers in (1, 2):
-            t = time.perf_counter()
-            run_preprocess(spec, Path(tmp) / f"w{workers}.zarr", params, workers=workers, progress=False)
-            rates[workers] = n / (time.perf_counter() - t)
-            print(f"preprocess, {workers} worker(s): {rates[workers]:.1f} frames/s")
-        print(f"2 workers vs 1: x{rates[2] / rates[1]:.2f}")
+        print(f"data: {source}")
+        configs = [(c.rstrip("0123456789"), int(c[len(c.rstrip("0123456789")):])) for c in args.engines.split(",")]
+        run_isolated(__file__, configs, ["--raw", str(raw)])
     for n_det in (150, 1500):
         bench_radar(n_det, 2000)
 

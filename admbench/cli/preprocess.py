@@ -47,18 +47,24 @@ def parse_list(value: str) -> list[str]:
     return [v.strip() for v in value.split(",") if v.strip()]
 
 
-def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
-              skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
-              dask_address: Optional[str] = None) -> None:
-    """Run the shared pipeline and print the summary."""
+def check_engine(engine: str, dask_address: Optional[str]) -> None:
+    """Refuse engine options that cannot work, before any data is read."""
     from admbench.errors import ConfigError
     from admbench.preprocess.engines import ENGINES
-    from admbench.preprocess.pipeline import run_preprocess
 
     if engine not in ENGINES:
         raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if dask_address and engine != "dask":
         raise ConfigError("--dask-address needs --engine dask")
+
+
+def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
+              skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
+              dask_address: Optional[str] = None) -> None:
+    """Run the shared pipeline and print the summary."""
+    from admbench.preprocess.pipeline import run_preprocess
+
+    check_engine(engine, dask_address)
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
     params = {**params, "store": {"shard_frames": shard_frames}}
@@ -89,6 +95,7 @@ def kitti(
     """KITTI odometry (+ raw OXTS for IMU) -> store."""
     from admbench.preprocess.base import open_dataset
 
+    check_engine(engine, dask_address)
     streams = parse_list(sensors)
     spec = open_dataset("kitti", odometry_root, parse_list(sequences) if sequences else None, raw_root=raw,
                         sensors=streams, mapping=mapping, imu_source=imu_source,
@@ -143,6 +150,7 @@ def carla_loc(
     from admbench.errors import ConfigError
     from admbench.preprocess.base import open_dataset
 
+    check_engine(engine, dask_address)
     keys = {name: v for name, v in (("gt", gt_key), ("imu", imu_key), ("lidar", lidar_key), ("cam_left", cam_key),
                                     ("radar", radar_key), ("lidar_dir", lidar_dir), ("radar_dir", radar_dir),
                                     ("camera_dir", camera_dir)) if v is not None}

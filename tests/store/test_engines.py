@@ -97,3 +97,14 @@ def test_killed_dask_worker_block_is_redone(cluster, tmp_path):
     assert len(reads) > len(set(reads)), "no frame was read twice: the killed worker's block was not redone"
     a, b = store_bytes(ref), store_bytes(out)
     assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
+
+
+def test_cli_engine_options_are_checked(tmp_path, capsys):
+    from admbench.cli.main import main
+
+    code = main(["preprocess", "kitti", str(tmp_path), "-o", str(tmp_path / "s.zarr"), "--engine", "spark"])
+    assert code == 2 and "--engine must be one of local, dask, got 'spark'" in capsys.readouterr().err
+    code = main(["preprocess", "kitti", str(tmp_path), "-o", str(tmp_path / "s.zarr"),
+                 "--dask-address", "tcp://127.0.0.1:1"])
+    assert code == 2 and "--dask-address needs --engine dask" in capsys.readouterr().err
+    assert not (tmp_path / "s.zarr").exists()
