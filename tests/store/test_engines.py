@@ -52,7 +52,15 @@ def test_dask_local_cluster_gives_identical_bytes(reference, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def cluster():
+def reference24(tmp_path_factory):
+    """Built before the cluster starts: forking next to a running cluster's event loop is not supported."""
+    out = tmp_path_factory.mktemp("ref24") / "ref.zarr"
+    run_preprocess(toy_spec(24, sensors=SENSORS), out, SMALL, progress=False)
+    return store_bytes(out)
+
+
+@pytest.fixture(scope="module")
+def cluster(reference24):
     from distributed import LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -70,11 +78,9 @@ def test_bad_input_on_dask_fails_with_the_usual_message(cluster, tmp_path):
 
 
 @pytest.mark.slow
-def test_killed_dask_worker_block_is_redone(cluster, tmp_path):
+def test_killed_dask_worker_block_is_redone(reference24, cluster, tmp_path):
     from distributed import Client
 
-    ref = tmp_path / "ref.zarr"
-    run_preprocess(toy_spec(24, sensors=SENSORS), ref, SMALL, progress=False)
     log = tmp_path / "reads.log"
     with Client(cluster.scheduler_address) as client:
         pids = list(client.run(os.getpid).values())
@@ -95,7 +101,7 @@ def test_killed_dask_worker_block_is_redone(cluster, tmp_path):
         killer.join()
     reads = log.read_text().splitlines()
     assert len(reads) > len(set(reads)), "no frame was read twice: the killed worker's block was not redone"
-    a, b = store_bytes(ref), store_bytes(out)
+    a, b = reference24, store_bytes(out)
     assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
 
 
