@@ -52,6 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     except AdmbenchError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2
+    except OSError as exc:
+        from admbench.disk_full import is_disk_full
+
+        if not is_disk_full(exc):
+            raise
+        typer.echo(f"error: {exc.filename or 'output'}: no space left on the device ({exc.strerror})", err=True)
+        return 2
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     return 0

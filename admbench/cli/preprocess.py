@@ -45,13 +45,16 @@ def parse_list(value: str) -> list[str]:
 def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
               skip_bad: bool, shard_frames: int, progress: bool) -> None:
     """Run the shared pipeline and print the summary."""
+    from admbench.disk_full import reporting_disk_full
     from admbench.preprocess.pipeline import run_preprocess
 
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
     params = {**params, "store": {"shard_frames": shard_frames}}
-    summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
-                             progress=progress, on_error="mark" if skip_bad else "raise")
+    with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free space "
+                             "and re-run the same command"):
+        summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
+                                 progress=progress, on_error="mark" if skip_bad else "raise")
     typer.echo(summary.format())
 
 

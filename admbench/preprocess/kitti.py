@@ -1,6 +1,7 @@
 """Reader for KITTI odometry + KITTI raw (IMU, frame times), registered as "kitti".
 
-Odometry scans, image_2, calib.txt, times.txt and poses come through `pykitti.odometry`; the
+Odometry scans and calib.txt come through pykitti's readers, times.txt and poses through the
+line-checked parsers of `kitti_text` (pykitti.odometry's parsing, with file and line on errors); the
 100 Hz OXTS of the mapped raw `_extract` drive and calib_imu_to_velo.txt through `pykitti.raw`.
 The devkit's odometry->raw table (or a `mapping.txt` in the same format) gives the raw sync
 frame Start+i of odometry frame i; its velodyne timestamp (ns precision) is the frame time.
@@ -12,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import os
 from dataclasses import dataclass
+from datetime import timedelta
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -21,6 +23,7 @@ import numpy as np
 from admbench.errors import InputError
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows, parse_timestamps
+from admbench.preprocess.kitti_text import check_oxts_folder, check_poses, check_times
 
 #: The devkit readme's "Mapping to Raw Data" table: sequence -> (raw drive, first, last sync frame).
 DEVKIT_MAPPING: dict[str, tuple[str, int, int]] = {
@@ -141,8 +144,6 @@ class KittiSequence:
     def __init__(self, odometry_root: Path, name: str, sensors: Sequence[str], raw_root: Path | None,
                  mapping: dict[str, tuple[str, int, int]], imu_source: str, allow_missing_imu: bool,
                  imu_max_gap: float, warnings: list[str]):
-        import pykitti
-
         self.name, self.sensors, self.root = name, tuple(sensors), odometry_root
         self.seq_dir = odometry_root / "sequences" / name
         if not self.seq_dir.is_dir():
@@ -153,9 +154,10 @@ class KittiSequence:
             if not p.is_file():
                 raise InputError("not found (poses exist for sequences 00-10 only)" if p == poses_path
                                  else "not found", path=p)
-        self.odo = pykitti.odometry(str(odometry_root), name)
-        self.poses = np.asarray(self.odo.poses, dtype=np.float64)
-        odo_times = np.array([t.total_seconds() for t in self.odo.timestamps])
+        # Parsed as pykitti.odometry does (fromstring per line; times through timedelta, i.e. to the
+        # microsecond), but line by line so that a bad line is named instead of a bare ValueError.
+        self.poses = check_poses(poses_path)
+        odo_times = np.array([timedelta(seconds=t).total_seconds() for t in check_times(times_path)])
         if len(self.poses) != len(odo_times):
             raise InputError(f"{len(self.poses)} poses but times.txt has {len(odo_times)} lines", path=poses_path)
         bad = np.flatnonzero(np.diff(odo_times) <= 0)
@@ -219,6 +221,7 @@ class KittiSequence:
             hint = " (the 10 Hz sync OXTS can be used with --imu-source sync)" if imu_source == "extract" else ""
             raise InputError(f"raw {imu_source} OXTS not found{hint}", path=oxts_dir)
         stamps = parse_timestamps(oxts_dir / "timestamps.txt")
+        check_oxts_folder(oxts_dir)
         try:
             raw = pykitti.raw(str(raw_root), date, drive.split("_drive_")[1], dataset=imu_source)
         except (ValueError, IndexError, KeyError, FileNotFoundError, TypeError) as exc:

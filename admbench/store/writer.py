@@ -89,11 +89,15 @@ class StoreWriter:
 
     def _save_progress(self) -> None:
         tmp = self._progress_path.with_suffix(".tmp")
-        with open(tmp, "w") as fh:
-            json.dump(self.progress, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self._progress_path)
+        try:
+            with open(tmp, "w") as fh:
+                json.dump(self.progress, fh)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self._progress_path)
+        except BaseException:  # e.g. a full disk: keep the previous journal, leave no partial one
+            tmp.unlink(missing_ok=True)
+            raise
 
     def sequence(self, name: str, n_frames: int, arrays: list[ArraySpec], attrs: dict[str, Any]) -> None:
         """Create the group and arrays of a sequence (or check them against an interrupted run)."""

@@ -9,14 +9,17 @@ crash never leaves a truncated checkpoint behind; ``latest`` is a one-line text 
 from __future__ import annotations
 
 import os
+import pickle
 import random
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 import torch
 import yaml
 
+from admbench.disk_full import reporting_disk_full
 from admbench.errors import AdmbenchError
 
 CHECKPOINT_FORMAT = 1
@@ -64,12 +67,25 @@ def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.opti
         "sampler": sampler_state or {},
     }
     tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
     latest_tmp = path.parent / (LATEST + ".tmp")
-    latest_tmp.write_text(path.name + "\n")
-    os.replace(latest_tmp, path.parent / LATEST)
+    with _removing_on_failure(tmp, latest_tmp), reporting_disk_full(
+            tmp, "a checkpoint", f"the previous checkpoints in {path.parent} are intact; free space and --resume"):
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+        latest_tmp.write_text(path.name + "\n")
+        os.replace(latest_tmp, path.parent / LATEST)
     return path
+
+
+@contextmanager
+def _removing_on_failure(*temporaries: Path) -> Iterator[None]:
+    """Delete half-written temporary files when the block fails, so nothing partial is left behind."""
+    try:
+        yield
+    except BaseException:
+        for tmp in temporaries:
+            tmp.unlink(missing_ok=True)
+        raise
 
 
 def resolve_checkpoint(path: Path) -> Path:
@@ -89,14 +105,45 @@ def resolve_checkpoint(path: Path) -> Path:
 def load_checkpoint(path: Path) -> dict[str, Any]:
     """Load a checkpoint without unpickling arbitrary objects; refuse foreign or corrupt files clearly."""
     path = resolve_checkpoint(path)
+    if path.stat().st_size == 0:
+        raise AdmbenchError(f"{path}: empty checkpoint file (0 bytes; left by a crash or a full disk during its save)")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # pickle.UnpicklingError for unsafe content, RuntimeError for corrupt zips
-        raise AdmbenchError(f"{path}: not a loadable admbench checkpoint ({type(exc).__name__}: "
-                            f"{str(exc).splitlines()[0][:200]})") from exc
+    except pickle.UnpicklingError as exc:
+        raise AdmbenchError(f"{path}: refused: the checkpoint holds objects other than tensors and plain "
+                            f"containers{_refused_detail(exc)}; admbench never unpickles such files") from None
+    except Exception as exc:  # RuntimeError for corrupt zips, EOFError / others for truncated or foreign files
+        raise AdmbenchError(f"{path}: not a loadable admbench checkpoint ({type(exc).__name__}"
+                            f"{_first_line(exc)})") from None
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise AdmbenchError(f"{path}: checkpoint format {payload.get('format') if isinstance(payload, dict) else '?'}"
                             f" is not {CHECKPOINT_FORMAT}")
-    payload["config"] = yaml.safe_load(payload.pop("config_yaml"))
+    missing = [key for key in _REQUIRED if key not in payload]
+    if missing or not isinstance(payload.get("config_yaml"), str):
+        raise AdmbenchError(f"{path}: damaged checkpoint (missing {', '.join(missing) or 'config_yaml text'})")
+    try:
+        payload["config"] = yaml.safe_load(payload.pop("config_yaml"))
+    except yaml.YAMLError as exc:
+        raise AdmbenchError(f"{path}: damaged checkpoint (its config is not YAML: {_first_line(exc)[2:]})") from None
+    if not isinstance(payload["config"], dict):
+        raise AdmbenchError(f"{path}: damaged checkpoint (its config is not a mapping)")
     payload["path"] = str(path)
     return payload
+
+
+#: Keys every admbench checkpoint holds.
+_REQUIRED = ("model", "config_yaml", "epoch", "step")
+
+
+def _first_line(exc: BaseException) -> str:
+    """': <first non-empty line of the message>' without torch's advice to load unsafely, or ''."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip() and "weights_only" not in line]
+    return f": {lines[0][:200]}" if lines else ""
+
+
+def _refused_detail(exc: BaseException) -> str:
+    """The offending global torch names (e.g. ' (unsupported GLOBAL posix.system)'), never its unsafe advice."""
+    for line in str(exc).splitlines():
+        if "GLOBAL" in line and "weights_only" not in line:
+            return f" ({line.strip().removeprefix('Trying to load ').split(' whose ')[0][:160]})"
+    return ""

@@ -20,6 +20,7 @@ from torch.utils.data import Dataset
 from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
+from admbench.train.finite_inputs import require_finite
 
 #: model sensor name -> store array name
 SENSOR_ARRAYS = {"lidar": "lidar", "rgb": "rgb", "imu": "imu", "radar": "radar_bev"}
@@ -140,10 +141,9 @@ class WindowDataset(Dataset):
         frame_ok = view.read("frame_valid", start, stop).astype(bool) if "frame_valid" in view else None
         for sensor in self.sensors:
             name = SENSOR_ARRAYS[sensor]
-            if sensor in FRAME_STREAMS:
-                raw = view.read(name, start, stop).astype(np.float32)
-            else:
-                raw = view.read(name, start + 1, stop).astype(np.float32)
+            first = start if sensor in FRAME_STREAMS else start + 1
+            raw = view.read(name, first, stop).astype(np.float32)
+            require_finite(raw, self.paths[store_index], sequence, first, name)
             flag = np.ones(steps, dtype=bool)
             if sensor == "imu" and "imu_valid" in view:
                 flag = view.read("imu_valid", start + 1, stop).astype(bool)

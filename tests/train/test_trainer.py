@@ -122,7 +122,7 @@ class _Evil:
 def test_checkpoints_never_unpickle_arbitrary_objects(tmp_path):
     evil = tmp_path / "evil.pt"
     torch.save({"format": 1, "model": _Evil()}, evil)
-    with pytest.raises(AdmbenchError, match="not a loadable admbench checkpoint"):
+    with pytest.raises(AdmbenchError, match="refused"):
         load_checkpoint(evil)
     assert not Path("/tmp/admbench_pwned").exists()
     (tmp_path / "junk.pt").write_bytes(pickle.dumps([1, 2]) + b"garbage")

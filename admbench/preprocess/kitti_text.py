@@ -1,0 +1,110 @@
+"""Strict checks of KITTI's small text files (poses, times.txt, OXTS packets) before pykitti reads them.
+
+pykitti parses these with `float()` / `np.fromstring` and fails with a bare `ValueError` (or, for
+OXTS, a namedtuple arity error) that names neither file nor line, and it passes `nan` through
+silently. Each function here reads the file once, line by line, and raises `InputError` naming
+the file and the 1-based line for the first wrong field count, non-number or non-finite value.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from admbench.errors import InputError
+from admbench.geometry.se3 import is_rotation
+
+#: Fields of one OXTS packet line (KITTI raw dataformat.txt): 25 floats then 5 integer flags / counts.
+OXTS_FIELDS = 30
+#: Largest |R^T R - I| / |det R - 1| accepted in a ground-truth pose (KITTI's 9-digit poses reach ~1e-7).
+POSE_ROTATION_ATOL = 1e-4
+
+
+def _lines(path: Path) -> list[str]:
+    try:
+        return path.read_bytes().decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte {exc.start})", path=path) from None
+
+
+def read_number_rows(path: str | Path, expected: int, what: str) -> np.ndarray:
+    """Every line of ``path`` as ``expected`` finite float64 numbers -> (lines, expected); no blank lines inside."""
+    path = Path(path)
+    lines = _lines(path)
+    while lines and not lines[-1].strip():
+        lines.pop()
+    if not lines:
+        raise InputError(f"empty file (no {what})", path=path)
+    out = np.empty((len(lines), expected), dtype=np.float64)
+    for i, line in enumerate(lines):
+        fields = line.split()
+        if len(fields) != expected:
+            raise InputError(f"{len(fields)} numbers, expected {expected} ({what})", path=path, line=i + 1)
+        try:
+            out[i] = [float(f) for f in fields]
+        except ValueError:
+            bad = next(f for f in fields if not _is_float(f))
+            raise InputError(f"not a number: {bad[:40]!r} ({what})", path=path, line=i + 1) from None
+        if not np.isfinite(out[i]).all():
+            raise InputError(f"NaN or infinite value ({what})", path=path, line=i + 1)
+    return out
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def check_poses(path: str | Path) -> np.ndarray:
+    """poses/NN.txt -> (N, 4, 4) float64; each line 12 finite numbers whose rotation is orthonormal."""
+    rows = read_number_rows(path, 12, "a 3x4 pose")
+    poses = np.zeros((len(rows), 4, 4))
+    poses[:, :3, :] = rows.reshape(-1, 3, 4)
+    poses[:, 3, 3] = 1.0
+    bad = np.flatnonzero(~is_rotation(poses[:, :3, :3], atol=POSE_ROTATION_ATOL))
+    if bad.size:
+        rot = poses[bad[0], :3, :3]
+        dev = max(np.abs(rot.T @ rot - np.eye(3)).max(), abs(np.linalg.det(rot) - 1.0))
+        raise InputError(f"rotation is not orthonormal (deviation {dev:.2g} > {POSE_ROTATION_ATOL:g})",
+                         path=path, line=int(bad[0]) + 1)
+    return poses
+
+
+def check_times(path: str | Path) -> np.ndarray:
+    """times.txt -> (N,) float64 seconds; one finite, non-negative number per line."""
+    times = read_number_rows(path, 1, "a time in seconds")[:, 0]
+    neg = np.flatnonzero(times < 0)
+    if neg.size:
+        raise InputError(f"negative time {times[neg[0]]}", path=path, line=int(neg[0]) + 1)
+    return times
+
+
+def check_oxts_packet(path: str | Path) -> None:
+    """One OXTS data/NNNNNNNNNN.txt: a single line of 30 finite numbers, the last five integers."""
+    path = Path(path)
+    lines = [line for line in _lines(path) if line.strip()]
+    if len(lines) != 1:
+        raise InputError(f"{len(lines)} non-empty lines, expected one OXTS packet", path=path)
+    fields = lines[0].split()
+    if len(fields) != OXTS_FIELDS:
+        raise InputError(f"{len(fields)} fields, expected {OXTS_FIELDS} (OXTS packet)", path=path, line=1)
+    for j, field in enumerate(fields):
+        if not _is_float(field):
+            raise InputError(f"field {j + 1} is not a number: {field[:40]!r}", path=path, line=1)
+        value = float(field)
+        if not np.isfinite(value):
+            raise InputError(f"field {j + 1} is NaN or infinite", path=path, line=1)
+        if j >= OXTS_FIELDS - 5 and (value != int(value) or abs(value) > 2**31):
+            raise InputError(f"field {j + 1} ({field[:40]}) must be an integer flag or count", path=path, line=1)
+
+
+def check_oxts_folder(oxts_dir: str | Path) -> int:
+    """Check every packet file in ``oxts_dir/data``; returns their count."""
+    files = sorted(Path(oxts_dir, "data").glob("*.txt"))
+    for f in files:
+        check_oxts_packet(f)
+    return len(files)
