@@ -14,6 +14,7 @@ from typing import Any, Iterable
 
 import yaml
 
+from admbench.config_types import check_config_types, check_override_type
 from admbench.errors import ConfigError
 
 CONFIG_VERSION = 1
@@ -31,8 +32,11 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
     if path.suffix in {".yaml", ".yml"} or path.exists():
         if not path.is_file():
             raise ConfigError(f"{path}: config file not found")
-        text = path.read_text()
         source = str(path)
+        try:
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f"{source}: not UTF-8 text (byte {exc.start})") from None
     else:
         res = resources.files("admbench") / "configs" / f"{name_or_path}.yaml"
         if not res.is_file():
@@ -48,6 +52,7 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
     version = cfg.get("config_version")
     if version != CONFIG_VERSION:
         raise ConfigError(f"{source}: config_version is {version!r}, this admbench reads {CONFIG_VERSION}")
+    check_config_types(cfg, source)
     return apply_overrides(cfg, overrides)
 
 
@@ -66,7 +71,12 @@ def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
             node = node[part]
         if parts[-1] not in node:
             raise ConfigError(f"override {item!r}: unknown key {key!r} (known: {', '.join(sorted(node))})")
-        node[parts[-1]] = yaml.safe_load(raw)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"override {item!r}: the value is not YAML ({str(exc).splitlines()[0]})") from None
+        check_override_type(item, key.strip(), value)
+        node[parts[-1]] = value
     return out
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import pickle
 import random
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
@@ -107,6 +108,7 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     path = resolve_checkpoint(path)
     if path.stat().st_size == 0:
         raise AdmbenchError(f"{path}: empty checkpoint file (0 bytes; left by a crash or a full disk during its save)")
+    _verify_zip(path)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
@@ -147,3 +149,16 @@ def _refused_detail(exc: BaseException) -> str:
         if "GLOBAL" in line and "weights_only" not in line:
             return f" ({line.strip().removeprefix('Trying to load ').split(' whose ')[0][:160]})"
     return ""
+
+
+def _verify_zip(path: Path) -> None:
+    """Check every record's CRC-32 (torch.load does not), so flipped bytes are refused, never loaded as weights."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+    except Exception as exc:  # noqa: BLE001 - any archive that zipfile cannot walk is not a checkpoint
+        raise AdmbenchError(f"{path}: not a loadable admbench checkpoint (not a complete torch zip archive: "
+                            f"{str(exc)[:120] or type(exc).__name__})") from None
+    if bad is not None:
+        raise AdmbenchError(f"{path}: damaged checkpoint (checksum mismatch in its record {bad[:120]}); use an "
+                            "earlier checkpoint of the run")

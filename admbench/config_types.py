@@ -1,0 +1,104 @@
+"""Type and range checks of configuration values, against the bundled paper config as the example.
+
+A YAML typo such as ``d_model: 1e3`` (a float), ``lr: fast`` (a string) or ``batch_size: 10**9``
+otherwise surfaces deep inside torch as a TypeError or an allocation that never finishes; here it
+is one `ConfigError` naming the file (or the ``--set`` override) and the key. Keys the example does
+not know are left to the sections' own checks (unknown keys are errors there).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+import yaml
+
+from admbench.errors import ConfigError
+
+#: Integer ranges: every model size is at most this (the paper's largest layer is 1024 wide).
+MODEL_INT_MAX = 8192
+INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "train.epochs": (0, 10**6),
+              "train.window": (1, 10**4), "train.stride": (1, 10**6), "train.batch_size": (1, 65536)}
+FLOAT_ABS_MAX = 1e6
+#: Keys that take a string as well as the example's list (a named sensor set such as LIO).
+STRING_OR_LIST = {"model.sensors"}
+
+
+@lru_cache(maxsize=1)
+def _example() -> dict[str, Any]:
+    return yaml.safe_load((resources.files("admbench") / "configs" / "paper.yaml").read_text())
+
+
+def _lookup(key: str) -> tuple[bool, Any]:
+    node: Any = _example()
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False, None
+        node = node[part]
+    return True, node
+
+
+def _problem(key: str, value: Any, example: Any) -> str | None:
+    """What is wrong with ``value`` for ``key`` whose bundled value is ``example`` (None when fine)."""
+    if isinstance(example, dict):
+        if not isinstance(value, dict):
+            return f"must be a section (mapping), got {type(value).__name__}"
+        for sub, val in value.items():
+            known, ex = _lookup(f"{key}.{sub}")
+            if known:
+                found = _problem(f"{key}.{sub}", val, ex)
+                if found:
+                    return found if found.startswith(f"{key}.{sub}") else f"{key}.{sub} {found}"
+        return None
+    if isinstance(example, bool):
+        return None if isinstance(value, bool) else f"must be true or false, got {value!r:.60}"
+    if isinstance(example, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            return f"must be an integer, got {value!r:.60}"
+        low, high = INT_RANGES.get(key, (1, MODEL_INT_MAX) if key.startswith("model.") else (0, 2**31 - 1))
+        return None if low <= value <= high else f"must be between {low} and {high}, got {value!r:.60}"
+    if isinstance(example, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number, got {value!r:.60}"
+        return None if math.isfinite(value) and abs(value) <= FLOAT_ABS_MAX else \
+            f"must be a finite number of at most {FLOAT_ABS_MAX:g} in size, got {value!r:.60}"
+    if isinstance(example, str):
+        return None if isinstance(value, str) else f"must be a string, got {value!r:.60}"
+    if isinstance(example, list):
+        if key in STRING_OR_LIST and isinstance(value, str):
+            return None
+        if not isinstance(value, list) or not value:
+            return f"must be a non-empty list, got {value!r:.60}"
+        if example:
+            for item in value:
+                found = _problem(key, item, example[0])
+                if found:
+                    return f"entries {found}"
+        return None
+    if example is None:  # optional value: a scalar or null
+        if isinstance(value, (dict, list)):
+            return f"must be a single value or null, got {type(value).__name__}"
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"must be finite, got {value!r}"
+    return None
+
+
+def check_config_types(cfg: dict[str, Any], source: str) -> None:
+    """Raise `ConfigError` naming ``source`` and the key for the first value of a wrong type or range."""
+    for section, value in cfg.items():
+        known, example = _lookup(str(section))
+        if known and isinstance(example, dict):
+            found = _problem(str(section), value, example)
+            if found:
+                raise ConfigError(f"{source}: {found if found.startswith(str(section)) else f'{section} {found}'}")
+
+
+def check_override_type(item: str, key: str, value: Any) -> None:
+    """The same check for one ``--set key=value``."""
+    known, example = _lookup(key)
+    if known:
+        found = _problem(key, value, example)
+        if found:
+            raise ConfigError(f"override {item!r}: {found if found.startswith(key) else f'{key} {found}'}")
