@@ -14,7 +14,7 @@ from typing import Any, Iterable
 
 import yaml
 
-from admbench.config_types import check_config_types, check_override_type
+from admbench.config_types import check_config_types, check_override_type, yaml_problem
 from admbench.errors import ConfigError
 
 CONFIG_VERSION = 1
@@ -46,7 +46,7 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
     try:
         cfg = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {exc}") from exc
+        raise ConfigError(f"{source}: not valid YAML: {yaml_problem(exc)}") from None
     if not isinstance(cfg, dict):
         raise ConfigError(f"{source}: top level must be a mapping")
     version = cfg.get("config_version")

@@ -22,6 +22,8 @@ MODEL_INT_MAX = 8192
 INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "train.epochs": (0, 10**6),
               "train.window": (1, 10**4), "train.stride": (1, 10**6), "train.batch_size": (1, 65536)}
 FLOAT_ABS_MAX = 1e6
+#: Sections that, when given, must hold every key of the example (their readers index them directly).
+REQUIRED_SECTIONS = ("train",)
 #: Keys that take a string as well as the example's list (a named sensor set such as LIO).
 STRING_OR_LIST = {"model.sensors"}
 
@@ -87,6 +89,14 @@ def _problem(key: str, value: Any, example: Any) -> str | None:
 
 def check_config_types(cfg: dict[str, Any], source: str) -> None:
     """Raise `ConfigError` naming ``source`` and the key for the first value of a wrong type or range."""
+    for section in REQUIRED_SECTIONS:
+        if section not in cfg:
+            continue
+        if not isinstance(cfg[section], dict):
+            raise ConfigError(f"{source}: '{section}' must be a section (mapping)")
+        missing = [key for key in _example()[section] if key not in cfg[section]]
+        if missing:
+            raise ConfigError(f"{source}: {section} lacks {', '.join(missing)}")
     for section, value in cfg.items():
         known, example = _lookup(str(section))
         if known and isinstance(example, dict):
@@ -102,3 +112,10 @@ def check_override_type(item: str, key: str, value: Any) -> None:
         found = _problem(key, value, example)
         if found:
             raise ConfigError(f"override {item!r}: {found if found.startswith(key) else f'{key} {found}'}")
+
+
+def yaml_problem(exc: Exception) -> str:
+    """A YAML parser error on one line: the problem and where (PyYAML's own text spans several lines)."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import yaml
 
+from admbench.config_types import yaml_problem
 from admbench.errors import ConfigError
 from admbench.eval.evaluate import EvalResult, evaluate
 from admbench.eval.kitti_drift import pool
@@ -132,14 +133,23 @@ def load_spec(path: str | Path) -> dict:
     if not path.is_file():
         raise ConfigError(f"{path}: results spec not found")
     try:
-        spec = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        spec = yaml.safe_load(path.read_bytes().decode("utf-8")) or {}
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
+    if not isinstance(spec, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping (spec_version, gt, rows)")
     if spec.get("spec_version") != SPEC_VERSION:
         raise ConfigError(f"{path}: spec_version must be {SPEC_VERSION}, got {spec.get('spec_version')!r}")
     rows = spec.get("rows") or []
+    if not isinstance(rows, list):
+        raise ConfigError(f"{path}: rows must be a list")
     for i, row in enumerate(rows, start=1):
         where = f"{path}: rows[{i}]"
+        if not isinstance(row, dict) or not isinstance(spec.get("gt", ""), str) or \
+                not all(isinstance(row.get(k, ""), str) for k in ("table", "config", "predictions", "gt")):
+            raise ConfigError(f"{where}: must be a mapping with table, method, config, predictions (and gt) as text")
         for key in ("table", "method", "predictions"):
             if key not in row:
                 raise ConfigError(f"{where}: missing '{key}'")

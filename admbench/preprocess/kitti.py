@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 from dataclasses import dataclass
 from datetime import timedelta
 from pathlib import Path
@@ -21,6 +22,7 @@ import cv2
 import numpy as np
 
 from admbench.errors import InputError
+from admbench.geometry.se3 import is_rotation
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows, parse_timestamps
 from admbench.preprocess.kitti_text import check_oxts_folder, check_poses, check_times
@@ -38,6 +40,8 @@ DEVKIT_MAPPING: dict[str, tuple[str, int, int]] = {
 NO_RAW = {"03": "2011_09_26_drive_0067 was removed from KITTI raw"}
 CALIB_KEYS = ("P0", "P1", "P2", "P3", "Tr")
 IMU_SOURCES = ("extract", "sync")
+DRIVE_NAME = re.compile(r"\d{4}_\d{2}_\d{2}_drive_\d{4}")
+SEQUENCE_NAME = re.compile(r"\d{2}")
 
 #: The ADM-Fusion paper's KITTI split (§IV-A): train on these, test on 05, 07 and 10.
 PAPER_TRAIN = ("00", "01", "02", "04", "06", "08", "09")
@@ -53,7 +57,11 @@ def read_mapping(path: str | Path) -> dict[str, tuple[str, int, int]]:
     """Parse a devkit-format mapping table (`NN: DATE_drive_XXXX SSSSSS EEEEEE`, one header line)."""
     path = Path(path)
     table: dict[str, tuple[str, int, int]] = {}
-    for i, line in enumerate(path.read_text().splitlines()):
+    try:
+        text = path.read_bytes().decode("ascii")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not ASCII text (byte {exc.start})", path=path) from None
+    for i, line in enumerate(text.splitlines()):
         parts = line.split()
         if not parts or parts[0].startswith("Nr"):
             continue
@@ -62,7 +70,8 @@ def read_mapping(path: str | Path) -> dict[str, tuple[str, int, int]]:
         except (IndexError, ValueError):
             raise InputError(f"expected 'NN: DATE_drive_XXXX START END', got {line.strip()!r}", path=path,
                              line=i + 1) from None
-        if "_drive_" not in drive or end < start:
+        if not DRIVE_NAME.fullmatch(drive) or not SEQUENCE_NAME.fullmatch(seq) or end < start or \
+                not (parts[2].isdigit() and parts[3].isdigit()) or len(parts) != 4:
             raise InputError(f"bad mapping entry {line.strip()!r}", path=path, line=i + 1)
         table[seq] = (drive, start, end)
     return table
@@ -95,6 +104,12 @@ def read_calib(path: Path) -> dict[str, np.ndarray]:
         if np.size(data[key]) != 12:
             raise InputError(f"{key} has {np.size(data[key])} values, expected 12", path=path)
         out[key] = np.reshape(data[key], (3, 4)).astype(np.float64)
+        if not np.isfinite(out[key]).all() or np.abs(out[key]).max() > 1e6:
+            raise InputError(f"{key} holds NaN, infinite or implausibly large (> 1e6) values", path=path)
+    if abs(np.linalg.det(out["P2"][:, :3])) < 1e-9:
+        raise InputError("P2's left 3x3 block is singular (not a camera projection)", path=path)
+    if not is_rotation(out["Tr"][:, :3], atol=1e-4):
+        raise InputError("Tr's rotation is not orthonormal", path=path)
     return out
 
 
@@ -143,8 +158,9 @@ class KittiSequence:
 
     def __init__(self, odometry_root: Path, name: str, sensors: Sequence[str], raw_root: Path | None,
                  mapping: dict[str, tuple[str, int, int]], imu_source: str, allow_missing_imu: bool,
-                 imu_max_gap: float, warnings: list[str]):
+                 imu_max_gap: float, warnings: list[str], mapping_source: str = "the devkit table"):
         self.name, self.sensors, self.root = name, tuple(sensors), odometry_root
+        self.mapping_source = mapping_source
         self.seq_dir = odometry_root / "sequences" / name
         if not self.seq_dir.is_dir():
             raise InputError(f"sequence {name} not found", path=self.seq_dir)
@@ -176,7 +192,7 @@ class KittiSequence:
         if self.name in NO_RAW:
             problem = f"sequence {self.name} has no raw data ({NO_RAW[self.name]})"
         elif self.name not in mapping:
-            problem = f"sequence {self.name} has no entry in the odometry->raw mapping"
+            problem = f"sequence {self.name} has no entry in the odometry->raw mapping ({self.mapping_source})"
         elif raw_root is None:
             problem = "no --raw root given"
         if problem is None:
@@ -185,11 +201,11 @@ class KittiSequence:
             sync_dir = raw_root / date / f"{drive}_sync"
             extract_dir = raw_root / date / f"{drive}_extract"
             if end - start + 1 != self.n:
-                raise InputError(f"mapping gives raw frames {start}-{end} ({end - start + 1}) but the sequence has "
-                                 f"{self.n} poses", path=self.seq_dir)
+                raise InputError(f"mapping ({self.mapping_source}) gives raw frames {start}-{end} ({end - start + 1}) "
+                                 f"but the sequence has {self.n} poses", path=self.seq_dir)
             velo_ts = sync_dir / "velodyne_points" / "timestamps.txt"
             if not velo_ts.is_file():
-                problem = f"raw sync drive timestamps not found at {velo_ts}"
+                problem = f"raw sync drive timestamps not found at {velo_ts} (drive {drive} from {self.mapping_source})"
         if problem is not None:
             if want_imu and not allow_missing_imu:
                 raise InputError(f"IMU requested but {problem}; pass --sensors without imu (e.g. "
@@ -302,8 +318,9 @@ def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None
             raise InputError("no poses/NN.txt found; name the sequences explicitly", path=root / "poses")
     raw = Path(raw_root) if raw_root else None
     warnings: list[str] = []
+    source = str(map_path) if map_path else "the devkit table"
     sources = [KittiSequence(root, s, list(sensors), raw, table, imu_source, allow_missing_imu, imu_max_gap,
-                             warnings) for s in sequences]
+                             warnings, source) for s in sequences]
     params = {"sensors": list(sensors), "imu_source": imu_source, "allow_missing_imu": allow_missing_imu,
               "imu_max_gap_periods": imu_max_gap, "mapping": "devkit" if map_path is None else map_path.name,
               "sequences": list(sequences)}

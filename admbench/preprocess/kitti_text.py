@@ -19,6 +19,8 @@ from admbench.geometry.se3 import is_rotation
 OXTS_FIELDS = 30
 #: Largest |R^T R - I| / |det R - 1| accepted in a ground-truth pose (KITTI's 9-digit poses reach ~1e-7).
 POSE_ROTATION_ATOL = 1e-4
+#: Largest time accepted in times.txt (seconds from the sequence start: about 30 years).
+MAX_SECONDS = 1e9
 
 
 def _lines(path: Path) -> list[str]:
@@ -77,9 +79,9 @@ def check_poses(path: str | Path) -> np.ndarray:
 def check_times(path: str | Path) -> np.ndarray:
     """times.txt -> (N,) float64 seconds; one finite, non-negative number per line."""
     times = read_number_rows(path, 1, "a time in seconds")[:, 0]
-    neg = np.flatnonzero(times < 0)
-    if neg.size:
-        raise InputError(f"negative time {times[neg[0]]}", path=path, line=int(neg[0]) + 1)
+    bad = np.flatnonzero((times < 0) | (times > MAX_SECONDS))
+    if bad.size:
+        raise InputError(f"time {times[bad[0]]} s is outside 0..{MAX_SECONDS:g} s", path=path, line=int(bad[0]) + 1)
     return times
 
 
