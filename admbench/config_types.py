@@ -119,3 +119,10 @@ def yaml_problem(exc: Exception) -> str:
     mark = getattr(exc, "problem_mark", None)
     problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
     return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
+
+
+def require_sections(cfg: dict[str, Any], sections: tuple[str, ...], source: str) -> None:
+    """A config used for training must have these sections (complete, as `check_config_types` ensures)."""
+    missing = [name for name in sections if not isinstance(cfg.get(name), dict)]
+    if missing:
+        raise ConfigError(f"{source}: no {', '.join(missing)} section; start from a bundled config (tiny, paper)")

@@ -32,6 +32,7 @@ def train_command(
 ) -> None:
     """Train ADM-Fusion (AdamW, per-epoch validation, atomic checkpoints, exact --resume; DDP under torchrun)."""
     from admbench.config import load_config
+    from admbench.config_types import require_sections
     from admbench.errors import AdmbenchError
     from admbench.train.distributed import distributed_from_env
     from admbench.train.run import run_training
@@ -40,6 +41,7 @@ def train_command(
     if resume and out is None:
         raise AdmbenchError("--resume needs --out RUN_FOLDER of the run to continue")
     cfg = load_config(config, set_)
+    require_sections(cfg, ("train",), config)
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
     with distributed_from_env() as (rank, world):

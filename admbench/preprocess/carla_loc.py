@@ -145,6 +145,9 @@ def _array(v: Any, name: str, path: Path, cols: int | None) -> np.ndarray:
     if bad.size:
         raise InputError(f"{name} has a non-finite value (NaN/inf) at sample {int(bad[0])} "
                          f"({bad.size} bad samples)", path=path)
+    huge = np.nonzero((np.abs(a) > 1e9).reshape(len(a), -1).any(axis=1))[0]
+    if huge.size:  # no CARLA stamp, coordinate or IMU reading is this large; float32 storage would overflow
+        raise InputError(f"{name} has an implausibly large value (> 1e9) at sample {int(huge[0])}", path=path)
     return a
 
 

@@ -14,11 +14,14 @@ import numpy as np
 
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
+from admbench.store.check import MAX_STEP_M
 
 #: Fields of one OXTS packet line (KITTI raw dataformat.txt): 25 floats then 5 integer flags / counts.
 OXTS_FIELDS = 30
 #: Largest |R^T R - I| / |det R - 1| accepted in a ground-truth pose (KITTI's 9-digit poses reach ~1e-7).
 POSE_ROTATION_ATOL = 1e-4
+#: Largest ground-truth coordinate accepted (10 000 km: beyond it a pose is a damaged number, not a drive).
+MAX_POSITION_M = 1e7
 #: Largest time accepted in times.txt (seconds from the sequence start: about 30 years).
 MAX_SECONDS = 1e9
 
@@ -67,6 +70,16 @@ def check_poses(path: str | Path) -> np.ndarray:
     poses = np.zeros((len(rows), 4, 4))
     poses[:, :3, :] = rows.reshape(-1, 3, 4)
     poses[:, 3, 3] = 1.0
+    far = np.flatnonzero(np.abs(poses[:, :3, 3]).max(axis=1) > MAX_POSITION_M)
+    if far.size:
+        raise InputError(f"position {np.abs(poses[far[0], :3, 3]).max():.3g} m is beyond {MAX_POSITION_M:g} m",
+                         path=path, line=int(far[0]) + 1)
+    steps = np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1)
+    jump = np.flatnonzero(~(steps <= MAX_STEP_M))
+    if jump.size:
+        raise InputError(f"pose moves {steps[jump[0]]:.3g} m from the previous line (limit {MAX_STEP_M:g} m per "
+                         "frame, as the store checker; lines out of order or a damaged number?)", path=path,
+                         line=int(jump[0]) + 2)
     bad = np.flatnonzero(~is_rotation(poses[:, :3, :3], atol=POSE_ROTATION_ATOL))
     if bad.size:
         rot = poses[bad[0], :3, :3]

@@ -51,7 +51,7 @@ class Augment:
         cfg = dict(cfg or {})
         unknown = set(cfg) - set(cls.__dataclass_fields__)
         if unknown:
-            raise AdmbenchError(f"unknown augmentation option(s): {', '.join(sorted(unknown))}")
+            raise AdmbenchError(f"data.augment: unknown augmentation option(s): {', '.join(sorted(unknown))}")
         return cls(**cfg)
 
     @property

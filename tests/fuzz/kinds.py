@@ -68,8 +68,9 @@ def build_base(name: str, root: Path) -> Path:
         write_kitti(ws / "gt" / "00.txt", gt)
         write_kitti(ws / "kitti" / "00.txt", est)
         write_tum(ws / "tum" / "00.txt", est, np.arange(len(gt)) * 0.1)
-        write_kitti(ws / "poses" / "05.txt", gt)
-        write_kitti(ws / "orb" / "05.txt", est)
+        for seq in ("05", "07", "10"):  # the sequences of the paper's KITTI table
+            write_kitti(ws / "poses" / f"{seq}.txt", gt)
+            write_kitti(ws / "orb" / f"{seq}.txt", est)
         (ws / "spec.yaml").write_text("spec_version: 1\ngt: poses\nrows:\n"
                                       "  - {table: kitti_drift, method: Mine, config: LIO, predictions: orb}\n")
     elif name == "train":
@@ -368,6 +369,10 @@ def _checkpoint_damage(ws: Path) -> str | None:
 
 
 KITTI = dict(base="kitti", argv=_preprocess_kitti)
+#: A config error is clear when it names the file or the config key at fault (model checks name the key).
+CONFIG_NAMES = ("config.yaml", "model.", "train.", "loss.", "data.")
+#: A results spec error may name the spec or the prediction / ground-truth path the spec points at.
+SPEC_NAMES = ("spec.yaml", "ws/orb", "ws/poses")
 KINDS: dict[str, FileKind] = {k.name: k for k in [
     FileKind("kitti_bin", target=str(SEQ / "velodyne/000001.bin"), binary=True, damage=_kitti_damage(), **KITTI),
     FileKind("calib", target=str(SEQ / "calib.txt"), binary=False, damage=_kitti_damage(_calib_match), **KITTI),
@@ -391,11 +396,11 @@ KINDS: dict[str, FileKind] = {k.name: k for k in [
              damage=_eval_damage("tum", 8)),
     FileKind("results_spec", base="eval", target="spec.yaml", binary=False,
              argv=lambda ws: ["eval", "--table", str(ws / "spec.yaml"), "--out", str(ws / "tables"), "--format",
-                              "csv"], damage=_spec_damage),
+                              "csv"], damage=_spec_damage, names=SPEC_NAMES),
     FileKind("config_yaml", base="train", target="config.yaml", binary=False, argv=_train,
-             damage=_run_damage(_config_file)),
+             damage=_run_damage(_config_file), names=CONFIG_NAMES),
     FileKind("set_values", base="train", target="overrides.txt", binary=False, argv=_train_with_overrides,
-             damage=_run_damage(_config_with_overrides), names=("override", "--set", "config")),
+             damage=_run_damage(_config_with_overrides), names=("override",) + CONFIG_NAMES),
     FileKind("checkpoint", base="train", target="run/checkpoints/epoch_0001.pt", binary=True, argv=_predict,
              damage=_checkpoint_damage),
 ]}
