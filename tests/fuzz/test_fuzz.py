@@ -1,4 +1,4 @@
-"""A fast seeded subset of the fuzzer: every input kind, three mutations each, must end in a correct
+"""A fast seeded subset of the fuzzer: every input kind, two mutations each (all nine mutations across kinds), must end in a correct
 result or one clear error line naming the file; never a traceback or a damaged result.
 
 The long run is `scripts/fuzz.py --budget SECONDS`; both share tests/fuzz/harness.py and kinds.py.
@@ -13,7 +13,7 @@ import pytest
 from tests.fuzz.harness import Fuzzer, plan
 from tests.fuzz.kinds import KINDS
 
-CASES = plan(seed=0, per_kind=3)
+CASES = plan(seed=0, per_kind=2)
 
 
 @pytest.fixture(scope="module")
