@@ -75,8 +75,7 @@ def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
             value = yaml.safe_load(raw)
         except yaml.YAMLError as exc:
             raise ConfigError(f"override {item!r}: the value is not YAML ({str(exc).splitlines()[0]})") from None
-        check_override_type(item, key.strip(), value)
-        node[parts[-1]] = value
+        node[parts[-1]] = check_override_type(item, key.strip(), value)
     return out
 
 

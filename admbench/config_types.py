@@ -42,6 +42,18 @@ def _lookup(key: str) -> tuple[bool, Any]:
     return True, node
 
 
+def _coerce_floats(tree: Any, example: Any) -> Any:
+    """PyYAML reads ``1e-3`` (no dot) as a string: where the example holds a float, such text becomes the float."""
+    if isinstance(example, dict) and isinstance(tree, dict):
+        return {k: _coerce_floats(v, example[k]) if k in example else v for k, v in tree.items()}
+    if isinstance(example, float) and isinstance(tree, str):
+        try:
+            return float(tree)
+        except ValueError:
+            return tree
+    return tree
+
+
 def _problem(key: str, value: Any, example: Any) -> str | None:
     """What is wrong with ``value`` for ``key`` whose bundled value is ``example`` (None when fine)."""
     if isinstance(example, dict):
@@ -88,7 +100,14 @@ def _problem(key: str, value: Any, example: Any) -> str | None:
 
 
 def check_config_types(cfg: dict[str, Any], source: str) -> None:
-    """Raise `ConfigError` naming ``source`` and the key for the first value of a wrong type or range."""
+    """Raise `ConfigError` naming ``source`` and the key for the first value of a wrong type or range.
+
+    Float-valued keys given as ``1e-3`` (a string to PyYAML) are converted in place.
+    """
+    for section in list(cfg):
+        known, example = _lookup(str(section))
+        if known:
+            cfg[section] = _coerce_floats(cfg[section], example)
     for section in REQUIRED_SECTIONS:
         if section not in cfg:
             continue
@@ -105,13 +124,15 @@ def check_config_types(cfg: dict[str, Any], source: str) -> None:
                 raise ConfigError(f"{source}: {found if found.startswith(str(section)) else f'{section} {found}'}")
 
 
-def check_override_type(item: str, key: str, value: Any) -> None:
-    """The same check for one ``--set key=value``."""
+def check_override_type(item: str, key: str, value: Any) -> Any:
+    """The same check for one ``--set key=value``; returns the value (``1e-3`` text as a float)."""
     known, example = _lookup(key)
     if known:
+        value = _coerce_floats(value, example)
         found = _problem(key, value, example)
         if found:
             raise ConfigError(f"override {item!r}: {found if found.startswith(key) else f'{key} {found}'}")
+    return value
 
 
 def yaml_problem(exc: Exception) -> str:

@@ -32,3 +32,29 @@ def test_cli_version_and_help():
     assert out.returncode == 0 and __version__ in out.stdout
     out = subprocess.run([sys.executable, "-m", "admbench.cli.main", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "Usage" in out.stdout
+
+
+def test_config_values_are_type_and_range_checked(tmp_path):
+    assert load_config("tiny", ["train.lr=1e-3"])["train"]["lr"] == 0.001  # PyYAML's '1e-3' text, as a float
+    for override, problem in [("model.d_model=1e3", "model.d_model must be an integer"),
+                              ("model.d_model=100000", "model.d_model must be between 1 and 8192"),
+                              ("train.lr=fast", "train.lr must be a number"),
+                              ("train.lr=.inf", "train.lr must be a finite number"),
+                              ("model.lidar_channels=[8, x]", "model.lidar_channels entries must be an integer"),
+                              ("loss.balance=1", "loss.balance must be true or false"),
+                              ("train.lr=[1", "the value is not YAML")]:
+        with pytest.raises(ConfigError, match=f"override '{override}'.*{problem}".replace("[", r"\[")):
+            load_config("tiny", [override])
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"config_version: {CONFIG_VERSION}\nmodel:\n  heads: two\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: model.heads must be an integer, got 'two'"):
+        load_config(bad)
+    bad.write_text(f"config_version: {CONFIG_VERSION}\ntrain:\n  lr: 0.1\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: train lacks optimizer, batch_size"):
+        load_config(bad)
+    bad.write_text(f"config_version: {CONFIG_VERSION}\nmodel: [1\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: not valid YAML: .* at line 3, column 1$"):
+        load_config(bad)
+    bad.write_bytes(b"config_version: 1\nmodel:\n  heads: \xff\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: not UTF-8 text \(byte 34\)"):
+        load_config(bad)
