@@ -77,3 +77,47 @@ def test_clean_tree_still_builds(real_fixtures, tmp_path, capsys):
     root = odometry_tree(real_fixtures, tmp_path)
     raw = raw_tree(real_fixtures, tmp_path, root)
     assert _preprocess(root, tmp_path / "s.zarr", "--raw", str(raw), "--sensors", "lidar,imu") == 0
+
+
+def test_pose_jump_and_far_position_named(tree, tmp_path, capsys):
+    _edit_line(tree / "poses/00.txt", 4, lambda l: " ".join([*l.split()[:3], "25.0", *l.split()[4:]]))
+    assert _preprocess(tree, tmp_path / "a.zarr") == 2
+    assert "poses/00.txt, line 5: pose moves" in _one_error_line(capsys)
+    _edit_line(tree / "poses/00.txt", 4, lambda l: " ".join([*l.split()[:3], "1e308", *l.split()[4:]]))
+    assert _preprocess(tree, tmp_path / "b.zarr") == 2
+    assert "poses/00.txt, line 5: position 1e+308 m is beyond 1e+07 m" in _one_error_line(capsys)
+
+
+@pytest.mark.parametrize("key, edit, problem", [
+    ("P2", lambda v: ["nan", *v[1:]], "P2 holds NaN, infinite or implausibly large"),
+    ("P2", lambda v: ["0"] * 12, "P2's left 3x3 block is singular"),
+    ("Tr", lambda v: ["2.0", *v[1:]], "Tr's rotation is not orthonormal"),
+])
+def test_bad_calibration_values(tree, tmp_path, capsys, key, edit, problem):
+    calib = tree / "sequences/00/calib.txt"
+    lines = [f"{key}: {' '.join(edit(l.split()[1:]))}" if l.startswith(f"{key}:") else l
+             for l in calib.read_text().splitlines()]
+    calib.write_text("\n".join(lines) + "\n")
+    assert _preprocess(tree, tmp_path / "s.zarr") == 2
+    assert f"calib.txt: {problem}" in _one_error_line(capsys)
+
+
+@pytest.mark.parametrize("text, problem", [
+    (b"Nr. Sequence name Start End\n00: 2011_10_03_drive_0027 000000\n", ", line 2: expected 'NN: DATE_drive_XXXX"),
+    (b"00: 2011_10_Infinity_drive_0027 000000 000005\n", ", line 1: bad mapping entry"),
+    (b"00: 2011_10_03_drive_0027 000000 00000\xe9\n", ": not ASCII text (byte 38)"),
+])
+def test_bad_mapping_named(real_fixtures, tmp_path, capsys, text, problem):
+    root = odometry_tree(real_fixtures, tmp_path)
+    raw = raw_tree(real_fixtures, tmp_path, root)
+    (root.parent / "mapping.txt").write_bytes(text)
+    assert _preprocess(root, tmp_path / "s.zarr", "--raw", str(raw), "--sensors", "lidar,imu") == 2
+    assert f"mapping.txt{problem}" in _one_error_line(capsys)
+
+
+def test_sequence_missing_from_mapping_names_the_mapping(real_fixtures, tmp_path, capsys):
+    root = odometry_tree(real_fixtures, tmp_path)
+    raw = raw_tree(real_fixtures, tmp_path, root)
+    (root.parent / "mapping.txt").write_text("01: 2011_10_03_drive_0027 000000 000005\n")
+    assert _preprocess(root, tmp_path / "s.zarr", "--raw", str(raw), "--sensors", "lidar,imu") == 2
+    assert f"no entry in the odometry->raw mapping ({root.parent / 'mapping.txt'})" in _one_error_line(capsys)
