@@ -18,6 +18,10 @@ from admbench.store.check import MAX_STEP_M
 
 #: Fields of one OXTS packet line (KITTI raw dataformat.txt): 25 floats then 5 integer flags / counts.
 OXTS_FIELDS = 30
+#: 0-based fields ax, ay, az, af, al, au, wx, wy, wz, wf, wl, wu, and the largest size accepted for them
+#: (a car's IMU stays far below; beyond it a value is damaged, and it would overflow the float32 windows).
+OXTS_MOTION_FIELDS = range(11, 23)
+OXTS_MOTION_MAX = 1e4
 #: Largest |R^T R - I| / |det R - 1| accepted in a ground-truth pose (KITTI's 9-digit poses reach ~1e-7).
 POSE_ROTATION_ATOL = 1e-4
 #: Largest ground-truth coordinate accepted (10 000 km: beyond it a pose is a damaged number, not a drive).
@@ -113,6 +117,11 @@ def check_oxts_packet(path: str | Path) -> None:
         value = float(field)
         if not np.isfinite(value):
             raise InputError(f"field {j + 1} is NaN or infinite", path=path, line=1)
+        if j in OXTS_MOTION_FIELDS and abs(value) > OXTS_MOTION_MAX:
+            raise InputError(f"field {j + 1} ({field[:40]}) is not a plausible acceleration (m/s^2) or rate "
+                             f"(rad/s): more than {OXTS_MOTION_MAX:g} in size", path=path, line=1)
+        if abs(value) > 1e9:
+            raise InputError(f"field {j + 1} ({field[:40]}) is implausibly large (> 1e9)", path=path, line=1)
         if j >= OXTS_FIELDS - 5 and (value != int(value) or abs(value) > 2**31):
             raise InputError(f"field {j + 1} ({field[:40]}) must be an integer flag or count", path=path, line=1)
 

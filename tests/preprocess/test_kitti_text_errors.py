@@ -61,6 +61,7 @@ def test_bad_times_line_named(tree, tmp_path, capsys, text, problem):
     (lambda l: l + " 7", "line 1: 31 fields, expected 30"),
     (lambda l: " ".join([*l.split()[:17], "fast", *l.split()[18:]]), "line 1: field 18 is not a number: 'fast'"),
     (lambda l: " ".join([*l.split()[:18], "nan", *l.split()[19:]]), "line 1: field 19 is NaN or infinite"),
+    (lambda l: " ".join([*l.split()[:17], "3e38", *l.split()[18:]]), "line 1: field 18 (3e38) is not a plausible"),
 ])
 def test_bad_oxts_packet_named(real_fixtures, tmp_path, capsys, edit, problem):
     root = odometry_tree(real_fixtures, tmp_path)
