@@ -63,3 +63,24 @@ def test_full_disk_then_resume(real_fixtures, tmp_path, monkeypatch, capsys, fai
     resumed, clean = open_store(out), open_store(tmp_path / "clean.zarr")
     assert resumed["00"].attrs["content_hash"] == clean["00"].attrs["content_hash"]
     assert (resumed.read("00", "lidar") == clean.read("00", "lidar")).all()
+
+
+def test_full_disk_anywhere_else_is_one_line(tmp_path, monkeypatch, capsys):
+    """Any other write that hits a full disk (here eval's JSON) ends as one line naming the file, exit 2."""
+    import admbench.cli.eval as eval_cli
+    from admbench.eval.trajectory_io import write_kitti
+    from tests.train.fake_store import curving_poses
+
+    poses, _, _ = curving_poses(12, seed=0)
+    write_kitti(tmp_path / "gt" / "00.txt", poses)
+    write_kitti(tmp_path / "est" / "00.txt", poses)
+    target = tmp_path / "r.json"
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(eval_cli, "write_text_atomic", full)
+    assert main(["eval", str(tmp_path / "est"), "--gt", str(tmp_path / "gt"), "--json", str(target)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: {target}: no space left on the device (No space left on device)"
+    assert not target.exists()
