@@ -76,7 +76,8 @@ def _problem(key: str, value: Any, example: Any) -> str | None:
     if isinstance(example, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return f"must be a number, got {value!r:.60}"
-        return None if math.isfinite(value) and abs(value) <= FLOAT_ABS_MAX else \
+        in_range = abs(value) <= FLOAT_ABS_MAX  # compared before any float conversion: huge ints overflow floats
+        return None if in_range and math.isfinite(value) else \
             f"must be a finite number of at most {FLOAT_ABS_MAX:g} in size, got {value!r:.60}"
     if isinstance(example, str):
         return None if isinstance(value, str) else f"must be a string, got {value!r:.60}"

@@ -40,6 +40,7 @@ def test_config_values_are_type_and_range_checked(tmp_path):
                               ("model.d_model=100000", "model.d_model must be between 1 and 8192"),
                               ("train.lr=fast", "train.lr must be a number"),
                               ("train.lr=.inf", "train.lr must be a finite number"),
+                              ("train.lr=" + "9" * 400, "train.lr must be a finite number"),
                               ("model.lidar_channels=[8, x]", "model.lidar_channels entries must be an integer"),
                               ("loss.balance=1", "loss.balance must be true or false"),
                               ("train.lr=[1", "the value is not YAML")]:

@@ -370,7 +370,7 @@ def _checkpoint_damage(ws: Path) -> str | None:
 
 KITTI = dict(base="kitti", argv=_preprocess_kitti)
 #: A config error is clear when it names the file or the config key at fault (model checks name the key).
-CONFIG_NAMES = ("config.yaml", "model.", "train.", "loss.", "data.")
+CONFIG_NAMES = ("config.yaml", "model.", "model:", "train.", "loss.", "data.")
 #: A results spec error may name the spec or the prediction / ground-truth path the spec points at.
 SPEC_NAMES = ("spec.yaml", "ws/orb", "ws/poses")
 KINDS: dict[str, FileKind] = {k.name: k for k in [
