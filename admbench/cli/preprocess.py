@@ -67,15 +67,18 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
               skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
               dask_address: Optional[str] = None) -> None:
     """Run the shared pipeline and print the summary."""
+    from admbench.disk_full import reporting_disk_full
     from admbench.preprocess.pipeline import run_preprocess
 
     check_engine(engine, dask_address)
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
     params = {**params, "store": {"shard_frames": shard_frames}}
-    summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
-                             progress=progress, on_error="mark" if skip_bad else "raise", engine=engine,
-                             dask_address=dask_address, echo=lambda line: typer.echo(line, err=True))
+    with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free space "
+                             "and re-run the same command"):
+        summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
+                                 progress=progress, on_error="mark" if skip_bad else "raise", engine=engine,
+                                 dask_address=dask_address, echo=lambda line: typer.echo(line, err=True))
     typer.echo(summary.format())
 
 
