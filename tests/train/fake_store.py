@@ -33,8 +33,12 @@ def curving_poses(n: int, seed: int, dt: float = 0.1) -> tuple[np.ndarray, np.nd
 
 def make_fake_store(path: Path, sequences: dict[str, str] | None = None, frames: int = 36,
                     lidar_hw: tuple[int, int] = (8, 32), seed: int = 0, shard: int = 16,
-                    fmt_version: int | None = None) -> Path:
-    """A complete store with `lidar`, `imu`, `imu_valid`, `pose`, `time` for each sequence -> split."""
+                    fmt_version: int | None = None, nan_lidar: tuple[str, int] | None = None) -> Path:
+    """A complete store with `lidar`, `imu`, `imu_valid`, `pose`, `time` for each sequence -> split.
+
+    ``nan_lidar=(sequence, frame)`` writes one NaN into that LiDAR frame through the writer, so the
+    store is consistent (its hashes match) and only its content is bad.
+    """
     sequences = sequences or {"a": "train", "b": "train", "c": "test"}
     writer = StoreWriter(path, dataset="fake", params={"lidar_hw": list(lidar_hw)}, shard_frames=shard)
     arrays = [ArraySpec("time", (), "float64"), ArraySpec("pose", (4, 4), "float64"),
@@ -49,6 +53,8 @@ def make_fake_store(path: Path, sequences: dict[str, str] | None = None, frames:
         imu_valid[0] = False
         imu[0] = 0
         lidar = rng.normal(0, 1, (frames, 6, *lidar_hw)).astype(np.float16)
+        if nan_lidar is not None and nan_lidar[0] == name:
+            lidar[nan_lidar[1], 2, 3, 4] = np.nan
         writer.sequence(name, frames, arrays, {"split": split})
         for s in range(0, frames, shard):
             e = min(frames, s + shard)

@@ -7,10 +7,8 @@ import errno
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 import torch
-import zarr
 
 from admbench.cli.main import main
 from admbench.disk_full import DiskFullError
@@ -41,11 +39,7 @@ def trained(tmp_path_factory):
     base = tmp_path_factory.mktemp("runs")
     store = make_fake_store(base / "clean.zarr", frames=24)
     assert main(_train_args(store, base / "run")) == 0
-    bad = make_fake_store(base / "nan.zarr", frames=24)
-    lidar = zarr.open_group(str(bad), mode="r+")["a"]["lidar"]
-    frame = lidar[NAN_FRAME]
-    frame[2, 3, 4] = np.nan
-    lidar[NAN_FRAME] = frame
+    bad = make_fake_store(base / "nan.zarr", frames=24, nan_lidar=("a", NAN_FRAME))
     return store, base / "run", bad
 
 
