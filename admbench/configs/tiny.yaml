@@ -33,17 +33,29 @@ loss:
   s_t_init: 0.0
   s_r_init: 0.0
 train:
-  optimizer: adamw
+  optimizer: adamw                    # adamw | sgd (with momentum)
   lr: 0.001
-  batch_size: 4
+  momentum: 0.9                       # sgd only
+  batch_size: 4                       # global batch, split over DDP processes
   window: 10
   stride: 1
   epochs: 50
   weight_decay: 0.01
   grad_clip: null                     # max gradient norm, null = off
   seed: 0                             # model init, sample order and augmentation
-  num_workers: 0                      # DataLoader worker processes
-  device: cpu                         # cpu, cuda, cuda:1, ...
+  num_workers: 0                      # DataLoader worker processes (persistent, with prefetch)
+  prefetch_factor: 2                  # batches each worker keeps ready
+  device: auto                        # auto (cuda when available, else cpu), cpu, cuda, cuda:1, ...
+  precision: fp32                     # fp32 | bf16 | fp16 (autocast; fp16 adds a gradient scaler)
+  compile: false                      # torch.compile the model for training
+  schedule: constant                  # constant | cosine | step, updated every step
+  warmup_epochs: 0                    # linear warm-up over this many epochs
+  min_lr: 0.0                         # cosine: lr at the last step
+  step_epochs: 10                     # step: lr x step_gamma every step_epochs epochs
+  step_gamma: 0.1
+  best_metric: auto                   # auto: val/t_rel_percent, else val/ate_raw_m; or any metrics.jsonl key
+  keep_last: null                    # newest epoch checkpoints kept (plus best, latest); null = all
+  logger: tensorboard                 # tensorboard (RUN/tensorboard) | none
 data:
   augment:                            # seeded augmentation / degradation injection (robustness runs)
     imu_noise: 0.0                    # std of noise on normalised IMU samples

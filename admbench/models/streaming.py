@@ -14,6 +14,7 @@ import torch
 
 from admbench.errors import InputError
 from admbench.models.model import ADMFusion, lookup_valid
+from admbench.train.device import batch_to_device, model_device
 
 
 class StreamingADMFusion:
@@ -40,6 +41,7 @@ class StreamingADMFusion:
         missing = [s for s in model.sensors if s not in frame]
         if missing:
             raise InputError(f"frame {self.frames_seen} has no {missing} tensor(s)", frame=self.frames_seen)
+        frame = batch_to_device(dict(frame), model_device(model))
         cur = {s: model.encode_frame(s, frame[s]) for s in model.sensors if s != "imu"}
         first = not self._prev
         if not first:

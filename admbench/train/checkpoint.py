@@ -48,8 +48,12 @@ def set_rng_state(state: dict[str, Any]) -> None:
 
 def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.optim.Optimizer | None,
                     epoch: int, step: int, config: dict[str, Any], extra: dict[str, Any] | None = None,
-                    sampler_state: dict[str, Any] | None = None) -> Path:
-    """Atomically write a checkpoint and point ``latest`` at it."""
+                    sampler_state: dict[str, Any] | None = None, inputs: dict[str, Any] | None = None) -> Path:
+    """Atomically write a checkpoint and point ``latest`` at it.
+
+    ``inputs`` records what the model was trained on (`sensors`, per-stream `shapes`), so that `predict`
+    can refuse a store of another resolution.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -62,6 +66,7 @@ def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.opti
         "rng": rng_state(),
         "extra": extra or {},
         "sampler": sampler_state or {},
+        "inputs": inputs or {},
     }
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)
@@ -72,15 +77,15 @@ def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.opti
     return path
 
 
-def resolve_checkpoint(path: Path) -> Path:
-    """A checkpoint file, or a run / checkpoints folder whose ``latest`` pointer names one."""
+def resolve_checkpoint(path: Path, which: str = LATEST) -> Path:
+    """A checkpoint file, or a run / checkpoints folder whose ``which`` pointer (latest, best) names one."""
     path = Path(path)
     if path.is_dir():
         for folder in (path, path / "checkpoints"):
-            pointer = folder / LATEST
+            pointer = folder / which
             if pointer.is_file():
                 return folder / pointer.read_text().strip()
-        raise AdmbenchError(f"{path}: no '{LATEST}' checkpoint pointer in this folder or its checkpoints/")
+        raise AdmbenchError(f"{path}: no '{which}' checkpoint pointer in this folder or its checkpoints/")
     if not path.is_file():
         raise AdmbenchError(f"{path}: checkpoint not found")
     return path

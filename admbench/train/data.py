@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import torch
-from torch.utils.data import Dataset
+from torch.utils.data import Dataset, DistributedSampler, Sampler
 
 from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import relative_motions
@@ -122,14 +122,29 @@ class WindowDataset(Dataset):
     def store(self, index: int):
         return self._stores[index]
 
-    def __getitem__(self, index: int) -> dict[str, Any]:
+    def __getitem__(self, index: int | tuple[int, int]) -> dict[str, Any]:
+        """Window ``index``; an ``(epoch, index)`` pair (from `EpochIndexSampler`) augments for that epoch."""
+        epoch, index = index if isinstance(index, tuple) else (self.epoch, index)
         ref = self.windows[index]
-        return self.load(ref.store, ref.sequence, ref.start, self.window, rng=self._rng(index))
+        return self.load(ref.store, ref.sequence, ref.start, self.window, rng=self._rng(index, epoch))
 
-    def _rng(self, index: int) -> np.random.Generator | None:
+    def _rng(self, index: int, epoch: int | None = None) -> np.random.Generator | None:
         if not self.augment.active:
             return None
-        return np.random.default_rng([self.seed, self.epoch, index])
+        return np.random.default_rng([self.seed, self.epoch if epoch is None else epoch, index])
+
+    def input_shapes(self) -> dict[str, list[int]]:
+        """Per-frame (or per-step, for the IMU) shape of each sensor's input; every sequence must agree."""
+        shapes: dict[str, list[int]] = {}
+        for si, name in self.sequence_names:
+            view = self._stores[si][name]
+            for sensor in self.sensors:
+                shape = list(view.read(SENSOR_ARRAYS[sensor], 0, 1).shape[1:])
+                if shapes.setdefault(sensor, shape) != shape:
+                    raise AdmbenchError(f"{self.paths[si]}: sequence {name!r} has {sensor} frames of shape "
+                                        f"{tuple(shape)}, other sequences {tuple(shapes[sensor])}")
+        return shapes
+
 
     def load(self, store_index: int, sequence: str, start: int, steps: int,
              rng: np.random.Generator | None = None) -> dict[str, Any]:
@@ -195,3 +210,24 @@ class WindowDataset(Dataset):
         if sensor == "imu" and aug.imu_noise:
             x = x + rng.normal(0.0, aug.imu_noise, size=x.shape).astype(np.float32)
         return x, flag
+
+
+class EpochIndexSampler(Sampler):
+    """Yields ``(epoch, index)`` pairs from a `DistributedSampler`.
+
+    Loader workers that persist across epochs hold their own copy of the dataset, which never sees
+    `WindowDataset.set_epoch`; carrying the epoch with each index keeps their augmentation per epoch.
+    """
+
+    def __init__(self, sampler: DistributedSampler):
+        self.sampler, self.epoch = sampler, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+        self.sampler.set_epoch(epoch)
+
+    def __iter__(self):
+        return ((self.epoch, int(i)) for i in self.sampler)
+
+    def __len__(self) -> int:
+        return len(self.sampler)

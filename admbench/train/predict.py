@@ -16,6 +16,7 @@ import torch
 
 from admbench.geometry.se3 import accumulate, translation_euler_to_pose
 from admbench.train.data import WindowDataset
+from admbench.train.device import model_device, to_model_batch
 
 
 @dataclass
@@ -46,9 +47,13 @@ def window_starts(n_frames: int, window: int) -> list[tuple[int, int, int]]:
 
 @torch.no_grad()
 def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: int, sequence: str,
-                     window: int, batch_size: int = 8, device: str = "cpu") -> SequencePrediction:
-    """Predict one sequence of a store with the dataset's sensors and normalisation."""
+                     window: int, batch_size: int = 8, device: torch.device | str | None = None) -> SequencePrediction:
+    """Predict one sequence of a store with the dataset's sensors and normalisation.
+
+    Inputs go to ``device`` (default: the model's own device) through `batch_to_device`.
+    """
     model.eval()
+    device = model_device(model) if device is None else device
     view = data.store(store_index)[sequence]
     n = len(view)
     gt = view.read("pose")
@@ -60,8 +65,9 @@ def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: i
     for i in range(0, len(plan), batch_size):
         chunk = plan[i:i + batch_size]
         items = [data.load(store_index, sequence, s, steps) for s, steps, _ in chunk]
-        inputs = {k: torch.stack([it["inputs"][k] for it in items]).to(device) for k in items[0]["inputs"]}
-        inputs["valid"] = {k: torch.stack([it["valid"][k] for it in items]).to(device) for k in items[0]["valid"]}
+        batch = {"inputs": {k: torch.stack([it["inputs"][k] for it in items]) for k in items[0]["inputs"]},
+                 "valid": {k: torch.stack([it["valid"][k] for it in items]) for k in items[0]["valid"]}}
+        inputs, _ = to_model_batch(batch, device)
         out = model(inputs)
         trans = out["translation"].double().cpu().numpy()
         euler = out["euler"].double().cpu().numpy()
@@ -114,3 +120,26 @@ def plot_router_weights(path: Path, pred: SequencePrediction) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def trajectory_image(pred: SequencePrediction) -> np.ndarray:
+    """Top view (x-z of the camera-frame world, KITTI's ground plane) of prediction vs ground truth as RGB."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(4.5, 4.5), dpi=80)
+    ax.plot(pred.gt[:, 0, 3], pred.gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
+    ax.plot(pred.poses[:, 0, 3], pred.poses[:, 2, 3], "C3-", lw=1.2, label="predicted")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(f"sequence {pred.name}")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.canvas.draw()
+    image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return image

@@ -18,9 +18,12 @@ import torch
 
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import load_checkpoint
+from admbench.train.checkpoint import LATEST, load_checkpoint, resolve_checkpoint
+from admbench.train.config import TrainConfig, config_differences
 from admbench.train.data import Augment, WindowDataset
-from admbench.train.predict import SequencePrediction, plot_router_weights, predict_sequence, write_router_weights
+from admbench.train.device import resolve_device
+from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
+                                    write_router_weights)
 from admbench.train.trainer import TrainResult, train
 
 log = logging.getLogger(__name__)
@@ -79,11 +82,12 @@ def score(preds: list[SequencePrediction]) -> dict[str, float]:
 def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
                  train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
-                 progress: bool = True, on_epoch=None) -> TrainResult:
+                 progress: bool = True, on_epoch=None, device: str | None = None) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
 
-    With ``resume`` the run's own checkpointed config is used (``cfg`` is ignored) and ``epochs`` may
-    extend it; the model is built after seeding, so two runs of one config start from the same weights.
+    With ``resume`` the run's own checkpointed config is used: ``epochs`` may extend it and ``device``
+    may move it, every other key of ``cfg`` that differs is reported (`TrainResult.ignored_on_resume`)
+    and not used. The model is built after seeding, so two runs of one config start from the same weights.
     """
     stores = [Path(s) for s in stores]
     val_stores = [Path(s) for s in val_stores] or stores
@@ -91,27 +95,59 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
         val_sequences = _split_sequences(val_stores, "test")
+    TrainConfig.from_dict(cfg.get("train"))  # a typo in the given config is an error even on resume
+    ignored: list[str] = []
     if resume:
+        given = cfg
         cfg = load_checkpoint(run_dir)["config"]
+        skip = {"train.device"} | ({"train.epochs"} if epochs is not None else set())
+        ignored = [d for d in config_differences(given, cfg) if d.split(" ", 1)[0] not in skip]
+        if ignored:
+            log.warning("--resume continues with the run's own config; ignored: %s", "; ".join(ignored))
     if epochs is not None:
         cfg = {**cfg, "train": {**cfg["train"], "epochs": int(epochs)}}
+    if device is not None:
+        cfg = {**cfg, "train": {**cfg["train"], "device": str(device)}}
+    tcfg = TrainConfig.from_dict(cfg.get("train"))
     train_set = make_dataset(cfg, stores, train_sequences, augment=True)
     val_set = make_dataset(cfg, val_stores, val_sequences, augment=False) if val_sequences != [] else None
     torch.manual_seed(int(cfg["train"].get("seed", 0)))
     model, loss = model_from_config(cfg)
-    window = int(cfg["train"]["window"])
+    window = tcfg.window
     validate = None
     if val_set is not None and len(val_set.sequence_names):
-        validate = lambda m, epoch: score(predict_all(m, val_set, window))  # noqa: E731
+        validate = lambda m, epoch: validation(m, val_set, window, figure=tcfg.logger != "none")  # noqa: E731
     log.info("training on %d windows (%d sequences), validating on %d sequences", len(train_set),
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
-    return train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
-                 init_from=init_from, progress=progress, on_epoch=on_epoch)
+    result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
+                   init_from=init_from, progress=progress, on_epoch=on_epoch)
+    result.ignored_on_resume = ignored
+    return result
+
+
+def validation(model: torch.nn.Module, data: WindowDataset, window: int, figure: bool) -> dict[str, Any]:
+    """Validation metrics of every sequence, and the first sequence's trajectory plot for TensorBoard."""
+    preds = predict_all(model, data, window)
+    metrics: dict[str, Any] = score(preds)
+    if figure and preds:
+        metrics["figure/trajectory"] = trajectory_image(preds[0])
+    return metrics
+
+
+def check_input_shapes(ckpt: dict[str, Any], data: WindowDataset, store_names: str) -> None:
+    """Refuse a store whose sensor inputs differ in shape from the ones the checkpoint was trained on."""
+    trained = (ckpt.get("inputs") or {}).get("shapes") or {}
+    here = data.input_shapes()
+    bad = [f"{s}: trained on {tuple(trained[s])}, the store has {tuple(here[s])}"
+           for s in here if s in trained and list(trained[s]) != list(here[s])]
+    if bad:
+        raise AdmbenchError(f"{store_names}: input shapes differ from the checkpoint {ckpt.get('path', '')} "
+                            f"({'; '.join(bad)}); preprocess the store at the training resolution")
 
 
 def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[str, Any]]:
-    """Model with the checkpoint's weights and config; a config mismatch is a clear error."""
+    """Model (on the CPU) with the checkpoint's weights and config; a config mismatch is a clear error."""
     ckpt = load_checkpoint(checkpoint)
     cfg = ckpt["config"]
     model, _ = model_from_config(cfg)
@@ -125,8 +161,9 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
 
 
 def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
-                   sequences: Sequence[str] | None = None, plots: bool = True) -> list[SequencePrediction]:
-    """Predict whole sequences into ``out_dir``.
+                   sequences: Sequence[str] | None = None, plots: bool = True, device: str | None = "auto",
+                   which: str = LATEST) -> list[SequencePrediction]:
+    """Predict whole sequences into ``out_dir`` on ``device``; a run folder gives its ``which`` checkpoint.
 
     Writes `trajectories/<seq>.txt` (KITTI format; a `/` in a sequence name is a subfolder, as the eval
     stage reads it), `ground_truth/<seq>.txt` beside it, and `router_weights/<seq>.parquet|csv|png`, so that
@@ -134,8 +171,11 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     """
     from admbench.eval.trajectory_io import prediction_file, write_kitti
 
-    model, cfg, _ = load_model(checkpoint)
+    checkpoint = resolve_checkpoint(checkpoint, which)
+    model, cfg, ckpt = load_model(checkpoint)
     data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False)
+    check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
+    model.to(resolve_device(device))
     preds = predict_all(model, data, int(cfg["train"]["window"]))
     out_dir = Path(out_dir)
     for p in preds:

@@ -1,9 +1,10 @@
-"""The training loop: AdamW, per-epoch validation through the eval stage, exact resume, DDP.
+"""The training loop: AdamW or SGD, lr schedule, mixed precision, per-epoch validation, exact resume, DDP.
 
 Determinism is what makes resume exact: the sample order of epoch e is a pure function of
 (seed, e) (a `DistributedSampler`, also with one process), RNG states are checkpointed, and a
 resumed run starts at the next epoch boundary with the same weights, optimiser and RNG state.
 The same sampler makes a 2-process DDP run see the same global batches as one process.
+The scheduler and gradient scaler are checkpointed too; `best` and pruning are in `keeping`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 import os
 import re
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -25,6 +26,13 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler
 from admbench.config import dump_config
 from admbench.errors import AdmbenchError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
+from admbench.train.config import TrainConfig
+from admbench.train.data import EpochIndexSampler
+from admbench.train.device import resolve_device, to_model_batch
+from admbench.train.keeping import BestTracker, prune_checkpoints
+from admbench.train.precision import autocast, grad_scaler, outputs_fp32
+from admbench.train.schedule import make_scheduler
+from admbench.train.tensorboard_log import RunLogger
 
 log = logging.getLogger(__name__)
 _EXPERT = re.compile(r"\.experts\.(\d+)\.")
@@ -36,19 +44,14 @@ class TrainResult:
     epochs: int
     last_checkpoint: Path
     history: list[dict[str, Any]]
+    best_checkpoint: Path | None = None
+    ignored_on_resume: list[str] = field(default_factory=list)  #: config keys a resumed run did not take
 
 
 def _dist_info() -> tuple[int, int]:
     if dist.is_available() and dist.is_initialized():
         return dist.get_rank(), dist.get_world_size()
     return 0, 1
-
-
-def to_model_batch(batch: dict[str, Any], device: torch.device) -> tuple[dict[str, Any], torch.Tensor]:
-    """Collated dataset items -> (model input dict with ``valid``, target relative poses)."""
-    inputs = {k: v.to(device, non_blocking=True) for k, v in batch["inputs"].items()}
-    inputs["valid"] = {k: v.to(device) for k, v in batch["valid"].items()}
-    return inputs, batch["target"].to(device)
 
 
 def _sensor_order(cfg: dict[str, Any] | None) -> list[str] | None:
@@ -108,6 +111,22 @@ def init_from_checkpoint(model: torch.nn.Module, path: Path) -> dict[str, list[s
             "not_in_checkpoint": not_in_ckpt, "unused_from_checkpoint": unused}
 
 
+def make_optimizer(params: list[torch.nn.Parameter], tcfg: TrainConfig) -> torch.optim.Optimizer:
+    """`train.optimizer`: AdamW (the paper's) or SGD with momentum."""
+    if tcfg.optimizer == "sgd":
+        return torch.optim.SGD(params, lr=tcfg.lr, momentum=tcfg.momentum, weight_decay=tcfg.weight_decay)
+    return torch.optim.AdamW(params, lr=tcfg.lr, weight_decay=tcfg.weight_decay)
+
+
+def make_loader(train_set: Dataset, sampler: EpochIndexSampler, batch: int, tcfg: TrainConfig,
+                device: torch.device) -> DataLoader:
+    """Pinned memory on CUDA (asynchronous copies), persistent workers with prefetch when workers are used."""
+    workers = tcfg.num_workers
+    extra = {"persistent_workers": True, "prefetch_factor": tcfg.prefetch_factor} if workers else {}
+    return DataLoader(train_set, batch_size=batch, sampler=sampler, drop_last=True, num_workers=workers,
+                      pin_memory=device.type == "cuda", **extra)
+
+
 def train(
     cfg: dict[str, Any],
     run_dir: Path,
@@ -115,29 +134,39 @@ def train(
     model: torch.nn.Module,
     loss_fn: torch.nn.Module,
     train_set: Dataset,
-    validate: Callable[[torch.nn.Module, int], dict[str, float]] | None = None,
+    validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None = None,
     resume: bool = False,
     init_from: Path | None = None,
     epochs: int | None = None,
     progress: bool = True,
     on_epoch: Callable[[dict[str, Any]], None] | None = None,
 ) -> TrainResult:
-    """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest)."""
-    tcfg = cfg["train"]
+    """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest, best).
+
+    ``validate(model, epoch)`` returns metrics; entries under ``figure/`` are (H, W, 3) images for TensorBoard.
+    """
+    tcfg = TrainConfig.from_dict(cfg["train"])
     rank, world = _dist_info()
-    device = torch.device(tcfg.get("device", "cpu"))
+    device = resolve_device(tcfg.device)
     run_dir = Path(run_dir)
     ckpt_dir = run_dir / "checkpoints"
-    epochs = int(epochs if epochs is not None else tcfg["epochs"])
-    global_batch = int(tcfg["batch_size"])
+    epochs = int(epochs if epochs is not None else tcfg.epochs)
+    global_batch = tcfg.batch_size
     if global_batch % world:
         raise AdmbenchError(f"batch_size {global_batch} is not divisible by the {world} processes")
-    seed = int(tcfg.get("seed", 0))
+    seed = tcfg.seed
 
     model.to(device)
     loss_fn.to(device)
     params = list(model.parameters()) + [p for p in loss_fn.parameters() if p.requires_grad]
-    optimizer = torch.optim.AdamW(params, lr=float(tcfg["lr"]), weight_decay=float(tcfg.get("weight_decay", 0.01)))
+    optimizer = make_optimizer(params, tcfg)
+    scaler = grad_scaler(device, tcfg.precision)
+    sampler = EpochIndexSampler(DistributedSampler(train_set, num_replicas=world, rank=rank, shuffle=True,
+                                                   seed=seed, drop_last=True))
+    loader = make_loader(train_set, sampler, global_batch // world, tcfg, device)
+    if len(loader) == 0:
+        raise AdmbenchError(f"training set of {len(train_set)} windows is smaller than one batch of {global_batch}")
+    scheduler = make_scheduler(optimizer, tcfg, len(loader))
 
     start_epoch, step, history = 0, 0, []
     if resume:
@@ -145,9 +174,13 @@ def train(
         model.load_state_dict(ckpt["model"])
         loss_fn.load_state_dict(ckpt["extra"]["loss"])
         optimizer.load_state_dict(ckpt["optimizer"])
+        if "scheduler" in ckpt["extra"]:
+            scheduler.load_state_dict(ckpt["extra"]["scheduler"])
+        if ckpt["extra"].get("scaler"):
+            scaler.load_state_dict(ckpt["extra"]["scaler"])
         set_rng_state(ckpt["rng"])
         start_epoch, step = ckpt["epoch"], ckpt["step"]
-        history = _read_history(run_dir / "metrics.jsonl", start_epoch)
+        history = _read_history(run_dir / "metrics.jsonl", start_epoch) if rank == 0 else []
         if rank == 0:
             log.info("resumed %s at epoch %d (step %d)", ckpt["path"], start_epoch, step)
     else:
@@ -166,67 +199,105 @@ def train(
 
     train_model = model
     if world > 1:
-        train_model = torch.nn.parallel.DistributedDataParallel(model)
-    sampler = DistributedSampler(train_set, num_replicas=world, rank=rank, shuffle=True, seed=seed, drop_last=True)
-    loader = DataLoader(train_set, batch_size=global_batch // world, sampler=sampler, drop_last=True,
-                        num_workers=int(tcfg.get("num_workers", 0)),
-                        persistent_workers=False)
-    if len(loader) == 0:
-        raise AdmbenchError(f"training set of {len(train_set)} windows is smaller than one batch of {global_batch}")
+        train_model = torch.nn.parallel.DistributedDataParallel(
+            model, device_ids=[device.index] if device.type == "cuda" else None)
+    if tcfg.compile:
+        train_model = torch.compile(train_model)
+    inputs_meta = _input_meta(model, train_set)
+    best = BestTracker(ckpt_dir, tcfg.best_metric)
+    logger = RunLogger(run_dir, enabled=rank == 0 and tcfg.logger == "tensorboard", resume_epoch=start_epoch)
 
     last_ckpt = ckpt_dir / f"epoch_{start_epoch:04d}.pt"
-    for epoch in range(start_epoch, epochs):
-        sampler.set_epoch(epoch)
-        if hasattr(train_set, "set_epoch"):
-            train_set.set_epoch(epoch)  # seeded augmentation of this epoch (workers are re-created per epoch)
-        model.train()
-        t0, seen, loss_sum, terms_sum = time.perf_counter(), 0, 0.0, {}
-        bar = _progress(len(loader), f"epoch {epoch + 1}/{epochs}", enabled=progress and rank == 0)
-        for batch in loader:
-            inputs, target = to_model_batch(batch, device)
-            out = train_model(inputs)
-            losses = loss_fn(out, target)
-            loss = losses["total"]
-            if not torch.isfinite(loss):
-                bar.close()
-                good = f"; last good checkpoint: {last_ckpt}" if last_ckpt.exists() else ""
-                raise AdmbenchError(f"loss is {loss.item()} at epoch {epoch + 1}, step {step}: training stopped{good}")
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            clip = tcfg.get("grad_clip")
-            if clip:
-                torch.nn.utils.clip_grad_norm_(params, float(clip))
-            optimizer.step()
-            step += 1
-            seen += target.shape[0] * world
-            loss_sum += float(loss.detach())
-            for k, v in losses.items():
-                terms_sum[k] = terms_sum.get(k, 0.0) + float(v.detach())
-            bar.update(loss=float(loss.detach()), rate=seen / max(time.perf_counter() - t0, 1e-9))
-        bar.close()
-        n = len(loader)
-        losses_mean = {k: _all_reduce_mean(v / n) for k, v in terms_sum.items()}
-        record = {"epoch": epoch + 1, "step": step, "loss": losses_mean["total"],
-                  **{f"loss/{k}": v for k, v in losses_mean.items() if k != "total"},
-                  "samples_per_s": seen / (time.perf_counter() - t0), "lr": optimizer.param_groups[0]["lr"]}
-        if validate is not None and rank == 0:
-            model.eval()
-            with torch.no_grad():
-                record.update({f"val/{k}": v for k, v in validate(model, epoch + 1).items()})
-        history.append(record)
-        if rank == 0:
-            last_ckpt = save_checkpoint(ckpt_dir / f"epoch_{epoch + 1:04d}.pt", model=model, optimizer=optimizer,
-                                        epoch=epoch + 1, step=step, config=cfg,
-                                        extra={"loss": loss_fn.state_dict(), "record": json.dumps(record)})
-            with open(run_dir / "metrics.jsonl", "a") as fh:
-                fh.write(json.dumps(record) + "\n")
-            if on_epoch is not None:
-                on_epoch(record)
-        else:
-            last_ckpt = ckpt_dir / f"epoch_{epoch + 1:04d}.pt"
-        if world > 1:
-            dist.barrier()
-    return TrainResult(run_dir=run_dir, epochs=epochs, last_checkpoint=last_ckpt, history=history)
+    try:
+        for epoch in range(start_epoch, epochs):
+            sampler.set_epoch(epoch)
+            if hasattr(train_set, "set_epoch"):
+                train_set.set_epoch(epoch)
+            model.train()
+            t0, seen, terms_sum, router_sum = time.perf_counter(), 0, {}, {}
+            bar = _progress(len(loader), f"epoch {epoch + 1}/{epochs}", enabled=progress and rank == 0)
+            for batch in loader:
+                inputs, target = to_model_batch(batch, device)
+                with autocast(device, tcfg.precision):
+                    out = train_model(inputs)
+                out = outputs_fp32(out)
+                losses = loss_fn(out, target)
+                loss = losses["total"]
+                if not torch.isfinite(loss):
+                    bar.close()
+                    good = f"; last good checkpoint: {last_ckpt}" if last_ckpt.exists() else ""
+                    raise AdmbenchError(f"loss is {loss.item()} at epoch {epoch + 1}, step {step}: "
+                                        f"training stopped{good}")
+                optimizer.zero_grad(set_to_none=True)
+                scaler.scale(loss).backward()
+                if tcfg.grad_clip:
+                    scaler.unscale_(optimizer)
+                    torch.nn.utils.clip_grad_norm_(params, float(tcfg.grad_clip))
+                scaler.step(optimizer)
+                scaler.update()
+                scheduler.step()
+                step += 1
+                seen += target.shape[0] * world
+                for k, v in losses.items():
+                    terms_sum[k] = terms_sum.get(k, 0.0) + float(v.detach())
+                _add_router_weights(router_sum, out, list(getattr(model, "sensors", [])))
+                bar.update(loss=float(loss.detach()), rate=seen / max(time.perf_counter() - t0, 1e-9))
+            bar.close()
+            n = len(loader)
+            losses_mean = {k: _all_reduce_mean(v / n) for k, v in terms_sum.items()}
+            record = {"epoch": epoch + 1, "step": step, "loss": losses_mean["total"],
+                      **{f"loss/{k}": v for k, v in losses_mean.items() if k != "total"},
+                      "samples_per_s": seen / (time.perf_counter() - t0), "lr": optimizer.param_groups[0]["lr"],
+                      **{k: float(v) / n for k, v in router_sum.items()}}
+            images = {}
+            if validate is not None and rank == 0:
+                model.eval()
+                with torch.no_grad():
+                    for k, v in validate(model, epoch + 1).items():
+                        if k.startswith("figure/"):
+                            images[f"val/{k[len('figure/'):]}"] = v
+                        else:
+                            record[f"val/{k}"] = v
+            history.append(record)
+            if rank == 0:
+                last_ckpt = save_checkpoint(
+                    ckpt_dir / f"epoch_{epoch + 1:04d}.pt", model=model, optimizer=optimizer, epoch=epoch + 1,
+                    step=step, config=cfg, inputs=inputs_meta,
+                    extra={"loss": loss_fn.state_dict(), "record": json.dumps(record),
+                           "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict()})
+                best.update(record, last_ckpt)
+                prune_checkpoints(ckpt_dir, tcfg.keep_last, {last_ckpt.name, best.checkpoint or ""})
+                with open(run_dir / "metrics.jsonl", "a") as fh:
+                    fh.write(json.dumps(record) + "\n")
+                logger.epoch(record, images)
+                if on_epoch is not None:
+                    on_epoch(record)
+            else:
+                last_ckpt = ckpt_dir / f"epoch_{epoch + 1:04d}.pt"
+            if world > 1:
+                dist.barrier()
+    finally:
+        logger.close()
+    best_path = ckpt_dir / best.checkpoint if best.checkpoint else None
+    return TrainResult(run_dir=run_dir, epochs=epochs, last_checkpoint=last_ckpt, history=history,
+                       best_checkpoint=best_path)
+
+
+def _input_meta(model: torch.nn.Module, train_set: Dataset) -> dict[str, Any]:
+    """Sensors and per-stream input shapes, recorded in every checkpoint."""
+    shapes = train_set.input_shapes() if hasattr(train_set, "input_shapes") else {}
+    return {"sensors": list(getattr(model, "sensors", []) or []), "shapes": shapes}
+
+
+def _add_router_weights(acc: dict[str, torch.Tensor], out: dict[str, Any], sensors: list[str]) -> None:
+    """Accumulate the mean router weight per branch and sensor (kept on the device until the epoch ends)."""
+    for branch, w in (out.get("weights") or {}).items():
+        if not isinstance(w, torch.Tensor) or w.shape[-1] != len(sensors):
+            continue
+        mean = w.detach().reshape(-1, len(sensors)).mean(dim=0)
+        for s, sensor in enumerate(sensors):
+            key = f"router/{branch}/{sensor}"
+            acc[key] = acc.get(key, 0.0) + mean[s]
 
 
 def _all_reduce_mean(value: float) -> float:
