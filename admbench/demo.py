@@ -138,8 +138,10 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
     return False
 
 
-def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Run the demo into ``out``; returns the summary also written to ``out/summary.json``."""
+def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print,
+             device: str | None = None) -> dict[str, Any]:
+    """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
+    returns the summary also written to ``out/summary.json``."""
     from admbench.config import load_config
     from admbench.preprocess.base import open_dataset
     from admbench.preprocess.pipeline import run_preprocess
@@ -197,7 +199,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
     if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
-                  s.pretrain_epochs, log, stores=[store_carla]):
+                  s.pretrain_epochs, log, stores=[store_carla], device=device):
         steps.reused()
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
@@ -205,7 +207,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
-                  val_sequences=list(s.kitti_test), init_from=pre_run):
+                  val_sequences=list(s.kitti_test), init_from=pre_run, device=device):
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
@@ -218,7 +220,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if not todo:
         steps.reused()
     for run, store, folder, seqs in todo:
-        run_prediction(run, [store], folder, sequences=seqs)
+        run_prediction(run, [store], folder, sequences=seqs, device=device)
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 

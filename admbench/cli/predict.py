@@ -14,12 +14,19 @@ def predict_command(
     out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, router_weights/."),
     sequences: Optional[str] = typer.Option(None, help="Comma-separated sequences (default: all)."),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="Plot router weights along each sequence."),
+    checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest or best "
+                                        "(lowest validation metric, see train.best_metric)."),
+    device: str = typer.Option("auto", "--device", help="auto (cuda when available), cpu, cuda, cuda:N."),
 ) -> None:
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
+    from admbench.errors import AdmbenchError
     from admbench.train.run import run_prediction
 
+    if checkpoint_name not in ("latest", "best"):
+        raise AdmbenchError(f"--checkpoint {checkpoint_name!r}: use latest or best (or pass a checkpoint file)")
     seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
-    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots)
+    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, device=device,
+                           which=checkpoint_name)
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     for p in preds:

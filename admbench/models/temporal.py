@@ -2,7 +2,8 @@
 
 Mamba runs through `mambapy` (pure PyTorch, parallel scan). `mamba_ssm`'s fused CUDA selective scan
 is used only when it is importable, the input is on CUDA and the config allows it; the choice is
-made by `select_mamba_path`, so which path ran is explicit and testable.
+made by `select_mamba_path`, so which path ran is explicit and testable. Both paths give the same outputs
+(tests/train/test_gpu.py, on a CUDA machine); inside bf16/fp16 autocast the fused scan runs in fp32.
 """
 
 from __future__ import annotations
@@ -51,6 +52,10 @@ class MambaTemporal(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         self._set_path(x.device)
+        if self.last_path == FUSED and torch.is_autocast_enabled(x.device.type):
+            # mambapy's CUDA path takes fp32 only: the selective scan runs outside bf16/fp16 autocast
+            with torch.autocast(x.device.type, enabled=False):
+                return self.norm(self.mamba(x.float()))
         return self.norm(self.mamba(x))
 
 

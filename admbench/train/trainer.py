@@ -198,7 +198,7 @@ def train(
             (run_dir / "metrics.jsonl").write_text("")
 
     train_model = model
-    if world > 1:
+    if dist.is_available() and dist.is_initialized():  # also a 1-process torchrun: the same DDP code path
         train_model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[device.index] if device.type == "cuda" else None)
     if tcfg.compile:
