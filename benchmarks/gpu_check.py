@@ -148,7 +148,7 @@ def main() -> None:
             row = measure(store, config, sensors, precision, device, args.steps, args.workers, [])
             rows.append(row)
             print(json.dumps(row), flush=True)
-    pure = measure(store, config, "LVIO", "fp32", device, args.steps, args.workers, ["model.mamba_fused=off"])
+    pure = measure(store, config, "LVIO", "fp32", device, args.steps, args.workers, ["model.mamba_fused='off'"])
     rows.append({**pure, "note": "mamba_fused=off (pure PyTorch scan)"})
     fused = next(r for r in rows if r["sensors"] == "LVIO" and r["precision"] == "fp32")
     print(json.dumps(rows[-1]))

@@ -15,7 +15,7 @@ if "$PY" -c 'import sys, torch; sys.exit(0 if torch.cuda.is_available() else 1)'
   DEVICE=cuda; SMALL=()
   nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv || true
 else
-  DEVICE=cpu; SMALL=(--small); STEPS=${STEPS_CPU:-2}
+  DEVICE=cpu; SMALL=(--small); STEPS=${STEPS_CPU:-2}; export GPU_CHECK_WORKERS=${GPU_CHECK_WORKERS:-2}
   echo "no CUDA device: running the CPU-safe parts at toy size"
 fi
 
@@ -23,7 +23,7 @@ echo "== 1. gpu tests"
 "$PY" -m pytest -q -m gpu tests/train/test_gpu.py -p no:cacheprovider -rs
 
 echo "== 2. throughput ($DEVICE)"
-"$PY" benchmarks/gpu_check.py --out "$OUT" --steps "$STEPS" --device "$DEVICE" "${SMALL[@]}"
+"$PY" benchmarks/gpu_check.py --out "$OUT" --steps "$STEPS" --device "$DEVICE" --workers "${GPU_CHECK_WORKERS:-4}" "${SMALL[@]}"
 
 echo "== 3. torchrun, 1 process"
 TORCHRUN=("$PY" -m torch.distributed.run)
