@@ -95,6 +95,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=6, help="timed steps of the tiny config")
     ap.add_argument("--paper-steps", type=int, default=2, help="timed steps of the paper config (slow on a CPU)")
     ap.add_argument("--compile", action="store_true", help="also time torch.compile against eager (tiny LVIO)")
+    ap.add_argument("--configs", default="tiny,paper", help="comma-separated configs to time")
+    ap.add_argument("--precisions", default="fp32,bf16", help="comma-separated precisions to time")
     args = ap.parse_args()
     from admbench.models.build import build_model
     from admbench.train.data import WindowDataset
@@ -110,22 +112,24 @@ def main() -> None:
             print(f"data loader, {w} workers: {r:8.1f} windows/s")
         best = max(rates.values())
         results = {}
-        for config, steps in (("tiny", args.steps), ("paper", args.paper_steps)):
-            for sensors in ("LVIO", "RLVIO"):
-                for precision in ("fp32", "bf16"):
-                    rate, n = train_rate(config, data, steps, sensors, precision)
-                    results[config, sensors, precision] = rate
-                    print(f"training {config:5s} {sensors:5s} {precision} ({n / 1e6:5.2f} M params): {rate:8.2f} "
-                          f"samples/s   loader/model {best / rate:6.1f}x", flush=True)
-        for config in ("tiny", "paper"):
-            for sensors in ("LVIO", "RLVIO"):
-                ratio = results[config, sensors, "bf16"] / results[config, sensors, "fp32"]
-                print(f"bf16 / fp32 samples/s, {config} {sensors}: {ratio:5.2f}x")
+        configs, precisions = args.configs.split(","), args.precisions.split(",")
         if args.compile:
             eager, _ = train_rate("tiny", data, args.steps, "LVIO", "fp32")
             compiled, _ = train_rate("tiny", data, args.steps, "LVIO", "fp32", compile_model=True)
             print(f"torch.compile tiny LVIO: {compiled:8.2f} samples/s vs eager {eager:8.2f} "
-                  f"({compiled / eager:5.2f}x)")
+                  f"({compiled / eager:5.2f}x)", flush=True)
+        for config, steps in (("tiny", args.steps), ("paper", args.paper_steps)):
+            if config not in configs:
+                continue
+            for sensors in ("LVIO", "RLVIO"):
+                for precision in precisions:
+                    rate, n = train_rate(config, data, steps, sensors, precision)
+                    results[config, sensors, precision] = rate
+                    print(f"training {config:5s} {sensors:5s} {precision} ({n / 1e6:5.2f} M params): {rate:8.2f} "
+                          f"samples/s   loader/model {best / rate:6.1f}x", flush=True)
+        for (config, sensors, precision), rate in results.items():
+            if precision == "bf16" and (config, sensors, "fp32") in results:
+                print(f"bf16 / fp32 samples/s, {config} {sensors}: {rate / results[config, sensors, 'fp32']:5.2f}x")
         model, _, _ = build_model("tiny", ["model.sensors=LVIO"])
         pred = predict_sequence(model, data, 0, "00", window=10)
         print(f"predict tiny LVIO: {(len(pred.poses) - 1) / pred.seconds:8.1f} frames/s (window inference)")

@@ -187,7 +187,12 @@ def test_cuda_device_without_cuda_is_one_clear_line(store, tmp_path, capsys):
     code = main(["train", "tiny", "--store", str(store), "--out", str(tmp_path / "r"), "--device", "cuda"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "no usable CUDA device" in err[0]
-    assert main(["predict", str(tmp_path / "r"), str(store), str(tmp_path / "p"), "--device", "gpu0"]) == 2
+    assert not (tmp_path / "r").exists()  # refused before anything was written
+    from admbench.train.device import resolve_device
+
+    with pytest.raises(ConfigError, match="'gpu0' is not a device"):
+        resolve_device("gpu0")
+    assert resolve_device("auto") == torch.device("cpu")
 
 
 def test_persistent_workers_still_augment_per_epoch(store):
@@ -210,3 +215,23 @@ def test_persistent_workers_still_augment_per_epoch(store):
         inline.append(torch.stack([data[i]["inputs"]["imu"] for i in idx]))
     assert torch.equal(epochs[0], inline[0]) and torch.equal(epochs[1], inline[1])
     assert not torch.equal(epochs[0], epochs[1])
+
+
+def test_compile_option_wraps_the_training_model(store, tmp_path, monkeypatch):
+    """`train.compile` goes through torch.compile (here its eager backend: inductor's C++ build takes minutes on a
+    CPU) and trains to the same losses as the plain model; checkpoints keep the plain parameter names."""
+    calls = []
+    real = torch.compile
+
+    def eager_compile(model, **kwargs):
+        calls.append(type(model).__name__)
+        return real(model, backend="eager")
+
+    monkeypatch.setattr(torch, "compile", eager_compile)
+    plain = run_training(small_cfg("train.epochs=1"), tmp_path / "plain", stores=[store], val_sequences=[],
+                         progress=False)
+    compiled = run_training(small_cfg("train.epochs=1", "train.compile=true"), tmp_path / "compiled",
+                            stores=[store], val_sequences=[], progress=False)
+    assert calls == ["ADMFusion"]
+    assert compiled.history[0]["loss"] == pytest.approx(plain.history[0]["loss"], rel=1e-4)
+    assert load_checkpoint(compiled.last_checkpoint)["model"].keys() == load_checkpoint(plain.last_checkpoint)["model"].keys()
