@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from admbench.errors import ConfigError
@@ -49,9 +50,10 @@ _TOWN_COLS_III = ("CN(S)", "FN(S)", "RN(S)", "CN(D)", "FN(D)", "RN(D)")
 _TOWN_COLS_IV = ("CN(S)", "CN(D)", "FN(S)", "FN(D)", "RN(S)", "RN(D)")
 LAYOUTS = {
     "kitti_drift": Layout("kitti_drift", "KITTI drift metrics (t_rel, r_rel) on sequences 05/07/10 and their mean",
-                          ("05", "07", "10", "overall"), True, {"05": "05", "07": "07", "10": "10"},
-                          note="Measured 'overall' = pooled mean over all segments of 05/07/10 (KITTI devkit); "
-                               "reported rows as printed in the paper. r in deg/100 m."),
+                          ("05", "07", "10", "overall", "pooled"), True, {"05": "05", "07": "07", "10": "10"},
+                          note="'overall' = plain mean of the per-sequence values, as the paper computes it; "
+                               "'pooled' (measured rows only) = mean over all segments of 05/07/10 together "
+                               "(KITTI devkit). Reported rows as printed in the paper. r in deg/100 m."),
     "lio_ate": Layout("lio_ate", "ATE (m) on CARLA-Loc Map05 using the LiDAR-IMU configuration; * = SE(3)-aligned",
                       ("static", "dynamic", "avg"), False,
                       {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"}, "ATE (m)",
@@ -64,12 +66,36 @@ LAYOUTS = {
                   _TOWN_COLS_IV + ("avg",), False, {c: _carla(c) for c in _TOWN_COLS_IV}, "RPE",
                   note="Consecutive frames; RPE_t in mm, RPE_r in deg. Avg. = mean of the six conditions."),
     "ablation": Layout("ablation", "Ablation with KITTI-style drift on CARLA-Loc Town05, LiDAR-IMU",
-                       ("static", "dynamic", "overall"), True,
+                       ("static", "dynamic", "overall", "pooled"), True,
                        {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"},
-                       note="Measured 'overall' = pooled mean over all segments of the static and dynamic "
-                            "sequences. r in deg/100 m."),
+                       note="'overall' = plain mean of the static and dynamic values, as the paper computes it; "
+                            "'pooled' (measured rows only) = mean over all segments of both sequences together "
+                            "(KITTI devkit). r in deg/100 m."),
 }
-_DERIVED = {"avg", "overall"}
+_DERIVED = {"avg", "overall", "pooled"}
+
+#: Table V (LiDAR-IMU, CARLA-Loc Town05): the config overrides (`--set`, on top of model.sensors=LIO) of each
+#: row, as the paper ran them. "NN w Attention" is the hybrid (NN router in translation, per-sensor attention
+#: in rotation); the temporal-module rows use the NN router; the full model is per-sensor attention.
+ABLATION_OVERRIDES = {
+    ("ASMoE Router", "Graph Attention Network"): ["model.router_translation=gat", "model.router_rotation=gat"],
+    ("ASMoE Router", "Per-Sensor Feature Attention"): ["model.router_translation=feature_attention",
+                                                       "model.router_rotation=feature_attention"],
+    ("ASMoE Router", "Uncertainty-based"): ["model.router_translation=uncertainty",
+                                            "model.router_rotation=uncertainty"],
+    ("ASMoE Router", "NN w Attention"): ["model.router_translation=nn", "model.router_rotation=attention"],
+    ("ASMoE Router", "Neural Network (NN)"): ["model.router_translation=nn", "model.router_rotation=nn"],
+    ("ASMoE Router", "Per-Sensor Attention"): ["model.router_translation=attention",
+                                               "model.router_rotation=attention"],
+    ("Temporal Module", "Pre-Mamba w Post-GRU"): ["model.router_translation=nn", "model.router_rotation=nn",
+                                                  "model.temporal=mamba", "model.post_gru=true"],
+    ("Temporal Module", "Pre-Mamba w/o Post-GRU"): ["model.router_translation=nn", "model.router_rotation=nn",
+                                                    "model.temporal=mamba", "model.post_gru=false"],
+    ("Temporal Module", "Pre-GRU w/o Post-GRU"): ["model.router_translation=nn", "model.router_rotation=nn",
+                                                  "model.temporal=gru", "model.post_gru=false"],
+    ("Balance Loss", "ADM-Fusion w/o Balance Loss"): ["loss.balance=false"],
+    ("Balance Loss", "ADM-Fusion w Balance Loss"): ["loss.balance=true"],
+}
 
 
 @dataclass
@@ -116,8 +142,8 @@ def _reported_rows(kind: str) -> list[Row]:
     rows = []
     for r in data["rows"]:
         cells = []
-        for col in data["columns"]:
-            v = r["values"][col]
+        for col in LAYOUTS[kind].columns:   # columns the paper does not print (pooled) stay empty
+            v = r["values"].get(col, [None, None] if LAYOUTS[kind].paired else None)
             cells.extend(v if isinstance(v, list) else [v])
         rows.append(Row(_group_name(kind, r["group"]), r["method"], "reported", cells, r.get("metric", ""),
                         bool(r.get("aligned", False))))
@@ -167,18 +193,27 @@ def _mean(vals: list) -> float:
     return float(sum(vals) / len(vals)) if vals else float("nan")
 
 
+def _paired_cells(layout: Layout, cols: dict[str, list[str]], seqs: dict) -> list:
+    """(t_rel, r) per column: each sequence column pools its own segments; 'overall' is the plain mean of
+    those columns (the paper's definition); 'pooled' pools the segments of every column (the devkit's)."""
+    per_seq = [c for c in layout.columns if c not in _DERIVED]
+    cells: dict[str, list] = {}
+    for col in per_seq:
+        d = pool([seqs[n].drift for n in cols[col]])
+        cells[col] = [d.t_rel_percent, d.r_rel_deg_per_100m]
+    cells["overall"] = [float(np.mean([cells[c][k] for c in per_seq])) for k in (0, 1)]  # NaN if one is
+    d = pool([seqs[n].drift for n in dict.fromkeys(sum((cols[c] for c in per_seq), []))])
+    cells["pooled"] = [d.t_rel_percent, d.r_rel_deg_per_100m]
+    return sum((cells[c] for c in layout.columns), [])
+
+
 def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
     cols = _column_sequences(layout, row)
     seqs = result.sequences
     group = row.get("group") if layout.kind == "ablation" else _group_name(layout.kind, row["config"])
     group = group or "Measured"
     if layout.paired:
-        cells = []
-        for col in layout.columns:
-            names = sum(cols.values(), []) if col in _DERIVED else cols[col]
-            d = pool([seqs[n].drift for n in names])
-            cells += [d.t_rel_percent, d.r_rel_deg_per_100m]
-        return [Row(group, row["method"], "measured", cells)]
+        return [Row(group, row["method"], "measured", _paired_cells(layout, cols, seqs))]
 
     def per_column(getter) -> list:
         vals = [_mean([getter(seqs[n]) for n in cols[c]]) for c in layout.columns if c not in _DERIVED]

@@ -119,7 +119,7 @@ def test_tables_from_spec_reported_next_to_measured(tmp_path, real_fixtures):
     tex = (out / "kitti_drift.tex").read_text()
     assert r"\toprule" in tex and r"\bottomrule" in tex and r"\textbf{0.70}" in tex   # best in its group
     md = (out / "kitti_drift.md").read_text()
-    assert "| ORB-SLAM2 | measured | **0.70** | **0.25** |" in md and "pooled mean over all segments" in md
+    assert "| ORB-SLAM2 | measured | **0.70** | **0.25** |" in md and "mean over all segments" in md
 
 
 def test_spec_errors_are_clear(tmp_path, capsys):
