@@ -5,12 +5,13 @@
   OUT/<Town>/seg_lidar/<dyn>/<k>.pkl               (N,) uint32 CARLA tags (pre-0.9.14 table)
   OUT/<Town>/radar/<dyn>/<k>.pkl                   (M, 4) float32 velocity, azimuth, altitude, depth   [admbench addition]
   OUT/<Town>/<Weather>/<dyn>/stereo_{l,r}/<k>.png  8-bit BGR
-  OUT/<Town>/<Weather>/<dyn>/lidar/<k>.pkl         weather-degraded LiDAR (FoggyNoon, RainyNight)   [admbench addition]
   OUT/<Town>/sensor_config.yaml                    sensors, extrinsics, seeded degradations         [admbench addition]
 
 Conventions: CARLA/UE is left-handed (x forward, y right, z up); the generator works right-handed
 (x forward, y left, z up) and converts on write: points and accelerations (x, -y, z), gyro
 (-x, y, -z), rotations [pitch, yaw, roll] in degrees with pitch and yaw negated.
+Weather changes the cameras only (as CARLA renders it): LiDAR, segmentation and radar are one
+recording per town and dynamics, shared by every weather.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
 from admbench.synth.parallel import FramePool, auto_workers
 from admbench.synth.radar import RadarModel, detect
 from admbench.synth.trajectory import MotionLimits, procedural_trajectory
-from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image, degrade_lidar
+from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image
 from admbench.synth.world import World, WorldOptions
 
 DYNAMICS = ("static", "dynamic")
@@ -258,11 +259,6 @@ class _TownFrameWriter:
             _dump(tdir / "lidar" / dyn / f"{k}.pkl", _lidar_array(sw.dirs_sensor[v], r[v], inten[v]))
             _dump(tdir / "seg_lidar" / dyn / f"{k}.pkl", tags[v])
             counts.append(int(v.sum()))
-            for w in job.weathers:
-                if degr[w]["kind"] == "none":
-                    continue
-                rr, ii, ok = degrade_lidar(sw.range, inten, sw.valid, degr[w], stream(seed, "carla-lidar-weather", town, w, dyn, k))
-                _dump(tdir / w / dyn / "lidar" / f"{k}.pkl", _lidar_array(sw.dirs_sensor[ok], rr[ok], ii[ok]))
             det = detect(frame_scene, traj, self.T_radar, tk, sensors.radar, stream(seed, "carla-radar", town, dyn, k))
             radar = np.stack([det.velocity, -det.azimuth, det.altitude, det.depth], axis=1).astype(np.float32)
             _dump(tdir / "radar" / dyn / f"{k}.pkl", radar)

@@ -1,11 +1,11 @@
-"""Seeded sensor degradations for CARLA-Loc's weathers (ClearNoon, FoggyNoon, RainyNight).
+"""Seeded camera degradations for CARLA-Loc's weathers (ClearNoon, FoggyNoon, RainyNight).
 
-FoggyNoon: Koschmieder extinction alpha = 3.912 / visibility. Camera: I = I0 t + A (1 - t) with
-t = exp(-alpha d) (contrast loss towards the air light A). LiDAR: two-way attenuation of the
-return, I = I0 exp(-2 alpha r); returns below the detection threshold vanish, so range shrinks.
-RainyNight: camera gain drops to night level, a headlight cone lights the near road, sensor noise
-grows; LiDAR gets spurious near-range returns from raindrops, extra range noise and wet dropouts.
-The parameters are drawn once per (town, weather) from the seed and written to sensor_config.yaml.
+As in real CARLA renders, weather changes the cameras only: CARLA's ray-cast LiDAR ignores fog and
+rain, so CARLA-Loc holds one LiDAR recording per town and dynamics, shared by every weather.
+FoggyNoon: Koschmieder extinction alpha = 3.912 / visibility, I = I0 t + A (1 - t) with
+t = exp(-alpha d) (contrast falls with depth towards the air light A). RainyNight: camera gain drops
+to night level, a headlight cone lights the near road, rain streaks cross the image and sensor noise
+grows. The parameters are drawn once per (town, weather) from the seed and written to sensor_config.yaml.
 """
 
 from __future__ import annotations
@@ -23,13 +23,12 @@ def degradation_parameters(weather: str, rng: np.random.Generator) -> dict:
     if weather == "FoggyNoon":
         vis = float(rng.uniform(45.0, 90.0))
         return {"kind": "fog", "visibility_m": vis, "extinction_per_m": 3.912 / vis,
-                "lidar_detection_threshold": 0.01, "air_light_rgb": AIR_LIGHT.tolist()}
+                "air_light_rgb": AIR_LIGHT.tolist()}
     if weather == "RainyNight":
         return {"kind": "rain_night", "image_gain": float(rng.uniform(0.10, 0.18)),
                 "headlight_gain": float(rng.uniform(0.8, 1.1)), "headlight_range_m": 20.0,
                 "image_noise_sigma": float(rng.uniform(0.02, 0.04)),
-                "lidar_spurious_fraction": float(rng.uniform(0.004, 0.012)), "lidar_spurious_max_range_m": 12.0,
-                "lidar_range_sigma_m": 0.03, "lidar_dropout": float(rng.uniform(0.03, 0.08))}
+                "rain_streak_density": float(rng.uniform(0.002, 0.004)), "rain_streak_length_px": 0.06}
     raise ValueError(f"unknown weather {weather!r}; known: {', '.join(WEATHERS)}")
 
 
@@ -50,27 +49,19 @@ def degrade_image(rgb: np.ndarray, depth: np.ndarray, rays_cam: np.ndarray, para
     sky = ~np.isfinite(depth)
     out = rgb * (params["image_gain"] + light)[..., None]
     out[sky] = np.array([0.03, 0.035, 0.05])
+    out = _rain_streaks(out, params, rng)
     out = out + rng.normal(0.0, params["image_noise_sigma"], out.shape)
     return np.clip(out, 0.0, 1.0)
 
 
-def degrade_lidar(ranges: np.ndarray, intensity: np.ndarray, valid: np.ndarray, params: dict,
-                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-ray (range, intensity, valid) after the weather; order of rays is kept (channel-major)."""
-    kind = params["kind"]
-    r, inten, ok = ranges.copy(), intensity.copy(), valid.copy()
-    if kind == "none":
-        return r, inten, ok
-    if kind == "fog":
-        att = np.exp(-2.0 * params["extinction_per_m"] * np.where(ok, r, 0.0))
-        inten = inten * att
-        ok &= inten >= params["lidar_detection_threshold"]
-        return r, inten, ok
-    n = len(r)
-    r = np.where(ok, r + rng.normal(0.0, params["lidar_range_sigma_m"], n), r)
-    ok &= rng.random(n) >= params["lidar_dropout"]
-    drops = rng.random(n) < params["lidar_spurious_fraction"]
-    r[drops] = rng.uniform(0.8, params["lidar_spurious_max_range_m"], int(drops.sum()))
-    inten[drops] = rng.uniform(0.0, 0.08, int(drops.sum()))
-    ok |= drops
-    return r, inten, ok
+def _rain_streaks(rgb: np.ndarray, params: dict, rng: np.random.Generator) -> np.ndarray:
+    """Short, slightly slanted bright streaks (drops lit by the headlights), a new draw every frame."""
+    h, w = rgb.shape[:2]
+    n = rng.poisson(params["rain_streak_density"] * h * w)
+    length = max(2, int(round(params["rain_streak_length_px"] * h)))
+    out = rgb.copy()
+    y0, x0 = rng.integers(0, h, n), rng.integers(0, w, n)
+    for step in range(length):
+        y, x = np.clip(y0 + step, 0, h - 1), np.clip(x0 + step // 3, 0, w - 1)
+        out[y, x] = np.maximum(out[y, x], 0.35)
+    return out

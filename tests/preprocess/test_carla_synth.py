@@ -39,9 +39,20 @@ def test_synth_store_passes_inspect_check_with_the_paper_split(synth_store):
         "Town05/ClearNoon/static", "Town05/ClearNoon/dynamic", "Town05/FoggyNoon/static", "Town05/FoggyNoon/dynamic"]
     assert store.attrs["params"]["lidar"]["height"] == 16  # estimated from the elevation histogram
     fog = store["Town01/FoggyNoon/dynamic"]
-    assert fog.attrs["lidar_source"] == "weather" and fog.attrs["conditions"]["dynamics"] == "dynamic"
+    assert fog.attrs["lidar_source"] == "shared" and fog.attrs["conditions"]["dynamics"] == "dynamic"
     assert fog.attrs["rates_hz"] == {"imu": 100.0, "gt": 100.0, "lidar": 10.0, "rgb": 10.0, "radar": 10.0}
     assert "T_body_radar" in fog.attrs["extrinsics"]
+
+
+def test_weather_changes_the_camera_not_the_lidar(synth_store):
+    """One LiDAR recording per town and dynamics (CARLA's LiDAR ignores weather); fog greys the image."""
+    _, out = synth_store
+    store = open_store(out)
+    clear, fog = store["Town01/ClearNoon/dynamic"], store["Town01/FoggyNoon/dynamic"]
+    n = len(clear)
+    assert np.array_equal(clear.read("lidar", 0, n), fog.read("lidar", 0, n))
+    rgb_clear, rgb_fog = clear.read("rgb", 0, n).astype(float), fog.read("rgb", 0, n).astype(float)
+    assert rgb_fog.std(axis=(2, 3)).mean() < 0.8 * rgb_clear.std(axis=(2, 3)).mean()   # contrast lost to the air light
 
 
 def _yaw_and_gyro(store, name):

@@ -20,6 +20,7 @@ from admbench.synth.carla_loc import CarlaSensors
 from admbench.synth.common import stream
 from admbench.synth.trajectory import procedural_trajectory
 from admbench.synth.world import World
+from admbench.synth.weather import degradation_parameters, degrade_image
 
 SENSORS = CarlaSensors(camera_width=64, camera_height=48, lidar_channels=16, lidar_points_per_second=16 * 256 * 10)
 N = 14
@@ -90,8 +91,8 @@ def test_layout_keys_and_types(town):
             for cam in ("stereo_l", "stereo_r"):
                 imgs = _files(town / weather / dyn / cam)
                 assert len(imgs) == N and cv2.imread(str(imgs[0])).shape == (48, 64, 3)
-        for weather in ("FoggyNoon", "RainyNight"):
-            assert len(_files(town / weather / dyn / "lidar")) == N
+        for weather in ("FoggyNoon", "RainyNight"):   # weather changes the cameras only, as CARLA renders it
+            assert not (town / weather / dyn / "lidar").exists()
     assert cfg["camera"]["width"] == 64 and cfg["lidar"]["channels"] == 16
     assert cfg["degradations"]["FoggyNoon"]["visibility_m"] > 0
 
@@ -156,17 +157,14 @@ def test_lidar_lies_on_surfaces_and_radar_doppler_is_minus_ego_velocity(town):
     assert np.quantile(mesh.compute_distance(o3d.core.Tensor(hit.astype(np.float32))).numpy(), 0.99) < 0.01
 
 
-def test_weather_degrades_sensors_and_dynamic_scenes_move(town):
+def test_weather_degrades_cameras_and_dynamic_scenes_move(town):
     k = 5
-    clear = _load(town / "lidar" / "static" / f"{k}.pkl")
-    fog = _load(town / "FoggyNoon" / "static" / "lidar" / f"{k}.pkl")
-    rain = _load(town / "RainyNight" / "static" / "lidar" / f"{k}.pkl")
-    r = lambda p: np.linalg.norm(p[:, :3], axis=1)  # noqa: E731
-    assert len(fog) < len(clear) and np.quantile(r(fog), 0.99) < np.quantile(r(clear), 0.99)
-    assert fog[:, 3].mean() < clear[:, 3].mean()
-    # Rain: spurious near returns that are not in the clear scan.
-    near_clear, near_rain = np.sum(r(clear) < 3.0), np.sum(r(rain) < 3.0)
-    assert near_rain > near_clear
+    # Fog attenuates with depth: a near surface keeps its colour, a far one fades to the air light.
+    fog = degradation_parameters("FoggyNoon", np.random.default_rng(0))
+    rgb = np.zeros((2, 1, 3))
+    depth = np.array([[2.0], [200.0]])
+    out = degrade_image(rgb, depth, np.zeros((2, 3)), fog, np.random.default_rng(0))
+    assert out[0, 0].mean() < 0.1 and np.allclose(out[1, 0], fog["air_light_rgb"], atol=0.01)
     img = {w: cv2.imread(str(town / w / "static" / "stereo_l" / f"{k}.png")).astype(np.float64)
            for w in ("ClearNoon", "FoggyNoon", "RainyNight")}
     assert img["FoggyNoon"].std() < 0.7 * img["ClearNoon"].std()          # contrast loss
