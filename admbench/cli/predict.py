@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
@@ -14,12 +14,17 @@ def predict_command(
     out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, router_weights/."),
     sequences: Optional[str] = typer.Option(None, help="Comma-separated sequences (default: all)."),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="Plot router weights along each sequence."),
+    degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
+                                      "rgb=noise:60, lidar=range:10 (repeatable; see admbench.train.degrade)."),
+    degrade_span: Optional[int] = typer.Option(None, "--degrade-span", help="Degrade every other span of this "
+                                               "many frames instead of the whole sequence."),
 ) -> None:
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
     from admbench.train.run import run_prediction
 
     seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
-    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots)
+    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, degrade=degrade,
+                           degrade_span=degrade_span)
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     for p in preds:

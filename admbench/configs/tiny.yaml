@@ -45,6 +45,7 @@ train:
   num_workers: 0                      # DataLoader worker processes
   device: cpu                         # cpu, cuda, cuda:1, ...
 data:
+  motion_frame: body                  # targets in one x-fwd/y-left/z-up body convention for every dataset; native = as stored
   augment:                            # seeded augmentation / degradation injection (robustness runs)
     imu_noise: 0.0                    # std of noise on normalised IMU samples
     sensor_dropout: 0.0               # probability a window loses one sensor (masked in the router)
@@ -52,3 +53,5 @@ data:
     lidar_attenuation_prob: 0.0       # ... this probability per window
     image_darken: 1.0                 # RGB intensity factor (night-like), with ...
     image_darken_prob: 0.0            # ... this probability per window
+    degrade: []                       # SENSOR=KIND[:LEVEL] (admbench.train.degrade): fed but bad, one drawn ...
+    degrade_prob: 0.0                 # ... per window with this probability

@@ -20,6 +20,7 @@ from torch.utils.data import Dataset
 from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
+from admbench.train.motion_frame import pose_frame_rotation, to_body
 
 #: model sensor name -> store array name
 SENSOR_ARRAYS = {"lidar": "lidar", "rgb": "rgb", "imu": "imu", "radar": "radar_bev"}
@@ -44,6 +45,8 @@ class Augment:
     lidar_attenuation_prob: float = 0.0  #: probability a window gets the range limit
     image_darken: float = 1.0  #: multiply RGB intensities (night-like), applied with image_darken_prob
     image_darken_prob: float = 0.0
+    degrade: tuple[str, ...] = ()  #: SENSOR=KIND[:LEVEL] specs (admbench.train.degrade); one drawn per window ...
+    degrade_prob: float = 0.0  #: ... with this probability (the sensor is still fed: degraded, not masked)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> "Augment":
@@ -51,11 +54,16 @@ class Augment:
         unknown = set(cfg) - set(cls.__dataclass_fields__)
         if unknown:
             raise AdmbenchError(f"unknown augmentation option(s): {', '.join(sorted(unknown))}")
+        if "degrade" in cfg:
+            from admbench.train.degrade import parse_all
+
+            cfg["degrade"] = tuple(str(d) for d in parse_all(cfg["degrade"]))  # a bad spec fails here, named
         return cls(**cfg)
 
     @property
     def active(self) -> bool:
-        return bool(self.imu_noise or self.sensor_dropout or self.lidar_attenuation_prob or self.image_darken_prob)
+        return bool(self.imu_noise or self.sensor_dropout or self.lidar_attenuation_prob or self.image_darken_prob
+                    or (self.degrade and self.degrade_prob))
 
 
 def channel_stats(store, array: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -73,12 +81,14 @@ class WindowDataset(Dataset):
 
     def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = 10, stride: int = 1,
                  sequences: Sequence[str] | None = None, split: str | None = None,
-                 augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False):
+                 augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False,
+                 motion_frame: str = "body"):
         self.paths = [Path(p) for p in stores]
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)
         self.augment = augment or Augment()
         self.seed, self.epoch = int(seed), 0
+        self.test_degradations: list = []  #: (Degradation, {sequence: frame mask} or None = every frame)
         self._stores = [open_store(p, allow_incomplete=allow_incomplete) for p in self.paths]
         for sensor in self.sensors:
             if sensor not in SENSOR_ARRAYS:
@@ -111,6 +121,8 @@ class WindowDataset(Dataset):
             if missing:
                 raise AdmbenchError(f"sequence(s) {', '.join(missing)} not found in {', '.join(map(str, self.paths))}")
         self._stats = [{s: channel_stats(store, SENSOR_ARRAYS[s]) for s in self.sensors} for store in self._stores]
+        #: per store: rotation from the common body axes to its pose axes (targets are learnt in body axes)
+        self.pose_frames = [pose_frame_rotation(store.attrs.get("dataset"), motion_frame) for store in self._stores]
 
     def set_epoch(self, epoch: int) -> None:
         """Reseed augmentation for an epoch (the trainer calls it, so resumed runs augment identically)."""
@@ -138,6 +150,7 @@ class WindowDataset(Dataset):
         stop = start + steps + 1
         inputs, valid = {}, {}
         frame_ok = view.read("frame_valid", start, stop).astype(bool) if "frame_valid" in view else None
+        degraded = self._draw_degradation(rng)
         for sensor in self.sensors:
             name = SENSOR_ARRAYS[sensor]
             if sensor in FRAME_STREAMS:
@@ -150,6 +163,7 @@ class WindowDataset(Dataset):
             elif sensor in FRAME_STREAMS and frame_ok is not None:
                 flag = frame_ok[:-1] & frame_ok[1:]  # a step needs both of its frames
             raw = self._degrade_raw(sensor, raw, rng)
+            raw = self._apply_degradations(sensor, raw, sequence, start, stop, degraded, rng)
             x = self._normalise(sensor, raw, self._stats[store_index][sensor])
             if sensor == "imu":
                 x[~flag] = 0.0  # invalid windows are masked in the router, not fed as data
@@ -157,9 +171,32 @@ class WindowDataset(Dataset):
             inputs[sensor] = torch.from_numpy(np.ascontiguousarray(x))
             valid[sensor] = torch.from_numpy(flag)
         poses = view.read("pose", start, stop)
-        target = relative_motions(poses).astype(np.float32)
+        target = to_body(relative_motions(poses), self.pose_frames[store_index]).astype(np.float32)
         return {"inputs": inputs, "valid": valid, "target": torch.from_numpy(target),
-                "sequence": sequence, "start": start}
+                "sequence": sequence, "start": start, "degraded": str(degraded) if degraded else ""}
+
+    def _draw_degradation(self, rng: np.random.Generator | None):
+        """The training degradation of this window (None for a clean one), seeded with the window."""
+        from admbench.train.degrade import Degradation
+
+        aug = self.augment
+        if rng is None or not (aug.degrade and aug.degrade_prob) or rng.random() >= aug.degrade_prob:
+            return None
+        return Degradation.parse(aug.degrade[int(rng.integers(len(aug.degrade)))])
+
+    def _apply_degradations(self, sensor: str, raw: np.ndarray, sequence: str, start: int, stop: int,
+                            drawn, rng: np.random.Generator | None) -> np.ndarray:
+        """The window's drawn training degradation, then test-time ones (``test_degradations``) by frame."""
+        if drawn is not None and drawn.sensor == sensor:
+            raw = drawn.apply(raw, rng)
+        first = start if sensor in FRAME_STREAMS else start + 1
+        for d, masks in self.test_degradations:
+            if d.sensor != sensor:
+                continue
+            frames = None if masks is None else masks[sequence][first:stop]
+            if frames is None or frames.any():
+                raw = d.apply(raw, np.random.default_rng([self.seed, 1009, first]), frames)
+        return raw
 
     @staticmethod
     def _normalise(sensor: str, x: np.ndarray, stats) -> np.ndarray:

@@ -16,6 +16,7 @@ import torch
 
 from admbench.geometry.se3 import accumulate, translation_euler_to_pose
 from admbench.train.data import WindowDataset
+from admbench.train.motion_frame import from_body
 
 
 @dataclass
@@ -71,7 +72,7 @@ def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: i
             for branch in weights:
                 weights[branch][start + first_new + 1:start + steps + 1] = (
                     out["weights"][branch][j, first_new:].double().cpu().numpy())
-    poses = accumulate(rel, gt[0])
+    poses = accumulate(from_body(rel, data.pose_frames[store_index]), gt[0])   # back to the dataset's frame
     return SequencePrediction(sequence, poses, gt, weights, sensors, time.perf_counter() - t0)
 
 

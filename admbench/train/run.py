@@ -50,7 +50,7 @@ def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequenc
     tcfg, dcfg = cfg["train"], cfg.get("data") or {}
     return WindowDataset(stores, sensors, window=int(tcfg["window"]), stride=int(tcfg.get("stride", 1)),
                          sequences=sequences, augment=Augment.from_config(dcfg.get("augment")) if augment else None,
-                         seed=int(tcfg.get("seed", 0)))
+                         seed=int(tcfg.get("seed", 0)), motion_frame=str(dcfg.get("motion_frame", "body")))
 
 
 def predict_all(model: torch.nn.Module, data: WindowDataset, window: int) -> list[SequencePrediction]:
@@ -125,17 +125,21 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
 
 
 def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
-                   sequences: Sequence[str] | None = None, plots: bool = True) -> list[SequencePrediction]:
+                   sequences: Sequence[str] | None = None, plots: bool = True, degrade: Sequence[str] = (),
+                   degrade_span: int | None = None) -> list[SequencePrediction]:
     """Predict whole sequences into ``out_dir``.
 
     Writes `trajectories/<seq>.txt` (KITTI format; a `/` in a sequence name is a subfolder, as the eval
     stage reads it), `ground_truth/<seq>.txt` beside it, and `router_weights/<seq>.parquet|csv|png`, so that
-    `admbench eval OUT/trajectories --gt OUT/ground_truth` scores the run.
+    `admbench eval OUT/trajectories --gt OUT/ground_truth` scores the run. ``degrade`` (SENSOR=KIND[:LEVEL])
+    feeds degraded sensors, on every frame or on every other ``degrade_span`` frames; recorded in the summary.
     """
+    from admbench.train.degrade import for_prediction
     from admbench.eval.trajectory_io import prediction_file, write_kitti
 
     model, cfg, _ = load_model(checkpoint)
     data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False)
+    data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     preds = predict_all(model, data, int(cfg["train"]["window"]))
     out_dir = Path(out_dir)
     for p in preds:
@@ -148,6 +152,7 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     summary = {"checkpoint": str(checkpoint), "sequences": [p.name for p in preds], "frames": frames,
-               "seconds": seconds, "frames_per_s": frames / seconds if seconds else math.nan}
+               "seconds": seconds, "frames_per_s": frames / seconds if seconds else math.nan,
+               "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation}
     (out_dir / "predict_summary.json").write_text(json.dumps(summary, indent=2))
     return preds

@@ -1,0 +1,156 @@
+"""Sensor degradations: a sensor still fed to the model, but bad (unlike dropout, which masks it).
+
+A degradation is written ``SENSOR=KIND[:LEVEL]`` (e.g. ``rgb=noise:60``, ``lidar=range:12``) and acts on
+a window's raw store arrays before normalisation, so the model sees what a bad sensor would give it:
+
+  rgb    dark:F (intensity x F, 0.15)   noise:S (Gaussian, S in 0..255 units, 60)
+         freeze (every frame = the first: a stuck driver)   black (all zero)
+  lidar  range:M (returns beyond M metres vanish, 10)   dropout:P (pixel fraction P lost, 0.5)
+         noise:S (S metres on the vertex image, 0.3)
+  imu    noise:S (white noise, S in the sensor's units, 0.5)   bias:B (constant offset on all axes, 0.3)
+  radar  clutter:P (fraction P of BEV cells lit with random returns, 0.2)
+
+Training draws one per window with a probability (``data.augment.degrade`` / ``degrade_prob``),
+seeded per (seed, epoch, window); prediction applies one to whole sequences or frame spans
+(``predict --degrade``). Which windows were degraded is returned with each window so it can be
+recorded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from admbench.errors import ConfigError
+
+#: sensor -> kind -> default level (None: the kind takes no level)
+KINDS: dict[str, dict[str, float | None]] = {
+    "rgb": {"dark": 0.15, "noise": 60.0, "freeze": None, "black": None},
+    "lidar": {"range": 10.0, "dropout": 0.5, "noise": 0.3},
+    "imu": {"noise": 0.5, "bias": 0.3},
+    "radar": {"clutter": 0.2},
+}
+
+
+@dataclass(frozen=True)
+class Degradation:
+    """One degradation of one sensor (``SENSOR=KIND[:LEVEL]``)."""
+
+    sensor: str
+    kind: str
+    level: float | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> "Degradation":
+        """``rgb=noise:60`` -> Degradation('rgb', 'noise', 60.0); a bad spec is a ConfigError saying why."""
+        sensor, sep, rest = str(text).partition("=")
+        sensor, rest = sensor.strip(), rest.strip()
+        if not sep or not rest:
+            raise ConfigError(f"degradation {text!r}: expected SENSOR=KIND[:LEVEL], e.g. rgb=noise:60")
+        if sensor not in KINDS:
+            raise ConfigError(f"degradation {text!r}: unknown sensor {sensor!r}; known: {', '.join(KINDS)}")
+        kind, _, level_text = rest.partition(":")
+        if kind not in KINDS[sensor]:
+            raise ConfigError(f"degradation {text!r}: unknown kind {kind!r} for {sensor}; "
+                              f"known: {', '.join(KINDS[sensor])}")
+        default = KINDS[sensor][kind]
+        if not level_text:
+            return cls(sensor, kind, default)
+        if default is None:
+            raise ConfigError(f"degradation {text!r}: {sensor}={kind} takes no level")
+        try:
+            level = float(level_text)
+        except ValueError:
+            raise ConfigError(f"degradation {text!r}: level {level_text!r} is not a number") from None
+        if not np.isfinite(level) or level < 0:
+            raise ConfigError(f"degradation {text!r}: level must be a finite number >= 0")
+        return cls(sensor, kind, level)
+
+    def __str__(self) -> str:
+        return f"{self.sensor}={self.kind}" + ("" if self.level is None else f":{self.level:g}")
+
+    def apply(self, raw: np.ndarray, rng: np.random.Generator, frames: np.ndarray | None = None) -> np.ndarray:
+        """The sensor's raw window (frames or steps first) degraded; ``frames`` (bool per entry) limits it."""
+        out = _apply(self, np.asarray(raw, dtype=np.float32), rng)
+        if frames is None:
+            return out
+        sel = np.asarray(frames, bool).reshape((-1,) + (1,) * (raw.ndim - 1))
+        return np.where(sel, out, raw).astype(np.float32)
+
+
+def parse_all(specs) -> list[Degradation]:
+    """A list of specs (or one string) -> Degradations; one sensor may appear only once."""
+    if specs is None:
+        return []
+    items = [specs] if isinstance(specs, str) else list(specs)
+    out = [d if isinstance(d, Degradation) else Degradation.parse(d) for d in items]
+    seen = [d.sensor for d in out]
+    dup = sorted({s for s in seen if seen.count(s) > 1})
+    if dup:
+        raise ConfigError(f"degradations: sensor(s) {', '.join(dup)} given more than once")
+    return out
+
+
+def _apply(d: Degradation, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    lv = d.level
+    if d.sensor == "rgb":
+        if d.kind == "dark":
+            return x * np.float32(lv)
+        if d.kind == "noise":
+            return np.clip(x + rng.normal(0.0, lv, x.shape).astype(np.float32), 0.0, 255.0)
+        if d.kind == "freeze":
+            return np.broadcast_to(x[:1], x.shape).copy()
+        return np.zeros_like(x)
+    if d.sensor == "lidar":  # channels: normal (0:3), vertex (3:6); an empty pixel is all zero
+        if d.kind == "range":
+            far = np.linalg.norm(x[:, 3:6], axis=1, keepdims=True) > lv
+            return np.where(far, 0.0, x).astype(np.float32)
+        if d.kind == "dropout":
+            lost = rng.random((x.shape[0], 1) + x.shape[2:]) < lv
+            return np.where(lost, 0.0, x).astype(np.float32)
+        hit = (x[:, 3:6] != 0).any(axis=1, keepdims=True)
+        out = x.copy()
+        out[:, 3:6] += np.where(hit, rng.normal(0.0, lv, out[:, 3:6].shape), 0.0).astype(np.float32)
+        return out
+    if d.sensor == "imu":
+        if d.kind == "noise":
+            return x + rng.normal(0.0, lv, x.shape).astype(np.float32)
+        return x + np.float32(lv)
+    lit = rng.random((x.shape[0], 1) + x.shape[2:]) < lv     # radar BEV: density, height, Doppler
+    clutter = np.concatenate([rng.uniform(0.5, 3.0, x[:, :1].shape), rng.normal(0.0, 1.0, x[:, 1:].shape)], axis=1)
+    return np.where(lit, clutter, x).astype(np.float32)
+
+
+def spans_mask(n_frames: int, spans) -> np.ndarray:
+    """Bool per frame: True inside any of the half-open ``(start, stop)`` frame spans."""
+    mask = np.zeros(n_frames, bool)
+    for start, stop in spans:
+        mask[max(0, int(start)):max(0, min(n_frames, int(stop)))] = True
+    return mask
+
+
+def alternating_spans(n_frames: int, span: int, offset: int | None = None) -> list[tuple[int, int]]:
+    """Every other span of ``span`` frames, starting after the first clean one: clean, bad, clean, bad, ..."""
+    start = span if offset is None else int(offset)
+    return [(s, min(s + span, n_frames)) for s in range(start, n_frames, 2 * span)]
+
+
+def for_prediction(data, specs, span: int | None = None) -> tuple[list, dict]:
+    """Degradations for predicting ``data`` (a WindowDataset): on every frame, or with ``span`` on every other
+    span of that many frames. Returns the dataset's ``test_degradations`` entry and its record (metadata)."""
+    degradations = parse_all(specs)
+    for d in degradations:
+        if d.sensor not in data.sensors:
+            raise ConfigError(f"degradation {d}: the model has no {d.sensor} sensor (it has {', '.join(data.sensors)})")
+    masks, record = None, {"degradations": [str(d) for d in degradations], "frames": "all"}
+    if span is not None and degradations:
+        if int(span) < 1:
+            raise ConfigError(f"degradation span must be at least 1 frame, got {span}")
+        masks, record["frames"] = {}, {}
+        for si, name in data.sequence_names:
+            n = len(data.store(si)[name])
+            spans = alternating_spans(n, int(span))
+            masks[name] = spans_mask(n, spans)
+            record["frames"][name] = [list(s) for s in spans]
+    return [(d, masks) for d in degradations], record
