@@ -1,11 +1,15 @@
 """`admbench demo`: the whole pipeline on an embedded default, in minutes on a CPU.
 
 The paper's recipe at toy scale: synthesise small datasets in the real CARLA-Loc and KITTI layouts,
-preprocess both into stores, pretrain the tiny ADM-Fusion with all four sensors on CARLA-Loc
-(Town01; test Town05's six conditions), fine-tune it on KITTI without radar (train 00/01; test
-05/07/10), predict the held-out sequences, and write the paper's tables (measured rows next to the
-paper's reported ones), plots and a summary into one folder. Every step reuses what a previous,
-interrupted run of the same settings finished, so re-running resumes.
+preprocess them into stores, pretrain the tiny ADM-Fusion with all four sensors on CARLA-Loc
+(Town01; test Town05's six conditions), fine-tune it on KITTI without radar (several short training
+drives; test 05/07/10), predict the held-out sequences, and write the paper's tables (measured rows
+next to the paper's reported ones), plots and a summary into one folder. Both trainings see the
+camera degraded (still fed, but noisy) on a fraction of their windows, so the routing headline can
+ask whether the router follows it: the held-out KITTI sequences are predicted again with the camera
+degraded on every other span, and the summary reports the camera's weight there, clean vs degraded,
+next to its weight by weather on Town05. Every step reuses what a previous, interrupted run of the
+same settings finished, so re-running resumes.
 """
 
 from __future__ import annotations
@@ -29,9 +33,10 @@ class DemoSettings:
     """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
     seed: int = 0
-    kitti_train: tuple[str, ...] = ("00", "01")
+    kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08")  #: more, shorter drives generalise better
     kitti_test: tuple[str, ...] = ("05", "07", "10")
-    kitti_frames: int = 250  #: per sequence: ~200 m of path, so KITTI drift has 100-200 m segments
+    kitti_train_frames: int = 100
+    kitti_frames: int = 250  #: per held-out sequence: ~200 m of path, so KITTI drift has 100-200 m segments
     carla_train: tuple[str, ...] = ("Town01",)
     carla_test: tuple[str, ...] = ("Town05",)
     carla_frames: int = 120
@@ -44,15 +49,19 @@ class DemoSettings:
     config: str = "tiny"
     pretrain_sensors: str = "RLVIO"
     finetune_sensors: str = "LVIO"
-    pretrain_epochs: int = 5
+    pretrain_epochs: int = 3
     finetune_epochs: int = 8
     stride: int = 2
+    degrade: str = "rgb=noise:60"  #: the camera degradation of training and of the routing headline
+    degrade_prob: float = 0.3      #: fraction of training windows that get it
+    degrade_span: int = 25         #: routing headline: degrade every other span of this many frames
     workers: int = 2
 
     @classmethod
     def quick(cls) -> "DemoSettings":
         """A much smaller run (smoke tests): one short sequence per split, one epoch each."""
-        return cls(kitti_train=("00",), kitti_test=("05",), kitti_frames=60, carla_frames=40, pretrain_epochs=1,
+        return cls(kitti_train=("00",), kitti_test=("05",), kitti_train_frames=60, kitti_frames=60, carla_frames=40,
+                   pretrain_epochs=1, degrade_span=10,
                    finetune_epochs=1, image_size=(208, 63), carla_image_size=(160, 120), lidar_columns=384,
                    store_lidar_hw=(32, 192), store_rgb_hw=(48, 160))
 
@@ -152,13 +161,14 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _check_settings(out, s)
-    steps = _Steps(9, log, out / "steps" / "timings.json")
+    steps = _Steps(10, log, out / "steps" / "timings.json")
     motion = MotionLimits(stop_probability=0.0)  # keep the short drives moving: drift needs > 100 m of path
     store_params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
                     "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
 
-    raw_carla, raw_kitti = out / "raw" / "carla_loc", out / "raw" / "kitti"
-    store_carla, store_kitti = out / "stores" / "carla_loc.zarr", out / "stores" / "kitti.zarr"
+    raw_carla, raw_kitti, raw_kitti_test = out / "raw" / "carla_loc", out / "raw" / "kitti", out / "raw" / "kitti_test"
+    store_carla = out / "stores" / "carla_loc.zarr"
+    store_kitti, store_kitti_test = out / "stores" / "kitti.zarr", out / "stores" / "kitti_test.zarr"
     towns = s.carla_train + s.carla_test
     steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x ClearNoon/FoggyNoon/"
                 f"RainyNight x static/dynamic, {s.carla_frames} frames")
@@ -171,31 +181,36 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     else:
         steps.reused()
 
-    steps.start("synth_kitti", f"synthesising KITTI-layout data: sequences {', '.join(s.kitti_train + s.kitti_test)},"
-                f" {s.kitti_frames} frames each (odometry tree + raw drives with 100 Hz OXTS)")
+    steps.start("synth_kitti", f"synthesising KITTI-layout data: training drives {', '.join(s.kitti_train)} "
+                f"({s.kitti_train_frames} frames each), held-out {', '.join(s.kitti_test)} ({s.kitti_frames} frames "
+                f"each); odometry tree + raw drives with 100 Hz OXTS")
     if not _done(out, "synth_kitti"):
-        summary = generate_kitti(raw_kitti, sequences=s.kitti_train + s.kitti_test, frames=s.kitti_frames,
-                                 seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams,
-                                 lidar_columns=s.lidar_columns, motion=motion, overwrite=True)
+        common = dict(seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams, lidar_columns=s.lidar_columns,
+                      motion=motion, overwrite=True)
+        summary = {"train": generate_kitti(raw_kitti, sequences=s.kitti_train, frames=s.kitti_train_frames, **common),
+                   "test": generate_kitti(raw_kitti_test, sequences=s.kitti_test, frames=s.kitti_frames,
+                                          first_drive=1 + len(s.kitti_train), **common)}
         _mark(out, "synth_kitti", summary)
     else:
         steps.reused()
 
     steps.start("preprocess", "preprocessing both into Zarr stores (LiDAR vertex/normal images, radar BEV, "
                 "RGB, IMU windows, poses)")
-    if _store_done(store_carla) and _store_done(store_kitti):
+    if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
         steps.reused()
     if not _store_done(store_carla):
         run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
                        store_params, workers=s.workers, progress=False)
-    if not _store_done(store_kitti):
-        run_preprocess(open_dataset("kitti", raw_kitti / "odometry" / "dataset", raw_root=raw_kitti / "raw"),
-                       store_kitti, store_params, workers=s.workers, progress=False)
+    for raw, store in ((raw_kitti, store_kitti), (raw_kitti_test, store_kitti_test)):
+        if not _store_done(store):
+            run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
+                           store, store_params, workers=s.workers, progress=False)
 
     pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
-    base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
+    base = [f"train.seed={s.seed}", f"train.stride={s.stride}", f"data.augment.degrade=[{s.degrade}]",
+            f"data.augment.degrade_prob={s.degrade_prob}"]
     if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla]):
         steps.reused()
@@ -204,8 +219,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
-                  s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
-                  val_sequences=list(s.kitti_test), init_from=pre_run):
+                  s.finetune_epochs, log, stores=[store_kitti], val_stores=[store_kitti_test],
+                  train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test), init_from=pre_run):
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
@@ -213,7 +228,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
     carla_seqs = split_sequences(store_carla, "test")
     todo = [(run, store, folder, seqs) for run, store, folder, seqs in
-            ((pre_run, store_carla, pred_carla, carla_seqs), (fine_run, store_kitti, pred_kitti, list(s.kitti_test)))
+            ((pre_run, store_carla, pred_carla, carla_seqs),
+             (fine_run, store_kitti_test, pred_kitti, list(s.kitti_test)))
             if not (folder / "predict_summary.json").is_file()]
     if not todo:
         steps.reused()
@@ -222,8 +238,18 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
+    steps.start("routing", f"routing headline: the held-out KITTI-layout sequences again, {s.degrade} on every "
+                f"other {s.degrade_span} frames")
+    pred_routing = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}_degraded"
+    if (pred_routing / "predict_summary.json").is_file():
+        steps.reused()
+    else:
+        run_prediction(fine_run, [store_kitti_test], pred_routing, sequences=list(s.kitti_test), plots=False,
+                       degrade=[s.degrade], degrade_span=s.degrade_span)
+    routing_headline = _routing_headline(out, s, pred_kitti, pred_routing)
+
     steps.start("baselines", "zero-motion and constant-velocity baselines")
-    _write_baselines(out, store_kitti, s.kitti_train, s.kitti_test)
+    _write_baselines(out, store_kitti, store_kitti_test, s.kitti_train, s.kitti_test)
 
     steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
     spec_path = _write_spec(out, s, pred_kitti, pred_carla, carla_seqs)
@@ -235,8 +261,9 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
-    routing = routing_by_condition(pred_carla / "router_weights", carla_seqs)
-    summary = {"settings": asdict(s), "kitti_test": results, "carla_router_weights": routing,
+    routing = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
+    summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": routing,
+               "routing_headline": routing_headline,
                "predict_frames_per_s": predict_fps, "timings": steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
                          "predictions": str(out / "predictions"), "tables": str(out / "tables"),
@@ -248,7 +275,13 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
             f"  ATE {r['ate_raw_m']:6.2f} m  ATE* {r['ate_aligned_m']:6.2f} m")
     for branch, by_weather in routing.items():
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
-        log(f"      mean LiDAR router weight ({branch}) on Town05: {text}")
+        log(f"      mean camera router weight ({branch}) on Town05: {text}")
+    for branch, w in routing_headline["weights"].items():
+        log(f"      camera router weight ({branch}) on held-out steps with {s.degrade}: clean {w['clean']:.3f}, "
+            f"degraded {w['degraded']:.3f} (x{w['ratio']:.2f})")
+    d = routing_headline["drift"]
+    log(f"      t_rel with the camera degraded on every other span: {d['degraded']['t_rel_percent']:.2f} % "
+        f"(clean {d['clean']['t_rel_percent']:.2f} %)")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
 
@@ -265,13 +298,24 @@ def split_sequences(store_path: Path, split: str) -> list[str]:
     return [q for q in store.sequences() if store[q].attrs.get("split") == split]
 
 
-def _write_baselines(out: Path, store_path: Path, train: tuple[str, ...], test: tuple[str, ...]) -> None:
+def _routing_headline(out: Path, s: DemoSettings, clean: Path, degraded: Path) -> dict:
+    """The camera's weight on the degraded steps, clean vs degraded, and the drift of both predictions."""
+    from admbench.experiments.routing import _drift, weight_summary
+
+    return {"degradation": s.degrade, "span_frames": s.degrade_span,
+            "weights": weight_summary(clean, degraded, list(s.kitti_test), "rgb"),
+            "drift": {"clean": _drift(clean, s.kitti_test), "degraded": _drift(degraded, s.kitti_test)}}
+
+
+def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],
+                     test: tuple[str, ...]) -> None:
     from admbench.eval.trajectory_io import prediction_file, write_kitti
     from admbench.store import open_store
     from admbench.train import baselines
 
-    store = open_store(store_path)
+    store = open_store(train_store)
     step = baselines.mean_motion([store[q].read("pose") for q in train])
+    store = open_store(test_store)
     for q in test:
         gt = store[q].read("pose")
         write_kitti(prediction_file(out / "predictions" / "zero_motion", q), baselines.zero_motion(gt))
@@ -299,8 +343,11 @@ def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, di
     return results
 
 
-def routing_by_condition(folder: Path, sequences: list[str]) -> dict[str, dict[str, float]]:
-    """Mean LiDAR router weight per weather over the given CARLA-Loc sequences (does fog lower it?)."""
+def routing_by_condition(folder: Path, sequences: list[str], sensor: str = "rgb") -> dict[str, dict[str, float]]:
+    """Mean router weight of ``sensor`` per weather over the given CARLA-Loc sequences, per branch.
+
+    Weather changes only the cameras (as in CARLA-Loc), so the camera is the sensor whose weight
+    fog and night should lower."""
     import pyarrow.parquet as pq
 
     out: dict[str, dict[str, float]] = {}
@@ -308,7 +355,7 @@ def routing_by_condition(folder: Path, sequences: list[str]) -> dict[str, dict[s
     for branch in ("translation", "rotation"):
         by_weather: dict[str, list[np.ndarray]] = {}
         for q, table in tables.items():
-            column = f"{branch}/lidar"
+            column = f"{branch}/{sensor}"
             if column not in table.column_names:
                 continue
             weather = q.split("/")[1] if q.count("/") == 2 else q

@@ -1,7 +1,8 @@
-"""Does the LiDAR router weight follow the weather? Pretrain a config on a CARLA-Loc store, report per weather.
+"""Does the camera router weight follow the weather? Pretrain a config on a CARLA-Loc store, report per weather.
 
 Trains ``--config`` with ``--sensors`` on the store's train towns for ``--epochs`` (seed and stride as the
-demo), predicts the train and test towns and prints the mean LiDAR router weight per weather and branch
+demo), predicts the train and test towns and prints the mean router weight of --sensor (default the camera,
+the sensor weather changes) per weather and branch
 (the number `admbench demo` reports for its 5-epoch run). Example, on a finished demo folder:
 
     .venv/bin/python scripts/routing_by_weather.py demo-out/stores/carla_loc.zarr runs/fog15 --epochs 15
@@ -25,6 +26,7 @@ def main() -> None:
     ap.add_argument("--epochs", type=int, default=15)
     ap.add_argument("--config", default="tiny")
     ap.add_argument("--sensors", default="RLVIO")
+    ap.add_argument("--sensor", default="rgb", help="whose weight to report")
     args = ap.parse_args()
     demo = DemoSettings()
     cfg = load_config(args.config, [f"train.seed={demo.seed}", f"train.stride={demo.stride}",
@@ -34,7 +36,7 @@ def main() -> None:
         sequences = split_sequences(args.store, split)
         folder = args.run_dir / f"predictions_{split}"
         run_prediction(args.run_dir, [args.store], folder, sequences=sequences)
-        print(split, json.dumps(routing_by_condition(folder / "router_weights", sequences)), flush=True)
+        print(split, json.dumps(routing_by_condition(folder / "router_weights", sequences, args.sensor)), flush=True)
 
 
 if __name__ == "__main__":

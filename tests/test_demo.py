@@ -61,12 +61,32 @@ def test_router_weights_are_logged_per_frame_for_every_condition(demo):
         assert len(cols) == 4
         total = table[cols].iloc[1:].sum(axis=1)
         assert ((total - 1.0).abs() < 1e-5).all()
-    weights = summary["carla_router_weights"]["translation"]
+    weights = summary["carla_camera_weights"]["translation"]   # weather changes the camera, so its weight
     assert set(weights) == {"ClearNoon", "FoggyNoon", "RainyNight"}
     assert all(0.0 < v < 1.0 and not math.isnan(v) for v in weights.values())
     timings = json.loads((out / "summary.json").read_text())["timings"]
     # a reused run (as in CI) keeps the times of the run that did the work, not the near-zero reuse times
     assert timings["synth_carla_s"] > 1.0 and timings["pretrain_s"] > 1.0 and timings["finetune_s"] > 1.0, timings
+
+
+@pytest.mark.slow
+def test_routing_headline_compares_the_camera_weight_on_the_same_steps_clean_and_degraded(demo):
+    out, summary = demo
+    s = DemoSettings()
+    head = summary["routing_headline"]
+    assert head["degradation"] == s.degrade
+    for branch in ("translation", "rotation"):
+        w = head["weights"][branch]
+        assert 0.0 < w["clean"] < 1.0 and 0.0 < w["degraded"] < 1.0
+        assert w["ratio"] == pytest.approx(w["degraded"] / w["clean"])
+    for condition in ("clean", "degraded"):
+        assert head["drift"][condition]["t_rel_percent"] > 0
+    meta = json.loads((out / "predictions" / f"kitti_{s.finetune_sensors.lower()}_degraded" / "predict_summary.json")
+                      .read_text())
+    assert meta["test_degradation"]["degradations"] == [s.degrade]
+    assert meta["training_augment"]["degrade"] == [s.degrade] and meta["training_augment"]["degrade_prob"] > 0
+    assert set(meta["test_degradation"]["frames"]) == set(s.kitti_test)
+    assert "routing_s" in summary["timings"]
 
 
 def test_a_reused_step_keeps_the_time_of_the_run_that_did_it(tmp_path):

@@ -16,7 +16,7 @@ import typer
 from admbench import __version__
 from admbench.errors import AdmbenchError
 
-STAGES = ["synth", "preprocess", "inspect", "train", "predict", "eval", "demo"]
+STAGES = ["synth", "preprocess", "inspect", "train", "predict", "eval", "experiment", "demo"]
 
 app = typer.Typer(
     name="admbench",

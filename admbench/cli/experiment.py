@@ -1,0 +1,58 @@
+"""`admbench experiment`: controlled experiments on a store (today: does routing follow degradation?)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+experiment_app = typer.Typer(help="Controlled experiments on a store.", no_args_is_help=True)
+
+
+def _names(text: str, option: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        from admbench.errors import ConfigError
+
+        raise ConfigError(f"{option}: give at least one sequence name")
+    return names
+
+
+@experiment_app.command("routing")
+def routing_command(
+    store: Path = typer.Argument(..., help="Store holding the training and the held-out sequences."),
+    out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
+    train: str = typer.Option(..., "--train", help="Comma-separated training sequences."),
+    test: str = typer.Option(..., "--test", help="Comma-separated held-out sequences."),
+    degrade: str = typer.Option("rgb=noise:60", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.train.degrade)."),
+    prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
+    epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
+    span: int = typer.Option(20, "--span", help="Test time: degrade every other span of this many frames."),
+    sensors: str = typer.Option("LVIO", "--sensors", help="Sensor set of both models."),
+    config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
+    seed: int = typer.Option(0, "--seed"),
+    set_: List[str] = typer.Option([], "--set", help="Config override for both models: section.key=value."),
+    init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise both models from this run."),
+    clean_run: Optional[Path] = typer.Option(None, "--clean-run",
+                                             help="Use this trained run as the clean-trained model."),
+) -> None:
+    """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
+    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
+    from admbench.train.degrade import Degradation
+
+    Degradation.parse(degrade)   # a bad spec fails before any training
+    if not 0.0 < prob <= 1.0:
+        from admbench.errors import ConfigError
+
+        raise ConfigError(f"--prob must be in (0, 1], got {prob}")
+    setup = RoutingSetup(config=config, sensors=sensors, degrade=degrade, degrade_prob=prob, epochs=epochs,
+                         span=span, seed=seed, overrides=tuple(set_))
+    result = run_routing_experiment(store, out, train_sequences=_names(train, "--train"),
+                                    test_sequences=_names(test, "--test"), setup=setup, init_from=init_from,
+                                    clean_run=clean_run, log=typer.echo)
+    typer.echo(f"results: {out / 'routing.json'}   plot: {result['plot']}")
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(experiment_app, name="experiment")

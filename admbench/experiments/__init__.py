@@ -1,0 +1,1 @@
+"""Controlled experiments built from the pipeline's stages (train, predict, eval)."""

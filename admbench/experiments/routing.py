@@ -1,0 +1,217 @@
+"""Does the router follow degradation? A controlled test of ADM-Fusion's central claim.
+
+A small model is trained where a degradation (``SENSOR=KIND[:LEVEL]``, admbench.train.degrade) hits a
+fraction of the training windows; a second, otherwise identical model is trained on clean windows
+only. Both predict held-out sequences twice: clean, and with the degradation on every other span of
+frames. Reported per branch: the degraded sensor's mean router weight on the degraded steps, clean vs
+degraded (the same steps in both predictions), with their ratio; the drift (pooled t_rel, mean ATE) of
+every prediction; and a plot in the style of the paper's Fig. 5 (weights along a sequence, degraded
+spans shaded). The router "follows" the degradation when the weight at least halves and the
+degradation-trained model's drift on degraded sequences stays closer to its clean drift than the
+clean-trained model's does.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from admbench.atomic import write_text_atomic
+from admbench.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class RoutingSetup:
+    """What to train and how to degrade (defaults: tiny LVIO, camera noise on half the windows)."""
+
+    config: str = "tiny"
+    sensors: str = "LVIO"
+    degrade: str = "rgb=noise:60"
+    degrade_prob: float = 0.5
+    epochs: int = 4
+    span: int = 20                      #: test-time: degrade every other span of this many frames
+    seed: int = 0
+    stride: int = 2
+    overrides: tuple[str, ...] = ()     #: further config overrides for both models
+    extra_train_overrides: tuple[str, ...] = field(default=())  #: overrides for the degradation-trained one only
+
+    def config_overrides(self, degraded: bool) -> list[str]:
+        base = [f"model.sensors={self.sensors}", f"train.seed={self.seed}", f"train.stride={self.stride}",
+                *self.overrides]
+        if degraded:
+            base += [f"data.augment.degrade=[{self.degrade}]", f"data.augment.degrade_prob={self.degrade_prob}",
+                     *self.extra_train_overrides]
+        return base
+
+
+def degraded_steps(frames: dict[str, list[list[int]]], sequence: str, n: int) -> np.ndarray:
+    """Bool per frame k >= 1: the step ending at k has frame k-1 or k inside a degraded span."""
+    from admbench.train.degrade import spans_mask
+
+    bad = spans_mask(n, frames[sequence])
+    steps = np.zeros(n, bool)
+    steps[1:] = bad[1:] | bad[:-1]
+    return steps
+
+
+def _weights(folder: Path, sequence: str, branch: str, sensor: str) -> np.ndarray:
+    import pyarrow.parquet as pq
+
+    return pq.read_table((folder / "router_weights" / sequence).with_suffix(".parquet")).column(
+        f"{branch}/{sensor}").to_numpy()
+
+
+def _drift(folder: Path, sequences: Sequence[str]) -> dict[str, float]:
+    from admbench.eval.evaluate import evaluate
+    from admbench.eval.trajectory_io import load_ground_truth, load_predictions
+
+    res = evaluate(load_predictions(folder / "trajectories", list(sequences)), load_ground_truth(folder / "ground_truth"))
+    return {"t_rel_percent": res.pooled_drift.t_rel_percent,
+            "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
+            "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"])}
+
+
+def weight_summary(clean: Path, degraded: Path, sequences: Sequence[str], sensor: str) -> dict[str, dict]:
+    """Per branch: the sensor's mean weight on the degraded steps, clean vs degraded, and on the steps between."""
+    record = json.loads((degraded / "predict_summary.json").read_text())["test_degradation"]["frames"]
+    out = {}
+    for branch in ("translation", "rotation"):
+        w_clean, w_bad, w_between = [], [], []
+        for q in sequences:
+            wc, wd = _weights(clean, q, branch, sensor), _weights(degraded, q, branch, sensor)
+            bad = degraded_steps(record, q, len(wc))
+            good = ~bad
+            good[0] = False                      # no step ends at frame 0
+            w_clean.append(wc[bad])
+            w_bad.append(wd[bad])
+            w_between.append(wd[good])
+        c, d = float(np.mean(np.concatenate(w_clean))), float(np.mean(np.concatenate(w_bad)))
+        out[branch] = {"clean": c, "degraded": d, "ratio": d / c if c > 0 else math.nan,
+                       "between_spans": float(np.mean(np.concatenate(w_between)))}
+    return out
+
+
+def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, sensors: Sequence[str], title: str) -> Path:
+    """Router weights along one sequence, both branches, degraded spans shaded (the paper's Fig. 5 style)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    spans = json.loads((degraded / "predict_summary.json").read_text())["test_degradation"]["frames"][sequence]
+    fig, axes = plt.subplots(2, 1, figsize=(9, 4.8), sharex=True)
+    for ax, branch in zip(axes, ("translation", "rotation")):
+        for a, b in spans:
+            ax.axvspan(a, b, color="0.85", lw=0)
+        for s in sensors:
+            line, = ax.plot(_weights(degraded, sequence, branch, s), lw=1.3, label=f"{s}")
+            ax.plot(_weights(clean, sequence, branch, s), lw=0.8, ls=":", color=line.get_color())
+        ax.set_ylabel(f"{branch}\nweight")
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=len(sensors), loc="upper right", fontsize=8)
+    axes[0].set_title(title, fontsize=9)
+    axes[-1].set_xlabel("frame (shaded: degraded; dotted: the same model on the clean sequence)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[str], test_sequences: Sequence[str],
+                           setup: RoutingSetup = RoutingSetup(), init_from: Path | None = None,
+                           clean_run: Path | None = None, log: Callable[[str], None] = print) -> dict:
+    """Train (or reuse) both models, predict clean and degraded, write ``out/routing.json`` and the plot.
+
+    ``clean_run``: an already trained run to use as the clean-trained model (e.g. the demo's fine-tune);
+    ``init_from``: initialise the trained model(s) from this run (pretraining).
+    """
+    from admbench.config import load_config
+    from admbench.train.checkpoint import load_checkpoint
+    from admbench.train.degrade import Degradation
+    from admbench.train.run import run_prediction, run_training
+
+    store, out = Path(store), Path(out)
+    deg = Degradation.parse(setup.degrade)
+    if deg.sensor not in _sensor_list(setup):
+        raise ConfigError(f"routing experiment: {deg} degrades {deg.sensor}, which {setup.sensors} does not use")
+    runs = {"degradation-trained": out / "runs" / "degradation_trained"}
+    runs["clean-trained"] = Path(clean_run) if clean_run else out / "runs" / "clean_trained"
+    for name, run_dir in runs.items():
+        if name == "clean-trained" and clean_run:
+            continue
+        done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
+        if done >= setup.epochs:
+            log(f"      {name} model: already trained, reused")
+            continue
+        cfg = load_config(setup.config, setup.config_overrides(name == "degradation-trained"))
+        log(f"      training the {name} model ({setup.sensors}, {setup.epochs} epochs"
+            + (f", {deg} on {setup.degrade_prob:.0%} of the windows)" if name == "degradation-trained" else ")"))
+        run_training(cfg, run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
+                     resume=done > 0, epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
+                     on_epoch=lambda r: log(f"        epoch {r['epoch']}: loss {r['loss']:.4f}, "
+                                            f"{r['samples_per_s']:.1f} samples/s"))
+    result = {"setup": asdict(setup), "store": str(store), "train_sequences": list(train_sequences),
+              "test_sequences": list(test_sequences), "models": {}}
+    for name, run_dir in runs.items():
+        folders = {}
+        for condition, spec in (("clean", ()), ("degraded", (setup.degrade,))):
+            folder = out / "predictions" / name.replace("-", "_") / condition
+            if not (folder / "predict_summary.json").is_file():
+                run_prediction(run_dir, [store], folder, sequences=list(test_sequences), plots=False,
+                               degrade=spec, degrade_span=setup.span if spec else None)
+            folders[condition] = folder
+        result["models"][name] = {
+            "run": str(run_dir),
+            "weights": weight_summary(folders["clean"], folders["degraded"], test_sequences, deg.sensor),
+            "drift": {c: _drift(f, test_sequences) for c, f in folders.items()}}
+        if name == "degradation-trained":
+            sensors = _sensor_list(setup)
+            result["plot"] = str(plot_fig5(out / "routing_fig5.png", folders["clean"], folders["degraded"],
+                                           test_sequences[0], sensors,
+                                           f"router weights, {test_sequences[0]}, {deg} on shaded spans "
+                                           f"(model trained with it on {setup.degrade_prob:.0%} of windows)"))
+    result["headline"] = headline(result, deg.sensor)
+    write_text_atomic(out / "routing.json", json.dumps(result, indent=2, default=_nan_none))
+    for line in report_lines(result):
+        log(line)
+    return result
+
+
+def _sensor_list(setup: RoutingSetup) -> list[str]:
+    from admbench.config import load_config
+    from admbench.models.config import ModelConfig
+
+    return list(ModelConfig.from_dict(load_config(setup.config, [f"model.sensors={setup.sensors}"])["model"]).sensors)
+
+
+def headline(result: dict, sensor: str) -> dict:
+    """The numbers that answer the question: weight ratios, and how far degradation moves each model's drift."""
+    trained, clean = result["models"]["degradation-trained"], result["models"]["clean-trained"]
+    gap = lambda m: m["drift"]["degraded"]["t_rel_percent"] - m["drift"]["clean"]["t_rel_percent"]  # noqa: E731
+    return {"sensor": sensor,
+            "weight_ratio": {b: trained["weights"][b]["ratio"] for b in ("translation", "rotation")},
+            "weight_ratio_clean_trained": {b: clean["weights"][b]["ratio"] for b in ("translation", "rotation")},
+            "t_rel_gap_percent": {"degradation-trained": gap(trained), "clean-trained": gap(clean)}}
+
+
+def report_lines(result: dict) -> list[str]:
+    h = result["headline"]
+    lines = [f"      {h['sensor']} router weight on degraded steps ({result['setup']['degrade']}), clean -> degraded:"]
+    for name, m in result["models"].items():
+        text = ", ".join(f"{b} {w['clean']:.3f} -> {w['degraded']:.3f} (x{w['ratio']:.2f})"
+                         for b, w in m["weights"].items())
+        d = m["drift"]
+        lines.append(f"      {name:>20}: {text}; t_rel {d['clean']['t_rel_percent']:.2f} % clean, "
+                     f"{d['degraded']['t_rel_percent']:.2f} % degraded")
+    return lines
+
+
+def _nan_none(obj):
+    return None if isinstance(obj, float) and math.isnan(obj) else obj
