@@ -300,9 +300,12 @@ def split_sequences(store_path: Path, split: str) -> list[str]:
 
 def _routing_headline(out: Path, s: DemoSettings, clean: Path, degraded: Path) -> dict:
     """The camera's weight on the degraded steps, clean vs degraded, and the drift of both predictions."""
-    from admbench.experiments.routing import _drift, weight_summary
+    from admbench.experiments.routing import _drift, plot_fig5, weight_summary
 
-    return {"degradation": s.degrade, "span_frames": s.degrade_span,
+    q = s.kitti_test[0]
+    plot = plot_fig5(out / "plots" / "routing_fig5.png", clean, degraded, q,
+                     f"router weights, KITTI-layout {q}, {s.degrade} on shaded spans")
+    return {"degradation": s.degrade, "span_frames": s.degrade_span, "plot": str(plot),
             "weights": weight_summary(clean, degraded, list(s.kitti_test), "rgb"),
             "drift": {"clean": _drift(clean, s.kitti_test), "degraded": _drift(degraded, s.kitti_test)}}
 

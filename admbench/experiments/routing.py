@@ -96,14 +96,17 @@ def weight_summary(clean: Path, degraded: Path, sequences: Sequence[str], sensor
     return out
 
 
-def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, sensors: Sequence[str], title: str) -> Path:
+def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, title: str) -> Path:
     """Router weights along one sequence, both branches, degraded spans shaded (the paper's Fig. 5 style)."""
     import matplotlib
+    import pyarrow.parquet as pq
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     spans = json.loads((degraded / "predict_summary.json").read_text())["test_degradation"]["frames"][sequence]
+    columns = pq.read_schema((degraded / "router_weights" / sequence).with_suffix(".parquet")).names
+    sensors = [c.split("/", 1)[1] for c in columns if c.startswith("translation/")]
     fig, axes = plt.subplots(2, 1, figsize=(9, 4.8), sharex=True)
     for ax, branch in zip(axes, ("translation", "rotation")):
         for a, b in spans:
@@ -172,9 +175,8 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
             "weights": weight_summary(folders["clean"], folders["degraded"], test_sequences, deg.sensor),
             "drift": {c: _drift(f, test_sequences) for c, f in folders.items()}}
         if name == "degradation-trained":
-            sensors = _sensor_list(setup)
             result["plot"] = str(plot_fig5(out / "routing_fig5.png", folders["clean"], folders["degraded"],
-                                           test_sequences[0], sensors,
+                                           test_sequences[0],
                                            f"router weights, {test_sequences[0]}, {deg} on shaded spans "
                                            f"(model trained with it on {setup.degrade_prob:.0%} of windows)"))
     result["headline"] = headline(result, deg.sensor)
