@@ -50,7 +50,7 @@ class DemoSettings:
     pretrain_sensors: str = "RLVIO"
     finetune_sensors: str = "LVIO"
     pretrain_epochs: int = 3
-    finetune_epochs: int = 8
+    finetune_epochs: int = 7
     stride: int = 2
     degrade: str = "rgb=noise:60"  #: the camera degradation of training and of the routing headline
     degrade_prob: float = 0.3      #: fraction of training windows that get it
@@ -219,8 +219,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
-                  s.finetune_epochs, log, stores=[store_kitti], val_stores=[store_kitti_test],
-                  train_sequences=list(s.kitti_train), val_sequences=list(s.kitti_test), init_from=pre_run):
+                  s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
+                  val_sequences=[], init_from=pre_run):   # the predict step scores the held-out drives once
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")

@@ -44,7 +44,13 @@ class _SensorAttention(nn.Module):
 
 
 class AttentionRouter(nn.Module):
-    """Per-sensor attention (the paper's default): MHA across sensors, shared MLP -> logit per sensor."""
+    """Per-sensor attention (the paper's default): MHA across sensors, shared MLP -> logit per sensor.
+
+    The attention is residual (x + MHA(x)), as in a transformer block. Without the residual every
+    sensor's routing token is an attention-weighted mix of all sensors' tokens, near the same mix for
+    all of them at init: a degraded sensor then moves every logit alike and the softmax cancels it, so
+    the router cannot learn to single that sensor out.
+    """
 
     def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
         super().__init__()
@@ -52,7 +58,7 @@ class AttentionRouter(nn.Module):
         self.route = mlp(d_model, hidden, 1, out_bias=False)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        return masked_softmax(self.route(self.attn(x, valid)), valid)
+        return masked_softmax(self.route(x + self.attn(x, valid)), valid)
 
 
 class FeatureAttentionRouter(AttentionRouter):
