@@ -277,10 +277,10 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
         log(f"      mean camera router weight ({branch}) on Town05: {text}")
     for branch, w in routing_headline["weights"].items():
-        log(f"      camera router weight ({branch}) on held-out steps with {s.degrade}: clean {w['clean']:.3f}, "
-            f"degraded {w['degraded']:.3f} (x{w['ratio']:.2f})")
+        log(f"      {routing_headline['sensor']} router weight ({branch}) on held-out steps with {s.degrade}: "
+            f"clean {w['clean']:.3f}, degraded {w['degraded']:.3f} (x{w['ratio']:.2f})")
     d = routing_headline["drift"]
-    log(f"      t_rel with the camera degraded on every other span: {d['degraded']['t_rel_percent']:.2f} % "
+    log(f"      t_rel with {s.degrade} on every other span: {d['degraded']['t_rel_percent']:.2f} % "
         f"(clean {d['clean']['t_rel_percent']:.2f} %)")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
@@ -299,14 +299,16 @@ def split_sequences(store_path: Path, split: str) -> list[str]:
 
 
 def _routing_headline(out: Path, s: DemoSettings, clean: Path, degraded: Path) -> dict:
-    """The camera's weight on the degraded steps, clean vs degraded, and the drift of both predictions."""
+    """The degraded sensor's weight on the degraded steps, clean vs degraded, and the drift of both predictions."""
     from admbench.experiments.routing import _drift, plot_fig5, weight_summary
+    from admbench.train.degrade import Degradation
 
+    sensor = Degradation.parse(s.degrade).sensor
     q = s.kitti_test[0]
     plot = plot_fig5(out / "plots" / "routing_fig5.png", clean, degraded, q,
                      f"router weights, KITTI-layout {q}, {s.degrade} on shaded spans")
-    return {"degradation": s.degrade, "span_frames": s.degrade_span, "plot": str(plot),
-            "weights": weight_summary(clean, degraded, list(s.kitti_test), "rgb"),
+    return {"degradation": s.degrade, "sensor": sensor, "span_frames": s.degrade_span, "plot": str(plot),
+            "weights": weight_summary(clean, degraded, list(s.kitti_test), sensor),
             "drift": {"clean": _drift(clean, s.kitti_test), "degraded": _drift(degraded, s.kitti_test)}}
 
 
