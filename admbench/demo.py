@@ -4,11 +4,11 @@ The paper's recipe at toy scale: synthesise small datasets in the real CARLA-Loc
 preprocess them into stores, pretrain the tiny ADM-Fusion with all four sensors on CARLA-Loc
 (Town01; test Town05's six conditions), fine-tune it on KITTI without radar (several short training
 drives; test 05/07/10), predict the held-out sequences, and write the paper's tables (measured rows
-next to the paper's reported ones), plots and a summary into one folder. Both trainings see the
-camera degraded (still fed, but noisy) on a fraction of their windows, so the routing headline can
-ask whether the router follows it: the held-out KITTI sequences are predicted again with the camera
-degraded on every other span, and the summary reports the camera's weight there, clean vs degraded,
-next to its weight by weather on Town05. Every step reuses what a previous, interrupted run of the
+next to the paper's reported ones), plots and a summary into one folder. Both trainings see the IMU
+degraded (still fed, but noisy) on a fraction of their windows, so the routing headline can ask
+whether the router follows it: the held-out KITTI sequences are predicted again with the IMU
+degraded on every other span, and the summary reports its weight there, clean vs degraded, next to
+the camera's weight by weather on Town05 (weather changes only the cameras). Every step reuses what a previous, interrupted run of the
 same settings finished, so re-running resumes.
 """
 
@@ -52,8 +52,8 @@ class DemoSettings:
     pretrain_epochs: int = 3
     finetune_epochs: int = 7
     stride: int = 2
-    degrade: str = "rgb=noise:60"  #: the camera degradation of training and of the routing headline
-    degrade_prob: float = 0.3      #: fraction of training windows that get it
+    degrade: str = "imu=noise:0.5"  #: degradation of training and of the routing headline: the sensor the model
+    degrade_prob: float = 0.25      #: relies on (a noisy camera costs the tiny model nothing); fraction of windows
     degrade_span: int = 25         #: routing headline: degrade every other span of this many frames
     workers: int = 2
 

@@ -27,11 +27,11 @@ from admbench.errors import ConfigError
 
 @dataclass(frozen=True)
 class RoutingSetup:
-    """What to train and how to degrade (defaults: tiny LVIO, camera noise on half the windows)."""
+    """What to train and how to degrade (defaults: tiny LVIO, IMU noise on half the windows)."""
 
     config: str = "tiny"
     sensors: str = "LVIO"
-    degrade: str = "rgb=noise:60"
+    degrade: str = "imu=noise:0.5"      #: the sensor the tiny model relies on (a degraded camera costs it nothing)
     degrade_prob: float = 0.5
     epochs: int = 4
     span: int = 20                      #: test-time: degrade every other span of this many frames
