@@ -196,11 +196,14 @@ def _sensor_list(setup: RoutingSetup) -> list[str]:
 def headline(result: dict, sensor: str) -> dict:
     """The numbers that answer the question: weight ratios, and how far degradation moves each model's drift."""
     trained, clean = result["models"]["degradation-trained"], result["models"]["clean-trained"]
-    gap = lambda m: m["drift"]["degraded"]["t_rel_percent"] - m["drift"]["clean"]["t_rel_percent"]  # noqa: E731
+    gap = lambda m, key: m["drift"]["degraded"][key] - m["drift"]["clean"][key]  # noqa: E731
     return {"sensor": sensor,
             "weight_ratio": {b: trained["weights"][b]["ratio"] for b in ("translation", "rotation")},
             "weight_ratio_clean_trained": {b: clean["weights"][b]["ratio"] for b in ("translation", "rotation")},
-            "t_rel_gap_percent": {"degradation-trained": gap(trained), "clean-trained": gap(clean)}}
+            "t_rel_gap_percent": {n: gap(m, "t_rel_percent") for n, m in (("degradation-trained", trained),
+                                                                           ("clean-trained", clean))},
+            "ate_gap_m": {n: gap(m, "ate_raw_m") for n, m in (("degradation-trained", trained),
+                                                               ("clean-trained", clean))}}
 
 
 def report_lines(result: dict) -> list[str]:
