@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
@@ -17,6 +17,10 @@ def predict_command(
     checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest or best "
                                         "(lowest validation metric, see train.best_metric)."),
     device: str = typer.Option("auto", "--device", help="auto (cuda when available), cpu, cuda, cuda:N."),
+    degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
+                                      "rgb=noise:60, lidar=range:10 (repeatable; see admbench.train.degrade)."),
+    degrade_span: Optional[int] = typer.Option(None, "--degrade-span", help="Degrade every other span of this "
+                                               "many frames instead of the whole sequence."),
 ) -> None:
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
     from admbench.errors import AdmbenchError
@@ -27,6 +31,8 @@ def predict_command(
     seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
     preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, device=device,
                            which=checkpoint_name)
+    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, degrade=degrade,
+                           degrade_span=degrade_span)
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     for p in preds:

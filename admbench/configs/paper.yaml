@@ -56,6 +56,7 @@ train:
   keep_last: 5                       # newest epoch checkpoints kept (plus best, latest); null = all
   logger: tensorboard                 # tensorboard (RUN/tensorboard) | none
 data:
+  motion_frame: body                  # targets in one x-fwd/y-left/z-up body convention for every dataset; native = as stored
   augment:                            # seeded augmentation / degradation injection (robustness runs)
     imu_noise: 0.0                    # std of noise on normalised IMU samples
     sensor_dropout: 0.0               # probability a window loses one sensor (masked in the router)
@@ -63,3 +64,5 @@ data:
     lidar_attenuation_prob: 0.0       # ... this probability per window
     image_darken: 1.0                 # RGB intensity factor (night-like), with ...
     image_darken_prob: 0.0            # ... this probability per window
+    degrade: []                       # SENSOR=KIND[:LEVEL] (admbench.train.degrade): fed but bad, one drawn ...
+    degrade_prob: 0.0                 # ... per window with this probability
