@@ -26,6 +26,10 @@ FLOAT_ABS_MAX = 1e6
 REQUIRED_SECTIONS = ("train",)
 #: Keys that take a string as well as the example's list (a named sensor set such as LIO).
 STRING_OR_LIST = {"model.sensors"}
+#: List keys where an empty list is meaningful (no degradation).
+MAY_BE_EMPTY = {"data.augment.degrade"}
+#: Keys where null means "off" / "all" even though the example sets a value.
+NULLABLE = {"train.keep_last", "train.grad_clip", "model.resnet_weights", "data.augment.lidar_max_range"}
 
 
 @lru_cache(maxsize=1)
@@ -66,6 +70,8 @@ def _problem(key: str, value: Any, example: Any) -> str | None:
                 if found:
                     return found if found.startswith(f"{key}.{sub}") else f"{key}.{sub} {found}"
         return None
+    if value is None and key in NULLABLE:
+        return None
     if isinstance(example, bool):
         return None if isinstance(value, bool) else f"must be true or false, got {value!r:.60}"
     if isinstance(example, int):
@@ -83,6 +89,8 @@ def _problem(key: str, value: Any, example: Any) -> str | None:
         return None if isinstance(value, str) else f"must be a string, got {value!r:.60}"
     if isinstance(example, list):
         if key in STRING_OR_LIST and isinstance(value, str):
+            return None
+        if isinstance(value, list) and not value and key in MAY_BE_EMPTY:
             return None
         if not isinstance(value, list) or not value:
             return f"must be a non-empty list, got {value!r:.60}"
