@@ -53,6 +53,10 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
     if version != CONFIG_VERSION:
         raise ConfigError(f"{source}: config_version is {version!r}, this admbench reads {CONFIG_VERSION}")
     check_config_types(cfg, source)
+    if isinstance(cfg.get("train"), dict):  # keys a file leaves out take the typed section's defaults
+        from admbench.train.config import train_defaults
+
+        cfg["train"] = {**train_defaults(), **cfg["train"]}
     return apply_overrides(cfg, overrides)
 
 

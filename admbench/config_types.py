@@ -22,7 +22,7 @@ MODEL_INT_MAX = 8192
 INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "train.epochs": (0, 10**6),
               "train.window": (1, 10**4), "train.stride": (1, 10**6), "train.batch_size": (1, 65536)}
 FLOAT_ABS_MAX = 1e6
-#: Sections that, when given, must hold every key of the example (their readers index them directly).
+#: Sections that, when given, must be mappings (missing keys take their defaults in load_config).
 REQUIRED_SECTIONS = ("train",)
 #: Keys that take a string as well as the example's list (a named sensor set such as LIO).
 STRING_OR_LIST = {"model.sensors"}
@@ -122,9 +122,6 @@ def check_config_types(cfg: dict[str, Any], source: str) -> None:
             continue
         if not isinstance(cfg[section], dict):
             raise ConfigError(f"{source}: '{section}' must be a section (mapping)")
-        missing = [key for key in _example()[section] if key not in cfg[section]]
-        if missing:
-            raise ConfigError(f"{source}: {section} lacks {', '.join(missing)}")
     for section, value in cfg.items():
         known, example = _lookup(str(section))
         if known and isinstance(example, dict):

@@ -51,8 +51,8 @@ def test_config_values_are_type_and_range_checked(tmp_path):
     with pytest.raises(ConfigError, match=r"bad.yaml: model.heads must be an integer, got 'two'"):
         load_config(bad)
     bad.write_text(f"config_version: {CONFIG_VERSION}\ntrain:\n  lr: 0.1\n")
-    with pytest.raises(ConfigError, match=r"bad.yaml: train lacks optimizer, batch_size"):
-        load_config(bad)
+    partial = load_config(bad)["train"]  # keys left out take the typed section's defaults
+    assert partial["lr"] == 0.1 and partial["optimizer"] == "adamw" and partial["batch_size"] == 4
     bad.write_text(f"config_version: {CONFIG_VERSION}\nmodel: [1\n")
     with pytest.raises(ConfigError, match=r"bad.yaml: not valid YAML: .* at line 3, column 1$"):
         load_config(bad)

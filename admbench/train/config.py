@@ -17,6 +17,11 @@ SCHEDULES = ("constant", "cosine", "step")
 LOGGERS = ("tensorboard", "none")
 
 
+def train_defaults() -> dict[str, Any]:
+    """Every `train:` key with its default, for config files that leave some out."""
+    return {f.name: f.default for f in dataclasses.fields(TrainConfig)}
+
+
 @dataclass
 class TrainConfig:
     """Optimisation, data loading, device and bookkeeping of a training run."""
