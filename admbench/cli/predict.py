@@ -30,9 +30,7 @@ def predict_command(
         raise AdmbenchError(f"--checkpoint {checkpoint_name!r}: use latest or best (or pass a checkpoint file)")
     seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
     preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, device=device,
-                           which=checkpoint_name)
-    preds = run_prediction(checkpoint, [store], out, sequences=seqs, plots=plots, degrade=degrade,
-                           degrade_span=degrade_span)
+                           which=checkpoint_name, degrade=degrade, degrade_span=degrade_span)
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     for p in preds:

@@ -48,9 +48,9 @@ train:
   precision: fp32                     # fp32 | bf16 | fp16 (autocast; fp16 adds a gradient scaler)
   compile: false                      # torch.compile the model for training
   schedule: constant                  # constant | cosine | step, updated every step
-  warmup_epochs: 0                    # linear warm-up over this many epochs
+  warmup_epochs: 0.0                  # linear warm-up over this many epochs
   min_lr: 0.0                         # cosine: lr at the last step
-  step_epochs: 10                     # step: lr x step_gamma every step_epochs epochs
+  step_epochs: 10.0                   # step: lr x step_gamma every step_epochs epochs
   step_gamma: 0.1
   best_metric: auto                   # auto: val/t_rel_percent, else val/ate_raw_m; or any metrics.jsonl key
   keep_last: 5                       # newest epoch checkpoints kept (plus best, latest); null = all
