@@ -79,7 +79,7 @@ class WindowDataset(Dataset):
     def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = 10, stride: int = 1,
                  sequences: Sequence[str] | None = None, split: str | None = None,
                  augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False,
-                 motion_frame: str = "body"):
+                 motion_frame: str = "body", statistics: dict[str, Any] | None = None):
         self.paths = [Path(p) for p in stores]
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)
@@ -118,8 +118,21 @@ class WindowDataset(Dataset):
             if missing:
                 raise AdmbenchError(f"sequence(s) {', '.join(missing)} not found in {', '.join(map(str, self.paths))}")
         self._stats = [{s: channel_stats(store, SENSOR_ARRAYS[s]) for s in self.sensors} for store in self._stores]
+        if statistics:  # a model's own training statistics: inputs are normalised as they were in training
+            trained = {s: (np.asarray(v[0], np.float32), np.asarray(v[1], np.float32)) if v else None
+                       for s, v in statistics.get("channels", {}).items()}
+            for si, store in enumerate(self._stores):
+                if store.attrs.get("dataset") == statistics.get("dataset"):
+                    self._stats[si] = {s: trained.get(s, self._stats[si][s]) for s in self.sensors}
+
         #: per store: rotation from the common body axes to its pose axes (targets are learnt in body axes)
         self.pose_frames = [pose_frame_rotation(store.attrs.get("dataset"), motion_frame) for store in self._stores]
+
+    def statistics(self) -> dict[str, Any]:
+        """The first store's normalisation statistics and dataset, recorded in checkpoints so that prediction
+        on another store of the same dataset (a held-out split built separately) normalises as training did."""
+        channels = {s: [v[0].tolist(), v[1].tolist()] if v is not None else None for s, v in self._stats[0].items()}
+        return {"dataset": self._stores[0].attrs.get("dataset"), "channels": channels}
 
     def set_epoch(self, epoch: int) -> None:
         """Reseed augmentation for an epoch (the trainer calls it, so resumed runs augment identically)."""
@@ -259,6 +272,12 @@ class EpochIndexSampler(Sampler):
 
     def __init__(self, sampler: DistributedSampler):
         self.sampler, self.epoch = sampler, 0
+
+    def statistics(self) -> dict[str, Any]:
+        """The first store's normalisation statistics and dataset, recorded in checkpoints so that prediction
+        on another store of the same dataset (a held-out split built separately) normalises as training did."""
+        channels = {s: [v[0].tolist(), v[1].tolist()] if v is not None else None for s, v in self._stats[0].items()}
+        return {"dataset": self._stores[0].attrs.get("dataset"), "channels": channels}
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)

@@ -45,7 +45,7 @@ def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
 
 
 def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequence[str] | None,
-                 augment: bool) -> WindowDataset:
+                 augment: bool, statistics: dict[str, Any] | None = None) -> WindowDataset:
     """Windows of the config's length/stride over ``stores`` for the model's sensors."""
     from admbench.models.config import ModelConfig
 
@@ -53,7 +53,8 @@ def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequenc
     tcfg, dcfg = cfg["train"], cfg.get("data") or {}
     return WindowDataset(stores, sensors, window=int(tcfg["window"]), stride=int(tcfg.get("stride", 1)),
                          sequences=sequences, augment=Augment.from_config(dcfg.get("augment")) if augment else None,
-                         seed=int(tcfg.get("seed", 0)), motion_frame=str(dcfg.get("motion_frame", "body")))
+                         seed=int(tcfg.get("seed", 0)), motion_frame=str(dcfg.get("motion_frame", "body")),
+                         statistics=statistics)
 
 
 def predict_all(model: torch.nn.Module, data: WindowDataset, window: int) -> list[SequencePrediction]:
@@ -110,7 +111,8 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
         cfg = {**cfg, "train": {**cfg["train"], "device": str(device)}}
     tcfg = TrainConfig.from_dict(cfg.get("train"))
     train_set = make_dataset(cfg, stores, train_sequences, augment=True)
-    val_set = make_dataset(cfg, val_stores, val_sequences, augment=False) if val_sequences != [] else None
+    val_set = (make_dataset(cfg, val_stores, val_sequences, augment=False, statistics=train_set.statistics())
+               if val_sequences != [] else None)
     torch.manual_seed(int(cfg["train"].get("seed", 0)))
     model, loss = model_from_config(cfg)
     window = tcfg.window
@@ -176,7 +178,8 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
 
     checkpoint = resolve_checkpoint(checkpoint, which)
     model, cfg, ckpt = load_model(checkpoint)
-    data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False)
+    data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False,
+                        statistics=(ckpt.get("inputs") or {}).get("statistics"))
     check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
     model.to(resolve_device(device))
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)

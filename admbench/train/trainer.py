@@ -284,9 +284,10 @@ def train(
 
 
 def _input_meta(model: torch.nn.Module, train_set: Dataset) -> dict[str, Any]:
-    """Sensors and per-stream input shapes, recorded in every checkpoint."""
+    """Sensors, per-stream input shapes and normalisation statistics, recorded in every checkpoint."""
     shapes = train_set.input_shapes() if hasattr(train_set, "input_shapes") else {}
-    return {"sensors": list(getattr(model, "sensors", []) or []), "shapes": shapes}
+    stats = train_set.statistics() if hasattr(train_set, "statistics") else None
+    return {"sensors": list(getattr(model, "sensors", []) or []), "shapes": shapes, "statistics": stats}
 
 
 def _add_router_weights(acc: dict[str, torch.Tensor], out: dict[str, Any], sensors: list[str]) -> None:

@@ -172,7 +172,9 @@ def test_predict_refuses_a_store_of_another_resolution(store, tmp_path, capsys):
     res = run_training(small_cfg("train.epochs=1", "model.sensors=LIO"), tmp_path / "run", stores=[store],
                        val_sequences=[], progress=False)
     meta = load_checkpoint(res.last_checkpoint)["inputs"]
-    assert meta == {"sensors": ["lidar", "imu"], "shapes": {"lidar": [6, 8, 32], "imu": [16, 6]}}
+    unit = [[0.0] * 6, [1.0] * 6]  # the fake store's statistics, recorded for prediction on other stores
+    assert meta == {"sensors": ["lidar", "imu"], "shapes": {"lidar": [6, 8, 32], "imu": [16, 6]},
+                    "statistics": {"dataset": "fake", "channels": {"lidar": unit, "imu": unit}}}
     other = make_fake_store(tmp_path / "narrow.zarr", {"c": "test"}, frames=12, lidar_hw=(8, 16))
     with pytest.raises(AdmbenchError, match=r"lidar: trained on \(6, 8, 32\), the store has \(6, 8, 16\)"):
         run_prediction(tmp_path / "run", [other], tmp_path / "pred")
