@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 
 import numpy as np
@@ -16,13 +18,14 @@ class ToySource:
 
     `bad` frames raise InputError whatever is read; `bad_lidar` frames only when the scan is read (as a
     reader does for a broken .bin); `near` frames hold only points closer than 0.3 m; with `log`, every
-    frame read appends a line "<name> <k>" to that file.
+    frame read appends a line "<name> <k>" to that file; with `die_once=(k, marker)` the process reading
+    frame k SIGKILLs itself the first time (when `marker` does not exist yet), as a crashed worker.
     """
 
     def __init__(self, name: str, n: int, sensors=("lidar", "imu"), bad=(), delay: float = 0.0, seed: int = 0,
-                 bad_lidar=(), near=(), log=None):
+                 bad_lidar=(), near=(), log=None, die_once=None):
         self.name, self.n, self.sensors, self.bad, self.delay, self.seed = name, n, tuple(sensors), set(bad), delay, seed
-        self.bad_lidar, self.near, self.log = set(bad_lidar), set(near), log
+        self.bad_lidar, self.near, self.log, self.die_once = set(bad_lidar), set(near), log, die_once
 
     def __len__(self) -> int:
         return self.n
@@ -36,6 +39,9 @@ class ToySource:
         if self.log:
             with open(self.log, "a") as fh:
                 fh.write(f"{self.name} {k}\n")
+        if self.die_once and k == self.die_once[0] and not os.path.exists(self.die_once[1]):
+            open(self.die_once[1], "w").close()
+            os.kill(os.getpid(), signal.SIGKILL)
         if k in self.bad:
             raise InputError("toy failure", path=f"toy/{k}.bin", frame=k)
         if k in self.bad_lidar and "lidar" in self.sensors:

@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import signal
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -82,23 +78,11 @@ def test_killed_dask_worker_block_is_redone(reference24, cluster, tmp_path):
     from distributed import Client
 
     log = tmp_path / "reads.log"
-    with Client(cluster.scheduler_address) as client:
-        pids = list(client.run(os.getpid).values())
-
-        def kill_one_mid_block():
-            deadline = time.time() + 60
-            while time.time() < deadline:  # a block is underway once frames of the 3rd block are read
-                if log.exists() and len(log.read_text().splitlines()) >= 10:
-                    os.kill(pids[0], signal.SIGKILL)
-                    return
-                time.sleep(0.01)
-
-        killer = threading.Thread(target=kill_one_mid_block)
-        killer.start()
-        out = tmp_path / "killed.zarr"
-        run_preprocess(toy_spec(24, sensors=SENSORS, delay=0.05, log=str(log)), out, SMALL, progress=False,
-                       engine="dask", dask_address=cluster.scheduler_address, echo=lambda line: None)
-        killer.join()
+    out = tmp_path / "killed.zarr"
+    # the worker reading frame 10 (mid-way through a block) is SIGKILLed once; Dask reruns its block elsewhere
+    run_preprocess(toy_spec(24, sensors=SENSORS, log=str(log), die_once=(10, str(tmp_path / "died"))), out, SMALL,
+                   progress=False, engine="dask", dask_address=cluster.scheduler_address, echo=lambda line: None)
+    assert (tmp_path / "died").exists()
     reads = log.read_text().splitlines()
     assert len(reads) > len(set(reads)), "no frame was read twice: the killed worker's block was not redone"
     a, b = reference24, store_bytes(out)
