@@ -51,7 +51,7 @@ class DemoSettings:
     finetune_sensors: str = "LVIO"
     pretrain_epochs: int = 3
     finetune_epochs: int = 7
-    stride: int = 2
+    stride: int = 3  #: windows start every 3 frames (T = 10: every frame is still seen in 3-4 windows)
     degrade: str = "imu=noise:0.5"  #: degradation of training and of the routing headline: the sensor the model
     degrade_prob: float = 0.25      #: relies on (a noisy camera costs the tiny model nothing); fraction of windows
     degrade_span: int = 25         #: routing headline: degrade every other span of this many frames
@@ -214,7 +214,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}", f"data.augment.degrade=[{s.degrade}]",
             f"data.augment.degrade_prob={s.degrade_prob}"]
     if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
-                  s.pretrain_epochs, log, stores=[store_carla], device=device):
+                  s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device):  # scored once below
         steps.reused()
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
@@ -222,7 +222,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
-                  val_sequences=[], init_from=pre_run, device=device):   # the predict step scores the held-out drives once
+                  val_sequences=[], init_from=pre_run, device=device):  # the predict step scores the held-out once
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
