@@ -51,7 +51,7 @@ class DemoSettings:
     finetune_sensors: str = "LVIO"
     pretrain_epochs: int = 3
     finetune_epochs: int = 7
-    stride: int = 3  #: windows start every 3 frames (T = 10: every frame is still seen in 3-4 windows)
+    stride: int = 2
     degrade: str = "imu=noise:0.5"  #: degradation of training and of the routing headline: the sensor the model
     degrade_prob: float = 0.25      #: relies on (a noisy camera costs the tiny model nothing); fraction of windows
     degrade_span: int = 25         #: routing headline: degrade every other span of this many frames
