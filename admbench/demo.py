@@ -251,6 +251,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     routing_headline = _routing_headline(out, s, pred_kitti, pred_routing)
 
     steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
+    if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
+        steps.reused()  # KISS-ICP is the step's cost; the two analytic baselines are recomputed in milliseconds
     _write_baselines(out, store_kitti, store_kitti_test, s.kitti_train, s.kitti_test)
     from admbench.baseline.demo_step import run_demo_kiss_icp
 

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from evo.core.lie_algebra import LieAlgebraException
 
 from admbench.errors import InputError
 from admbench.eval import evo_metrics
@@ -113,14 +114,18 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
         p, g = m.pred.poses, m.gt.poses
         if len(p) < 2:
             raise InputError("need at least 2 poses", path=p_path or f"prediction {name}")
-        results[name] = SequenceResult(
-            name=name, n_poses=len(p),
-            ate_raw=evo_metrics.ate(g, p, "none"),
-            ate_aligned=None if align == "none" else evo_metrics.ate(g, p, align),
-            rpe=evo_metrics.rpe(g, p, rpe_delta, rpe_unit),
-            drift=kitti_drift(g, p, frame_period_s=frame_period_s),
-            matched_by=m.method, unmatched_pred=m.unmatched_pred, unmatched_gt=m.unmatched_gt,
-        )
+        try:
+            results[name] = SequenceResult(
+                name=name, n_poses=len(p),
+                ate_raw=evo_metrics.ate(g, p, "none"),
+                ate_aligned=None if align == "none" else evo_metrics.ate(g, p, align),
+                rpe=evo_metrics.rpe(g, p, rpe_delta, rpe_unit),
+                drift=kitti_drift(g, p, frame_period_s=frame_period_s),
+                matched_by=m.method, unmatched_pred=m.unmatched_pred, unmatched_gt=m.unmatched_gt,
+            )
+        except LieAlgebraException as exc:  # our reader admits 1e-4 of rounding; evo's SO(3) check is stricter
+            raise InputError(f"sequence {name!r}: evo refuses a rotation ({exc}); write the poses with more "
+                             f"significant digits (KITTI files use 9-10)", path=p_path or f"prediction {name}") from None
     params = {"align": align, "ate": "evo APE translation part; raw = both rebased at their first pose",
               "rpe": {"delta": rpe_delta, "delta_unit": rpe_unit, "pairs": "consecutive", "library": "evo"},
               "kitti_drift": protocol_params(frame_period_s=frame_period_s),
