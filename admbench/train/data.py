@@ -273,12 +273,6 @@ class EpochIndexSampler(Sampler):
     def __init__(self, sampler: DistributedSampler):
         self.sampler, self.epoch = sampler, 0
 
-    def statistics(self) -> dict[str, Any]:
-        """The first store's normalisation statistics and dataset, recorded in checkpoints so that prediction
-        on another store of the same dataset (a held-out split built separately) normalises as training did."""
-        channels = {s: [v[0].tolist(), v[1].tolist()] if v is not None else None for s, v in self._stats[0].items()}
-        return {"dataset": self._stores[0].attrs.get("dataset"), "channels": channels}
-
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
         self.sampler.set_epoch(epoch)
