@@ -153,3 +153,17 @@ def require_sections(cfg: dict[str, Any], sections: tuple[str, ...], source: str
     missing = [name for name in sections if not isinstance(cfg.get(name), dict)]
     if missing:
         raise ConfigError(f"{source}: no {', '.join(missing)} section; start from a bundled config (tiny, paper)")
+
+
+def dataclass_from_section(cls: type, section: str, data: Any) -> Any:
+    """A typed config section (a dataclass) from its mapping; unknown keys are refused by name."""
+    import dataclasses
+    from collections.abc import Mapping
+
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{section}: expected a mapping, got {type(data).__name__}")
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"{section}: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+    return cls(**dict(data))

@@ -81,13 +81,9 @@ class ModelConfig:
         """Build from a config's `model:` mapping; unknown keys are refused (typos change ablations)."""
         if isinstance(data, ModelConfig):
             return data
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"model: expected a mapping, got {type(data).__name__}")
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"model: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
-        return cls(**dict(data))
+        from admbench.config_types import dataclass_from_section
+
+        return dataclass_from_section(cls, "model", data)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -79,13 +79,9 @@ class TrainConfig:
             return data
         if data is None:
             data = {}
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"train: expected a mapping, got {type(data).__name__}")
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"train: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
-        return cls(**dict(data))
+        from admbench.config_types import dataclass_from_section
+
+        return dataclass_from_section(cls, "train", data)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
