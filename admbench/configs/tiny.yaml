@@ -67,3 +67,4 @@ data:
     image_darken_prob: 0.0            # ... this probability per window
     degrade: []                       # SENSOR=KIND[:LEVEL] (admbench.train.degrade): fed but bad, one drawn ...
     degrade_prob: 0.0                 # ... per window with this probability
+    mirror_prob: 0.0                  # reflect a window left-right (every turn reversed; exact for LiDAR, IMU, radar)

@@ -22,6 +22,7 @@ from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
 from admbench.train.finite_inputs import require_finite
+from admbench.train.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
 from admbench.train.motion_frame import pose_frame_rotation, to_body
 
 
@@ -44,6 +45,7 @@ class Augment:
     image_darken_prob: float = 0.0
     degrade: tuple[str, ...] = ()  #: SENSOR=KIND[:LEVEL] specs (admbench.train.degrade); one drawn per window ...
     degrade_prob: float = 0.0  #: ... with this probability (the sensor is still fed: degraded, not masked)
+    mirror_prob: float = 0.0  #: probability a window is reflected left-right (admbench.train.mirror): turns reversed
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> "Augment":
@@ -60,7 +62,7 @@ class Augment:
     @property
     def active(self) -> bool:
         return bool(self.imu_noise or self.sensor_dropout or self.lidar_attenuation_prob or self.image_darken_prob
-                    or (self.degrade and self.degrade_prob))
+                    or (self.degrade and self.degrade_prob) or self.mirror_prob)
 
 
 def channel_stats(store, array: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -87,6 +89,11 @@ class WindowDataset(Dataset):
         self.seed, self.epoch = int(seed), 0
         self.test_degradations: list = []  #: (Degradation, {sequence: frame mask} or None = every frame)
         self._stores = [open_store(p, allow_incomplete=allow_incomplete) for p in self.paths]
+        if self.augment.mirror_prob and "radar" in self.sensors:
+            for path, store in zip(self.paths, self._stores):
+                if not symmetric_radar_grid(dict(store.attrs)):
+                    raise AdmbenchError(f"{path}: data.augment.mirror_prob needs a radar BEV grid symmetric in y "
+                                        f"(y_min = -y_max), this store's is {store.attrs.get('params', {}).get('radar')}")
         for sensor in self.sensors:
             if sensor not in SENSOR_ARRAYS:
                 raise AdmbenchError(f"unknown sensor {sensor!r}; known: {', '.join(SENSOR_ARRAYS)}")
@@ -176,6 +183,7 @@ class WindowDataset(Dataset):
         inputs, valid = {}, {}
         frame_ok = view.read("frame_valid", start, stop).astype(bool) if "frame_valid" in view else None
         degraded = self._draw_degradation(rng)
+        mirrored = self._draw_mirror(rng)
         for sensor in self.sensors:
             name = SENSOR_ARRAYS[sensor]
             first = start if sensor in FRAME_STREAMS else start + 1
@@ -189,6 +197,8 @@ class WindowDataset(Dataset):
                 if VALID_ARRAY[sensor] in view:  # this sensor's own frames (a bad scan or image)
                     ok &= view.read(VALID_ARRAY[sensor], start, stop).astype(bool)
                 flag = ok[:-1] & ok[1:]  # a step needs both of its frames
+            if mirrored:
+                raw = mirror_sensor(sensor, raw)
             raw = self._degrade_raw(sensor, raw, rng)
             raw = self._apply_degradations(sensor, raw, sequence, start, stop, degraded, rng)
             x = self._normalise(sensor, raw, self._stats[store_index][sensor])
@@ -201,8 +211,21 @@ class WindowDataset(Dataset):
             valid[sensor] = torch.from_numpy(flag)
         poses = view.read("pose", start, stop)
         target = to_body(relative_motions(poses), self.pose_frames[store_index]).astype(np.float32)
+        if mirrored:  # targets are in the body axes unless motion_frame is native (then: the dataset's axes)
+            target = mirror_motions(target, self._target_axes(store_index))
         return {"inputs": inputs, "valid": valid, "target": torch.from_numpy(target),
                 "sequence": sequence, "start": start, "degraded": str(degraded) if degraded else ""}
+
+    def _draw_mirror(self, rng: np.random.Generator | None) -> bool:
+        """Whether this window is mirrored; drawn from its own stream so other augmentations' draws do not move."""
+        if rng is None or not self.augment.mirror_prob:
+            return False
+        return bool(np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]).random() < self.augment.mirror_prob)
+
+    def _target_axes(self, store_index: int) -> np.ndarray:
+        """Body axes -> the axes targets are in: C P^T = I for body targets (P = C), C for native ones (P = I)."""
+        dataset_axes = pose_frame_rotation(self._stores[store_index].attrs.get("dataset"))
+        return dataset_axes @ self.pose_frames[store_index].T
 
     def _draw_degradation(self, rng: np.random.Generator | None):
         """The training degradation of this window (None for a clean one), seeded with the window."""
