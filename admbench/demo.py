@@ -33,9 +33,9 @@ class DemoSettings:
     """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
     seed: int = 0
-    kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08")  #: more, shorter drives generalise better
-    kitti_test: tuple[str, ...] = ("05", "07", "10")
-    kitti_train_frames: int = 100
+    kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08", "09")  #: every drive with GT and raw IMU
+    kitti_test: tuple[str, ...] = ("05", "07", "10")                           #: but the held-out ones (03 has none)
+    kitti_train_frames: int = 150
     kitti_frames: int = 250  #: per held-out sequence: ~200 m of path, so KITTI drift has 100-200 m segments
     carla_train: tuple[str, ...] = ("Town01",)
     carla_test: tuple[str, ...] = ("Town05",)

@@ -25,6 +25,8 @@ model:
   post_gru: false                     # Table V: post-fusion GRU
   ffn_hidden: 1024
   head_hidden: 256
+  translation_unit: 1.0              # heads predict motion / unit (metres, radians); see models/config.py
+  rotation_unit: 1.0
 loss:
   lambda_bal: 0.1
   balance: true                       # Table V: balance loss on/off

@@ -26,6 +26,8 @@ model:
   post_gru: false
   ffn_hidden: 64
   head_hidden: 32
+  translation_unit: 1.0              # heads predict motion / unit (metres, radians); see models/config.py
+  rotation_unit: 0.01                 # a car turns ~0.01 rad per 10 Hz frame: Euler head at the scale of metres
 loss:
   lambda_bal: 0.1
   balance: true

@@ -54,6 +54,12 @@ class ModelConfig:
     post_gru: bool = False
     ffn_hidden: int = 512
     head_hidden: int = 128
+    # units of the heads' outputs: a head predicts motion / unit. Adam moves every weight by about the
+    # learning rate whatever the gradient's size, so a head whose targets are ~0.01 rad (a car's rotation
+    # per 10 Hz frame) takes steps 100x coarser, relative to what it predicts, than one predicting metres;
+    # rotation_unit 0.01 puts both at the same scale. 1.0 = the heads predict metres and radians directly.
+    translation_unit: float = 1.0
+    rotation_unit: float = 1.0
 
     def __post_init__(self) -> None:
         if isinstance(self.sensors, str):
@@ -71,6 +77,11 @@ class ModelConfig:
                 raise ConfigError(f"model.{key}: {getattr(self, key)!r} is not one of {', '.join(allowed)}")
         if self.resnet_depth not in (18, 34):
             raise ConfigError(f"model.resnet_depth: {self.resnet_depth!r} must be 18 or 34")
+        for key in ("translation_unit", "rotation_unit"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                raise ConfigError(f"model.{key}: {value!r} must be a number > 0")
+            setattr(self, key, float(value))
         if self.d_model % self.heads:
             raise ConfigError(f"model.d_model ({self.d_model}) must be divisible by model.heads ({self.heads})")
         if len(self.lidar_channels) < 1 or len(self.radar_channels) != 3:

@@ -140,8 +140,8 @@ class ADMFusion(nn.Module):
         h_t = self.cross_translation(z_t, z_r)
         h_r = self.cross_rotation(z_r, z_t)
         return {
-            "translation": self.head_translation(h_t),
-            "euler": self.head_rotation(h_r),
+            "translation": self.head_translation(h_t) * self.config.translation_unit,
+            "euler": self.head_rotation(h_r) * self.config.rotation_unit,
             "weights": {"translation": w_t, "rotation": w_r},
             "sensors": list(self.sensors),
         }
