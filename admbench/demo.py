@@ -2,14 +2,16 @@
 
 The paper's recipe at toy scale: synthesise small datasets in the real CARLA-Loc and KITTI layouts,
 preprocess them into stores, pretrain the tiny ADM-Fusion with all four sensors on CARLA-Loc
-(Town01; test Town05's six conditions), fine-tune it on KITTI without radar (several short training
-drives; test 05/07/10), predict the held-out sequences, and write the paper's tables (measured rows
-next to the paper's reported ones), plots and a summary into one folder. Both trainings see the IMU
-degraded (still fed, but noisy) on a fraction of their windows, so the routing headline can ask
-whether the router follows it: the held-out KITTI sequences are predicted again with the IMU
-degraded on every other span, and the summary reports its weight there, clean vs degraded, next to
-the camera's weight by weather on Town05 (weather changes only the cameras). Every step reuses what a previous, interrupted run of the
-same settings finished, so re-running resumes.
+(Town01; test Town05's six conditions), fine-tune it on KITTI without radar (seven training drives;
+test 05/07/10), predict the held-out sequences, and write the paper's tables (measured rows next to
+the paper's reported ones), plots and a summary into one folder. The routing experiment asks whether
+the router follows a degraded sensor: the pretraining sees the IMU degraded (still fed, but noisy) on a
+fraction of its windows; the main fine-tuning is clean (degraded windows cost the tiny model half its
+accuracy at this budget), and an otherwise identical twin is fine-tuned with the degradation; both
+predict the held-out sequences clean and with the IMU degraded on every other span, and the summary
+reports the IMU's weight there, clean vs degraded, and the drift of each, next to the camera's weight
+by weather on Town05 (weather changes only the cameras). Every step reuses what a previous,
+interrupted run of the same settings finished, so re-running resumes.
 """
 
 from __future__ import annotations
@@ -52,9 +54,10 @@ class DemoSettings:
     pretrain_epochs: int = 3
     finetune_epochs: int = 7
     stride: int = 2
-    degrade: str = "imu=noise:0.5"  #: degradation of training and of the routing headline: the sensor the model
-    degrade_prob: float = 0.25      #: relies on (a noisy camera costs the tiny model nothing); fraction of windows
-    degrade_span: int = 25         #: routing headline: degrade every other span of this many frames
+    finetune_schedule: str = "cosine"  #: lr annealed to 0: the last epoch's weights are not a noisy snapshot
+    degrade: str = "imu=noise:0.5"  #: pretraining and the routing experiment's degradation-trained twin: the sensor
+    degrade_prob: float = 0.25      #: the model relies on (a noisy camera costs it nothing); fraction of windows
+    degrade_span: int = 25         #: routing experiment: degrade every other span of this many frames
     workers: int = 2
 
     @classmethod
@@ -211,16 +214,17 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
-    base = [f"train.seed={s.seed}", f"train.stride={s.stride}", f"data.augment.degrade=[{s.degrade}]",
-            f"data.augment.degrade_prob={s.degrade_prob}"]
-    if not _train(load_config(s.config, base + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
+    base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
+    degraded = [f"data.augment.degrade=[{s.degrade}]", f"data.augment.degrade_prob={s.degrade_prob}"]
+    if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device):  # scored once below
         steps.reused()
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
-    if not _train(load_config(s.config, base + [f"model.sensors={s.finetune_sensors}"]), fine_run,
+    finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}"]
+    if not _train(load_config(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
                   val_sequences=[], init_from=pre_run, device=device):  # the predict step scores the held-out once
         steps.reused()
@@ -240,15 +244,22 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
-    steps.start("routing", f"routing headline: the held-out KITTI-layout sequences again, {s.degrade} on every "
+    steps.start("routing", f"routing experiment: the same fine-tuning with {s.degrade} on {s.degrade_prob:.0%} of "
+                f"its windows; both models predict the held-out sequences clean and with {s.degrade} on every "
                 f"other {s.degrade_span} frames")
-    pred_routing = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}_degraded"
-    if (pred_routing / "predict_summary.json").is_file():
+    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
+
+    routing_dir = out / "routing"
+    if (routing_dir / "routing.json").is_file():
         steps.reused()
-    else:
-        run_prediction(fine_run, [store_kitti_test], pred_routing, sequences=list(s.kitti_test), plots=False,
-                       device=device, degrade=[s.degrade], degrade_span=s.degrade_span)
-    routing_headline = _routing_headline(out, s, pred_kitti, pred_routing)
+    setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
+                         epochs=s.finetune_epochs, span=s.degrade_span, seed=s.seed, stride=s.stride,
+                         overrides=(f"train.schedule={s.finetune_schedule}",))
+    routing = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
+                                     test_sequences=list(s.kitti_test), setup=setup, init_from=pre_run,
+                                     clean_run=fine_run, test_store=store_kitti_test, device=device,
+                                     log=lambda line: None)
+    routing_headline = _routing_headline(out, s, routing)
 
     steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
     if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
@@ -283,11 +294,14 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
         log(f"      mean camera router weight ({branch}) on Town05: {text}")
     for branch, w in routing_headline["weights"].items():
+        c = routing_headline["weights_clean_trained"][branch]
         log(f"      {routing_headline['sensor']} router weight ({branch}) on held-out steps with {s.degrade}: "
-            f"clean {w['clean']:.3f}, degraded {w['degraded']:.3f} (x{w['ratio']:.2f})")
-    d = routing_headline["drift"]
-    log(f"      t_rel with {s.degrade} on every other span: {d['degraded']['t_rel_percent']:.2f} % "
-        f"(clean {d['clean']['t_rel_percent']:.2f} %)")
+            f"clean {w['clean']:.3f}, degraded {w['degraded']:.3f} (x{w['ratio']:.2f}); "
+            f"model fine-tuned clean: x{c['ratio']:.2f}")
+    d, dc = routing_headline["drift"], routing_headline["drift_clean_trained"]
+    log(f"      t_rel clean / with {s.degrade} on every other span: fine-tuned with it "
+        f"{d['clean']['t_rel_percent']:.2f} / {d['degraded']['t_rel_percent']:.2f} %, fine-tuned clean "
+        f"{dc['clean']['t_rel_percent']:.2f} / {dc['degraded']['t_rel_percent']:.2f} %")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
 
@@ -304,18 +318,23 @@ def split_sequences(store_path: Path, split: str) -> list[str]:
     return [q for q in store.sequences() if store[q].attrs.get("split") == split]
 
 
-def _routing_headline(out: Path, s: DemoSettings, clean: Path, degraded: Path) -> dict:
-    """The degraded sensor's weight on the degraded steps, clean vs degraded, and the drift of both predictions."""
-    from admbench.experiments.routing import _drift, plot_fig5, weight_summary
-    from admbench.train.degrade import Degradation
+def _routing_headline(out: Path, s: DemoSettings, routing: dict) -> dict:
+    """The routing experiment's answer: the degraded sensor's weight on the degraded steps, clean vs degraded, for
+    the degradation-trained model (and the demo's clean-trained one), and the drift of every prediction."""
+    import shutil
 
-    sensor = Degradation.parse(s.degrade).sensor
-    q = s.kitti_test[0]
-    plot = plot_fig5(out / "plots" / "routing_fig5.png", clean, degraded, q,
-                     f"router weights, KITTI-layout {q}, {s.degrade} on shaded spans")
-    return {"degradation": s.degrade, "sensor": sensor, "span_frames": s.degrade_span, "plot": str(plot),
-            "weights": weight_summary(clean, degraded, list(s.kitti_test), sensor),
-            "drift": {"clean": _drift(clean, s.kitti_test), "degraded": _drift(degraded, s.kitti_test)}}
+    models = routing["models"]
+    plot = out / "plots" / "routing_fig5.png"
+    plot.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(routing["plot"], plot)
+    return {"degradation": s.degrade, "sensor": routing["headline"]["sensor"], "span_frames": s.degrade_span,
+            "trained_with": {"degrade": s.degrade, "degrade_prob": s.degrade_prob}, "plot": str(plot),
+            "weights": models["degradation-trained"]["weights"],
+            "weights_clean_trained": models["clean-trained"]["weights"],
+            "drift": models["degradation-trained"]["drift"],
+            "drift_clean_trained": models["clean-trained"]["drift"],
+            "t_rel_gap_percent": routing["headline"]["t_rel_gap_percent"],
+            "experiment": str(out / "routing" / "routing.json")}
 
 
 def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],

@@ -70,22 +70,33 @@ def test_router_weights_are_logged_per_frame_for_every_condition(demo):
 
 
 @pytest.mark.slow
-def test_routing_headline_compares_the_camera_weight_on_the_same_steps_clean_and_degraded(demo):
+def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_twins(demo):
     out, summary = demo
     s = DemoSettings()
     head = summary["routing_headline"]
     assert head["degradation"] == s.degrade
-    for branch in ("translation", "rotation"):
-        w = head["weights"][branch]
-        assert 0.0 < w["clean"] < 1.0 and 0.0 < w["degraded"] < 1.0
-        assert w["ratio"] == pytest.approx(w["degraded"] / w["clean"])
-    for condition in ("clean", "degraded"):
-        assert head["drift"][condition]["t_rel_percent"] > 0
-    meta = json.loads((out / "predictions" / f"kitti_{s.finetune_sensors.lower()}_degraded" / "predict_summary.json")
-                      .read_text())
-    assert meta["test_degradation"]["degradations"] == [s.degrade]
-    assert meta["training_augment"]["degrade"] == [s.degrade] and meta["training_augment"]["degrade_prob"] > 0
-    assert set(meta["test_degradation"]["frames"]) == set(s.kitti_test)
+    for key in ("weights", "weights_clean_trained"):
+        for branch in ("translation", "rotation"):
+            w = head[key][branch]
+            assert 0.0 < w["clean"] < 1.0 and 0.0 < w["degraded"] < 1.0
+            assert w["ratio"] == pytest.approx(w["degraded"] / w["clean"])
+    for key in ("drift", "drift_clean_trained"):
+        for condition in ("clean", "degraded"):
+            assert head[key][condition]["t_rel_percent"] > 0
+    # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
+    assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
+        summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])
+    runs = out / "routing" / "predictions"
+    trained = json.loads((runs / "degradation_trained" / "degraded" / "predict_summary.json").read_text())
+    clean = json.loads((runs / "clean_trained" / "degraded" / "predict_summary.json").read_text())
+    for meta in (trained, clean):
+        assert meta["test_degradation"]["degradations"] == [s.degrade]
+        assert set(meta["test_degradation"]["frames"]) == set(s.kitti_test)
+    assert trained["test_degradation"]["frames"] == clean["test_degradation"]["frames"]   # the same steps
+    assert trained["training_augment"]["degrade"] == [s.degrade]
+    assert trained["training_augment"]["degrade_prob"] == s.degrade_prob
+    assert clean["training_augment"]["degrade_prob"] == 0.0
+    assert (out / "plots" / "routing_fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "routing_s" in summary["timings"]
 
 

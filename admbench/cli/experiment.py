@@ -21,7 +21,7 @@ def _names(text: str, option: str) -> list[str]:
 
 @experiment_app.command("routing")
 def routing_command(
-    store: Path = typer.Argument(..., help="Store holding the training and the held-out sequences."),
+    store: Path = typer.Argument(..., help="Store holding the training (and, without --test-store, held-out) sequences."),
     out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
     train: str = typer.Option(..., "--train", help="Comma-separated training sequences."),
     test: str = typer.Option(..., "--test", help="Comma-separated held-out sequences."),
@@ -36,6 +36,8 @@ def routing_command(
     init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise both models from this run."),
     clean_run: Optional[Path] = typer.Option(None, "--clean-run",
                                              help="Use this trained run as the clean-trained model."),
+    test_store: Optional[Path] = typer.Option(None, "--test-store",
+                                              help="Store of the held-out sequences (default: STORE)."),
 ) -> None:
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
@@ -50,7 +52,7 @@ def routing_command(
                          span=span, seed=seed, overrides=tuple(set_))
     result = run_routing_experiment(store, out, train_sequences=_names(train, "--train"),
                                     test_sequences=_names(test, "--test"), setup=setup, init_from=init_from,
-                                    clean_run=clean_run, log=typer.echo)
+                                    clean_run=clean_run, test_store=test_store, log=typer.echo)
     typer.echo(f"results: {out / 'routing.json'}   plot: {result['plot']}")
 
 

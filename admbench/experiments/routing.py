@@ -129,11 +129,13 @@ def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, title: str
 
 def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[str], test_sequences: Sequence[str],
                            setup: RoutingSetup = RoutingSetup(), init_from: Path | None = None,
-                           clean_run: Path | None = None, log: Callable[[str], None] = print) -> dict:
+                           clean_run: Path | None = None, test_store: Path | None = None,
+                           device: str | None = None, log: Callable[[str], None] = print) -> dict:
     """Train (or reuse) both models, predict clean and degraded, write ``out/routing.json`` and the plot.
 
     ``clean_run``: an already trained run to use as the clean-trained model (e.g. the demo's fine-tune);
-    ``init_from``: initialise the trained model(s) from this run (pretraining).
+    ``init_from``: initialise the trained model(s) from this run (pretraining); ``test_store``: the store
+    of the held-out sequences when they are not in ``store`` (a separately built test split).
     """
     from admbench.config import load_config
     from admbench.train.checkpoint import load_checkpoint
@@ -141,6 +143,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
     from admbench.train.run import run_prediction, run_training
 
     store, out = Path(store), Path(out)
+    test_store = Path(test_store) if test_store else store
     deg = Degradation.parse(setup.degrade)
     if deg.sensor not in _sensor_list(setup):
         raise ConfigError(f"routing experiment: {deg} degrades {deg.sensor}, which {setup.sensors} does not use")
@@ -158,17 +161,18 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
             + (f", {deg} on {setup.degrade_prob:.0%} of the windows)" if name == "degradation-trained" else ")"))
         run_training(cfg, run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
                      resume=done > 0, epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
+                     device=device,
                      on_epoch=lambda r: log(f"        epoch {r['epoch']}: loss {r['loss']:.4f}, "
                                             f"{r['samples_per_s']:.1f} samples/s"))
-    result = {"setup": asdict(setup), "store": str(store), "train_sequences": list(train_sequences),
+    result = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store), "train_sequences": list(train_sequences),
               "test_sequences": list(test_sequences), "models": {}}
     for name, run_dir in runs.items():
         folders = {}
         for condition, spec in (("clean", ()), ("degraded", (setup.degrade,))):
             folder = out / "predictions" / name.replace("-", "_") / condition
             if not (folder / "predict_summary.json").is_file():
-                run_prediction(run_dir, [store], folder, sequences=list(test_sequences), plots=False,
-                               degrade=spec, degrade_span=setup.span if spec else None)
+                run_prediction(run_dir, [test_store], folder, sequences=list(test_sequences), plots=False,
+                               device=device or "auto", degrade=spec, degrade_span=setup.span if spec else None)
             folders[condition] = folder
         result["models"][name] = {
             "run": str(run_dir),
