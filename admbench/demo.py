@@ -6,11 +6,11 @@ preprocess them into stores, pretrain the tiny ADM-Fusion with all four sensors 
 test 05/07/10), predict the held-out sequences, and write the paper's tables (measured rows next to
 the paper's reported ones), plots and a summary into one folder. The routing experiment asks whether
 the router follows a degraded sensor: the pretraining sees the IMU degraded (still fed, but noisy) on a
-fraction of its windows; the main fine-tuning is clean (degraded windows cost the tiny model half its
-accuracy at this budget), and an otherwise identical twin is fine-tuned with the degradation; both
-predict the held-out sequences clean and with the IMU degraded on every other span, and the summary
-reports the IMU's weight there, clean vs degraded, and the drift of each, next to the camera's weight
-by weather on Town05 (weather changes only the cameras). Every step reuses what a previous,
+fraction of its windows; the main fine-tuning is clean (degraded windows cost the tiny model about half
+its accuracy at this budget), and a twin continues it for an epoch with the IMU degraded on half of its
+windows; both predict the held-out sequences clean and with the IMU degraded on every other span, and
+the summary reports the IMU's weight there, clean vs degraded, and the drift of each, next to the
+camera's weight by weather on Town05 (weather changes only the cameras). Every step reuses what a previous,
 interrupted run of the same settings finished, so re-running resumes.
 """
 
@@ -37,7 +37,7 @@ class DemoSettings:
     seed: int = 0
     kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08", "09")  #: every drive with GT and raw IMU
     kitti_test: tuple[str, ...] = ("05", "07", "10")                           #: but the held-out ones (03 has none)
-    kitti_train_frames: int = 150
+    kitti_train_frames: int = 250  #: 1750 training frames: with 1050 the held-out drift was ~2x the training drift
     kitti_frames: int = 250  #: per held-out sequence: ~200 m of path, so KITTI drift has 100-200 m segments
     carla_train: tuple[str, ...] = ("Town01",)
     carla_test: tuple[str, ...] = ("Town05",)
@@ -52,12 +52,15 @@ class DemoSettings:
     pretrain_sensors: str = "RLVIO"
     finetune_sensors: str = "LVIO"
     pretrain_epochs: int = 3
-    finetune_epochs: int = 7
+    finetune_epochs: int = 3
     stride: int = 2
-    finetune_schedule: str = "cosine"  #: lr annealed to 0: the last epoch's weights are not a noisy snapshot
-    degrade: str = "imu=noise:0.5"  #: pretraining and the routing experiment's degradation-trained twin: the sensor
-    degrade_prob: float = 0.25      #: the model relies on (a noisy camera costs it nothing); fraction of windows
-    degrade_span: int = 25         #: routing experiment: degrade every other span of this many frames
+    finetune_schedule: str = "cosine"  #: lr annealed to 0 over the fine-tuning
+    pretrain_degrade: str = "imu=noise:0.5"  #: pretraining sees the IMU degraded (still fed, but noisy) ...
+    pretrain_degrade_prob: float = 0.25      #: ... on this fraction of its windows
+    degrade: str = "imu=noise:2"    #: routing experiment: the sensor the model relies on (a noisy camera costs it
+    degrade_prob: float = 0.5       #: nothing), on this fraction of the degradation-trained twin's windows, which
+    routing_epochs: int = 1         #: continues the clean fine-tuning for this many epochs
+    degrade_span: int = 25          #: test time: degrade every other span of this many frames
     workers: int = 2
 
     @classmethod
@@ -215,7 +218,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
-    degraded = [f"data.augment.degrade=[{s.degrade}]", f"data.augment.degrade_prob={s.degrade_prob}"]
+    degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
     if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device):  # scored once below
         steps.reused()
@@ -244,19 +247,19 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
-    steps.start("routing", f"routing experiment: the same fine-tuning with {s.degrade} on {s.degrade_prob:.0%} of "
-                f"its windows; both models predict the held-out sequences clean and with {s.degrade} on every "
-                f"other {s.degrade_span} frames")
+    steps.start("routing", f"routing experiment: the fine-tuned model continued for {s.routing_epochs} epoch(s) with "
+                f"{s.degrade} on {s.degrade_prob:.0%} of its windows; both predict the held-out sequences clean and "
+                f"with {s.degrade} on every other {s.degrade_span} frames")
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
 
     routing_dir = out / "routing"
     if (routing_dir / "routing.json").is_file():
         steps.reused()
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
-                         epochs=s.finetune_epochs, span=s.degrade_span, seed=s.seed, stride=s.stride,
+                         epochs=s.routing_epochs, span=s.degrade_span, seed=s.seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
     routing = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
-                                     test_sequences=list(s.kitti_test), setup=setup, init_from=pre_run,
+                                     test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
                                      clean_run=fine_run, test_store=store_kitti_test, device=device,
                                      log=lambda line: None)
     routing_headline = _routing_headline(out, s, routing)
@@ -328,7 +331,8 @@ def _routing_headline(out: Path, s: DemoSettings, routing: dict) -> dict:
     plot.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(routing["plot"], plot)
     return {"degradation": s.degrade, "sensor": routing["headline"]["sensor"], "span_frames": s.degrade_span,
-            "trained_with": {"degrade": s.degrade, "degrade_prob": s.degrade_prob}, "plot": str(plot),
+            "trained_with": {"degrade": s.degrade, "degrade_prob": s.degrade_prob, "epochs": s.routing_epochs,
+                             "init_from": "the clean fine-tuned model"}, "plot": str(plot),
             "weights": models["degradation-trained"]["weights"],
             "weights_clean_trained": models["clean-trained"]["weights"],
             "drift": models["degradation-trained"]["drift"],
