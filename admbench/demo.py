@@ -51,7 +51,7 @@ class DemoSettings:
     config: str = "tiny"
     pretrain_sensors: str = "RLVIO"
     finetune_sensors: str = "LVIO"
-    pretrain_epochs: int = 3
+    pretrain_epochs: int = 2
     finetune_epochs: int = 3
     stride: int = 2
     finetune_schedule: str = "cosine"  #: lr annealed to 0 over the fine-tuning
@@ -261,7 +261,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     routing = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
                                      test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
                                      clean_run=fine_run, test_store=store_kitti_test, device=device,
-                                     log=lambda line: None)
+                                     clean_predictions=pred_kitti, log=lambda line: None)
     routing_headline = _routing_headline(out, s, routing)
 
     steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")

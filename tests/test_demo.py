@@ -45,6 +45,7 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
+    assert model["t_rel_percent"] <= 15.0, model   # held-out pooled drift (measured 10.65 % at seed 0)
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
@@ -83,6 +84,12 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
     for key in ("drift", "drift_clean_trained"):
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
+    # the paper's claim on a fixed seed: in the rotation branch (the one that relies on the gyro) the
+    # degradation-trained model at least halves the IMU's weight on degraded steps (measured x0.44) ...
+    assert head["weights"]["rotation"]["ratio"] <= 0.5, head["weights"]
+    # ... and degradation moves its drift less than it moves the clean-trained model's (11.2 vs 22.4 points)
+    gap = head["t_rel_gap_percent"]
+    assert gap["degradation-trained"] < gap["clean-trained"], gap
     # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
     assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
         summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])

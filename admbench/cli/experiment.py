@@ -25,7 +25,7 @@ def routing_command(
     out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
     train: str = typer.Option(..., "--train", help="Comma-separated training sequences."),
     test: str = typer.Option(..., "--test", help="Comma-separated held-out sequences."),
-    degrade: str = typer.Option("imu=noise:0.5", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.train.degrade)."),
+    degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.train.degrade)."),
     prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
     epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
     span: int = typer.Option(20, "--span", help="Test time: degrade every other span of this many frames."),

@@ -31,7 +31,7 @@ class RoutingSetup:
 
     config: str = "tiny"
     sensors: str = "LVIO"
-    degrade: str = "imu=noise:0.5"      #: the sensor the tiny model relies on (a degraded camera costs it nothing)
+    degrade: str = "imu=noise:2"        #: the sensor the tiny model relies on (a degraded camera costs it nothing)
     degrade_prob: float = 0.5
     epochs: int = 4
     span: int = 20                      #: test-time: degrade every other span of this many frames
@@ -130,12 +130,14 @@ def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, title: str
 def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[str], test_sequences: Sequence[str],
                            setup: RoutingSetup = RoutingSetup(), init_from: Path | None = None,
                            clean_run: Path | None = None, test_store: Path | None = None,
-                           device: str | None = None, log: Callable[[str], None] = print) -> dict:
+                           device: str | None = None, clean_predictions: Path | None = None,
+                           log: Callable[[str], None] = print) -> dict:
     """Train (or reuse) both models, predict clean and degraded, write ``out/routing.json`` and the plot.
 
     ``clean_run``: an already trained run to use as the clean-trained model (e.g. the demo's fine-tune);
     ``init_from``: initialise the trained model(s) from this run (pretraining); ``test_store``: the store
-    of the held-out sequences when they are not in ``store`` (a separately built test split).
+    of the held-out sequences when they are not in ``store`` (a separately built test split);
+    ``clean_predictions``: ``clean_run``'s own clean prediction of the test sequences, used instead of predicting again.
     """
     from admbench.config import load_config
     from admbench.train.checkpoint import load_checkpoint
@@ -170,6 +172,8 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
         folders = {}
         for condition, spec in (("clean", ()), ("degraded", (setup.degrade,))):
             folder = out / "predictions" / name.replace("-", "_") / condition
+            if name == "clean-trained" and condition == "clean" and clean_run and clean_predictions:
+                folder = Path(clean_predictions)
             if not (folder / "predict_summary.json").is_file():
                 run_prediction(run_dir, [test_store], folder, sequences=list(test_sequences), plots=False,
                                device=device or "auto", degrade=spec, degrade_span=setup.span if spec else None)
