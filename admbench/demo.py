@@ -258,11 +258,11 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
                          epochs=s.routing_epochs, span=s.degrade_span, seed=s.seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
-    routing = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
-                                     test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
-                                     clean_run=fine_run, test_store=store_kitti_test, device=device,
-                                     clean_predictions=pred_kitti, log=lambda line: None)
-    routing_headline = _routing_headline(out, s, routing)
+    experiment = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
+                                        test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
+                                        clean_run=fine_run, test_store=store_kitti_test, device=device,
+                                        clean_predictions=pred_kitti, log=lambda line: None)
+    routing_headline = _routing_headline(out, s, experiment)
 
     steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
     if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
@@ -281,8 +281,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
-    routing = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
-    summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": routing,
+    camera_weights = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
+    summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": camera_weights,
                "routing_headline": routing_headline,
                "predict_frames_per_s": predict_fps, "kiss_icp": kiss_icp.summary, "timings": steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
@@ -293,7 +293,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     for method, r in results.items():
         log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
             f"  ATE {r['ate_raw_m']:6.2f} m  ATE* {r['ate_aligned_m']:6.2f} m")
-    for branch, by_weather in routing.items():
+    for branch, by_weather in camera_weights.items():
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
         log(f"      mean camera router weight ({branch}) on Town05: {text}")
     for branch, w in routing_headline["weights"].items():
@@ -321,23 +321,23 @@ def split_sequences(store_path: Path, split: str) -> list[str]:
     return [q for q in store.sequences() if store[q].attrs.get("split") == split]
 
 
-def _routing_headline(out: Path, s: DemoSettings, routing: dict) -> dict:
+def _routing_headline(out: Path, s: DemoSettings, experiment: dict) -> dict:
     """The routing experiment's answer: the degraded sensor's weight on the degraded steps, clean vs degraded, for
     the degradation-trained model (and the demo's clean-trained one), and the drift of every prediction."""
     import shutil
 
-    models = routing["models"]
+    models = experiment["models"]
     plot = out / "plots" / "routing_fig5.png"
     plot.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(routing["plot"], plot)
-    return {"degradation": s.degrade, "sensor": routing["headline"]["sensor"], "span_frames": s.degrade_span,
+    shutil.copyfile(experiment["plot"], plot)
+    return {"degradation": s.degrade, "sensor": experiment["headline"]["sensor"], "span_frames": s.degrade_span,
             "trained_with": {"degrade": s.degrade, "degrade_prob": s.degrade_prob, "epochs": s.routing_epochs,
                              "init_from": "the clean fine-tuned model"}, "plot": str(plot),
             "weights": models["degradation-trained"]["weights"],
             "weights_clean_trained": models["clean-trained"]["weights"],
             "drift": models["degradation-trained"]["drift"],
             "drift_clean_trained": models["clean-trained"]["drift"],
-            "t_rel_gap_percent": routing["headline"]["t_rel_gap_percent"],
+            "t_rel_gap_percent": experiment["headline"]["t_rel_gap_percent"],
             "experiment": str(out / "routing" / "routing.json")}
 
 

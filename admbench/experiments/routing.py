@@ -166,8 +166,8 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
                      device=device,
                      on_epoch=lambda r: log(f"        epoch {r['epoch']}: loss {r['loss']:.4f}, "
                                             f"{r['samples_per_s']:.1f} samples/s"))
-    result = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store), "train_sequences": list(train_sequences),
-              "test_sequences": list(test_sequences), "models": {}}
+    result = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store),
+              "train_sequences": list(train_sequences), "test_sequences": list(test_sequences), "models": {}}
     for name, run_dir in runs.items():
         folders = {}
         for condition, spec in (("clean", ()), ("degraded", (setup.degrade,))):
