@@ -10,6 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 
+MIRROR_Y = np.diag([1.0, -1.0, 1.0])
+"""Reflection in the x-z plane: y-right <-> y-left axes (CARLA's frames) and the left-right mirror augmentation."""
+
+
 def make_pose(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """Stack rotations (..., 3, 3) and translations (..., 3) into poses (..., 4, 4)."""
     rotation = np.asarray(rotation, dtype=np.float64)

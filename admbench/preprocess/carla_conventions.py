@@ -22,9 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from admbench.geometry.se3 import euler_to_matrix, invert, make_pose
+from admbench.geometry.se3 import MIRROR_Y, euler_to_matrix, invert, make_pose
 
-MIRROR_Y = np.diag([1.0, -1.0, 1.0])
 
 
 def vectors_to_right_handed(v: np.ndarray) -> np.ndarray:

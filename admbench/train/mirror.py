@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-MIRROR_Y = np.diag([1.0, -1.0, 1.0])
+from admbench.geometry.se3 import MIRROR_Y
+
 IMU_SIGNS = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0], dtype=np.float32)  #: [w; a] under the mirror
 LIDAR_Y_CHANNELS = (1, 4)  #: normal y, vertex y in the (6, H, W) [normals; vertices] image
 
