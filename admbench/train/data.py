@@ -134,6 +134,9 @@ class WindowDataset(Dataset):
 
         #: per store: rotation from the common body axes to its pose axes (targets are learnt in body axes)
         self.pose_frames = [pose_frame_rotation(store.attrs.get("dataset"), motion_frame) for store in self._stores]
+        #: per store: body axes -> the axes targets are in (identity for body targets, C for native ones)
+        self._target_axes = [pose_frame_rotation(store.attrs.get("dataset")) @ p.T
+                             for store, p in zip(self._stores, self.pose_frames)]
 
     def statistics(self) -> dict[str, Any]:
         """The first store's normalisation statistics and dataset, recorded in checkpoints so that prediction
@@ -212,7 +215,7 @@ class WindowDataset(Dataset):
         poses = view.read("pose", start, stop)
         target = to_body(relative_motions(poses), self.pose_frames[store_index]).astype(np.float32)
         if mirrored:  # targets are in the body axes unless motion_frame is native (then: the dataset's axes)
-            target = mirror_motions(target, self._target_axes(store_index))
+            target = mirror_motions(target, self._target_axes[store_index])
         return {"inputs": inputs, "valid": valid, "target": torch.from_numpy(target),
                 "sequence": sequence, "start": start, "degraded": str(degraded) if degraded else ""}
 
@@ -221,11 +224,6 @@ class WindowDataset(Dataset):
         if rng is None or not self.augment.mirror_prob:
             return False
         return bool(np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0]).random() < self.augment.mirror_prob)
-
-    def _target_axes(self, store_index: int) -> np.ndarray:
-        """Body axes -> the axes targets are in: C P^T = I for body targets (P = C), C for native ones (P = I)."""
-        dataset_axes = pose_frame_rotation(self._stores[store_index].attrs.get("dataset"))
-        return dataset_axes @ self.pose_frames[store_index].T
 
     def _draw_degradation(self, rng: np.random.Generator | None):
         """The training degradation of this window (None for a clean one), seeded with the window."""

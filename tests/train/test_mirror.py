@@ -34,7 +34,8 @@ def test_mirrored_lidar_image_is_the_image_of_the_mirrored_scan(real_fixtures):
     assert same_normal[inner & filled].mean() > 0.99, same_normal[inner & filled].mean()
     assert not np.signbit(mirrored[:, ~(image[3:] != 0).any(axis=0)[:, ::-1]]).any()  # empty pixels stay +0
     # the reflection is not a no-op: the scan is not left-right symmetric
-    assert not np.isclose(mirrored[3:], image[3:], atol=1e-3).all(axis=0)[inner & filled].mean() > 0.5
+    unchanged = np.isclose(mirrored[3:], image[3:], atol=1e-3).all(axis=0)[inner & filled].mean()
+    assert unchanged < 0.5, unchanged
 
 
 @pytest.fixture(scope="module")
