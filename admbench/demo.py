@@ -34,7 +34,8 @@ from admbench.errors import AdmbenchError
 class DemoSettings:
     """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
-    seed: int = 0
+    seed: int = 0        #: the synthetic worlds and drives
+    train_seed: int = 0  #: initial weights, window order, augmentation (the seed a learned result varies with)
     kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08", "09")  #: every drive with GT and raw IMU
     kitti_test: tuple[str, ...] = ("05", "07", "10")                           #: but the held-out ones (03 has none)
     kitti_train_frames: int = 250  #: 1750 training frames: with 1050 the held-out drift was ~2x the training drift
@@ -217,7 +218,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
-    base = [f"train.seed={s.seed}", f"train.stride={s.stride}"]
+    base = [f"train.seed={s.train_seed}", f"train.stride={s.stride}"]
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
     if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device):  # scored once below
@@ -256,7 +257,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if (routing_dir / "routing.json").is_file():
         steps.reused()
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
-                         epochs=s.routing_epochs, span=s.degrade_span, seed=s.seed, stride=s.stride,
+                         epochs=s.routing_epochs, span=s.degrade_span, seed=s.train_seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
     experiment = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
                                         test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,

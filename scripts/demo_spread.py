@@ -1,0 +1,120 @@
+"""Measure the spread of the demo's learned results over training seeds and CPU kernel settings.
+
+Training is not bit-identical across CPUs (ATen / oneDNN pick other kernels, the 7th digit of a loss
+moves and a few epochs amplify it), so a learned number is only a claim as the range it takes over
+seeds and machines. This script runs the demo's learned steps (pretrain, fine-tune, predict, routing
+experiment, tables) once per (kernel setting, training seed) on the same synthetic data and stores,
+which are bit-identical on every machine and are therefore built once and hard-linked into each
+folder. Kernel settings emulate other machines on this one:
+
+    native   (this CPU's own kernels)
+    avx2     ATEN_CPU_CAPABILITY=avx2
+    default  ATEN_CPU_CAPABILITY=default ONEDNN_MAX_CPU_ISA=SSE41
+
+It writes OUT/<setting>-s<seed>/ (each a complete demo folder: `ADMBENCH_DEMO_OUT` may point at
+one), OUT/spread.json (every run's headline figures and their ranges) and prints a Markdown table.
+
+    .venv/bin/python scripts/demo_spread.py spread/ --seeds 0,1,2 --settings native,avx2,default
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SETTINGS = {
+    "native": {},
+    "avx2": {"ATEN_CPU_CAPABILITY": "avx2"},
+    "default": {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41"},
+}
+#: What the learned steps read from a finished demo folder (bit-identical on every machine).
+SHARED = ("raw", "stores", "steps/synth_carla.json", "steps/synth_kitti.json", "predictions/kiss_icp_kitti",
+          "predictions/kiss_icp_carla")
+
+RUN = """
+import json, sys
+from pathlib import Path
+from admbench.demo import DemoSettings, run_demo
+out, seed = Path(sys.argv[1]), int(sys.argv[2])
+run_demo(out, DemoSettings(train_seed=seed), log=lambda line: print(line, flush=True))
+"""
+
+
+def headline(summary: dict) -> dict[str, float]:
+    """The demo's learned figures, flat."""
+    model = next(v for k, v in summary["kitti_test"].items() if k.startswith("ADM-Fusion"))
+    r = summary["routing_headline"]
+    out = {"heldout_t_rel_percent": model["t_rel_percent"], "heldout_r_rel_deg_per_100m": model["r_rel_deg_per_100m"],
+           "heldout_ate_m": model["ate_raw_m"]}
+    for branch in ("rotation", "translation"):
+        out[f"ratio_{branch}_degradation_trained"] = r["weights"][branch]["ratio"]
+        out[f"ratio_{branch}_clean_trained"] = r["weights_clean_trained"][branch]["ratio"]
+    for who, key in (("degradation_trained", "drift"), ("clean_trained", "drift_clean_trained")):
+        for cond in ("clean", "degraded"):
+            out[f"t_rel_{cond}_{who}"] = r[key][cond]["t_rel_percent"]
+    for who, gap in r["t_rel_gap_percent"].items():
+        out[f"t_rel_gap_{who.replace('-', '_')}"] = gap
+    return out
+
+
+def prepare(folder: Path, base: Path) -> None:
+    """Hard-link the shared, machine-independent inputs of a finished demo folder into a new one."""
+    for rel in SHARED:
+        src, dst = base / rel, folder / rel
+        if dst.exists() or not src.exists():
+            continue
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if src.is_dir():
+            shutil.copytree(src, dst, copy_function=os.link)
+        else:
+            os.link(src, dst)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--settings", default="native,avx2,default")
+    args = ap.parse_args()
+    seeds = [int(s) for s in args.seeds.split(",")]
+    settings = args.settings.split(",")
+    args.out.mkdir(parents=True, exist_ok=True)
+    record_path = args.out / "spread.json"
+    record = json.loads(record_path.read_text()) if record_path.is_file() else {"runs": {}}
+    base = None
+    for seed in seeds:
+        for name in settings:
+            key = f"{name}-s{seed}"
+            folder = args.out / key
+            if base is not None:
+                prepare(folder, base)
+            if not (folder / "summary.json").is_file():
+                t0 = time.perf_counter()
+                env = {**os.environ, **SETTINGS[name]}
+                subprocess.run([sys.executable, "-c", RUN, str(folder), str(seed)], env=env, check=True)
+                print(f"[spread] {key}: {time.perf_counter() - t0:.0f} s", flush=True)
+            base = base or folder
+            summary = json.loads((folder / "summary.json").read_text())
+            record["runs"][key] = {"setting": name, "env": SETTINGS[name], "seed": seed, **headline(summary)}
+            figures = [k for k in next(iter(record["runs"].values())) if k not in ("setting", "env", "seed")]
+            record["range"] = {f: [min(r[f] for r in record["runs"].values()),
+                                   max(r[f] for r in record["runs"].values())] for f in figures}
+            record_path.write_text(json.dumps(record, indent=2))
+    runs = record["runs"]
+    figures = list(record["range"])
+    print("| figure | " + " | ".join(runs) + " | range |")
+    print("|---|" + "---|" * (len(runs) + 1))
+    for f in figures:
+        lo, hi = record["range"][f]
+        print(f"| {f} | " + " | ".join(f"{r[f]:.3f}" for r in runs.values()) + f" | {lo:.3f} – {hi:.3f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
