@@ -53,3 +53,47 @@ def test_degradation_trained_twin_is_the_robust_one(store, tmp_path):
     meta = json.loads((out / "predictions" / "degradation_trained" / "degraded" / "predict_summary.json").read_text())
     assert meta["test_degradation"]["degradations"] == ["imu=noise:2"]
     assert meta["training_augment"]["degrade_prob"] == 0.5
+
+
+def _fake_result(ratio_rot: float, gap_trained: float, gap_clean: float) -> dict:
+    w = lambda r: {"clean": 0.4, "degraded": 0.4 * r, "ratio": r}  # noqa: E731
+    drift = {"clean": {"t_rel_percent": 10.0}, "degraded": {"t_rel_percent": 12.0}}
+    return {"models": {m: {"weights": {"rotation": w(ratio_rot), "translation": w(0.9)}, "drift": drift}
+                       for m in ("degradation-trained", "clean-trained")},
+            "headline": {"t_rel_gap_percent": {"degradation-trained": gap_trained, "clean-trained": gap_clean}}}
+
+
+def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():
+    from admbench.experiments.routing_seeds import summarise
+
+    res = summarise({0: _fake_result(0.4, 1.0, 5.0), 1: _fake_result(0.6, 2.0, 3.0), 2: _fake_result(1.1, 4.0, 3.0)})
+    rot = res["models"]["degradation-trained"]["weights"]["rotation"]["ratio"]
+    assert rot["per_seed"] == {0: 0.4, 1: 0.6, 2: 1.1}
+    agg = res["headline"]["weight_ratio"]["rotation"]
+    assert agg["n"] == 3 and agg["mean"] == pytest.approx(0.7) and agg["min"] == 0.4 and agg["max"] == 1.1
+    assert agg["std"] == pytest.approx(0.360555, rel=1e-5)            # sample std over the seeds
+    held = res["headline"]["in_every_seed"]
+    assert held["imu_weight_falls_translation"] and not held["imu_weight_falls_rotation"]   # seed 2: x1.1
+    assert not held["degradation_trained_gap_smaller"]                                       # seed 2: 4 > 3
+    assert summarise({0: _fake_result(0.4, 1.0, 5.0)})["headline"]["in_every_seed"]["degradation_trained_gap_smaller"]
+
+
+@pytest.mark.slow
+def test_routing_over_seeds_writes_each_seed_and_the_aggregate(store, tmp_path):
+    out = tmp_path / "exp"
+    args = ["experiment", "routing", str(store), str(out), "--train", "00,01", "--test", "05", "--epochs", "1",
+            "--span", "12", "--seeds", "0,1"]
+    assert main(args) == 0
+    index = json.loads((out / "seeds.json").read_text())
+    assert index["seeds"] == [0, 1] and index["complete"] == [0, 1]
+    per_seed = {s: json.loads((out / f"seed-{s}" / "routing.json").read_text()) for s in (0, 1)}
+    assert [r["setup"]["seed"] for r in per_seed.values()] == [0, 1]
+    res = json.loads((out / "routing_seeds.json").read_text())
+    ratio = res["models"]["degradation-trained"]["weights"]["rotation"]["ratio"]
+    expected = [per_seed[s]["models"]["degradation-trained"]["weights"]["rotation"]["ratio"] for s in (0, 1)]
+    assert [ratio["per_seed"][str(s)] for s in (0, 1)] == expected
+    assert expected[0] != expected[1]                      # the seed really changes the training
+    assert ratio["aggregate"]["mean"] == pytest.approx(sum(expected) / 2) and ratio["aggregate"]["n"] == 2
+    mtime = (out / "seed-0" / "routing.json").stat().st_mtime_ns
+    assert main(args) == 0                                 # a finished seed set is reused, not trained again
+    assert (out / "seed-0" / "routing.json").stat().st_mtime_ns == mtime

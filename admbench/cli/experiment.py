@@ -31,7 +31,9 @@ def routing_command(
     span: int = typer.Option(20, "--span", help="Test time: degrade every other span of this many frames."),
     sensors: str = typer.Option("LVIO", "--sensors", help="Sensor set of both models."),
     config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
-    seed: int = typer.Option(0, "--seed"),
+    seed: int = typer.Option(0, "--seed", help="Training seed of both models (one experiment)."),
+    seeds: Optional[str] = typer.Option(None, "--seeds", help="Several training seeds, e.g. 0,1,2: one experiment "
+                                        "per seed in OUT/seed-N and their spread in OUT/routing_seeds.json."),
     set_: List[str] = typer.Option([], "--set", help="Config override for both models: section.key=value."),
     init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise both models from this run."),
     clean_run: Optional[Path] = typer.Option(None, "--clean-run",
@@ -50,9 +52,18 @@ def routing_command(
         raise ConfigError(f"--prob must be in (0, 1], got {prob}")
     setup = RoutingSetup(config=config, sensors=sensors, degrade=degrade, degrade_prob=prob, epochs=epochs,
                          span=span, seed=seed, overrides=tuple(set_))
-    result = run_routing_experiment(store, out, train_sequences=_names(train, "--train"),
-                                    test_sequences=_names(test, "--test"), setup=setup, init_from=init_from,
-                                    clean_run=clean_run, test_store=test_store, log=typer.echo)
+    common = dict(train_sequences=_names(train, "--train"), test_sequences=_names(test, "--test"), setup=setup,
+                  init_from=init_from, clean_run=clean_run, test_store=test_store, log=typer.echo)
+    if seeds is not None:
+        from admbench.experiments.routing_seeds import RESULT_FILE, report_lines, run_routing_seeds
+        from admbench.seed_sets import parse_seeds
+
+        result = run_routing_seeds(store, out, parse_seeds(seeds), **common)
+        for line in report_lines(result):
+            typer.echo(line)
+        typer.echo(f"results: {out / RESULT_FILE} (each seed: {out}/seed-N/routing.json)")
+        return
+    result = run_routing_experiment(store, out, **common)
     typer.echo(f"results: {out / 'routing.json'}   plot: {result['plot']}")
 
 
