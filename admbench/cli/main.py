@@ -45,22 +45,56 @@ for _stage in STAGES:
         importlib.import_module(f"admbench.cli.{_stage}").register(app)
 
 
+INTERRUPTED = "interrupted; rerun the same command to resume"
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """True for the exit typer turns Ctrl-C into (an Exit(130) raised *from* the KeyboardInterrupt).
+
+    A command that reports its own interruption (synth's progress bar) raises Exit(130) while handling
+    the KeyboardInterrupt, not from it, and is not reported a second time.
+    """
+    seen = 0
+    while exc is not None and seen < 8:
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            return True
+        exc, seen = exc.__context__, seen + 1
+    return False
+
+
+def _os_error_line(exc: OSError) -> str | None:
+    """One line for an OSError about a path the user gave (no permission, name too long, ...), else None."""
+    from admbench.disk_full import is_disk_full
+
+    if is_disk_full(exc):
+        return f"error: {exc.filename or 'output'}: no space left on the device ({exc.strerror})"
+    if exc.filename is None or exc.strerror is None:
+        return None
+    where = f"{exc.filename} -> {exc.filename2}" if exc.filename2 is not None else f"{exc.filename}"
+    return f"error: {where}: {exc.strerror}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; user errors print one line to stderr and exit 2 (no traceback)."""
+    """Run the CLI; user errors print one line to stderr and exit 2 (no traceback), Ctrl-C exits 130."""
     try:
         app(args=argv, prog_name="admbench")
     except AdmbenchError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2
     except OSError as exc:
-        from admbench.disk_full import is_disk_full
-
-        if not is_disk_full(exc):
+        line = _os_error_line(exc)
+        if line is None:
             raise
-        typer.echo(f"error: {exc.filename or 'output'}: no space left on the device ({exc.strerror})", err=True)
+        typer.echo(line, err=True)
         return 2
+    except KeyboardInterrupt:
+        typer.echo(INTERRUPTED, err=True)
+        return 130
     except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if code == 130 and _interrupted(exc):
+            typer.echo(INTERRUPTED, err=True)
+        return code
     return 0
 
 

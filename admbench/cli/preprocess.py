@@ -17,13 +17,16 @@ from admbench.defaults import SHARD_FRAMES as DEFAULT_SHARD_FRAMES
 
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
 WORKERS = typer.Option(2, "--workers", "-j", min=1,
-                       help="Worker processes (local engine; Dask: size of the local cluster started).")
+                       help="Worker processes (local engine; Dask: size of the local cluster started). Both engines "
+                       "start at most one per usable CPU core and per block to write; a larger number is reduced "
+                       "to that, with a notice.")
 ENGINE = typer.Option("local", "--engine", help="local: processes on this machine; dask: a Dask cluster "
                       "(--dask-address, else a LocalCluster of --workers processes).")
 DASK_ADDRESS = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, tcp://HOST:PORT "
                             "(workers need the raw data and --out on a shared filesystem).")
 RESUME = typer.Option(True, "--resume/--no-resume", help="Resume an interrupted store written with the same options.")
-OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing store at --out first.")
+OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing admbench store at --out first (complete or "
+                         "interrupted). Any other folder, one holding an input, or a symbolic link is refused.")
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
                         help="Mark frames with bad input invalid (reported) instead of stopping.")
 SHARD = typer.Option(DEFAULT_SHARD_FRAMES, "--shard-frames", min=1,
@@ -63,10 +66,17 @@ def check_engine(engine: str, dask_address: Optional[str]) -> None:
         raise ConfigError("--dask-address needs --engine dask")
 
 
+def check_out(out: Path, overwrite: bool, inputs: list[Optional[Path]]) -> None:
+    """Refuse an unusable --out (not a store, an input, a link) before any input is read."""
+    from admbench.store.writer import check_output
+
+    check_output(out, overwrite=overwrite, inputs=inputs)
+
+
 def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
               skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
-              dask_address: Optional[str] = None) -> None:
-    """Run the shared pipeline and print the summary."""
+              dask_address: Optional[str] = None, inputs: list[Optional[Path]] = ()) -> None:
+    """Run the shared pipeline and print the summary; ``inputs``: every path given on the command line."""
     from admbench.disk_full import reporting_disk_full
     from admbench.preprocess.pipeline import run_preprocess
 
@@ -78,7 +88,8 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
                              "and re-run the same command"):
         summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
                                  progress=progress, on_error="mark" if skip_bad else "raise", engine=engine,
-                                 dask_address=dask_address, echo=lambda line: typer.echo(line, err=True))
+                                 dask_address=dask_address, echo=lambda line: typer.echo(line, err=True),
+                                 inputs=list(inputs))
     typer.echo(summary.format())
 
 
@@ -104,6 +115,8 @@ def kitti(
     from admbench.preprocess.base import open_dataset
 
     check_engine(engine, dask_address)
+    inputs = [odometry_root, raw, mapping]
+    check_out(out, overwrite, inputs)
     streams = parse_list(sensors)
     spec = open_dataset("kitti", odometry_root, parse_list(sequences) if sequences else None, raw_root=raw,
                         sensors=streams, mapping=mapping, imu_source=imu_source,
@@ -114,7 +127,7 @@ def kitti(
     if "rgb" in streams:
         params["rgb"] = {"height": rgb_height, "width": rgb_width}
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address)
+              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=inputs)
 
 
 def carla_loc(
@@ -159,6 +172,7 @@ def carla_loc(
     from admbench.preprocess.base import open_dataset
 
     check_engine(engine, dask_address)
+    check_out(out, overwrite, [root])
     keys = {name: v for name, v in (("gt", gt_key), ("imu", imu_key), ("lidar", lidar_key), ("cam_left", cam_key),
                                     ("radar", radar_key), ("lidar_dir", lidar_dir), ("radar_dir", radar_dir),
                                     ("camera_dir", camera_dir)) if v is not None}
@@ -188,7 +202,7 @@ def carla_loc(
         params["radar"] = {"x_min": radar_x_min, "x_max": radar_x_max, "y_min": radar_y_min, "y_max": radar_y_max,
                            "resolution": radar_resolution, "density": radar_density}
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address)
+              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=[root])
 
 
 def rosbag(
@@ -216,6 +230,8 @@ def rosbag(
     """ROS bags (LiDAR clock; IMU, camera and ground truth matched by stamp) -> store."""
     from admbench.preprocess.base import open_dataset
 
+    inputs = [*bags, gt, extrinsics]
+    check_out(out, overwrite, inputs)
     spec = open_dataset("rosbag", bags, lidar_topic=lidar_topic, imu_topic=imu_topic, camera_topic=camera_topic,
                         gt_path=gt, gt_topic=gt_topic, extrinsics=extrinsics,
                         names=parse_list(names) if names else None, imu_max_gap=imu_max_gap)
@@ -225,7 +241,7 @@ def rosbag(
     if "rgb" in streams:
         params["rgb"] = {"height": rgb_height, "width": rgb_width}
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress)
+              shard_frames=shard_frames, progress=progress, inputs=inputs)
 
 
 #: Format commands of the group: name -> function. Another format adds one entry.

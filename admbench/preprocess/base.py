@@ -11,6 +11,7 @@ so a new dataset is one new reader file registered with `register_reader`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Iterator, Protocol, Sequence
 
 import numpy as np
@@ -61,6 +62,8 @@ class DatasetSpec:
     sources: list[SequenceSource]
     attrs: dict[str, Any] = field(default_factory=dict)  #: provenance, source paths relative to the raw root
     warnings: list[str] = field(default_factory=list)  #: reported in the summary (e.g. sync-OXTS fallback)
+    #: Every path the reader reads (roots, bags, side files): `--overwrite` never deletes a folder holding one.
+    inputs: list[Path] = field(default_factory=list)
 
     def __iter__(self) -> Iterator[SequenceSource]:
         return iter(self.sources)

@@ -499,7 +499,7 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
              "keys": {k: v for k, v in asdict(keys).items()}, "common_data_layout": layouts,
              "input_handedness": input_handedness, "imu_warmup_dropped": imu_warmup,
              "lidar_geometry": lidar, "sensor_config": configs}
-    return DatasetSpec(dataset="carla-loc", sources=list(sources), attrs=attrs, warnings=warnings)
+    return DatasetSpec(dataset="carla-loc", sources=list(sources), attrs=attrs, warnings=warnings, inputs=[root])
 
 
 def _input_digest(root: Path, sources: list[CarlaLocSequence]) -> dict[str, Any]:

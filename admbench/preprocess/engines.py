@@ -9,6 +9,8 @@ that dies; the parent journals only finished blocks, so nothing is counted twice
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
+import signal
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -20,6 +22,40 @@ Task = tuple[int, int, int]
 
 # Worker state of the local engine, inherited through fork (sources need not be picklable there).
 _STATE: dict[str, Any] = {}
+
+
+def usable_cpus() -> int:
+    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def cap_workers(requested: int, blocks: int) -> tuple[int, str | None]:
+    """Worker processes to start, the same for both engines: at most one per usable core and per block to write.
+
+    Returns the count and, when ``requested`` was more than the usable cores, a notice saying so
+    (fewer blocks than workers is not worth a notice: the extra workers would have nothing to do).
+    """
+    if requested < 1:
+        from admbench.errors import ConfigError
+
+        raise ConfigError(f"--workers must be at least 1, got {requested}")
+    cores = usable_cpus()
+    n = max(1, min(requested, cores, blocks))
+    notice = (f"--workers {requested} is more than the {cores} usable CPU core(s); using {min(requested, cores)} "
+              "worker process(es)") if requested > cores else None
+    return n, notice
+
+
+def _quiet_worker() -> None:
+    """Pool worker start-up: Ctrl-C (SIGINT to the whole process group) is the parent's to handle.
+
+    The parent stops the pool and reports the interruption once; without this, every worker would print
+    its own KeyboardInterrupt traceback.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _local_task(task: Task) -> dict[str, Any]:
@@ -41,7 +77,7 @@ def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[st
         threads = cv2.getNumThreads()
         cv2.setNumThreads(1)  # before fork: OpenCV's thread pool does not survive fork (children would hang)
         try:
-            with mp.get_context("fork").Pool(min(workers, len(tasks))) as pool:
+            with mp.get_context("fork").Pool(min(workers, len(tasks)), initializer=_quiet_worker) as pool:
                 yield from pool.imap_unordered(_local_task, tasks, chunksize=1)
         finally:
             cv2.setNumThreads(threads)

@@ -327,4 +327,5 @@ def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None
     attrs = {"params": params, "source": {s.name: {"odometry": f"sequences/{s.name}", "raw": s.raw,
                                                   "inputs": s.input_digest()} for s in sources},
              "licence": "KITTI: CC BY-NC-SA 3.0"}
-    return DatasetSpec(dataset="kitti", sources=sources, attrs=attrs, warnings=warnings)
+    inputs = [root, *([raw] if raw else []), *([map_path] if map_path else [])]
+    return DatasetSpec(dataset="kitti", sources=sources, attrs=attrs, warnings=warnings, inputs=inputs)

@@ -14,14 +14,14 @@ from __future__ import annotations
 import sys
 import time as _time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from admbench import __version__
 from admbench.preprocess.base import DatasetSpec, SequenceSource
 from admbench.preprocess.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
-from admbench.preprocess.engines import ENGINES, run_dask, run_local
+from admbench.preprocess.engines import ENGINES, cap_workers, run_dask, run_local
 from admbench.preprocess.summary import PreprocessSummary
 from admbench.preprocess.transforms import get_transform, resolve_params
 from admbench.store.format import DEFAULT_SHARD_FRAMES, ArraySpec
@@ -60,7 +60,8 @@ def _stats(sums: list[list[float]]) -> dict[str, list[float]]:
 def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, Any] | None = None, *,
                    workers: int = 1, resume: bool = True, overwrite: bool = False, progress: bool = True,
                    on_error: str = "raise", engine: str = "local", dask_address: str | None = None,
-                   echo: Callable[[str], None] | None = None) -> PreprocessSummary:
+                   echo: Callable[[str], None] | None = None,
+                   inputs: Sequence[str | Path | None] = ()) -> PreprocessSummary:
     """Build (or resume) the store at `out_store` from every sequence of `spec`.
 
     ``params``: per-stream transform parameters ({"lidar": {...}, "rgb": {...}}; defaults filled
@@ -68,7 +69,10 @@ def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, A
     fails with `InputError` into an invalid frame of the failing sensor (``<sensor>_valid`` False;
     time and pose kept when readable; ``frame_valid`` False when they are not) instead of stopping
     the run. ``engine``: "local" (``workers`` processes) or "dask" (the cluster at
-    ``dask_address``, else a LocalCluster of ``workers`` processes). The store is complete on return.
+    ``dask_address``, else a LocalCluster of ``workers`` processes); either way at most one worker per
+    usable CPU core and per block to write (`engines.cap_workers`, with a notice when ``workers`` is more
+    than the cores). ``overwrite`` replaces only an admbench store that holds none of ``spec.inputs`` and
+    ``inputs``. The store is complete on return.
     """
     if on_error not in ON_ERROR:
         raise ValueError(f"on_error must be one of {ON_ERROR}")
@@ -86,7 +90,7 @@ def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, A
         raise RuntimeError(f"duplicate sequence names in {names}")
 
     writer = StoreWriter(out_store, dataset=spec.dataset, params=recorded, resume=resume, overwrite=overwrite,
-                         shard_frames=params["store"]["shard_frames"])
+                         shard_frames=params["store"]["shard_frames"], inputs=[*spec.inputs, *inputs])
     if writer.lock.notice:
         echo(f"notice: {writer.lock.notice}")
     try:
@@ -98,6 +102,10 @@ def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, A
         todo = sum(stop - start for _, start, stop in tasks)
         from tqdm import tqdm
 
+        if engine == "local" or not dask_address:
+            workers, notice = cap_workers(workers, len(tasks))
+            if notice:
+                echo(f"notice: {notice}")
         bar = tqdm(total=total, initial=total - todo, unit="frame", disable=not progress, dynamic_ncols=True,
                    desc=f"preprocess {spec.dataset}")
         if engine == "dask":

@@ -333,4 +333,5 @@ def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = "/velodyne", i
               "imu_max_gap": imu_max_gap, "extrinsics": ext}
     attrs = {"params": params, "bags": [str(p) for p in paths],
              "inputs": {"names_sizes_sha256": digest.hexdigest()}}
-    return DatasetSpec(dataset="rosbag", sources=sources, attrs=attrs, warnings=warnings)
+    inputs = [*paths, *([Path(gt_path)] if gt_path else []), *([Path(extrinsics)] if extrinsics else [])]
+    return DatasetSpec(dataset="rosbag", sources=sources, attrs=attrs, warnings=warnings, inputs=inputs)

@@ -16,7 +16,7 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 import zarr
@@ -24,7 +24,7 @@ import zarr
 from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
                                    StoreError, compressor)
 from admbench.store.hashing import array_hash, block_hash, sequence_hash
-from admbench.store.lock import StoreLock
+from admbench.store.lock import LOCK_FILE, StoreLock
 
 
 def write_block_arrays(store: str | Path, sequence: str, start: int, data: dict[str, np.ndarray]) -> dict[str, str]:
@@ -63,28 +63,77 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"cannot store {type(obj).__name__} in store attributes")
 
 
+def _entries(path: Path) -> list[str]:
+    """Names in the folder ``path`` but the write lock (a run killed right after taking it leaves only that)."""
+    return [e.name for e in os.scandir(path) if e.name != LOCK_FILE]
+
+
+def check_output(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | Path | None] = ()) -> None:
+    """Refuse, before any input is read, an output folder a store may not be written to.
+
+    A store is written into a new or empty folder, resumed in an interrupted admbench store, and with
+    ``overwrite`` replaces only an admbench store (complete or interrupted) that holds none of ``inputs``
+    and is not reached through a symbolic link (`admbench.ownership`). Anything else is one `StoreError`
+    / `OwnershipError` line naming the folder; nothing is touched.
+    """
+    from admbench.ownership import STORE, check_replaceable, is_store
+
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise StoreError(f"{path}: is a symbolic link to {os.readlink(path)}, which does not exist; remove the link "
+                         "or choose another output folder")
+    if overwrite:
+        if path.is_dir() and not path.is_symlink() and not _entries(path):
+            return  # an empty folder (or one holding only a dead run's lock): nothing to delete
+        check_replaceable(path, STORE, [i for i in inputs if i is not None])
+        return
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise StoreError(f"{path}: is a file, not a store folder; choose another output folder")
+    if _entries(path) and not is_store(path):
+        raise StoreError(f"{path}: exists and is not an admbench store (no zarr.json with {FORMAT_KEY}); a store is "
+                         "written only into a new or empty folder, choose another output folder")
+
+
 class StoreWriter:
-    """Create a new store, or resume an interrupted one written with the same parameters."""
+    """Create a new store, or resume an interrupted one written with the same parameters.
+
+    ``overwrite`` deletes an existing admbench store at ``path`` first, and nothing else: a folder
+    that is not an admbench store, that equals or contains one of ``inputs`` (the raw paths read),
+    or that is a symbolic link is refused (`check_output`).
+    """
 
     def __init__(self, path: str | Path, *, dataset: str, params: dict[str, Any], resume: bool = True,
-                 overwrite: bool = False, shard_frames: int = DEFAULT_SHARD_FRAMES):
+                 overwrite: bool = False, shard_frames: int = DEFAULT_SHARD_FRAMES,
+                 inputs: Iterable[str | Path | None] = ()):
+        from admbench.ownership import STORE, remove_owned
+
         self.path = Path(path)
         self.shard_frames = int(shard_frames)
         self.params = _jsonable(params)
         self.dataset = dataset
         self._progress_path = self.path / PROGRESS_FILE
+        inputs = [i for i in inputs if i is not None]
+        check_output(self.path, overwrite=overwrite, inputs=inputs)
         self.lock = StoreLock(self.path)
         self.lock.check_free()  # before anything is touched, --overwrite included
-        if self.path.exists() and overwrite:
-            shutil.rmtree(self.path)
-        fresh = not self.path.exists()
+        if overwrite and self.path.is_dir() and _entries(self.path):
+            remove_owned(self.path, STORE, inputs)
+        existed = self.path.is_dir()
+        fresh = not existed or not _entries(self.path)
         self.lock.acquire()
         try:
             self._open(fresh, resume)
         except BaseException:
             self.lock.release()
             if fresh:
-                shutil.rmtree(self.path, ignore_errors=True)
+                if existed:  # the folder was empty: remove only what this run put in it
+                    for name in _entries(self.path):
+                        child = self.path / name
+                        shutil.rmtree(child, ignore_errors=True) if child.is_dir() else child.unlink(missing_ok=True)
+                else:
+                    shutil.rmtree(self.path, ignore_errors=True)
             raise
         self.resumed_frames = sum(s["frames_done"] for s in self.progress["sequences"].values())
 
@@ -92,9 +141,11 @@ class StoreWriter:
         if not fresh:
             self._open_existing(resume)
         else:
-            self.root = zarr.open_group(str(self.path), mode="a", zarr_format=3)  # holds only our lock file
-            self.root.attrs.update({FORMAT_KEY: FORMAT_VERSION, "dataset": self.dataset, "params": self.params,
-                                    "shard_frames": self.shard_frames, "complete": False, "sequences": []})
+            # The root attributes go into the first zarr.json (one atomic write): there is never a zarr.json
+            # here without `admbench_format`, so an interrupted creation is still recognised as a store.
+            self.root = zarr.open_group(str(self.path), mode="a", zarr_format=3, attributes={
+                FORMAT_KEY: FORMAT_VERSION, "dataset": self.dataset, "params": self.params,
+                "shard_frames": self.shard_frames, "complete": False, "sequences": []})
             self.progress: dict[str, Any] = {"sequences": {}}
             self._save_progress()
 
@@ -103,7 +154,7 @@ class StoreWriter:
         try:
             self.root = zarr.open_group(where, mode="r+", zarr_format=3)
         except Exception as exc:  # noqa: BLE001 - any failure means: not a store we can resume
-            raise StoreError(f"{where}: exists and is not a Zarr v3 store ({exc}); choose a new output or pass --overwrite")
+            raise StoreError(f"{where}: exists and is not a Zarr v3 store ({exc}); choose another output folder")
         attrs = dict(self.root.attrs)
         if attrs.get(FORMAT_KEY) != FORMAT_VERSION:
             raise StoreError(f"{where}: exists with {FORMAT_KEY}={attrs.get(FORMAT_KEY)!r} (this admbench writes "
