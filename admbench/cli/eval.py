@@ -38,10 +38,108 @@ def _print_results(result) -> None:
                           f"{s.unmatched_gt} ground-truth poses have no partner")
 
 
+def _print_multi(results: dict, agg: dict, align: str) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from admbench.eval.multi_run import format_aggregate
+
+    metrics = (("ATE raw (m)", "ate_raw_rmse_m"), (f"ATE {align} (m)", "ate_aligned_rmse_m"),
+               ("RPE t (m)", "rpe_translation_rmse_m"), ("RPE r (deg)", "rpe_rotation_rmse_deg"),
+               ("t_rel (%)", "t_rel_percent"), ("r_rel (deg/100 m)", "r_rel_deg_per_100m"))
+    table = Table(title=f"admbench eval: {len(results)} runs, mean ± std (n)")
+    table.add_column("sequence", justify="right")
+    for head, _ in metrics:
+        table.add_column(head, justify="right")
+    for name, per_metric in agg["sequences"].items():
+        table.add_row(name, *(format_aggregate(per_metric[key]) for _, key in metrics))
+    table.add_row("pooled", *(format_aggregate(agg["pooled"].get(key, {})) for _, key in metrics))
+    runs = Table(title="per run (pooled)")
+    runs.add_column("run")
+    for head, _ in metrics:
+        runs.add_column(head, justify="right")
+    from admbench.eval.multi_run import pooled_values
+
+    fmt = lambda v: "--" if v is None or v != v else f"{v:.4f}"  # noqa: E731
+    for label, res in results.items():
+        vals = pooled_values(res)
+        runs.add_row(label, *(fmt(vals.get(key)) for _, key in metrics))
+    console = Console()
+    console.print(table)
+    console.print(runs)
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Refuse, before any work, an output file that cannot be written: a folder, a read-only file, or a
+    location whose nearest existing folder is not writable."""
+    import os
+    import stat
+
+    if path.is_dir():
+        raise ConfigError(f"{option} {path}: is a folder, not a file")
+    if path.exists():
+        mode = path.stat().st_mode
+        if not mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH) or not os.access(path, os.W_OK):
+            raise ConfigError(f"{option} {path}: the file is read-only; refusing to replace it (choose another "
+                              "path or make it writable)")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {path}: cannot write into {folder} (not a writable folder)")
+
+
+def write_output_file(path: Path, text: str, option: str) -> None:
+    """Write ``text`` atomically; a permission problem is one line, not a traceback."""
+    from admbench.disk_full import is_disk_full
+
+    check_output_file(path, option)
+    try:
+        write_text_atomic(path, text)
+    except OSError as exc:
+        if is_disk_full(exc):
+            raise
+        raise ConfigError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from None
+
+
+#: Marker kind of a `--save-results` folder (what a later eval may replace).
+EVO_RESULTS_KIND = "evo-results"
+
+
+def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs: list, **options) -> int:
+    """evo result zips of every run, written into a hidden sibling of ``target`` renamed to it at the end
+    (an earlier `--save-results` folder there is replaced; anything else is refused before any work)."""
+    import shutil
+    import tempfile
+
+    from admbench.eval.evo_results import save_results as write_zips
+    from admbench.eval.prediction_folder import replace_folder
+    from admbench.ownership import write_marker
+
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
+    try:
+        write_marker(tmp, EVO_RESULTS_KIND, runs=[s.label for s in sources])
+        count = 0
+        for s in sources:
+            folder = tmp if len(sources) == 1 else tmp / s.label
+            count += len(write_zips(loaded[s.label], gt_all, folder, method=s.label, **options))
+        replace_folder(tmp, target, EVO_RESULTS_KIND, inputs)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return count
+
+
 def eval_command(
-    predictions: Optional[Path] = typer.Argument(None, help="Folder with one prediction file per sequence (05.txt)."),
+    predictions: Optional[list[Path]] = typer.Argument(None, help="Prediction folder(s): one file per sequence "
+                                                       "(05.txt), an `admbench predict` output folder (or its "
+                                                       "trajectories/), or a prediction seed set; several "
+                                                       "folders or a seed set are reported per run and as "
+                                                       "mean ± std (n)."),
     gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
-                                      "(KITTI or TUM) or an admbench store."),
+                                      "(KITTI or TUM) or an admbench store (default for `admbench predict` "
+                                      "folders: their ground_truth/)."),
     sequences: Optional[list[str]] = typer.Option(None, "--sequences", "-s", help="Sequences to score, comma list "
                                                   "(default: every prediction file)."),
     seq: Optional[list[str]] = typer.Option(None, "--seq", hidden=True, help="Older spelling of --sequences."),
@@ -62,15 +160,17 @@ def eval_command(
                                         "drift)."),
     plot_format: str = typer.Option("png", "--plot-format", help="Plot file format: png, pdf or svg."),
     save_results: Optional[Path] = typer.Option(None, "--save-results", help="Folder for evo result zips, one per "
-                                                "sequence and metric (compare with evo_res)."),
+                                                "sequence and metric (compare with evo_res); written complete or "
+                                                "not at all."),
 ) -> None:
     """Score trajectories: ATE (raw and aligned), RPE, KITTI t_rel / r_rel; or render the paper's tables."""
     if table is not None:
         _tables(table, out, fmt, not no_reported, plot, plot_format)
         return
-    if predictions is None or gt is None:
-        raise ConfigError("give a prediction folder and --gt (or --table SPEC)")
+    if not predictions:
+        raise ConfigError("give a prediction folder (or several, or a seed set) and --gt (or --table SPEC)")
     from admbench.eval import evaluate, load_ground_truth, load_predictions
+    from admbench.eval import prediction_folder as pf
     from admbench.eval.trajectory_io import prediction_file
 
     from admbench.cli.vocabulary import legacy_notice, parse_sequences
@@ -78,44 +178,81 @@ def eval_command(
     if seq:
         legacy_notice("--seq", "--sequences 05,07")
     wanted = parse_sequences(sequences, seq)
+    if json_path is not None:
+        check_output_file(json_path, "--json")
+    sources = pf.resolve_sources(predictions)
+    if gt is None:
+        gt = sources[0].ground_truth
+        if gt is None or any(s.ground_truth is None for s in sources):
+            raise ConfigError("give --gt (ground truth): only `admbench predict` folders carry their own")
+    inputs = [s.given for s in sources] + [gt]
+    if save_results is not None:
+        from admbench.ownership import check_replaceable
+
+        check_replaceable(save_results, EVO_RESULTS_KIND, inputs)
     gt_all = load_ground_truth(gt)
-    if wanted:
-        names = wanted
-    else:
-        if not predictions.is_dir():
-            raise InputError("prediction folder not found", path=predictions)
-        names = sorted(p.relative_to(predictions).with_suffix("").as_posix() for p in predictions.rglob("*.txt"))
-        if not names:
-            raise InputError("no prediction files (*.txt) in folder", path=predictions)
+    names_of = {}
+    for s in sources:
+        held = pf.sequence_names(s)
+        if wanted:
+            if s.record is not None:
+                absent = [n for n in wanted if n not in held]
+                if absent:
+                    raise InputError(f"sequence(s) {', '.join(absent)} not predicted in this folder (it holds "
+                                     f"{', '.join(held) or 'none'})", path=s.trajectories)
+            names_of[s.label] = list(wanted)
+        else:
+            if not held:
+                raise InputError("no prediction files (*.txt) in folder", path=s.trajectories)
+            names_of[s.label] = held
+    names = names_of[sources[0].label]
+    for s in sources[1:]:
+        if set(names_of[s.label]) != set(names):
+            only_first = sorted(set(names) - set(names_of[s.label]))
+            only_here = sorted(set(names_of[s.label]) - set(names))
+            raise InputError("runs hold different sequences than " + f"{sources[0].given}: " + "; ".join(
+                ([f"lacks {', '.join(only_first)}"] if only_first else []) +
+                ([f"also has {', '.join(only_here)}"] if only_here else [])), path=s.given)
     for name in names:
         if name not in gt_all:
-            raise InputError(f"no ground truth for sequence {name!r} in {gt}", path=prediction_file(predictions, name))
-    pred = load_predictions(predictions, names)
+            raise InputError(f"no ground truth for sequence {name!r} in {gt}",
+                             path=prediction_file(sources[0].trajectories, name))
+    loaded = {}
+    for s in sources:
+        loaded[s.label] = load_predictions(s.trajectories, names)
+        pf.check_pose_counts(s, loaded[s.label])
     if rpe_unit == "frames":
         if not float(rpe_delta).is_integer() or rpe_delta < 1:
             raise ConfigError(f"--rpe-delta in frames must be a positive integer, got {rpe_delta}")
         rpe_delta = int(rpe_delta)
+    results = {}
     try:
-        result = evaluate(pred, {n: gt_all[n] for n in names}, rpe_delta=rpe_delta, rpe_unit=rpe_unit, align=align,
-                          max_diff_s=t_max_diff, offset_s=t_offset)
+        for s in sources:
+            results[s.label] = evaluate(loaded[s.label], {n: gt_all[n] for n in names}, rpe_delta=rpe_delta,
+                                        rpe_unit=rpe_unit, align=align, max_diff_s=t_max_diff, offset_s=t_offset)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    _print_results(result)
+    multi = len(sources) > 1
+    if multi:
+        from admbench.eval.multi_run import multi_run_dict
+
+        document = multi_run_dict(results, {s.label: str(s.given) for s in sources})
+        _print_multi(results, document["aggregate"], align)
+    else:
+        document = next(iter(results.values())).to_dict()
+        _print_results(next(iter(results.values())))
     if plot is not None:
         from admbench.eval.plots import plot_drift_by_length, plot_trajectories, plot_trajectory_errors
 
-        methods = {predictions.name or "prediction": pred}
-        plot_trajectories(gt_all, methods, plot, fmt=plot_format)
-        plot_trajectory_errors(gt_all, methods, plot, fmt=plot_format, max_diff_s=t_max_diff, offset_s=t_offset)
-        plot_drift_by_length(gt_all, methods, plot, max_diff_s=t_max_diff, offset_s=t_offset, fmt=plot_format)
+        plot_trajectories(gt_all, loaded, plot, fmt=plot_format)
+        plot_trajectory_errors(gt_all, loaded, plot, fmt=plot_format, max_diff_s=t_max_diff, offset_s=t_offset)
+        plot_drift_by_length(gt_all, loaded, plot, max_diff_s=t_max_diff, offset_s=t_offset, fmt=plot_format)
     if save_results is not None:
-        from admbench.eval.evo_results import save_results as write_zips
-
-        zips = write_zips(pred, gt_all, save_results, method=predictions.name or "prediction", align=align,
-                          rpe_delta=rpe_delta, rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
-        typer.echo(f"wrote {len(zips)} evo result zips to {save_results}")
+        count = _save_result_zips(sources, loaded, gt_all, save_results, inputs, align=align, rpe_delta=rpe_delta,
+                                  rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
+        typer.echo(f"wrote {count} evo result zips to {save_results}")
     if json_path is not None:
-        write_text_atomic(json_path, json.dumps(result.to_dict(), indent=2, allow_nan=False) + "\n")
+        write_output_file(json_path, json.dumps(document, indent=2, allow_nan=False) + "\n", "--json")
         typer.echo(f"wrote {json_path}")
 
 

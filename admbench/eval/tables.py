@@ -3,6 +3,12 @@ measured rows computed from prediction folders; rendered as Markdown, LaTeX (boo
 
 Lower is better for every metric here; the best value of each column is bold within each group,
 as in the paper. Reported numbers ship in `data/paper_reported.yaml`.
+
+A measured row's `predictions:` is a prediction folder (an `admbench predict` output or any folder of
+trajectory files), a prediction seed set, or a list of prediction folders; a row over several runs holds
+`SeedCell`s (mean, std, n over the runs) rendered `mean ± std (n)`, and its mean decides the bold.
+Every text cell is escaped for its format (Markdown, LaTeX); CSV text cells that a spreadsheet would
+run as a formula (leading `=`, `+`, `-`, `@`) are prefixed with a quote, numbers stay numbers.
 """
 
 from __future__ import annotations
@@ -15,13 +21,12 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from admbench.config_types import yaml_problem
 from admbench.errors import ConfigError
 from admbench.eval.evaluate import EvalResult, evaluate
 from admbench.eval.kitti_drift import pool
 from admbench.eval.trajectory_io import load_ground_truth, load_predictions
+from admbench.yaml_io import load_yaml
 
 SPEC_VERSION = 1
 CONFIG_GROUPS = {"LIO": "LiDAR–IMU", "VIO": "Vision–IMU", "LVIO": "LiDAR–Vision–IMU",
@@ -99,14 +104,35 @@ ABLATION_OVERRIDES = {
 }
 
 
+@dataclass(frozen=True)
+class SeedCell:
+    """One cell of a row over several runs: mean, sample std and count of the runs' finite values."""
+
+    mean: float
+    std: float
+    n: int
+    values: tuple = ()
+
+    @classmethod
+    def of(cls, values) -> "SeedCell":
+        from admbench.seed_sets import aggregate
+
+        vals = tuple(float(v) if _is_num(v) else math.nan for v in values)
+        agg = aggregate(vals)
+        if not agg["n"]:
+            return cls(math.nan, math.nan, 0, vals)
+        return cls(agg["mean"], agg["std"], agg["n"], vals)
+
+
 @dataclass
 class Row:
     group: str
     method: str
     source: str                                   # "reported" | "measured"
-    values: list                                  # one cell per flat column: float, "fail" or None
+    values: list                                  # one cell per flat column: float, SeedCell, "fail" or None
     metric: str = ""
     aligned: bool = False
+    runs: int = 1                                 # measured rows: how many runs (seeds) the cells aggregate
 
     @property
     def label(self) -> str:
@@ -128,8 +154,8 @@ class Table:
 
 def reported_numbers() -> dict:
     """The paper's numbers (package data)."""
-    text = resources.files("admbench.eval").joinpath("data/paper_reported.yaml").read_text(encoding="utf-8")
-    return yaml.safe_load(text)
+    text = resources.files("admbench.eval").joinpath("data/paper_reported.yaml").read_bytes()
+    return load_yaml(text, "admbench/eval/data/paper_reported.yaml")
 
 
 def _group_name(kind: str, group: str) -> str:
@@ -158,12 +184,7 @@ def load_spec(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: results spec not found")
-    try:
-        spec = yaml.safe_load(path.read_bytes().decode("utf-8")) or {}
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
+    spec = load_yaml(path.read_bytes(), str(path)) or {}
     if not isinstance(spec, dict):
         raise ConfigError(f"{path}: the top level must be a mapping (spec_version, gt, rows)")
     if spec.get("spec_version") != SPEC_VERSION:
@@ -174,11 +195,16 @@ def load_spec(path: str | Path) -> dict:
     for i, row in enumerate(rows, start=1):
         where = f"{path}: rows[{i}]"
         if not isinstance(row, dict) or not isinstance(spec.get("gt", ""), str) or \
-                not all(isinstance(row.get(k, ""), str) for k in ("table", "config", "predictions", "gt")):
+                not all(isinstance(row.get(k, ""), str) for k in ("table", "method", "config", "group", "gt")):
             raise ConfigError(f"{where}: must be a mapping with table, method, config, predictions (and gt) as text")
         for key in ("table", "method", "predictions"):
             if key not in row:
                 raise ConfigError(f"{where}: missing '{key}'")
+        preds = row["predictions"]
+        if not (isinstance(preds, str) and preds) and not (
+                isinstance(preds, list) and preds and all(isinstance(p, str) and p for p in preds)):
+            raise ConfigError(f"{where}: predictions must be a folder (a prediction folder or seed set) or a "
+                              "non-empty list of folders")
         if row["table"] not in LAYOUTS:
             raise ConfigError(f"{where}: unknown table {row['table']!r} (one of {', '.join(LAYOUTS)})")
         if row["table"] != "ablation" and row.get("config") not in CONFIG_GROUPS:
@@ -186,7 +212,8 @@ def load_spec(path: str | Path) -> dict:
         if not (row.get("gt") or spec.get("gt")):
             raise ConfigError(f"{where}: no 'gt' (set it on the row or at the top level)")
         base = path.parent
-        row["predictions"] = str((base / row["predictions"]).resolve())
+        row["predictions"] = ([str((base / p).resolve()) for p in preds] if isinstance(preds, list)
+                              else str((base / preds).resolve()))
         row["gt"] = str((base / (row.get("gt") or spec["gt"])).resolve())
     spec["rows"] = rows
     return spec
@@ -237,11 +264,33 @@ def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
             Row(group, row["method"], "measured", per_column(lambda s: s.ate_aligned["rmse"]), aligned=True)]
 
 
+def combine_runs(per_run: list[list[Row]]) -> list[Row]:
+    """The rows of several runs of one spec row as one set of rows whose cells are `SeedCell`s."""
+    if len(per_run) == 1:
+        return per_run[0]
+    out = []
+    for rows in zip(*per_run):
+        first = rows[0]
+        cells = [SeedCell.of(vals) for vals in zip(*(r.values for r in rows))]
+        out.append(Row(first.group, first.method, first.source, cells, first.metric, first.aligned, len(rows)))
+    return out
+
+
+def row_sources(row: dict) -> list:
+    """The runs of a spec row's `predictions` (one folder, a seed set, or a list of folders)."""
+    from admbench.eval.prediction_folder import resolve_sources
+
+    preds = row["predictions"]
+    return resolve_sources(preds if isinstance(preds, list) else [preds])
+
+
 def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table], dict]:
     """Evaluate every measured row of the spec and assemble the tables it touches (in paper order).
 
-    Returns the tables and, per measured row, its predictions and ground truth (for plots).
+    Returns the tables and, per measured row (and run), its predictions and ground truth (for plots).
     """
+    from admbench.eval.prediction_folder import check_pose_counts
+
     kinds = [k for k in LAYOUTS if any(r["table"] == k for r in spec["rows"])] or list(spec.get("tables", []))
     tables = {k: Table(LAYOUTS[k], _reported_rows(k) if include_reported else []) for k in kinds}
     gt_cache: dict[str, dict] = {}
@@ -250,10 +299,16 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
         layout = LAYOUTS[row["table"]]
         names = sorted(set(sum(_column_sequences(layout, row).values(), [])))
         gt_all = gt_cache.setdefault(row["gt"], load_ground_truth(row["gt"]))
-        pred = load_predictions(row["predictions"], names)
-        result = evaluate(pred, {n: gt_all[n] for n in names if n in gt_all}, align="se3")
-        tables[row["table"]].rows.extend(_measured_rows(layout, row, result))
-        loaded[f"{row['method']} ({row.get('config') or row.get('group', '')})"] = (pred, gt_all)
+        sources = row_sources(row)
+        per_run = []
+        for source in sources:
+            pred = load_predictions(source.trajectories, names)
+            check_pose_counts(source, pred)
+            result = evaluate(pred, {n: gt_all[n] for n in names if n in gt_all}, align="se3")
+            per_run.append(_measured_rows(layout, row, result))
+            name = f"{row['method']} ({row.get('config') or row.get('group', '')})"
+            loaded[name if len(sources) == 1 else f"{name} {source.label}"] = (pred, gt_all)
+        tables[row["table"]].rows.extend(combine_runs(per_run))
     for table in tables.values():
         order = list(dict.fromkeys(r.group for r in table.rows))
         table.rows.sort(key=lambda r: order.index(r.group))      # stable: reported first within a group
@@ -262,9 +317,16 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
 
 # ---------------------------------------------------------------- rendering
 
+def _value(v):
+    """The number a cell compares by: a `SeedCell`'s mean, a plain number itself, else None."""
+    if isinstance(v, SeedCell):
+        return v.mean if v.n else None
+    return v if _is_num(v) else None
+
+
 def _best(table: Table) -> set[tuple[int, int]]:
     """(row, column) cells holding the lowest value of their column within their group (RPE: across the
-    configurations, per metric, since that table compares them)."""
+    configurations, per metric, since that table compares them); a multi-run cell competes with its mean."""
     best = set()
     grouped = table.layout.kind != "rpe"
     for group in dict.fromkeys(r.group for r in table.rows):
@@ -272,7 +334,7 @@ def _best(table: Table) -> set[tuple[int, int]]:
         for metric in dict.fromkeys(table.rows[i].metric for i in idx):
             sub = [i for i in idx if table.rows[i].metric == metric]
             for c in range(len(table.headers)):
-                vals = [(table.rows[i].values[c], i) for i in sub if _is_num(table.rows[i].values[c])]
+                vals = [(_value(table.rows[i].values[c]), i) for i in sub if _value(table.rows[i].values[c]) is not None]
                 if vals:
                     low = min(v for v, _ in vals)
                     best |= {(i, c) for v, i in vals if v == low}
@@ -287,37 +349,66 @@ def _decimals(layout: Layout, row: Row) -> int:
     return 3 if row.metric == "rpe_r_deg" else 2
 
 
-def _fmt(v, decimals: int) -> str:
+def _fmt(v, decimals: int, pm: str = "±") -> str:
     if v == "fail":
         return "fail"
+    if isinstance(v, SeedCell):
+        if not v.n:
+            return "--"
+        return f"{v.mean:.{decimals}f} {pm} {v.std:.{decimals}f} ({v.n})"
     if not _is_num(v):
         return "--"
     return f"{v:.{decimals}f}"
 
 
+#: Markdown characters that a table cell shows literally only when backslash-escaped (CommonMark lets any
+#: ASCII punctuation be escaped, so the escape never shows).
+_MD_SPECIALS = set("\\`*_{}[]<>#|$~^&")
+
+
+def md_escape(text: str) -> str:
+    """``text`` as literal Markdown (a `|` no longer splits the cell, `_`/`*`/`$`/`~` start nothing)."""
+    return "".join("\\" + ch if ch in _MD_SPECIALS else ch for ch in str(text)).replace("\n", " ")
+
+
+def _md_label(row: Row) -> str:
+    return md_escape(row.method) + ("\\*" if row.aligned else "") + (f" {md_escape(row.metric)}" if row.metric else "")
+
+
 def to_markdown(table: Table) -> str:
     lay, best = table.layout, _best(table)
     head = ["Method", "Source"] + table.headers
-    lines = [f"**{lay.title}**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = [f"**{md_escape(lay.title)}**", "", "| " + " | ".join(md_escape(h) for h in head) + " |",
+             "|" + "---|" * len(head)]
     group = None
     for i, row in enumerate(table.rows):
         if row.group != group:
             group = row.group
-            lines.append(f"| **{group}** |" + " |" * (len(head) - 1))
+            lines.append(f"| **{md_escape(group)}** |" + " |" * (len(head) - 1))
         cells = []
         for c, v in enumerate(row.values):
             text = _fmt(v, _decimals(lay, row))
             cells.append(f"**{text}**" if (i, c) in best else (f"*{text}*" if v == "fail" else text))
-        lines.append("| " + " | ".join([row.label, row.source] + cells) + " |")
-    lines += ["", f"_{lay.note}_"] if lay.note else []
+        lines.append("| " + " | ".join([_md_label(row), md_escape(row.source)] + cells) + " |")
+    if any(r.runs > 1 for r in table.rows):
+        lines += ["", md_escape("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); "
+                                "bold by the mean.")]
+    lines += ["", f"_{md_escape(lay.note)}_"] if lay.note else []
     return "\n".join(lines) + "\n"
 
 
-def _tex(text: str) -> str:
-    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
-                 ("–", "--")):
-        text = text.replace(a, b)
-    return text
+_TEX_SPECIALS = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+                 "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+                 "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}", "–": "--", "±": r"$\pm$",
+                 "\n": " "}
+
+
+def tex_escape(text: str) -> str:
+    """``text`` as literal LaTeX (each special character replaced once, so the escapes never stack)."""
+    return "".join(_TEX_SPECIALS.get(ch, ch) for ch in str(text))
+
+
+_tex = tex_escape
 
 
 def to_latex(table: Table) -> str:
@@ -332,7 +423,7 @@ def to_latex(table: Table) -> str:
         out.append("& & " + " & ".join([r"$t_{\text{rel}}$ (\%) & $r$ ($^\circ$/100\,m)"] * len(lay.columns))
                    + r" \\")
     else:
-        heads = [_tex(h).replace("(m)", "(m)") for h in table.headers]
+        heads = [_tex(h) for h in table.headers]
         out.append(r"\textbf{Method} & \textbf{Source} & " + " & ".join(rf"\textbf{{{h}}}" for h in heads) + r" \\")
     out.append(r"\midrule")
     group = None
@@ -344,27 +435,60 @@ def to_latex(table: Table) -> str:
             out += [rf"\multicolumn{{{ncols}}}{{c}}{{\textbf{{{_tex(group)}}}}} \\", r"\midrule"]
         cells = []
         for c, v in enumerate(row.values):
-            text = _fmt(v, _decimals(lay, row))
+            text = _fmt(v, _decimals(lay, row), pm=r"$\pm$")
             text = r"\textit{fail}" if v == "fail" else text
             cells.append(rf"\textbf{{{text}}}" if (i, c) in best else text)
         label = _tex(row.method) + ("*" if row.aligned else "")
         if row.metric:
-            label += " " + {"rpe_t_mm": r"RPE$_t$ (mm)", "rpe_r_deg": r"RPE$_r$ (deg)"}[row.metric]
-        out.append(" & ".join([label, row.source] + cells) + r" \\")
+            label += " " + {"rpe_t_mm": r"RPE$_t$ (mm)", "rpe_r_deg": r"RPE$_r$ (deg)"}.get(row.metric,
+                                                                                        _tex(row.metric))
+        out.append(" & ".join([label, _tex(row.source)] + cells) + r" \\")
     out += [r"\bottomrule", r"\end{tabular}"]
-    if lay.note:
-        out.append(rf"\par\smallskip{{\footnotesize {_tex(lay.note)}}}")
+    notes = [lay.note] if lay.note else []
+    if any(r.runs > 1 for r in table.rows):
+        notes.append("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); bold by the mean.")
+    if notes:
+        out.append(rf"\par\smallskip{{\footnotesize {_tex(' '.join(notes))}}}")
     out += [rf"\label{{tab:{lay.kind}}}", r"\end{table}"]
     return "\n".join(out) + "\n"
 
 
+#: A CSV text cell starting with one of these is run as a formula by spreadsheets: it gets a leading quote.
+_CSV_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_text(value) -> str:
+    """A text cell for CSV, defused when a spreadsheet would read it as a formula (numbers are not text)."""
+    text = str(value)
+    return "'" + text if text.startswith(_CSV_FORMULA_START) else text
+
+
+def _csv_number(v) -> str:
+    return repr(float(v)) if _is_num(v) else ""
+
+
 def to_csv(table: Table) -> str:
+    """One line per row; a table with multi-run rows gets `<column> std` and `<column> n` beside each column
+    (the column itself holds the mean)."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(["table", "group", "method", "aligned", "metric", "source"] + table.headers)
+    multi = any(r.runs > 1 for r in table.rows)
+    heads = [csv_text(h) for h in table.headers]
+    if multi:
+        heads = [x for h in heads for x in (h, csv_text(f"{h} std"), csv_text(f"{h} n"))]
+    writer.writerow(["table", "group", "method", "aligned", "metric", "source", "runs"] + heads if multi else
+                    ["table", "group", "method", "aligned", "metric", "source"] + heads)
     for row in table.rows:
-        cells = [v if v == "fail" else ("" if not _is_num(v) else repr(float(v))) for v in row.values]
-        writer.writerow([table.layout.kind, row.group, row.method, int(row.aligned), row.metric, row.source] + cells)
+        cells = []
+        for v in row.values:
+            if isinstance(v, SeedCell):
+                cells += [_csv_number(v.mean), _csv_number(v.std) if v.n else "", str(v.n)]
+                continue
+            cell = v if v == "fail" else _csv_number(v)
+            cells += [cell, "", ("1" if row.source == "measured" and _is_num(v) else "")] if multi else [cell]
+        text = [csv_text(x) for x in (table.layout.kind, row.group, row.method)]
+        lead = text + [int(row.aligned), csv_text(row.metric), csv_text(row.source)]
+        writer.writerow(lead + ([row.runs if row.source == "measured" else ""] if multi else []) + cells)
     return buf.getvalue()
 
 

@@ -83,20 +83,55 @@ def score(preds: list[SequencePrediction]) -> dict[str, float]:
 def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
                  train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
-                 progress: bool = True, on_epoch=None, device: str | None = None) -> TrainResult:
+                 progress: bool = True, on_epoch=None, device: str | None = None,
+                 overwrite: bool = False) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
 
     With ``resume`` the run's own checkpointed config is used: ``epochs`` may extend it and ``device``
     may move it, every other key of ``cfg`` that differs is reported (`TrainResult.ignored_on_resume`)
     and not used. The model is built after seeding, so two runs of one config start from the same weights.
+
+    ``run_dir`` gets the ownership marker of a run and is locked for the whole run (`RunFolder`): an existing
+    non-empty folder needs ``resume`` (continue it) or ``overwrite`` (clear it first; refused for a folder that
+    is not an admbench run or that holds one of the stores or ``init_from``).
     """
+    from admbench.train.run_folder import RunFolder, on_rank0
+    from admbench.train.trainer import _dist_info, check_init_compatible
+
     stores = [Path(s) for s in stores]
     val_stores = [Path(s) for s in val_stores] or stores
+    given_train = dict(cfg.get("train") or {}) if isinstance(cfg.get("train"), dict) else cfg.get("train")
+    if epochs is not None and isinstance(given_train, dict):
+        given_train["epochs"] = epochs
+    TrainConfig.from_dict(given_train)  # a typo (or --epochs out of range) is an error even on resume
+    if device is not None:
+        resolve_device(device)
+    init_ckpt = None
+    if init_from is not None and not resume:
+        init_ckpt = load_checkpoint(init_from)
+        init_ckpt["source"] = str(init_from)  # named as given (a run folder or a file) in init_from.json
+        check_init_compatible(cfg, init_ckpt)
+    rank, world = _dist_info()
+    folder = RunFolder(run_dir, resume=resume, overwrite=overwrite, enabled=rank == 0,
+                       inputs=[*stores, *val_stores, init_from, init_ckpt["path"] if init_ckpt else None])
+    on_rank0(folder.prepare, rank, world)
+    try:
+        return _run_training_in(folder, cfg, run_dir, stores=stores, val_stores=val_stores,
+                                train_sequences=train_sequences, val_sequences=val_sequences, resume=resume,
+                                init_ckpt=init_ckpt, epochs=epochs, progress=progress,
+                                on_epoch=on_epoch, device=device)
+    finally:
+        folder.release()
+
+
+def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list[Path], val_stores: list[Path],
+                     train_sequences: Sequence[str] | None, val_sequences: Sequence[str] | None, resume: bool,
+                     init_ckpt: dict[str, Any] | None, epochs: int | None, progress: bool,
+                     on_epoch, device: str | None) -> TrainResult:
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
         val_sequences = _split_sequences(val_stores, "test")
-    TrainConfig.from_dict(cfg.get("train"))  # a typo in the given config is an error even on resume
     ignored: list[str] = []
     if resume:
         given = cfg
@@ -123,7 +158,8 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
     result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
-                   init_from=init_from, progress=progress, on_epoch=on_epoch)
+                   init_from=init_ckpt, progress=progress, on_epoch=on_epoch,
+                   run_folder=folder)
     result.ignored_on_resume = ignored
     return result
 
@@ -165,17 +201,25 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
 def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                    sequences: Sequence[str] | None = None, plots: bool = True, device: str | None = "auto",
                    which: str = LATEST, degrade: Sequence[str] = (),
-                   degrade_span: int | None = None) -> list[SequencePrediction]:
+                   degrade_span: int | None = None, overwrite: bool = False) -> list[SequencePrediction]:
     """Predict whole sequences into ``out_dir`` on ``device``; a run folder gives its ``which`` checkpoint.
 
     Writes `trajectories/<seq>.txt` (KITTI format; a `/` in a sequence name is a subfolder, as the eval
     stage reads it), `ground_truth/<seq>.txt` beside it, and `router_weights/<seq>.parquet|csv|png`, so that
-    `admbench eval OUT/trajectories --gt OUT/ground_truth` scores the run. ``degrade`` (SENSOR=KIND[:LEVEL])
-    feeds degraded sensors, on every frame or on every other ``degrade_span`` frames; recorded in the summary.
-    """
-    from admbench.train.degrade import for_prediction
-    from admbench.eval.trajectory_io import prediction_file, write_kitti
+    `admbench eval OUT` scores the run. ``degrade`` (SENSOR=KIND[:LEVEL]) feeds degraded sensors, on every
+    frame or on every other ``degrade_span`` frames; recorded in the summary.
 
+    ``out_dir`` is a prediction folder (`admbench.eval.prediction_folder`): its marker is written before any
+    other file and its completion record `predict_summary.json` (checkpoint identity, stores, sequences,
+    pose counts) after every other. A folder holding another prediction (or anything admbench did not
+    write) is refused; ``overwrite`` deletes an earlier prediction folder there first.
+    """
+    from admbench.eval import prediction_folder as pf
+    from admbench.eval.trajectory_io import prediction_file, write_kitti
+    from admbench.train.degrade import for_prediction
+    from admbench.train.prediction_folder import prediction_request, refuse_seed_set
+
+    refuse_seed_set(checkpoint)
     checkpoint = resolve_checkpoint(checkpoint, which)
     model, cfg, ckpt = load_model(checkpoint)
     data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False,
@@ -183,19 +227,23 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
     model.to(resolve_device(device))
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
+    request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
+    out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
     preds = predict_all(model, data, int(cfg["train"]["window"]))
-    out_dir = Path(out_dir)
     for p in preds:
-        write_kitti(prediction_file(out_dir / "trajectories", p.name), p.poses)
-        write_kitti(prediction_file(out_dir / "ground_truth", p.name), p.gt)
+        write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
+        write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)
         weights = (out_dir / "router_weights" / p.name).with_suffix(".parquet")
         write_router_weights(weights, p)
         if plots:
             plot_router_weights(weights.with_suffix(".png"), p)
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
-    summary = {"checkpoint": str(checkpoint), "sequences": [p.name for p in preds], "frames": frames,
-               "seconds": seconds, "frames_per_s": frames / seconds if seconds else math.nan,
-               "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation}
-    (out_dir / "predict_summary.json").write_text(json.dumps(summary, indent=2))
+    summary = {"checkpoint": str(checkpoint), "checkpoint_identity": request["checkpoint"],
+               "stores": request["stores"], "sequences": [p.name for p in preds],
+               "poses": {p.name: len(p.poses) for p in preds}, "frames": frames,
+               "seconds": seconds, "frames_per_s": frames / seconds if seconds else None,
+               "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation,
+               "request": request["identity"]}
+    pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds

@@ -1,0 +1,273 @@
+"""Prediction folders: what `admbench predict` writes, when it is complete, and what `eval` accepts.
+
+A prediction folder ``OUT`` holds `trajectories/<seq>.txt`, `ground_truth/<seq>.txt`, `router_weights/`,
+an ownership marker (`admbench_output.json`, kind ``predictions``) written before anything else, and its
+completion record `predict_summary.json`, written atomically after everything else. The marker names
+the *request* (checkpoint content hash, the sequences with their stores' content hashes, the test-time
+degradation); a folder holding another request is not written into without ``--overwrite``. The record
+names the checkpoint (path, epoch, step, content hash, config hash), the stores, the sequences and
+their pose counts. A folder with a marker but no record is an interrupted (or running) prediction.
+
+A prediction seed set is ``OUT/seed-N/`` (each an ordinary prediction folder) beside `OUT/seeds.json`
+and a marker of kind ``prediction-seed-set``.
+
+`resolve_sources` turns what `eval` (or a results spec) is given into one `PredictionSource` per run:
+a prediction folder or its `trajectories/`, a prediction seed set (one source per seed), or a plain
+folder of KITTI / TUM files written by any other tool (checked for nothing but its files, as before).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from admbench.atomic import write_text_atomic
+from admbench.errors import AdmbenchError, InputError
+from admbench.ownership import MARKER, OwnershipError, check_replaceable, output_kind, read_marker, write_marker
+from admbench.seed_sets import SEEDS_FILE, read_seed_set, seed_folders
+
+#: Marker kind of one prediction folder, and of a folder of per-seed prediction folders.
+KIND = "predictions"
+SET_KIND = "prediction-seed-set"
+#: The completion record of a prediction folder (written last).
+RECORD = "predict_summary.json"
+RECORD_FORMAT = 1
+TRAJECTORIES = "trajectories"
+GROUND_TRUTH = "ground_truth"
+
+
+class PredictionFolderError(AdmbenchError):
+    """A prediction folder that may not be written into, or that is not complete enough to score."""
+
+
+# ---------------------------------------------------------------- writing (used by `admbench predict`)
+
+def describe(request: dict[str, Any]) -> str:
+    """A request in a few words: checkpoint (epoch) or seed set, sequences, degradation."""
+    ck = request.get("checkpoint") or {}
+    where = ck.get("path", "an unknown checkpoint")
+    epoch = f" (epoch {ck['epoch']})" if ck.get("epoch") is not None else ""
+    seeds = request.get("seeds")
+    if seeds is not None:
+        where = f"seed set {where} (seeds {', '.join(map(str, seeds))})"
+    seqs = request.get("sequences")
+    seqs = "every sequence" if seqs is None else (", ".join(seqs) or "no sequence")
+    deg = request.get("degrade") or []
+    return f"{where}{epoch} on {seqs}" + (f" with {', '.join(deg)}" if deg else "")
+
+
+def identity(request: dict[str, Any]) -> Any:
+    """What makes two predictions the same (the request's ``identity``: checkpoint content, sequences with
+    their stores' content, degradation); None for a marker without one."""
+    return request.get("identity")
+
+
+def _refuse_inputs_inside(out: Path, inputs: Iterable[str | Path | None]) -> None:
+    """An output folder inside an input (a store, a checkpoint file's folder is fine) is refused."""
+    target = out.resolve()
+    for item in inputs:
+        if item is None:
+            continue
+        path = Path(item).resolve()
+        if path == target or target in path.parents:
+            raise OwnershipError(f"{out}: {'is' if path == target else 'contains'} the input {item}; choose another "
+                                 "output folder")
+        if path.is_dir() and path in target.parents and (path / "zarr.json").is_file():
+            raise OwnershipError(f"{out}: lies inside the store {item}; choose an output folder outside it")
+
+
+def prepare(out: str | Path, request: dict[str, Any], *, kind: str = KIND, overwrite: bool = False,
+            inputs: Sequence[str | Path | None] = ()) -> Path:
+    """Make ``out`` ready for a prediction of ``request``; returns it.
+
+    An absent or empty folder, or one holding an earlier run of the same request (complete or interrupted),
+    is used. ``overwrite`` deletes an admbench prediction folder (or prediction seed set) first and refuses
+    anything else. Without it, a folder holding another prediction, or a folder admbench did not write, is
+    refused in one line. The completion record of an earlier run is removed before anything is written, so
+    a run killed now never leaves a folder that looks complete; then the marker is (re)written.
+    """
+    out = Path(out)
+    _refuse_inputs_inside(out, inputs)
+    if overwrite:
+        check_replaceable(out, (KIND, SET_KIND), inputs)   # refuses user folders, stores, runs, links
+        if out.exists() and any(out.iterdir()):
+            shutil.rmtree(out)
+    elif out.is_symlink():
+        raise OwnershipError(f"{out}: is a symbolic link; pass the folder it points to or a new one")
+    elif out.exists() and not out.is_dir():
+        raise PredictionFolderError(f"{out}: is a file, not a prediction folder; choose another output folder")
+    elif out.is_dir() and any(out.iterdir()):
+        found = output_kind(out)
+        if found is None:
+            raise PredictionFolderError(f"{out}: not empty and not an admbench prediction folder (no {MARKER}); "
+                                        "choose a new or empty output folder")
+        if found != kind:
+            raise PredictionFolderError(f"{out}: is an admbench {found}, not a {kind} folder; choose another output "
+                                        "folder" + (" or pass --overwrite" if found in (KIND, SET_KIND) else ""))
+        held = (read_marker(out) or {}).get("request") or {}
+        if identity(held) != identity(request):
+            raise PredictionFolderError(f"{out}: holds the predictions of {describe(held)}; this prediction is "
+                                        f"{describe(request)}; pass --overwrite to replace them or choose another "
+                                        "output folder")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / RECORD).unlink(missing_ok=True)
+    write_marker(out, kind, request=request)
+    return out
+
+
+def write_record(out: str | Path, record: dict[str, Any]) -> Path:
+    """Write the completion record of ``out`` (atomically; call it after every other file)."""
+    path = Path(out) / RECORD
+    body = {"admbench_predictions": RECORD_FORMAT, "complete": True, **record}
+    write_text_atomic(path, json.dumps(body, indent=2, default=str) + "\n")
+    return path
+
+
+def read_record(folder: str | Path) -> dict[str, Any] | None:
+    """The completion record of a prediction folder, None when there is none; an unreadable one is an error."""
+    path = Path(folder) / RECORD
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise PredictionFolderError(f"{path}: unreadable completion record ({exc})") from None
+    if not isinstance(record, dict) or not isinstance(record.get("sequences"), list):
+        raise PredictionFolderError(f"{path}: not a completion record (no list of sequences)")
+    return record
+
+
+# ---------------------------------------------------------------- reading (used by `admbench eval`, tables)
+
+@dataclass(frozen=True)
+class PredictionSource:
+    """One run to score: the folder of trajectory files, and what admbench recorded about it."""
+
+    label: str                          #: name in reports: `seed-N`, or the folder's name
+    trajectories: Path                  #: folder with `<seq>.txt`
+    given: Path                         #: the path as given
+    record: dict[str, Any] | None       #: completion record (admbench prediction folders only)
+    ground_truth: Path | None = None    #: the prediction folder's ground_truth/ (admbench prediction folders only)
+
+    @property
+    def prediction_folder(self) -> Path | None:
+        return self.trajectories.parent if self.record is not None else None
+
+
+def trajectory_names(folder: str | Path) -> list[str]:
+    """Sequence names of the trajectory files in ``folder`` (`a/b.txt` -> `a/b`; hidden files left out)."""
+    folder = Path(folder)
+    return sorted(p.relative_to(folder).with_suffix("").as_posix() for p in folder.rglob("*.txt")
+                  if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts))
+
+
+def _checked_prediction_folder(folder: Path, given: Path, label: str) -> PredictionSource:
+    """A prediction folder's trajectories, refused unless its completion record is there and matches the files."""
+    record = read_record(folder)
+    if record is None:
+        raise PredictionFolderError(f"{folder}: incomplete prediction folder (no completion record {RECORD}: "
+                                    "`admbench predict` was interrupted or is still running); rerun the same "
+                                    "predict command")
+    traj = folder / TRAJECTORIES
+    listed = [str(s) for s in record["sequences"]]
+    present = trajectory_names(traj) if traj.is_dir() else []
+    missing = [s for s in listed if s not in present]
+    extra = [s for s in present if s not in listed]
+    if missing or extra:
+        parts = ([f"missing {', '.join(missing)}"] if missing else []) + (
+            [f"not predicted by its run: {', '.join(extra)}"] if extra else [])
+        raise PredictionFolderError(f"{traj}: does not match its completion record {folder / RECORD} (sequences "
+                                    f"{', '.join(listed)}): {'; '.join(parts)}")
+    gt = folder / GROUND_TRUTH
+    return PredictionSource(label, traj, given, record, gt if gt.is_dir() else None)
+
+
+def _is_seed_set(path: Path) -> bool:
+    kind = output_kind(path)
+    return kind == SET_KIND or (kind is None and (path / SEEDS_FILE).is_file())
+
+
+def resolve_source(path: str | Path, label: str | None = None) -> list[PredictionSource]:
+    """The runs behind one path: one for a prediction folder / trajectory folder, one per seed for a seed set."""
+    path = Path(path)
+    if not path.is_dir():
+        raise InputError("prediction folder not found", path=path)
+    if _is_seed_set(path):
+        record = read_seed_set(path)
+        if record is None:
+            raise PredictionFolderError(f"{path}: prediction seed set without its index {SEEDS_FILE}; rerun the "
+                                        "same predict command")
+        out = []
+        for seed, folder in seed_folders(path).items():
+            name = f"seed-{seed}" if label is None else f"{label}/seed-{seed}"
+            if output_kind(folder) != KIND:
+                raise PredictionFolderError(f"{folder}: seed {seed} of {path} is not a prediction folder")
+            out.append(_checked_prediction_folder(folder, path, name))
+        return out
+    name = label if label is not None else (path.parent.name if path.name == TRAJECTORIES else path.name) or "prediction"
+    if output_kind(path) == KIND:
+        return [_checked_prediction_folder(path, path, name)]
+    if path.name == TRAJECTORIES and output_kind(path.parent) == KIND:
+        return [_checked_prediction_folder(path.parent, path, name)]
+    return [PredictionSource(name, path, path, None)]
+
+
+def resolve_sources(paths: Sequence[str | Path]) -> list[PredictionSource]:
+    """Every run behind ``paths`` (labels made unique); one path that is a seed set gives `seed-N` labels."""
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise AdmbenchError("no prediction folder given")
+    sources: list[PredictionSource] = []
+    for path in paths:
+        sources += resolve_source(path, None if len(paths) == 1 or not _is_seed_set(path) else
+                                  (path.name or str(path)))
+    seen: dict[str, int] = {}
+    unique = []
+    for s in sources:
+        n = seen.get(s.label, 0)
+        seen[s.label] = n + 1
+        unique.append(s if n == 0 else PredictionSource(f"{s.label}-{n + 1}", s.trajectories, s.given, s.record,
+                                                        s.ground_truth))
+    traj = {}
+    for s in unique:
+        key = s.trajectories.resolve()
+        if key in traj:
+            raise AdmbenchError(f"{s.given}: the same predictions as {traj[key]} are given twice")
+        traj[key] = s.given
+    return unique
+
+
+def sequence_names(source: PredictionSource) -> list[str]:
+    """The sequences a source holds (its record's, for a prediction folder)."""
+    if source.record is not None:
+        return [str(s) for s in source.record["sequences"]]
+    if not source.trajectories.is_dir():
+        raise InputError("prediction folder not found", path=source.trajectories)
+    return trajectory_names(source.trajectories)
+
+
+def check_pose_counts(source: PredictionSource, loaded: dict) -> None:
+    """A prediction folder's trajectories hold the pose counts its record names (files changed afterwards are refused)."""
+    poses = (source.record or {}).get("poses") or {}
+    for name, traj in loaded.items():
+        want = poses.get(name)
+        if want is not None and len(traj) != int(want):
+            raise PredictionFolderError(f"{traj.path}: {len(traj)} poses, its completion record "
+                                        f"{source.trajectories.parent / RECORD} says {want}; the file was changed "
+                                        "after prediction")
+
+
+def replace_folder(tmp: Path, final: Path, kind: str, inputs: Sequence[str | Path] = ()) -> None:
+    """Move the finished folder ``tmp`` to ``final``, replacing an earlier admbench output of ``kind`` there."""
+    if final.exists() or final.is_symlink():
+        check_replaceable(final, kind, inputs)
+        old = final.with_name(f".{final.name}.old-{os.getpid()}")
+        os.replace(final, old)
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, final)
