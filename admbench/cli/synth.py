@@ -85,7 +85,9 @@ def register(app: typer.Typer) -> None:
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
-        overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+        overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
+                                       "(its admbench_output.json marker); any other folder, one holding an input "
+                                       "or a symbolic link is refused."),
         progress: bool = PROGRESS,
         fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
                                 "rosbag2 (sqlite3) or rosbag2-mcap."),
@@ -134,7 +136,9 @@ def register(app: typer.Typer) -> None:
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
-        overwrite: bool = typer.Option(False, help="Replace a non-empty OUT."),
+        overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
+                                       "(its admbench_output.json marker); any other folder, one holding an input "
+                                       "or a symbolic link is refused."),
         progress: bool = PROGRESS,
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""

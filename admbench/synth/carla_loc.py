@@ -37,6 +37,8 @@ from admbench.synth.trajectory import MotionLimits, procedural_trajectory
 from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image
 from admbench.synth.world import World, WorldOptions
 
+KIND = "synth-carla-loc"
+"""Ownership marker kind of a `synth carla-loc` output folder (what its --overwrite may replace)."""
 DYNAMICS = ("static", "dynamic")
 TICK = 0.01            # s, CARLA fixed_delta_seconds: IMU and GT every tick
 SENSOR_EVERY = 10      # LiDAR, cameras and radar every 10 ticks (10 Hz)
@@ -123,7 +125,7 @@ def generate_carla_loc(out_dir, *, towns=("Town01",), frames: int = 300, weather
                "weathers": list(weathers), "dynamics": list(dynamics), "seed": int(seed), "shadows": bool(shadows),
                "sensors": asdict(sensors), "imu_noise": asdict(imu_noise), "world": asdict(world_opts),
                "motion": asdict(motion)}
-    with staged_output(Path(out_dir), overwrite, request) as root:
+    with staged_output(Path(out_dir), overwrite, request, kind=KIND) as root:
         for town in towns:
             info = _town(root / town, town, int(frames), weathers, dynamics, int(seed), sensors, shadows,
                          imu_noise, world_opts, motion, progress, workers, frame_markers(root, town))

@@ -35,6 +35,8 @@ from admbench.synth.world import World, WorldOptions
 
 HDL64E_COLUMNS = 2083
 """Firings per laser per revolution of an HDL-64E at 10 Hz (0.1728 deg azimuth step)."""
+KIND = "synth-kitti"
+"""Ownership marker kind of a `synth kitti` output folder (what its --overwrite may replace)."""
 KITTI_FRAME_PERIOD = 0.1036
 """s between KITTI odometry frames (times.txt spacing)."""
 OXTS_RATE = 100.0
@@ -122,7 +124,7 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
     summary = {"layout": "kitti", "root": str(Path(out_dir)), "seed": opts.seed, "sequences": {}}
     request = {"generator": "admbench synth kitti", "options": _plain(asdict(opts)), "sequences": list(sequences),
                "trajectory": None if trajectory is None else file_digest(trajectory)}
-    with staged_output(Path(out_dir), overwrite, request) as root:
+    with staged_output(Path(out_dir), overwrite, request, kind=KIND, inputs=[trajectory]) as root:
         odo = root / "odometry" / "dataset"
         raw = root / "raw" / opts.date
         write_text(raw / "calib_cam_to_cam.txt", calib.cam_to_cam)
