@@ -22,7 +22,6 @@ from typing import Any, Sequence
 
 import cv2
 import numpy as np
-import yaml
 
 from admbench.errors import AdmbenchError, ConfigError, InputError
 from admbench.preprocess.base import SENSORS, DatasetSpec, RawFrame, register_reader
@@ -31,8 +30,10 @@ from admbench.preprocess.carla_conventions import (carla_poses_to_right_handed, 
                                                    vectors_to_right_handed, yaw_rate_agreement)
 from admbench.preprocess.carla_lidar import estimate_lidar_geometry
 from admbench.preprocess.carla_timing import estimate_rate, first_non_increasing, match_nearest
+from admbench.preprocess.image_header import check_image_size, image_size
 from admbench.preprocess.imu import N_SAMPLES, imu_windows
 from admbench.preprocess.safe_pickle import safe_load
+from admbench.yaml_io import load_yaml
 
 TOWNS = ("Town01", "Town02", "Town03", "Town04", "Town05", "Town06", "Town07", "Town10HD")
 WEATHERS = ("ClearNoon", "FoggyNoon", "RainyNight")
@@ -270,7 +271,7 @@ class CarlaLocSequence:
 
     def __init__(self, root: Path, town: TownData, weather: str, dynamics: str, sensors: Sequence[str],
                  keys: CarlaLocKeys, split: str, count_mismatch: str, input_handedness: str,
-                 extrinsics: dict[str, Any], warnings: list[str]):
+                 extrinsics: dict[str, Any], warnings: list[str], camera_size: tuple[int, int] | None = None):
         self.name = f"{town.town}/{weather}/{dynamics}"
         self.sensors = tuple(sensors)
         self.root, self.town, self.weather, self.dynamics = root, town, weather, dynamics
@@ -338,6 +339,10 @@ class CarlaLocSequence:
         self.poses = rebase(poses)
         self.origin = poses[0]
         self.imu_windows, self.imu_valid, _ = imu_windows(town.imu_time, town.imu, self.times, N_SAMPLES)
+        self.camera_size, self.camera_size_source = camera_size, "of the camera in sensor_config.yaml"
+        if "rgb" in self.sensors and camera_size is None:
+            self.camera_size = _typical_image_size(self.files["rgb"])
+            self.camera_size_source = "most of this sequence's images have"
 
     def __len__(self) -> int:
         return len(self.times)
@@ -364,6 +369,7 @@ class CarlaLocSequence:
             f.points = _lidar_points(self.files["lidar"][li], self.input_handedness, k)
         if "rgb" in self.sensors:
             p = self.files["rgb"][int(self.match["rgb"][k])]
+            check_image_size(p, k, self.camera_size, self.camera_size_source)
             img = cv2.imread(str(p), cv2.IMREAD_COLOR)
             if img is None:
                 raise InputError("cannot read image", path=p, frame=k)
@@ -373,6 +379,26 @@ class CarlaLocSequence:
         if "imu" in self.sensors:
             f.imu, f.imu_valid = self.imu_windows[k].copy(), bool(self.imu_valid[k])
         return f
+
+
+def _typical_image_size(files: Sequence[Path], samples: int = 5) -> tuple[int, int] | None:
+    """The median header size of a few images spread over the sequence (headers only, nothing decoded)."""
+    if not files:
+        return None
+    picks = sorted({int(round(i)) for i in np.linspace(0, len(files) - 1, min(samples, len(files)))})
+    sizes = [s for s in (image_size(files[i]) for i in picks) if s is not None]
+    if not sizes:
+        return None
+    w, h = np.median(np.asarray(sizes), axis=0)
+    return int(w), int(h)
+
+
+def _camera_size(config: Any) -> tuple[int, int] | None:
+    """(width, height) of the camera in sensor_config.yaml (``camera: {width, height}``), if it says."""
+    cam = config.get("camera") if isinstance(config, dict) else None
+    w, h = (cam.get("width"), cam.get("height")) if isinstance(cam, dict) else (None, None)
+    ok = all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in (w, h))
+    return (w, h) if ok else None
 
 
 def _extrinsics(config: dict[str, Any] | None, path: Path, warnings: list[str]) -> dict[str, Any]:
@@ -460,7 +486,7 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
                        flip_gyro=flip_gyro, handedness_check=handedness_check, warnings=warnings)
         layouts[town] = td.layout
         cfg_path = root / town / "sensor_config.yaml"
-        cfg = yaml.safe_load(cfg_path.read_text()) if cfg_path.is_file() else None
+        cfg = load_yaml(cfg_path.read_bytes(), str(cfg_path), error=InputError) if cfg_path.is_file() else None
         configs[town] = cfg
         ext = _extrinsics(cfg, cfg_path, warnings)
         found = 0
@@ -475,7 +501,8 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
                                          f"{_child_dirs(root / town)}", path=root / town)
                     continue
                 sources.append(CarlaLocSequence(root, td, weather, dyn, sensors, keys, split_of(town, test_towns),
-                                                count_mismatch, input_handedness, ext, warnings))
+                                                count_mismatch, input_handedness, ext, warnings,
+                                                camera_size=_camera_size(cfg)))
                 found += 1
         if not found:
             raise InputError(f"no <Weather>/<static|dynamic> folders (looked for {', '.join(WEATHERS)}); "

@@ -135,9 +135,19 @@ def load_scan(path: Path, k: int) -> np.ndarray:
     return points
 
 
-def load_image(path: Path, k: int) -> np.ndarray:
+def expected_image_size(p2: np.ndarray) -> tuple[int, int] | None:
+    """(width, height) a rectified image of projection ``P2`` has: twice its principal point (KITTI: ~1241x376)."""
+    w, h = int(round(2 * p2[0, 2])), int(round(2 * p2[1, 2]))
+    return (w, h) if w > 0 and h > 0 else None
+
+
+def load_image(path: Path, k: int, expected: tuple[int, int] | None = None) -> np.ndarray:
+    """image_2 PNG as (H, W, 3) uint8 RGB; refused before decoding when its header is far beyond ``expected``."""
+    from admbench.preprocess.image_header import check_image_size
+
     if not path.is_file():
         raise InputError("missing image", path=path, frame=k)
+    check_image_size(path, k, expected, "that calib.txt's P2 implies (twice its principal point)")
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
         raise InputError("unreadable image", path=path, frame=k)
@@ -279,7 +289,7 @@ class KittiSequence:
         if "lidar" in self.sensors:
             frame.points = load_scan(self.seq_dir / "velodyne" / f"{k:06d}.bin", k)
         if "rgb" in self.sensors:
-            frame.rgb = load_image(self.seq_dir / "image_2" / f"{k:06d}.png", k)
+            frame.rgb = load_image(self.seq_dir / "image_2" / f"{k:06d}.png", k, expected_image_size(self.calib["P2"]))
         if self.imu is not None:
             frame.imu, frame.imu_valid = self.imu.windows[k], bool(self.imu.valid[k])
         return frame
