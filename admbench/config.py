@@ -1,8 +1,10 @@
 """Versioned configuration files: YAML, bundled under `admbench/configs/`, with dotted overrides.
 
 Every config file carries ``config_version``; a file written for another version is refused
-rather than half-understood. Overrides use ``key.sub=value`` with YAML-typed values, so the
-command line and the file speak the same language.
+rather than half-understood, and so is a top-level section admbench does not know (a typo such
+as ``tranin:`` would otherwise leave the whole section at its defaults). Overrides use
+``key.sub=value`` with YAML-typed values, so the command line and the file speak the same
+language. Files and values are read by `admbench.yaml_io.load_yaml` (anchors/aliases bounded).
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from typing import Any, Iterable
 
 import yaml
 
-from admbench.config_types import check_config_types, check_override_type, yaml_problem
+from admbench.atomic import write_text_atomic
+from admbench.config_types import KNOWN_SECTIONS, check_config_types, check_override_type
 from admbench.errors import ConfigError
+from admbench.yaml_io import load_yaml
 
 CONFIG_VERSION = 1
 
@@ -43,15 +47,16 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
             raise ConfigError(f"unknown config {name_or_path!r}; bundled: {', '.join(bundled_configs())}")
         text = res.read_text()
         source = f"admbench/configs/{name_or_path}.yaml"
-    try:
-        cfg = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {yaml_problem(exc)}") from None
+    cfg = load_yaml(text, source) or {}  # one loader: safe types, anchors/aliases bounded
     if not isinstance(cfg, dict):
         raise ConfigError(f"{source}: top level must be a mapping")
     version = cfg.get("config_version")
     if version != CONFIG_VERSION:
         raise ConfigError(f"{source}: config_version is {version!r}, this admbench reads {CONFIG_VERSION}")
+    unknown = [str(k) for k in cfg if k not in KNOWN_SECTIONS]
+    if unknown:
+        raise ConfigError(f"{source}: unknown section(s) {', '.join(repr(k) for k in unknown)} "
+                          f"(known: {', '.join(KNOWN_SECTIONS)})")
     check_config_types(cfg, source)
     if isinstance(cfg.get("train"), dict):  # keys a file leaves out take the typed section's defaults
         from admbench.train.config import train_defaults
@@ -75,14 +80,11 @@ def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
             node = node[part]
         if parts[-1] not in node:
             raise ConfigError(f"override {item!r}: unknown key {key!r} (known: {', '.join(sorted(node))})")
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"override {item!r}: the value is not YAML ({str(exc).splitlines()[0]})") from None
+        value = load_yaml(raw, f"override {item!r}")
         node[parts[-1]] = check_override_type(item, key.strip(), value)
     return out
 
 
 def dump_config(cfg: dict[str, Any], path: Path) -> None:
-    """Write a resolved config next to a run's results, so the run can be reproduced."""
-    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    """Write a resolved config next to a run's results (atomically), so the run can be reproduced."""
+    write_text_atomic(path, yaml.safe_dump(cfg, sort_keys=False))

@@ -13,9 +13,8 @@ from functools import lru_cache
 from importlib import resources
 from typing import Any
 
-import yaml
-
 from admbench.errors import ConfigError
+from admbench.yaml_io import load_yaml, yaml_problem  # noqa: F401 - yaml_problem: kept importable from here
 
 #: Integer ranges: every model size is at most this (the paper's largest layer is 1024 wide).
 MODEL_INT_MAX = 8192
@@ -24,6 +23,8 @@ INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "trai
 FLOAT_ABS_MAX = 1e6
 #: Sections that, when given, must be mappings (missing keys take their defaults in load_config).
 REQUIRED_SECTIONS = ("train",)
+#: Top-level keys of a config file (those of the bundled configs); any other is refused by name.
+KNOWN_SECTIONS = ("config_version", "model", "loss", "train", "data")
 #: Keys that take a string as well as the example's list (a named sensor set such as LIO).
 STRING_OR_LIST = {"model.sensors"}
 #: List keys where an empty list is meaningful (no degradation).
@@ -34,7 +35,8 @@ NULLABLE = {"train.keep_last", "train.grad_clip", "model.resnet_weights", "data.
 
 @lru_cache(maxsize=1)
 def _example() -> dict[str, Any]:
-    return yaml.safe_load((resources.files("admbench") / "configs" / "paper.yaml").read_text())
+    return load_yaml((resources.files("admbench") / "configs" / "paper.yaml").read_text(),
+                     "admbench/configs/paper.yaml")
 
 
 def _lookup(key: str) -> tuple[bool, Any]:
@@ -139,13 +141,6 @@ def check_override_type(item: str, key: str, value: Any) -> Any:
         if found:
             raise ConfigError(f"override {item!r}: {found if found.startswith(key) else f'{key} {found}'}")
     return value
-
-
-def yaml_problem(exc: Exception) -> str:
-    """A YAML parser error on one line: the problem and where (PyYAML's own text spans several lines)."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
 
 
 def require_sections(cfg: dict[str, Any], sections: tuple[str, ...], source: str) -> None:

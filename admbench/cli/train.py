@@ -25,7 +25,12 @@ def train_command(
                                                   "(default: split=train, or all)."),
     val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences "
                                                 "(default: split=test)."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out exactly where it stopped."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out exactly where it stopped "
+                                "(with --seeds: resume the unfinished seeds, skip the finished ones)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench run (or seed set) in --out: "
+                                   "checkpoints, metrics, TensorBoard events, config. Refuses any other folder."),
+    seeds: Optional[str] = typer.Option(None, "--seeds", help="Train one run per seed into --out/seed-N "
+                                        "(e.g. 0,1,2 or 0-4), indexed by --out/seeds.json with the aggregate."),
     init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise from a checkpoint of another "
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
     device: Optional[str] = typer.Option(None, "--device", help="auto, cpu, cuda, cuda:N (overrides train.device; "
@@ -33,7 +38,7 @@ def train_command(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,
-    TensorBoard, exact --resume; DDP under torchrun)."""
+    TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
     from admbench.config import load_config
     from admbench.config_types import require_sections
     from admbench.errors import AdmbenchError
@@ -45,16 +50,36 @@ def train_command(
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     if resume and out is None:
         raise AdmbenchError("--resume needs --out RUN_FOLDER of the run to continue")
+    if resume and overwrite:
+        raise AdmbenchError("--resume and --overwrite exclude each other: resume continues the run in --out, "
+                            "overwrite replaces it")
+    seed_list = None
+    if seeds is not None:
+        from admbench.seed_sets import parse_seeds
+
+        seed_list = parse_seeds(seeds)
+        given = [s for s in set_ if s.split("=", 1)[0].strip() == "train.seed"]
+        if given:
+            raise AdmbenchError(f"--seeds sets train.seed for each run; drop --set {given[0]}")
     cfg = load_config(config, set_)
     require_sections(cfg, ("train",), config)
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
     spec = device or TrainConfig.from_dict(cfg.get("train")).device
+    common = dict(stores=store, val_stores=val_store, train_sequences=_split(train_sequences),
+                  val_sequences=_split(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
+                  device=device)
     with distributed_from_env(resolve_device(spec)) as (rank, world):
-        result = run_training(cfg, run_dir, stores=store, val_stores=val_store,
-                              train_sequences=_split(train_sequences), val_sequences=_split(val_sequences),
-                              resume=resume, init_from=init_from, epochs=epochs,
-                              progress=not quiet, device=device)
+        if seed_list is not None:
+            from admbench.train.seeds import train_seeds
+
+            record = train_seeds(cfg, run_dir, seed_list, resume=resume, overwrite=overwrite, config_name=name,
+                                 on_seed=lambda seed, res: typer.echo(f"seed {seed}: {_seed_line(res)}"), **common)
+        else:
+            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, **common)
+    if rank == 0 and seed_list is not None:
+        _print_seed_set(run_dir, record)
+        return
     if rank == 0:
         last = result.history[-1] if result.history else {}
         typer.echo(f"run folder: {result.run_dir}")
@@ -66,6 +91,37 @@ def train_command(
         if last:
             shown = {k: round(v, 4) if isinstance(v, float) else v for k, v in last.items()}
             typer.echo(f"epoch {last['epoch']}: {shown}")
+
+
+def _fmt(value) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def _seed_line(res: dict) -> str:
+    """One seed's result: its last epoch's loss and validation metrics, and its best checkpoint."""
+    last = res.get("last") or {}
+    parts = [f"epoch {last.get('epoch', '?')}"]
+    parts += [f"{k} {_fmt(v)}" for k, v in last.items() if k == "loss" or k.startswith("val/")]
+    best = res.get("best")
+    if best and best.get("metric"):
+        parts.append(f"best {best['metric']} {_fmt(best['value'])} at epoch {best['epoch']}")
+    return ", ".join(parts) + f"  [{res.get('folder', '')}]"
+
+
+def _print_seed_set(run_dir: Path, record: dict) -> None:
+    """The seed set's folder, what this command trained and skipped, and mean ± std (min-max) per metric."""
+    typer.echo(f"seed set: {run_dir} ({run_dir / 'seeds.json'})")
+    if record.get("skipped"):
+        typer.echo(f"already trained, skipped: seed(s) {', '.join(map(str, record['skipped']))}")
+    complete = record.get("complete") or []
+    missing = [s for s in record.get("seeds", []) if s not in complete]
+    typer.echo(f"finished seeds: {', '.join(map(str, complete)) or 'none'}"
+               + (f"; not finished: {', '.join(map(str, missing))}" if missing else ""))
+    for key, agg in (record.get("aggregate") or {}).items():
+        if agg.get("n"):
+            nonfinite = f", {agg['n_nonfinite']} non-finite left out" if agg.get("n_nonfinite") else ""
+            typer.echo(f"{key}: {agg['mean']:.4g} ± {agg['std']:.4g} (min-max {agg['min']:.4g}-{agg['max']:.4g}, "
+                       f"n={agg['n']}{nonfinite})")
 
 
 def register(app: typer.Typer) -> None:

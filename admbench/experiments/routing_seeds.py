@@ -80,16 +80,33 @@ def run_routing_seeds(store: Path, out: Path, seeds: Sequence[int], *, setup, tr
     per_seed: dict[int, dict] = {}
     for seed in seeds:
         folder = seed_folder(out, seed)
+        seed_setup = replace(setup, seed=seed)
+        previous = _finished(folder, seed_setup) if seed in done else None
+        if previous is not None:
+            log(f"seed {seed}: {folder} (finished with this setup, reused)")
+            per_seed[seed] = previous
+            continue
         log(f"seed {seed}: {folder}")
         per_seed[seed] = run_routing_experiment(
             store, folder, train_sequences=train_sequences, test_sequences=test_sequences,
-            setup=replace(setup, seed=seed), init_from=_per_seed_run(init_from, seed),
+            setup=seed_setup, init_from=_per_seed_run(init_from, seed),
             clean_run=_per_seed_run(clean_run, seed), test_store=test_store, device=device, log=log)
         done.add(seed)
         write_seed_set(out, seeds, sorted(done & set(seeds)), experiment="routing")
     result = summarise(per_seed)
     write_text_atomic(out / RESULT_FILE, json.dumps(result, indent=2, default=_none_for_nan))
     return result
+
+
+def _finished(folder: Path, setup) -> dict | None:
+    """The routing.json of a finished seed when it was made with ``setup`` (else None: run it again)."""
+    from dataclasses import asdict
+
+    try:
+        result = json.loads((folder / "routing.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return result if result.get("setup") == json.loads(json.dumps(asdict(setup))) else None
 
 
 def report_lines(result: dict) -> list[str]:

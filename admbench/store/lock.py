@@ -1,7 +1,9 @@
-"""One writer per store: a lock file in the store naming its holder (pid, host, start time).
+"""One writer per folder: a lock file naming its holder (pid, host, start time).
 
-A second writer stops with a message naming the holder. A lock left by a process of this host
-that no longer runs (a killed run) is taken over, and the takeover is reported.
+Stores use it (one preprocess run per store), and so do training run folders and seed sets
+(``writer``/``target`` name them in the messages, ``error`` is the exception raised). A second
+writer stops with a message naming the holder. A lock left by a process of this host that no
+longer runs (a killed run) is taken over, and the takeover is reported.
 """
 
 from __future__ import annotations
@@ -43,13 +45,19 @@ def describe(holder: dict) -> str:
 
 
 class StoreLock:
-    """Hold the write lock of the store at `path` (the directory is created if needed)."""
+    """Hold the write lock of the folder at `path` (created if needed); by default a store's.
 
-    def __init__(self, path: str | Path):
+    ``writer`` and ``target`` name the holder and the folder in messages (``"another preprocess run is
+    writing this store"``); ``error`` is the exception class raised when the lock is taken.
+    """
+
+    def __init__(self, path: str | Path, *, writer: str = "preprocess run", target: str = "store",
+                 error: type[Exception] = StoreError):
         self.path = Path(path)
         self.file = self.path / LOCK_FILE
         self.notice: str | None = None
         self.held = False
+        self.writer, self.target, self.error = writer, target, error
 
     def check_free(self) -> None:
         """Raise if another live process holds the lock; note a stale one (taken over by `acquire`)."""
@@ -61,7 +69,7 @@ class StoreLock:
         if same_host and isinstance(pid, int) and pid != os.getpid() and not _alive(pid):
             self.notice = (f"{self.path}: took over the lock of a run that no longer runs ({describe(holder)})")
             return
-        raise StoreError(f"{self.path}: another preprocess run is writing this store ({describe(holder)}); "
+        raise self.error(f"{self.path}: another {self.writer} is writing this {self.target} ({describe(holder)}); "
                          f"wait for it to finish, or if it is dead on another host delete {self.file}")
 
     def acquire(self) -> None:
@@ -74,7 +82,7 @@ class StoreLock:
         try:
             fd = os.open(self.file, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
         except FileExistsError:
-            raise StoreError(f"{self.path}: another preprocess run took the lock just now "
+            raise self.error(f"{self.path}: another {self.writer} took the lock just now "
                              f"({describe(read_holder(self.path) or {})})") from None
         with os.fdopen(fd, "w") as fh:
             json.dump(record, fh)

@@ -20,8 +20,10 @@ import numpy as np
 import torch
 import yaml
 
+from admbench.atomic import write_text_atomic
 from admbench.disk_full import reporting_disk_full
 from admbench.errors import AdmbenchError
+from admbench.yaml_io import load_yaml
 
 CHECKPOINT_FORMAT = 1
 LATEST = "latest"
@@ -73,14 +75,21 @@ def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.opti
         "inputs": inputs or {},
     }
     tmp = path.with_name(path.name + ".tmp")
-    latest_tmp = path.parent / (LATEST + ".tmp")
-    with _removing_on_failure(tmp, latest_tmp), reporting_disk_full(
+    with _removing_on_failure(tmp), reporting_disk_full(
             tmp, "a checkpoint", f"the previous checkpoints in {path.parent} are intact; free space and --resume"):
         torch.save(payload, tmp)
+        _fsync(tmp)  # on disk before the rename makes it the checkpoint: a power cut leaves old or new, not empty
         os.replace(tmp, path)
-        latest_tmp.write_text(path.name + "\n")
-        os.replace(latest_tmp, path.parent / LATEST)
+        write_text_atomic(path.parent / LATEST, path.name + "\n")
     return path
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 @contextmanager
@@ -129,13 +138,17 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     if missing or not isinstance(payload.get("config_yaml"), str):
         raise AdmbenchError(f"{path}: damaged checkpoint (missing {', '.join(missing) or 'config_yaml text'})")
     try:
-        payload["config"] = yaml.safe_load(payload.pop("config_yaml"))
-    except yaml.YAMLError as exc:
-        raise AdmbenchError(f"{path}: damaged checkpoint (its config is not YAML: {_first_line(exc)[2:]})") from None
+        payload["config"] = load_yaml(payload.pop("config_yaml"), "config", error=_ConfigText)
+    except _ConfigText as exc:
+        raise AdmbenchError(f"{path}: damaged checkpoint (its {exc})") from None
     if not isinstance(payload["config"], dict):
         raise AdmbenchError(f"{path}: damaged checkpoint (its config is not a mapping)")
     payload["path"] = str(path)
     return payload
+
+
+class _ConfigText(AdmbenchError):
+    """A checkpoint's config text that `load_yaml` refused (reported as a damaged checkpoint)."""
 
 
 #: Keys every admbench checkpoint holds.

@@ -55,9 +55,16 @@ class TrainConfig:
                              ("logger", LOGGERS)):
             if getattr(self, key) not in allowed:
                 raise ConfigError(f"train.{key}: {getattr(self, key)!r} is not one of {', '.join(allowed)}")
+        from admbench.config_types import INT_RANGES
+
         for key in ("batch_size", "window", "stride", "epochs"):
-            if not isinstance(getattr(self, key), int) or getattr(self, key) < 1:
-                raise ConfigError(f"train.{key}: {getattr(self, key)!r} must be a positive integer")
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"train.{key}: {value!r} must be a positive integer")
+            high = INT_RANGES[f"train.{key}"][1]
+            if value > high:
+                raise ConfigError(f"train.{key}: {value!r} must be between 1 and {high}"
+                                  + (" (also --epochs)" if key == "epochs" else ""))
         if not isinstance(self.num_workers, int) or self.num_workers < 0:
             raise ConfigError(f"train.num_workers: {self.num_workers!r} must be an integer >= 0")
         if not isinstance(self.prefetch_factor, int) or self.prefetch_factor < 1:

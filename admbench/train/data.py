@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, DistributedSampler, Sampler
 
-from admbench.errors import AdmbenchError
+from admbench.errors import AdmbenchError, ConfigError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
@@ -47,12 +47,31 @@ class Augment:
     degrade_prob: float = 0.0  #: ... with this probability (the sensor is still fed: degraded, not masked)
     mirror_prob: float = 0.0  #: probability a window is reflected left-right (admbench.train.mirror): turns reversed
 
+    def __post_init__(self) -> None:
+        def number(key: str) -> float:
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+                raise ConfigError(f"data.augment.{key}: {value!r} must be a number")
+            return value
+
+        for key in ("sensor_dropout", "lidar_attenuation_prob", "image_darken_prob", "degrade_prob", "mirror_prob"):
+            if not 0 <= number(key) <= 1:
+                raise ConfigError(f"data.augment.{key}: {getattr(self, key)!r} must be a probability in [0, 1]")
+        for key in ("imu_noise", "image_darken"):
+            if number(key) < 0:
+                raise ConfigError(f"data.augment.{key}: {getattr(self, key)!r} must be >= 0")
+        if self.lidar_max_range is not None and not number("lidar_max_range") > 0:
+            raise ConfigError(f"data.augment.lidar_max_range: {self.lidar_max_range!r} must be > 0 metres or null")
+
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> "Augment":
+        if cfg is not None and not isinstance(cfg, dict):
+            raise ConfigError(f"data.augment: must be a section (mapping), got {type(cfg).__name__}")
         cfg = dict(cfg or {})
         unknown = set(cfg) - set(cls.__dataclass_fields__)
         if unknown:
-            raise AdmbenchError(f"data.augment: unknown augmentation option(s): {', '.join(sorted(unknown))}")
+            raise ConfigError(f"data.augment: unknown augmentation option(s): {', '.join(sorted(map(str, unknown)))} "
+                              f"(known: {', '.join(cls.__dataclass_fields__)})")
         if "degrade" in cfg:
             from admbench.train.degrade import parse_all
 

@@ -83,20 +83,55 @@ def score(preds: list[SequencePrediction]) -> dict[str, float]:
 def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
                  train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
-                 progress: bool = True, on_epoch=None, device: str | None = None) -> TrainResult:
+                 progress: bool = True, on_epoch=None, device: str | None = None,
+                 overwrite: bool = False) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
 
     With ``resume`` the run's own checkpointed config is used: ``epochs`` may extend it and ``device``
     may move it, every other key of ``cfg`` that differs is reported (`TrainResult.ignored_on_resume`)
     and not used. The model is built after seeding, so two runs of one config start from the same weights.
+
+    ``run_dir`` gets the ownership marker of a run and is locked for the whole run (`RunFolder`): an existing
+    non-empty folder needs ``resume`` (continue it) or ``overwrite`` (clear it first; refused for a folder that
+    is not an admbench run or that holds one of the stores or ``init_from``).
     """
+    from admbench.train.run_folder import RunFolder, on_rank0
+    from admbench.train.trainer import _dist_info, check_init_compatible
+
     stores = [Path(s) for s in stores]
     val_stores = [Path(s) for s in val_stores] or stores
+    given_train = dict(cfg.get("train") or {}) if isinstance(cfg.get("train"), dict) else cfg.get("train")
+    if epochs is not None and isinstance(given_train, dict):
+        given_train["epochs"] = epochs
+    TrainConfig.from_dict(given_train)  # a typo (or --epochs out of range) is an error even on resume
+    if device is not None:
+        resolve_device(device)
+    init_ckpt = None
+    if init_from is not None and not resume:
+        init_ckpt = load_checkpoint(init_from)
+        init_ckpt["source"] = str(init_from)  # named as given (a run folder or a file) in init_from.json
+        check_init_compatible(cfg, init_ckpt)
+    rank, world = _dist_info()
+    folder = RunFolder(run_dir, resume=resume, overwrite=overwrite, enabled=rank == 0,
+                       inputs=[*stores, *val_stores, init_from, init_ckpt["path"] if init_ckpt else None])
+    on_rank0(folder.prepare, rank, world)
+    try:
+        return _run_training_in(folder, cfg, run_dir, stores=stores, val_stores=val_stores,
+                                train_sequences=train_sequences, val_sequences=val_sequences, resume=resume,
+                                init_ckpt=init_ckpt, epochs=epochs, progress=progress,
+                                on_epoch=on_epoch, device=device)
+    finally:
+        folder.release()
+
+
+def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list[Path], val_stores: list[Path],
+                     train_sequences: Sequence[str] | None, val_sequences: Sequence[str] | None, resume: bool,
+                     init_ckpt: dict[str, Any] | None, epochs: int | None, progress: bool,
+                     on_epoch, device: str | None) -> TrainResult:
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
         val_sequences = _split_sequences(val_stores, "test")
-    TrainConfig.from_dict(cfg.get("train"))  # a typo in the given config is an error even on resume
     ignored: list[str] = []
     if resume:
         given = cfg
@@ -123,7 +158,8 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
     result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
-                   init_from=init_from, progress=progress, on_epoch=on_epoch)
+                   init_from=init_ckpt, progress=progress, on_epoch=on_epoch,
+                   run_folder=folder)
     result.ignored_on_resume = ignored
     return result
 

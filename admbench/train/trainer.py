@@ -17,20 +17,22 @@ import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import torch
 import torch.distributed as dist
 from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
+from admbench.atomic import write_text_atomic
 from admbench.config import dump_config
-from admbench.errors import AdmbenchError
+from admbench.errors import AdmbenchError, ConfigError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
 from admbench.train.config import TrainConfig
 from admbench.train.data import EpochIndexSampler
 from admbench.train.device import resolve_device, to_model_batch
 from admbench.train.keeping import BestTracker, prune_checkpoints
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
+from admbench.train.run_folder import RunFolder, on_rank0
 from admbench.train.schedule import make_scheduler
 from admbench.train.tensorboard_log import RunLogger
 
@@ -86,13 +88,69 @@ def remap_sensors(state: dict[str, torch.Tensor], src: list[str], dst: list[str]
     return out
 
 
-def init_from_checkpoint(model: torch.nn.Module, path: Path) -> dict[str, list[str]]:
+def _units(cfg: dict[str, Any] | None) -> dict[str, float]:
+    from admbench.models.config import ModelConfig
+
+    mc = ModelConfig.from_dict((cfg or {}).get("model") or {})
+    return {"translation": mc.translation_unit, "rotation": mc.rotation_unit}
+
+
+def _motion_frame(cfg: dict[str, Any] | None) -> str:
+    return str(((cfg or {}).get("data") or {}).get("motion_frame", "body"))
+
+
+def check_init_compatible(cfg: dict[str, Any], ckpt: dict[str, Any]) -> None:
+    """Refuse a fine-tuning whose targets would change meaning: another `data.motion_frame`."""
+    old, new = _motion_frame(ckpt.get("config")), _motion_frame(cfg)
+    if old != new:
+        raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with data.motion_frame "
+                          f"{old!r}, this config has {new!r}; its heads predict motion in other axes, so fine-tune "
+                          f"with --set data.motion_frame={old} or train from scratch")
+
+
+#: The heads' output layers (`Head.net[-1][-1]`), whose outputs are multiplied by the unit of the branch.
+_HEAD_OUTPUTS = {"translation": "head_translation.net.1.2.", "rotation": "head_rotation.net.1.2."}
+
+
+def convert_head_units(state: dict[str, torch.Tensor], old: dict[str, float],
+                       new: dict[str, float]) -> dict[str, dict[str, float]]:
+    """Rescale the heads' last linear layer in ``state`` so it predicts the same motion in the ``new`` units.
+
+    A head predicts motion / unit (the model multiplies its output by the unit), so weight and bias scaled by
+    old_unit / new_unit give the same physical motion for the same input (up to float rounding).
+    Returns what was converted: {branch: {from, to, scale}}.
+    """
+    done = {}
+    for branch, prefix in _HEAD_OUTPUTS.items():
+        if old[branch] == new[branch]:
+            continue
+        scale = old[branch] / new[branch]
+        for name in (prefix + "weight", prefix + "bias"):
+            if name in state:
+                state[name] = (state[name].double() * scale).to(state[name].dtype)
+        done[branch] = {"from": old[branch], "to": new[branch], "scale": scale}
+    return done
+
+
+def init_from_checkpoint(model: torch.nn.Module, path: Path | dict[str, Any],
+                         config: dict[str, Any] | None = None) -> dict[str, list[str]]:
     """Load every parameter whose name and shape match (fine-tuning across datasets / sensor sets).
 
-    Per-sensor weights are matched by sensor name, not position (see `remap_sensors`).
+    Per-sensor weights are matched by sensor name, not position (see `remap_sensors`). ``path`` is a
+    checkpoint (file or run folder) or one already loaded by `load_checkpoint`. Heads trained in other
+    units (`model.rotation_unit`, `model.translation_unit`) are converted to the model's own units
+    (`convert_head_units`); ``config`` (the new run's) is checked with `check_init_compatible`.
     """
-    ckpt = load_checkpoint(path)
-    state = ckpt["model"]
+    ckpt = path if isinstance(path, dict) else load_checkpoint(path)
+    if config is not None:
+        check_init_compatible(config, ckpt)
+    state = dict(ckpt["model"])
+    model_cfg = getattr(model, "config", None)
+    if model_cfg is not None and hasattr(model_cfg, "rotation_unit"):
+        target = {"translation": float(model_cfg.translation_unit), "rotation": float(model_cfg.rotation_unit)}
+        converted = convert_head_units(state, _units(ckpt["config"]), target)
+    else:
+        converted = {}
     src, dst = _sensor_order(ckpt["config"]), list(getattr(model, "sensors", []) or [])
     if src and dst and src != dst:
         state = remap_sensors(state, src, dst)
@@ -108,7 +166,7 @@ def init_from_checkpoint(model: torch.nn.Module, path: Path) -> dict[str, list[s
     not_in_ckpt = [n for n in own if n not in state]
     unused = [n for n in ckpt["model"] if n not in own and not _EXPERT.search(n)]
     return {"source_sensors": src, "target_sensors": dst, "loaded": loaded, "shape_mismatch": shape_mismatch,
-            "not_in_checkpoint": not_in_ckpt, "unused_from_checkpoint": unused}
+            "not_in_checkpoint": not_in_ckpt, "unused_from_checkpoint": unused, "units_converted": converted}
 
 
 def make_optimizer(params: list[torch.nn.Parameter], tcfg: TrainConfig) -> torch.optim.Optimizer:
@@ -136,19 +194,54 @@ def train(
     train_set: Dataset,
     validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None = None,
     resume: bool = False,
-    init_from: Path | None = None,
+    init_from: Path | dict[str, Any] | None = None,
     epochs: int | None = None,
     progress: bool = True,
     on_epoch: Callable[[dict[str, Any]], None] | None = None,
+    overwrite: bool = False,
+    inputs: Sequence[Path] = (),
+    run_folder: RunFolder | None = None,
 ) -> TrainResult:
     """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest, best).
 
     ``validate(model, epoch)`` returns metrics; entries under ``figure/`` are (H, W, 3) images for TensorBoard.
+    The run folder is prepared by `RunFolder` (marker, writer lock held until the end; an existing non-empty
+    folder needs ``resume`` or ``overwrite``, which refuses a folder holding one of ``inputs`` or
+    ``init_from``), unless the caller passes the ``run_folder`` it already holds.
     """
     tcfg = TrainConfig.from_dict(cfg["train"])
     rank, world = _dist_info()
-    device = resolve_device(tcfg.device)
+    device = resolve_device(tcfg.device)  # a device that is not there is refused before the folder is touched
     run_dir = Path(run_dir)
+    init_ckpt = None
+    if init_from is not None and not resume:
+        init_ckpt = init_from if isinstance(init_from, dict) else load_checkpoint(init_from)
+        check_init_compatible(cfg, init_ckpt)
+    folder = run_folder
+    if folder is None:
+        source = init_ckpt.get("path") if init_ckpt is not None else None
+        folder = RunFolder(run_dir, resume=resume, overwrite=overwrite,
+                           inputs=[*inputs, source, None if isinstance(init_from, dict) else init_from],
+                           enabled=rank == 0)
+        on_rank0(folder.prepare, rank, world)
+    try:
+        return _train_in_folder(cfg, run_dir, tcfg, rank, world, device, model=model, loss_fn=loss_fn, train_set=train_set,
+                                validate=validate, resume=resume, init_ckpt=init_ckpt,
+                                init_label=str(init_ckpt.get("source", init_ckpt["path"]) if isinstance(init_from, dict)
+                                               else init_from),
+                                epochs=epochs,
+                                progress=progress, on_epoch=on_epoch)
+    finally:
+        if run_folder is None:
+            folder.release()
+
+
+def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank: int, world: int,
+                     device: torch.device, *,
+                     model: torch.nn.Module, loss_fn: torch.nn.Module, train_set: Dataset,
+                     validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None, resume: bool,
+                     init_ckpt: dict[str, Any] | None, init_label: str, epochs: int | None, progress: bool,
+                     on_epoch: Callable[[dict[str, Any]], None] | None) -> TrainResult:
     ckpt_dir = run_dir / "checkpoints"
     epochs = int(epochs if epochs is not None else tcfg.epochs)
     global_batch = tcfg.batch_size
@@ -180,22 +273,27 @@ def train(
             scaler.load_state_dict(ckpt["extra"]["scaler"])
         set_rng_state(ckpt["rng"])
         start_epoch, step = ckpt["epoch"], ckpt["step"]
-        history = _read_history(run_dir / "metrics.jsonl", start_epoch) if rank == 0 else []
+        history = (_read_history(run_dir / "metrics.jsonl", start_epoch, ckpt["extra"].get("record"))
+                   if rank == 0 else [])
         if rank == 0:
             log.info("resumed %s at epoch %d (step %d)", ckpt["path"], start_epoch, step)
     else:
         torch.manual_seed(seed)
-        if init_from is not None:
-            report = init_from_checkpoint(model, init_from)
+        if init_ckpt is not None:
+            init_from = init_label
+            report = init_from_checkpoint(model, init_ckpt)
             if rank == 0:
-                _write_json(run_dir / "init_from.json", {"checkpoint": str(init_from), **report})
+                _write_json(run_dir / "init_from.json", {"checkpoint": init_from, **report})
                 log.warning("init from %s: %d tensors loaded, %d shape mismatch, %d not in checkpoint",
                             init_from, len(report["loaded"]), len(report["shape_mismatch"]),
                             len(report["not_in_checkpoint"]))
+                for branch, conv in report["units_converted"].items():
+                    log.warning("init from %s: %s head converted from unit %g to %g (output layer x %g)",
+                                init_from, branch, conv["from"], conv["to"], conv["scale"])
         if rank == 0:
             run_dir.mkdir(parents=True, exist_ok=True)
             dump_config(cfg, run_dir / "config.yaml")
-            (run_dir / "metrics.jsonl").write_text("")
+            write_text_atomic(run_dir / "metrics.jsonl", "")
 
     train_model = model
     if dist.is_available() and dist.is_initialized():  # also a 1-process torchrun: the same DDP code path
@@ -267,8 +365,7 @@ def train(
                            "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict()})
                 best.update(record, last_ckpt)
                 prune_checkpoints(ckpt_dir, tcfg.keep_last, {last_ckpt.name, best.checkpoint or ""})
-                with open(run_dir / "metrics.jsonl", "a") as fh:
-                    fh.write(json.dumps(record) + "\n")
+                _append_record(run_dir / "metrics.jsonl", record)
                 logger.epoch(record, images)
                 if on_epoch is not None:
                     on_epoch(record)
@@ -310,21 +407,52 @@ def _all_reduce_mean(value: float) -> float:
     return float(t.item() / world)
 
 
-def _read_history(path: Path, upto_epoch: int) -> list[dict[str, Any]]:
-    """Metrics of the epochs a resumed run keeps; later lines (from a crashed epoch) are dropped."""
-    if not path.exists():
-        return []
-    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    rows = [r for r in rows if r["epoch"] <= upto_epoch]
-    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+def _append_record(path: Path, record: dict[str, Any]) -> None:
+    """One metrics.jsonl row, in one write, on disk before training goes on (a kill can tear only this row)."""
+    with open(path, "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(record) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = None) -> list[dict[str, Any]]:
+    """Metrics of the epochs a resumed run keeps, one row per epoch up to the checkpoint's, rewritten atomically.
+
+    A half-written last line (a kill during its write) is dropped; rows of epochs after the checkpoint being
+    resumed (a crashed epoch's, or those of a later checkpoint that was lost) are dropped; the checkpoint's own
+    row, when a kill came between the checkpoint and its row, is taken from the checkpoint. Each is logged.
+    """
+    text = path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
+    lines = text.splitlines()
+    last = max((i for i, line in enumerate(lines) if line.strip()), default=-1)
+    by_epoch: dict[int, dict[str, Any]] = {}
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            epoch = int(row["epoch"])
+        except (ValueError, TypeError, KeyError):
+            if i == last:
+                log.warning("%s: dropped its half-written last line (the run was stopped while writing it)", path)
+                continue
+            raise AdmbenchError(f"{path}: line {i + 1} is not a metrics row ({line[:60]!r}); the file is damaged "
+                                "before its last line, remove that line to resume") from None
+        by_epoch[epoch] = row  # a repeated epoch keeps its newest row
+    later = sorted(e for e in by_epoch if e > upto_epoch)
+    if later:
+        log.warning("%s: dropped the rows of epoch(s) %s, after the checkpoint of epoch %d being resumed", path,
+                    ", ".join(map(str, later)), upto_epoch)
+    rows = [by_epoch[e] for e in sorted(by_epoch) if e <= upto_epoch]
+    if checkpoint_record and upto_epoch not in by_epoch:
+        rows.append(json.loads(checkpoint_record))
+        log.warning("%s: the row of epoch %d was missing; restored from its checkpoint", path, upto_epoch)
+    write_text_atomic(path, "".join(json.dumps(r) + "\n" for r in rows))
     return rows
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2))
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(obj, indent=2))
 
 
 class _progress:
