@@ -11,16 +11,17 @@ PoseWithCovarianceStamped) or a TUM / KITTI file; extrinsics from a YAML file (`
 from __future__ import annotations
 
 import hashlib
+import struct
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
 from admbench.errors import ConfigError, InputError
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows
+from admbench.yaml_io import load_yaml
 
 POINTCLOUD = "sensor_msgs/msg/PointCloud2"
 IMU = "sensor_msgs/msg/Imu"
@@ -45,8 +46,60 @@ def _open(path: Path):
         reader = AnyReader([path], default_typestore=_typestore())
         reader.open()
     except Exception as exc:  # rosbags raises its own error classes per format
-        raise InputError(f"cannot open as a ROS bag: {exc}".replace("\n", " "), path=path) from None
+        empty = _no_messages(path)
+        if empty:
+            raise InputError(empty, path=path) from None
+        raise InputError(f"cannot open as a ROS bag: {_one_line(exc)}", path=path) from None
+    if reader.message_count == 0:
+        reader.close()
+        raise InputError("the bag holds no messages", path=path)
     return reader
+
+
+def _one_line(exc: BaseException) -> str:
+    return (str(exc) or type(exc).__name__).replace("\n", " ").rstrip(".")
+
+
+def _no_messages(path: Path) -> str | None:
+    """Why a bag that rosbags cannot open holds no messages at all (None if it has some or is not a bag).
+
+    A recorder stopped before its first message leaves a ROS1 bag of only its header (index_pos 0, which
+    rosbags reports as "not indexed") or an MCAP file of only its header records (no footer).
+    """
+    files = [path] if path.is_file() else sorted(path.glob("*.mcap")) + sorted(path.glob("*.bag"))
+    for f in files:
+        try:
+            data = f.read_bytes()[:1 << 20]
+            size = f.stat().st_size
+        except OSError:
+            return None
+        if data.startswith(b"#ROSBAG V2.0\n"):
+            pos = 13
+            for _ in range(2):  # the bag header record: header, then its padding data
+                if pos + 4 > len(data):
+                    return None
+                pos += 4 + struct.unpack_from("<I", data, pos)[0]
+            if pos >= size:
+                return "the ROS1 bag holds only its header, no messages (the recording stopped before the first one)"
+            return None
+        if data.startswith(b"\x89MCAP0\r\n"):
+            pos, ops = 8, []
+            while pos + 9 <= len(data):
+                op, length = struct.unpack_from("<BQ", data, pos)
+                ops.append(op)
+                pos += 9 + length
+            if pos >= size and not {0x05, 0x06} & set(ops):  # no message and no chunk record in the whole file
+                return "the MCAP file holds no messages (the recording stopped before the first one)"
+            return None
+    return None
+
+
+def _read_error(path: Path, exc: BaseException, what: str, frame: int | None = None) -> InputError:
+    """A failure inside rosbags while reading ``what`` (a damaged chunk, a checksum mismatch, a bad record)."""
+    text = _one_line(exc)
+    if "checksum" in text.lower() or "crc" in text.lower():
+        text += " (the chunk's CRC-32 does not match its bytes: the file is damaged)"
+    return InputError(f"cannot read {what}: {text}", path=path, frame=frame)
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -65,28 +118,83 @@ def _connection(reader, path: Path, topic: str, types: Sequence[str]):
     return conns
 
 
+#: A coordinate beyond this (m) is absurd for any LiDAR (the longest-range ones reach ~2 km).
+ABSURD_RANGE = 1e4
+#: A point nearer than this (m) but not exactly at the origin is absurd too (byte-swapped floats land there).
+ABSURD_NEAR = 1e-6
+
+
+def _absurd_fraction(rec: np.ndarray, names: Sequence[str]) -> float:
+    """Fraction of the finite points of ``rec`` that no sensor measures: beyond 10 km, or not 0 but within 1 µm."""
+    xyz = np.stack([np.asarray(rec[n], dtype=np.float64) for n in names], axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        r = np.sqrt(np.einsum("ij,ij->i", xyz, xyz))
+    if len(r) == 0:
+        return 0.0
+    return float(np.mean(~np.isfinite(r) | (r > ABSURD_RANGE) | ((r > 0) & (r < ABSURD_NEAR))))
+
+
 def pointcloud_to_points(msg: Any, path: Path, frame: int) -> tuple[np.ndarray, np.ndarray | None]:
-    """PointCloud2 -> (N, 4) float32 x, y, z, intensity (0 where absent) and per-point times if it has them."""
+    """PointCloud2 -> (N, 4) float32 x, y, z, intensity (0 where absent) and per-point times if it has them.
+
+    The layout is checked against the data first: a positive point_step that every used field fits in,
+    rows of row_step bytes, enough data; and the byte order is checked against the values, since a wrong
+    ``is_bigendian`` flag turns coordinates into values beyond 10 km or within 1 µm of the sensor (a scan
+    where most points read that way is refused, naming the byte order that reads it right if one does).
+    """
     fields = {f.name: f for f in msg.fields}
     missing = [n for n in ("x", "y", "z") if n not in fields]
     if missing:
         raise InputError(f"PointCloud2 has no {', '.join(missing)} field (fields: {', '.join(fields)})",
                          path=path, frame=frame)
+    step, width, height = int(msg.point_step), int(msg.width), int(msg.height)
+    if step <= 0:
+        raise InputError(f"PointCloud2 point_step is {step}; it must be the size of one point in bytes",
+                         path=path, frame=frame)
     endian = ">" if msg.is_bigendian else "<"
     names, formats, offsets = [], [], []
     for f in msg.fields:
         if f.datatype not in _PF or f.count != 1:
+            if f.name in ("x", "y", "z"):
+                raise InputError(f"PointCloud2 field {f.name} has datatype {f.datatype} and count {f.count}; "
+                                 "expected one number (datatype 1-8, count 1)", path=path, frame=frame)
             continue
+        size = np.dtype(_PF[f.datatype]).itemsize
+        if f.offset < 0 or f.offset + size > step:
+            raise InputError(f"PointCloud2 field {f.name} at offset {f.offset} ({size} bytes) does not fit in "
+                             f"point_step {step}", path=path, frame=frame)
         names.append(f.name)
         formats.append(endian + _PF[f.datatype])
         offsets.append(f.offset)
-    dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": msg.point_step})
-    n = int(msg.width) * int(msg.height)
+    dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": step})
+    n = width * height
     data = np.asarray(msg.data, dtype=np.uint8)
-    if data.size < n * msg.point_step:
-        raise InputError(f"PointCloud2 data holds {data.size} bytes, {n} points x {msg.point_step} need "
-                         f"{n * msg.point_step}", path=path, frame=frame)
-    rec = data[:n * msg.point_step].view(dtype)
+    row = int(msg.row_step) if height > 1 else width * step
+    if height > 1 and row < width * step:
+        raise InputError(f"PointCloud2 row_step {row} is less than width {width} x point_step {step}",
+                         path=path, frame=frame)
+    if data.size < (height - 1) * row + width * step:
+        raise InputError(f"PointCloud2 data holds {data.size} bytes, {n} points x {step} need "
+                         f"{n * step}", path=path, frame=frame)
+    if row != width * step:  # padded rows: drop the padding
+        data = np.ascontiguousarray(np.lib.stride_tricks.as_strided(data, (height, width * step), (row, 1)))
+    rec = data[:n * step].view(dtype)
+    xyz = ("x", "y", "z")
+    if n and all(_PF[fields[c].datatype].startswith("f") for c in xyz):
+        absurd = _absurd_fraction(rec, xyz)
+        if absurd > 0.5:
+            other = _absurd_fraction(rec.view(dtype.newbyteorder()), xyz)
+            said, flip = ("big", "little") if msg.is_bigendian else ("little", "big")
+            if other < 0.1:
+                raise InputError(f"PointCloud2 says is_bigendian={bool(msg.is_bigendian)} but its data reads as "
+                                 f"{flip}-endian: {100 * absurd:.0f}% of the points are beyond {ABSURD_RANGE:g} m or "
+                                 f"within {ABSURD_NEAR:g} m of the sensor read as {said}-endian, "
+                                 f"{100 * other:.0f}% read as {flip}-endian", path=path, frame=frame)
+            if absurd > 0.9:
+                raise InputError(f"PointCloud2: {100 * absurd:.0f}% of the points are beyond {ABSURD_RANGE:g} m or "
+                                 f"within {ABSURD_NEAR:g} m of the sensor in either byte order; the field layout "
+                                 "does not describe the data", path=path, frame=frame)
     pts = np.zeros((n, 4), dtype=np.float32)
     for i, name in enumerate(("x", "y", "z", "intensity")):
         if name in rec.dtype.names:
@@ -135,10 +243,7 @@ def read_extrinsics(path: Path | None) -> dict[str, list]:
     path = Path(path)
     if not path.is_file():
         raise InputError("extrinsics file not found", path=path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise InputError(f"not valid YAML: {exc}".replace("\n", " "), path=path) from None
+    data = load_yaml(path.read_bytes(), str(path), error=InputError) or {}
     out = {}
     for key, value in data.items() if isinstance(data, dict) else []:
         if key not in _EXTRINSIC_KEYS:
@@ -193,8 +298,7 @@ class BagSequence:
                 raise ConfigError("imu requested but no IMU topic given (--imu-topic)")
             conns = _connection(reader, path, imu_topic, (IMU,))
             t, x = [], []
-            for conn, _, raw in reader.messages(connections=conns):
-                m = reader.deserialize(raw, conn.msgtype)
+            for _, _, m in self._read(reader, conns, f"the {imu_topic} messages"):
                 t.append(_stamp_ns(m))
                 x.append([m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z,
                           m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z])
@@ -215,13 +319,34 @@ class BagSequence:
         state["_reader"] = None  # an open bag stays in its process; workers reopen it
         return state
 
+    def _read(self, reader, conns, what: str, frame: int | None = None, **window) -> Iterator[tuple[Any, int, Any]]:
+        """(connection, log time, deserialised message) of ``conns``; a damaged bag is one `InputError`.
+
+        rosbags checks each MCAP chunk's CRC-32 where the writer stored one (a mismatch is reported here)
+        and raises its own errors on truncated or malformed records; garbage that passes them fails to
+        deserialise. All name the bag, what was being read and the frame where known.
+        """
+        it = reader.messages(connections=conns, **window)
+        while True:
+            try:
+                item = next(it, None)
+                if item is None:
+                    return
+                conn, t, raw = item
+                msg = reader.deserialize(raw, conn.msgtype)
+            except InputError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - any rosbags failure here is damaged input
+                raise _read_error(self.path, exc, what, frame) from None
+            yield conn, t, msg
+
     def _index(self, reader, topic: str, types: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """(log times, header stamps) of every message on ``topic``, both int64 ns."""
         conns = _connection(reader, self.path, topic, types)
         log, stamps = [], []
-        for conn, t, raw in reader.messages(connections=conns):
+        for _, t, m in self._read(reader, conns, f"the {topic} messages"):
             log.append(t)
-            stamps.append(_stamp_ns(reader.deserialize(raw, conn.msgtype)))
+            stamps.append(_stamp_ns(m))
         return np.asarray(log, dtype=np.int64), np.asarray(stamps, dtype=np.int64)
 
     def _ground_truth(self, reader, gt_path, gt_topic, stamps: np.ndarray, period: float) -> np.ndarray:
@@ -230,8 +355,7 @@ class BagSequence:
         if gt_topic is not None:
             conns = _connection(reader, self.path, gt_topic, GT_TYPES)
             gt_t, gt_p = [], []
-            for conn, _, raw in reader.messages(connections=conns):
-                m = reader.deserialize(raw, conn.msgtype)
+            for conn, _, m in self._read(reader, conns, f"the {gt_topic} messages"):
                 gt_t.append(_stamp_ns(m))
                 gt_p.append(_gt_pose(m, conn.msgtype))
             gt_t, where = np.asarray(gt_t, dtype=np.int64), f"{gt_topic} in {self.path}"
@@ -267,8 +391,9 @@ class BagSequence:
     def _message(self, topic: str, log_ns: int, frame: int) -> Any:
         reader = self._get_reader()
         conns = [c for c in reader.connections if c.topic == topic]
-        for conn, _, raw in reader.messages(connections=conns, start=int(log_ns), stop=int(log_ns) + 1):
-            return reader.deserialize(raw, conn.msgtype)
+        for _, _, msg in self._read(reader, conns, f"the {topic} message", frame, start=int(log_ns),
+                                    stop=int(log_ns) + 1):
+            return msg
         raise InputError(f"message of {topic} at log time {log_ns} ns vanished", path=self.path, frame=frame)
 
     def frame(self, k: int) -> RawFrame:

@@ -2,7 +2,8 @@
 
 Each bag holds ``/velodyne`` (PointCloud2 x, y, z, intensity float32, the odometry scans stamped with the raw
 sync velodyne times), ``/imu`` (Imu, the 100 Hz extract OXTS wx, wy, wz, ax, ay, az), ``/image_2``
-(Image rgb8) and ``/gt`` (PoseStamped, poses/NN.txt). ``extrinsics.yaml`` beside the bags holds
+(Image rgb8) and ``/gt`` (PoseStamped, poses/NN.txt). MCAP bags carry the CRC-32 of every chunk (rosbags
+writes 0, "no checksum"; `fill_chunk_crcs` puts the real ones in), so a reader can tell a damaged chunk. ``extrinsics.yaml`` beside the bags holds
 ``T_body_lidar`` (= Tr) and ``T_body_imu`` (= Tr · T_velo_imu), so `preprocess rosbag` rebuilds the store
 that `preprocess kitti` builds. Serialisation is rosbags' typestore (ROS1 Noetic / ROS2 latest).
 """
@@ -10,6 +11,8 @@ that `preprocess kitti` builds. Serialisation is rosbags' typestore (ROS1 Noetic
 from __future__ import annotations
 
 import shutil
+import struct
+import zlib
 from pathlib import Path
 from typing import Sequence
 
@@ -30,6 +33,7 @@ class _BagOut:
         from rosbags.typesys import Stores, get_typestore
 
         self.ros1 = fmt == "rosbag1"
+        self.path, self.mcap = Path(path), fmt == "rosbag2-mcap"
         self.ts = get_typestore(Stores.ROS1_NOETIC if self.ros1 else Stores.LATEST)
         if self.ros1:
             from rosbags.rosbag1 import Writer
@@ -90,6 +94,40 @@ class _BagOut:
 
     def close(self) -> None:
         self.writer.close()
+        if self.mcap:
+            for f in sorted(self.path.glob("*.mcap")):
+                fill_chunk_crcs(f)
+
+
+def fill_chunk_crcs(path: Path) -> int:
+    """Write the CRC-32 of each chunk's uncompressed records into its header, in place; returns the chunk count.
+
+    MCAP record: opcode (1 byte), length (uint64), body. A Chunk (0x06) body: message start and end time
+    (uint64 each), uncompressed size (uint64), uncompressed CRC-32 (uint32, 0 = none), compression (string:
+    uint32 length + bytes), records (uint64 length + bytes). Only uncompressed chunks (what rosbags writes
+    by default) are handled; a compressed one is left without a checksum.
+    """
+    with open(path, "r+b") as fh:
+        data = fh.read()
+        if not data.startswith(b"\x89MCAP0\r\n"):
+            raise ValueError(f"{path}: not an MCAP file")
+        pos, chunks = 8, 0
+        while pos + 9 <= len(data):
+            op, length = struct.unpack_from("<BQ", data, pos)
+            body = pos + 9
+            if op == 0x0F:  # DataEnd: the summary section follows
+                break
+            if op == 0x06:
+                (name_len,) = struct.unpack_from("<I", data, body + 28)
+                compression = data[body + 32:body + 32 + name_len]
+                start = body + 32 + name_len
+                (size,) = struct.unpack_from("<Q", data, start)
+                if compression == b"":
+                    fh.seek(body + 24)
+                    fh.write(struct.pack("<I", zlib.crc32(data[start + 8:start + 8 + size])))
+                    chunks += 1
+            pos = body + length
+    return chunks
 
 
 def _raw_imu(seq, raw_root: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
