@@ -37,6 +37,8 @@ SET_KIND = "prediction-seed-set"
 RECORD = "predict_summary.json"
 RECORD_FORMAT = 1
 TRAJECTORIES = "trajectories"
+#: Marker kinds of training outputs (a run folder, a folder of runs one per seed): not predictions.
+TRAINING_KINDS = ("run", "seed-set")
 GROUND_TRUTH = "ground_truth"
 
 
@@ -196,6 +198,10 @@ def resolve_source(path: str | Path, label: str | None = None) -> list[Predictio
     path = Path(path)
     if not path.is_dir():
         raise InputError("prediction folder not found", path=path)
+    kind = output_kind(path)
+    if kind in TRAINING_KINDS or (kind is None and (path / "checkpoints").is_dir()):
+        raise PredictionFolderError(f"{path}: is a training {'seed set' if kind == 'seed-set' else 'run'}, not "
+                                    f"predictions; predict it first: admbench predict {path} STORE OUT")
     if _is_seed_set(path):
         record = read_seed_set(path)
         if record is None:
