@@ -10,6 +10,10 @@ folder. Kernel settings emulate other machines on this one:
     native   (this CPU's own kernels)
     avx2     ATEN_CPU_CAPABILITY=avx2
     default  ATEN_CPU_CAPABILITY=default ONEDNN_MAX_CPU_ISA=SSE41
+    onednn-sse41  ONEDNN_MAX_CPU_ISA=SSE41 (ATen keeps this CPU's kernels)
+
+On a CPU without AVX-512, `avx2` is the native path (bit-identical results); `onednn-sse41` then
+stands in for a third machine.
 
 It writes OUT/<setting>-s<seed>/ (each a complete demo folder: `ADMBENCH_DEMO_OUT` may point at
 one), OUT/spread.json (every run's headline figures and their ranges) and prints a Markdown table.
@@ -32,6 +36,7 @@ SETTINGS = {
     "native": {},
     "avx2": {"ATEN_CPU_CAPABILITY": "avx2"},
     "default": {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41"},
+    "onednn-sse41": {"ONEDNN_MAX_CPU_ISA": "SSE41"},
 }
 #: What the learned steps read from a finished demo folder (bit-identical on every machine).
 SHARED = ("raw", "stores", "steps/synth_carla.json", "steps/synth_kitti.json", "predictions/kiss_icp_kitti",
