@@ -43,7 +43,7 @@ def test_config_values_are_type_and_range_checked(tmp_path):
                               ("train.lr=" + "9" * 400, "train.lr must be a finite number"),
                               ("model.lidar_channels=[8, x]", "model.lidar_channels entries must be an integer"),
                               ("loss.balance=1", "loss.balance must be true or false"),
-                              ("train.lr=[1", "the value is not YAML")]:
+                              ("train.lr=[1", "not valid YAML")]:
         with pytest.raises(ConfigError, match=f"override '{override}'.*{problem}".replace("[", r"\[")):
             load_config("tiny", [override])
     bad = tmp_path / "bad.yaml"
