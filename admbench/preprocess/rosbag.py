@@ -126,8 +126,8 @@ ABSURD_NEAR = 1e-6
 
 def _absurd_fraction(rec: np.ndarray, names: Sequence[str]) -> float:
     """Fraction of the finite points of ``rec`` that no sensor measures: beyond 10 km, or not 0 but within 1 µm."""
-    xyz = np.stack([np.asarray(rec[n], dtype=np.float64) for n in names], axis=1)
     with np.errstate(over="ignore", invalid="ignore"):
+        xyz = np.stack([np.asarray(rec[n], dtype=np.float64) for n in names], axis=1)
         xyz = xyz[np.isfinite(xyz).all(axis=1)]
         r = np.sqrt(np.einsum("ij,ij->i", xyz, xyz))
     if len(r) == 0:
