@@ -6,6 +6,7 @@ says so, and a PointCloud2 whose layout or byte-order flag does not fit its data
 
 from __future__ import annotations
 
+import json
 import struct
 
 import numpy as np
@@ -157,7 +158,8 @@ def test_pointcloud_layout_that_does_not_fit_the_data_is_refused(tmp_path, capsy
     out = tmp_path / "s.zarr"
     code, err = _run(bag, out, capsys)
     _assert_one_line(code, err, bag, *needles)
-    assert not (out / "zarr.json").exists() or '"complete": true' not in (out / "zarr.json").read_text()
+    meta = out / "zarr.json"
+    assert not meta.exists() or json.loads(meta.read_text())["attributes"]["complete"] is False
 
 
 def test_a_sound_pointcloud_still_reads(tmp_path, capsys):
