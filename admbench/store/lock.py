@@ -34,7 +34,7 @@ def read_holder(store: Path) -> dict | None:
     """The lock's holder record, or None when the store is not locked."""
     try:
         return json.loads((Path(store) / LOCK_FILE).read_text())
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # no lock there (a file in the way is the writer's problem)
         return None
     except (OSError, ValueError):
         return {"pid": None, "host": "?", "started": "?"}
