@@ -232,7 +232,7 @@ def eval_command(
                                         rpe_unit=rpe_unit, align=align, max_diff_s=t_max_diff, offset_s=t_offset)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    multi = len(sources) > 1
+    multi = len(sources) > 1 or any(s.seed is not None for s in sources)   # a seed set of one seed too
     if multi:
         from admbench.eval.multi_run import multi_run_dict
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -154,6 +154,7 @@ class PredictionSource:
     given: Path                         #: the path as given
     record: dict[str, Any] | None       #: completion record (admbench prediction folders only)
     ground_truth: Path | None = None    #: the prediction folder's ground_truth/ (admbench prediction folders only)
+    seed: int | None = None             #: the seed, for a member of a prediction seed set
 
     @property
     def prediction_folder(self) -> Path | None:
@@ -167,7 +168,7 @@ def trajectory_names(folder: str | Path) -> list[str]:
                   if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts))
 
 
-def _checked_prediction_folder(folder: Path, given: Path, label: str) -> PredictionSource:
+def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int | None = None) -> PredictionSource:
     """A prediction folder's trajectories, refused unless its completion record is there and matches the files."""
     record = read_record(folder)
     if record is None:
@@ -185,7 +186,7 @@ def _checked_prediction_folder(folder: Path, given: Path, label: str) -> Predict
         raise PredictionFolderError(f"{traj}: does not match its completion record {folder / RECORD} (sequences "
                                     f"{', '.join(listed)}): {'; '.join(parts)}")
     gt = folder / GROUND_TRUTH
-    return PredictionSource(label, traj, given, record, gt if gt.is_dir() else None)
+    return PredictionSource(label, traj, given, record, gt if gt.is_dir() else None, seed)
 
 
 def _is_seed_set(path: Path) -> bool:
@@ -212,7 +213,7 @@ def resolve_source(path: str | Path, label: str | None = None) -> list[Predictio
             name = f"seed-{seed}" if label is None else f"{label}/seed-{seed}"
             if output_kind(folder) != KIND:
                 raise PredictionFolderError(f"{folder}: seed {seed} of {path} is not a prediction folder")
-            out.append(_checked_prediction_folder(folder, path, name))
+            out.append(_checked_prediction_folder(folder, path, name, seed))
         return out
     name = label if label is not None else (path.parent.name if path.name == TRAJECTORIES else path.name) or "prediction"
     if output_kind(path) == KIND:
@@ -236,8 +237,7 @@ def resolve_sources(paths: Sequence[str | Path]) -> list[PredictionSource]:
     for s in sources:
         n = seen.get(s.label, 0)
         seen[s.label] = n + 1
-        unique.append(s if n == 0 else PredictionSource(f"{s.label}-{n + 1}", s.trajectories, s.given, s.record,
-                                                        s.ground_truth))
+        unique.append(s if n == 0 else replace(s, label=f"{s.label}-{n + 1}"))
     traj = {}
     for s in unique:
         key = s.trajectories.resolve()

@@ -135,6 +135,11 @@ class Row:
     runs: int = 1                                 # measured rows: how many runs (seeds) the cells aggregate
 
     @property
+    def multi_run(self) -> bool:
+        """True for a row whose cells aggregate runs (several, or the seeds of a seed set)."""
+        return any(isinstance(v, SeedCell) for v in self.values)
+
+    @property
     def label(self) -> str:
         return self.method + ("*" if self.aligned else "") + (f" {self.metric}" if self.metric else "")
 
@@ -264,9 +269,9 @@ def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
             Row(group, row["method"], "measured", per_column(lambda s: s.ate_aligned["rmse"]), aligned=True)]
 
 
-def combine_runs(per_run: list[list[Row]]) -> list[Row]:
-    """The rows of several runs of one spec row as one set of rows whose cells are `SeedCell`s."""
-    if len(per_run) == 1:
+def combine_runs(per_run: list[list[Row]], seed_set: bool = False) -> list[Row]:
+    """The rows of several runs (or of a seed set) of one spec row as one set of rows whose cells are `SeedCell`s."""
+    if len(per_run) == 1 and not seed_set:
         return per_run[0]
     out = []
     for rows in zip(*per_run):
@@ -308,7 +313,7 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
             per_run.append(_measured_rows(layout, row, result))
             name = f"{row['method']} ({row.get('config') or row.get('group', '')})"
             loaded[name if len(sources) == 1 else f"{name} {source.label}"] = (pred, gt_all)
-        tables[row["table"]].rows.extend(combine_runs(per_run))
+        tables[row["table"]].rows.extend(combine_runs(per_run, any(s.seed is not None for s in sources)))
     for table in tables.values():
         order = list(dict.fromkeys(r.group for r in table.rows))
         table.rows.sort(key=lambda r: order.index(r.group))      # stable: reported first within a group
@@ -390,7 +395,7 @@ def to_markdown(table: Table) -> str:
             text = _fmt(v, _decimals(lay, row))
             cells.append(f"**{text}**" if (i, c) in best else (f"*{text}*" if v == "fail" else text))
         lines.append("| " + " | ".join([_md_label(row), md_escape(row.source)] + cells) + " |")
-    if any(r.runs > 1 for r in table.rows):
+    if any(r.multi_run for r in table.rows):
         lines += ["", md_escape("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); "
                                 "bold by the mean.")]
     lines += ["", f"_{md_escape(lay.note)}_"] if lay.note else []
@@ -445,7 +450,7 @@ def to_latex(table: Table) -> str:
         out.append(" & ".join([label, _tex(row.source)] + cells) + r" \\")
     out += [r"\bottomrule", r"\end{tabular}"]
     notes = [lay.note] if lay.note else []
-    if any(r.runs > 1 for r in table.rows):
+    if any(r.multi_run for r in table.rows):
         notes.append("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); bold by the mean.")
     if notes:
         out.append(rf"\par\smallskip{{\footnotesize {_tex(' '.join(notes))}}}")
@@ -472,7 +477,7 @@ def to_csv(table: Table) -> str:
     (the column itself holds the mean)."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    multi = any(r.runs > 1 for r in table.rows)
+    multi = any(r.multi_run for r in table.rows)
     heads = [csv_text(h) for h in table.headers]
     if multi:
         heads = [x for h in heads for x in (h, csv_text(f"{h} std"), csv_text(f"{h} n"))]

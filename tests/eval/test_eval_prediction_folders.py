@@ -166,6 +166,10 @@ def test_a_prediction_seed_set_is_aggregated(tmp_path, capsys):
     assert main(["eval", str(root), "--json", str(res)]) == 0
     doc = json.loads(res.read_text())
     assert sorted(doc["per_seed"]) == ["seed-0", "seed-1"] and doc["aggregate"]["pooled"]["t_rel_percent"]["n"] == 2
+    write_seed_set(root, [1], complete=[1])           # a seed set of one seed is still reported per seed
+    assert main(["eval", str(root), "--json", str(res)]) == 0
+    doc = json.loads(res.read_text())
+    assert list(doc["per_seed"]) == ["seed-1"] and doc["aggregate"]["pooled"]["t_rel_percent"]["std"] == 0.0
     write_seed_set(root, [0, 1], complete=[1])
     capsys.readouterr()
     assert main(["eval", str(root)]) == 2
