@@ -27,7 +27,8 @@ from typing import Any, Iterable, Sequence
 
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError, InputError
-from admbench.ownership import MARKER, OwnershipError, check_replaceable, output_kind, read_marker, write_marker
+from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, read_marker, remove_owned,
+                                write_marker)
 from admbench.seed_sets import SEEDS_FILE, read_seed_set, seed_folders
 
 #: Marker kind of one prediction folder, and of a folder of per-seed prediction folders.
@@ -95,11 +96,7 @@ def prepare(out: str | Path, request: dict[str, Any], *, kind: str = KIND, overw
     out = Path(out)
     _refuse_inputs_inside(out, inputs)
     if overwrite:
-        check_replaceable(out, (KIND, SET_KIND), inputs)   # refuses user folders, stores, runs, links
-        if out.exists() and any(out.iterdir()):
-            shutil.rmtree(out)
-    elif out.is_symlink():
-        raise OwnershipError(f"{out}: is a symbolic link; pass the folder it points to or a new one")
+        remove_owned(out, (KIND, SET_KIND), inputs)   # refuses user folders, stores, runs, links, inputs
     elif out.exists() and not out.is_dir():
         raise PredictionFolderError(f"{out}: is a file, not a prediction folder; choose another output folder")
     elif out.is_dir() and any(out.iterdir()):
