@@ -149,7 +149,14 @@ def _drain(child: subprocess.Popen, inbox: queue.Queue) -> None:
 
 
 def _child() -> None:
-    """Worker main: read (factory, job), build the writer, read the frame list, send one message per frame."""
+    """Worker main: read (factory, job), build the writer, read the frame list, send one message per frame.
+
+    Ctrl-C reaches the whole process group; the parent handles it (it kills the workers and reports the
+    interruption once), so a worker ignores SIGINT instead of printing its own traceback.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)   # anything a library prints goes to stderr, not into the result pipe
     inp = sys.stdin.buffer
