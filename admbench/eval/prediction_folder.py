@@ -212,7 +212,8 @@ def resolve_source(path: str | Path, label: str | None = None) -> list[Predictio
                 raise PredictionFolderError(f"{folder}: seed {seed} of {path} is not a prediction folder")
             out.append(_checked_prediction_folder(folder, path, name, seed))
         return out
-    name = label if label is not None else (path.parent.name if path.name == TRAJECTORIES else path.name) or "prediction"
+    name = label if label is not None else (
+        (path.parent.name if path.name == TRAJECTORIES else path.name) or "prediction")
     if output_kind(path) == KIND:
         return [_checked_prediction_folder(path, path, name)]
     if path.name == TRAJECTORIES and output_kind(path.parent) == KIND:
@@ -254,7 +255,8 @@ def sequence_names(source: PredictionSource) -> list[str]:
 
 
 def check_pose_counts(source: PredictionSource, loaded: dict) -> None:
-    """A prediction folder's trajectories hold the pose counts its record names (files changed afterwards are refused)."""
+    """A prediction folder's trajectories hold the pose counts its record names (a file changed afterwards is
+    refused)."""
     poses = (source.record or {}).get("poses") or {}
     for name, traj in loaded.items():
         want = poses.get(name)

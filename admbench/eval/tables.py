@@ -339,7 +339,8 @@ def _best(table: Table) -> set[tuple[int, int]]:
         for metric in dict.fromkeys(table.rows[i].metric for i in idx):
             sub = [i for i in idx if table.rows[i].metric == metric]
             for c in range(len(table.headers)):
-                vals = [(_value(table.rows[i].values[c]), i) for i in sub if _value(table.rows[i].values[c]) is not None]
+                vals = [(_value(table.rows[i].values[c]), i) for i in sub]
+                vals = [(v, i) for v, i in vals if v is not None]
                 if vals:
                     low = min(v for v, _ in vals)
                     best |= {(i, c) for v, i in vals if v == low}

@@ -115,7 +115,8 @@ def test_an_incomplete_prediction_folder_in_a_spec_is_refused(spec, tmp_path, ca
 
 
 def test_predictions_must_be_a_folder_or_a_list_of_folders(spec, capsys):
-    spec.write_text("spec_version: 1\ngt: g\nrows:\n  - {table: kitti_drift, method: A, config: LIO, predictions: []}\n")
+    spec.write_text("spec_version: 1\ngt: g\nrows:\n"
+                    "  - {table: kitti_drift, method: A, config: LIO, predictions: []}\n")
     assert main(["eval", "--table", str(spec)]) == 2
     assert "predictions must be a folder" in capsys.readouterr().err
 
