@@ -128,3 +128,31 @@ def test_readers_ignore_the_marker_at_the_raw_root(tmp_path):
     assert [s.name for s in spec.sources] == ["Town01/ClearNoon/static"]
     assert main(["preprocess", "carla-loc", str(c), "-o", str(tmp_path / "c.zarr"), "--sensors", "lidar,imu",
                  "--no-progress", "-j", "1"]) == 0
+
+
+@pytest.mark.slow
+def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
+    """SIGINT to the whole process group (what Ctrl-C does): the workers stay quiet, the parent reports once."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    out = tmp_path / "k"
+    cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", str(out), "--frames", "200",
+           "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    markers = tmp_path / "k.partial" / ".resume" / "frames" / "00"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if markers.is_dir() and len(list(markers.iterdir())) >= 3:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "resume" in err, err
+    assert not out.exists() and markers.is_dir()
