@@ -131,7 +131,10 @@ class StoreWriter:
                 if existed:  # the folder was empty: remove only what this run put in it
                     for name in _entries(self.path):
                         child = self.path / name
-                        shutil.rmtree(child, ignore_errors=True) if child.is_dir() else child.unlink(missing_ok=True)
+                        if child.is_dir() and not child.is_symlink():
+                            shutil.rmtree(child, ignore_errors=True)
+                        else:
+                            child.unlink(missing_ok=True)
                 else:
                     shutil.rmtree(self.path, ignore_errors=True)
             raise
