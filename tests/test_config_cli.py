@@ -59,3 +59,58 @@ def test_config_values_are_type_and_range_checked(tmp_path):
     bad.write_bytes(b"config_version: 1\nmodel:\n  heads: \xff\n")
     with pytest.raises(ConfigError, match=r"bad.yaml: not UTF-8 text \(byte 34\)"):
         load_config(bad)
+
+
+def test_unknown_top_level_sections_are_refused_by_name(tmp_path):
+    from admbench.config_types import KNOWN_SECTIONS, _example
+
+    assert set(KNOWN_SECTIONS) == set(_example())  # the bundled paper config names every section
+    bad = tmp_path / "typo.yaml"
+    bad.write_text(f"config_version: {CONFIG_VERSION}\ntranin:\n  lr: 0.1\n")
+    with pytest.raises(ConfigError, match=r"typo.yaml: unknown section\(s\) 'tranin' \(known: config_version, model, "
+                                          r"loss, train, data\)"):
+        load_config(bad)
+
+
+BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+
+
+def test_alias_bombs_are_refused_in_config_files_and_set_values(tmp_path):
+    bad = tmp_path / "bomb.yaml"
+    bad.write_text(f"config_version: {CONFIG_VERSION}\n" + BOMB)
+    with pytest.raises(ConfigError, match="bomb.yaml: the YAML expands to more than"):
+        load_config(bad)
+    flow = "{" + BOMB.strip().replace("\n", ", ") + "}"
+    with pytest.raises(ConfigError, match=r"override 'train.lr=.*': the YAML expands to more than"):
+        load_config("tiny", ["train.lr=" + flow])
+
+
+def test_epochs_bound_is_enforced_for_config_and_option(tmp_path, capsys):
+    from admbench.cli.main import main
+    from admbench.train.config import TrainConfig
+
+    with pytest.raises(ConfigError, match="train.epochs: 1000001 must be between 1 and 1000000"):
+        TrainConfig(epochs=10**6 + 1)
+    assert TrainConfig(epochs=10**6).epochs == 10**6
+    with pytest.raises(ConfigError, match="train.epochs"):
+        load_config("tiny", ["train.epochs=1000000000000"])
+    code = main(["train", "tiny", "--store", str(tmp_path / "none.zarr"), "--out", str(tmp_path / "run"),
+                 "--epochs", "1000000000000"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "train.epochs: 1000000000000 must be between 1 and 1000000" in err[0]
+    assert not (tmp_path / "run").exists()
+
+
+def test_bad_augment_config_is_a_config_error():
+    from admbench.train.data import Augment
+
+    with pytest.raises(ConfigError, match=r"data.augment: unknown augmentation option\(s\): imu_nois"):
+        Augment.from_config({"imu_nois": 0.1})
+    with pytest.raises(ConfigError, match=r"data.augment.mirror_prob: 2 must be a probability in \[0, 1\]"):
+        Augment.from_config({"mirror_prob": 2})
+    with pytest.raises(ConfigError, match="data.augment: must be a section"):
+        Augment.from_config([1, 2])
+    with pytest.raises(ConfigError, match="degradation"):
+        Augment.from_config({"degrade": ["imu=bogus"]})
+    assert Augment.from_config({"imu_noise": 0.1, "degrade": ["imu=noise:2"], "degrade_prob": 0.5}).active

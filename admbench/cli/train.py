@@ -101,7 +101,8 @@ def _seed_line(res: dict) -> str:
     """One seed's result: its last epoch's loss and validation metrics, and its best checkpoint."""
     last = res.get("last") or {}
     parts = [f"epoch {last.get('epoch', '?')}"]
-    parts += [f"{k} {_fmt(v)}" for k, v in last.items() if k == "loss" or k.startswith("val/")]
+    parts += [f"{k} {_fmt(v)}" for k, v in last.items()
+              if (k == "loss" or k.startswith("val/")) and k != "val/drift_segments"]
     best = res.get("best")
     if best and best.get("metric"):
         parts.append(f"best {best['metric']} {_fmt(best['value'])} at epoch {best['epoch']}")
@@ -118,10 +119,12 @@ def _print_seed_set(run_dir: Path, record: dict) -> None:
     typer.echo(f"finished seeds: {', '.join(map(str, complete)) or 'none'}"
                + (f"; not finished: {', '.join(map(str, missing))}" if missing else ""))
     for key, agg in (record.get("aggregate") or {}).items():
+        nonfinite = f", {agg['n_nonfinite']} non-finite left out" if agg.get("n_nonfinite") else ""
         if agg.get("n"):
-            nonfinite = f", {agg['n_nonfinite']} non-finite left out" if agg.get("n_nonfinite") else ""
             typer.echo(f"{key}: {agg['mean']:.4g} ± {agg['std']:.4g} (min-max {agg['min']:.4g}-{agg['max']:.4g}, "
                        f"n={agg['n']}{nonfinite})")
+        else:
+            typer.echo(f"{key}: no finite value ({agg.get('n_nonfinite', 0)} non-finite)")
 
 
 def register(app: typer.Typer) -> None:

@@ -109,6 +109,10 @@ def seed_result(run: Path) -> dict[str, Any]:
     return {"folder": run.name, "epochs": last.get("epoch"), "last": keep, "best": best}
 
 
+#: Validation entries that are counts, not results (left out of the aggregate).
+NOT_AGGREGATED = ("val/drift_segments",)
+
+
 def aggregate_results(results: dict[str, dict[str, Any]], seeds: Iterable[int]) -> dict[str, dict[str, Any]]:
     """Per metric (the last epoch's ``loss`` and every ``val/*``; ``best/<metric>``), the `aggregate` over ``seeds``."""
     values: dict[str, list[float]] = {}
@@ -117,8 +121,8 @@ def aggregate_results(results: dict[str, dict[str, Any]], seeds: Iterable[int]) 
         if not res:
             continue
         for key, value in (res.get("last") or {}).items():
-            if (key == "loss" or key.startswith("val/")) and isinstance(value, (int, float)) \
-                    and not isinstance(value, bool):
+            if (key == "loss" or key.startswith("val/")) and key not in NOT_AGGREGATED \
+                    and isinstance(value, (int, float)) and not isinstance(value, bool):
                 values.setdefault(key, []).append(float(value))
         best = res.get("best") or {}
         if isinstance(best.get("value"), (int, float)) and best.get("metric"):
