@@ -148,8 +148,9 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
         log(f"      epoch {r['epoch']}/{epochs}: loss {r['loss']:.4f}, {r['samples_per_s']:.1f} samples/s{val}")
 
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
-    if done < epochs:
-        run_training(cfg, run_dir, resume=done > 0, epochs=epochs, progress=False, on_epoch=epoch_line, **kwargs)
+    if done < epochs:   # a folder of this demo killed before its first checkpoint is started again
+        run_training(cfg, run_dir, resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=epochs,
+                     progress=False, on_epoch=epoch_line, **kwargs)
         return True
     return False
 

@@ -162,7 +162,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
         log(f"      training the {name} model ({setup.sensors}, {setup.epochs} epochs"
             + (f", {deg} on {setup.degrade_prob:.0%} of the windows)" if name == "degradation-trained" else ")"))
         run_training(cfg, run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
-                     resume=done > 0, epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
+                     resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
                      device=device,
                      on_epoch=lambda r: log(f"        epoch {r['epoch']}: loss {r['loss']:.4f}, "
                                             f"{r['samples_per_s']:.1f} samples/s"))
