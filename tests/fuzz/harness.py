@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tests.fuzz.kinds import KINDS, FileKind, build_base
-from tests.fuzz.mutations import MUTATIONS
+from tests.fuzz.mutations import GENERIC, MUTATIONS
 
 OUTCOMES = ("clean", "clear_error", "unclear_error", "traceback", "silent_damage")
 BAD = ("unclear_error", "traceback", "silent_damage")
@@ -95,7 +95,9 @@ class Fuzzer:
         try:
             ws = work / "ws"
             shutil.copytree(base, ws, symlinks=True)
-            target = ws / kind.target
+            if kind.setup is not None:
+                kind.setup(ws)
+            target = kind.target_path(ws)
             data = target.read_bytes()
             target.unlink()  # the copy may be a link into the base: never write through it
             target.write_bytes(MUTATIONS[mutation](data, random.Random(seed), kind.binary))
@@ -176,12 +178,18 @@ def _quiet():
         yield
 
 
-def plan(seed: int, per_kind: int, kinds: list[str] | None = None) -> list[tuple[str, str, int]]:
-    """``per_kind`` inputs of each kind, cycling through the mutations (offset per kind), seeds from ``seed``."""
+def plan(seed: int, per_kind: int, kinds: list[str] | None = None,
+         every_mutation: bool = False) -> list[tuple[str, str, int]]:
+    """``per_kind`` inputs of each kind, cycling through the kind's mutations (offset per kind), seeds from
+    ``seed``; ``every_mutation`` adds one input for each mutation of a kind that the cycle left out."""
     names = kinds or list(KINDS)
-    muts = list(MUTATIONS)
     out = []
     for ki, kind in enumerate(names):
+        muts = list(KINDS[kind].mutations)
         for i in range(per_kind):
             out.append((kind, muts[(ki + seed + i) % len(muts)], seed * 100003 + ki * 1009 + i))
+        if every_mutation:
+            tried = {m for k, m, _ in out if k == kind}
+            for j, mutation in enumerate(m for m in muts if m not in tried and m not in GENERIC):
+                out.append((kind, mutation, seed * 100003 + ki * 1009 + per_kind + j))
     return out

@@ -3,20 +3,34 @@
 Each kind names a clean workspace (built once, copied per input), the file in it to mutate, the
 admbench command that reads it, the words a clear error must contain, and ``damage``: given the
 workspace after the command exited 0, a description of what is wrong with the result (None when
-the result is correct). Damage is judged against an independent strict reading of the mutated file.
-Adding a kind (ROS bags, ...) is one more entry in `KINDS`.
+the result is correct). Damage is judged against an independent strict reading of the mutated file,
+or against a clean reference made once per workspace (a resumed run, an eval of the intact prediction
+folder, the store of the intact bag). A kind lists the mutations that apply to it (every `GENERIC` one,
+plus those aimed at its format) and may ``setup`` its copy of the workspace before the mutation (a
+stale lock to mutate). Adding a kind is one more entry in `KINDS`.
 """
 
 from __future__ import annotations
 
+import csv
+import hashlib
+import io
 import json
 import math
+import re
+import shutil
+import socket
+import struct
+import zlib
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import yaml
+
+from tests.fuzz.mutations import GENERIC, MCAP, YAML
 
 DRIVE = "2011_10_03_drive_0001"
 ODO = Path("k/odometry/dataset")
@@ -36,9 +50,20 @@ class FileKind:
     argv: Callable[[Path], list[str]]
     damage: Callable[[Path], str | None]
     names: tuple[str, ...] = ()  #: a clear error names one of these (default: the target's file name)
+    mutations: tuple[str, ...] = tuple(GENERIC)  #: the mutations that apply to this kind
+    setup: Callable[[Path], None] | None = None  #: prepares the copied workspace before the mutation
 
     def error_names(self) -> tuple[str, ...]:
         return self.names or (Path(self.target).name,)
+
+    def target_path(self, ws: Path) -> Path:
+        """The mutated file in ``ws`` (``target`` may be a glob matching exactly one file)."""
+        if not any(c in self.target for c in "*?["):
+            return ws / self.target
+        found = sorted(ws.glob(self.target))
+        if len(found) != 1:
+            raise FileNotFoundError(f"{self.target} matches {len(found)} files in {ws}")
+        return found[0]
 
 
 # ---------------------------------------------------------------- clean workspaces
@@ -73,6 +98,7 @@ def build_base(name: str, root: Path) -> Path:
             write_kitti(ws / "orb" / f"{seq}.txt", est)
         (ws / "spec.yaml").write_text("spec_version: 1\ngt: poses\nrows:\n"
                                       "  - {table: kitti_drift, method: Mine, config: LIO, predictions: orb}\n")
+        (ws / "spec_text.yaml").write_text(SPEC_TEXT)
     elif name == "train":
         from tests.train.fake_store import make_fake_store
 
@@ -86,9 +112,59 @@ def build_base(name: str, root: Path) -> Path:
                      "--quiet"]) == 0
         assert main(["predict", str(ws / "run"), str(ws / "store.zarr"), str(ws / "clean_pred"), "--no-plots",
                      "--sequences", "c"]) == 0
+        # References: the intact run resumed for a second epoch, the intact prediction folder's record and eval.
+        shutil.copytree(ws / "run", ws / "ref_run")
+        with _one_thread():  # as the forked children run (torch.set_num_threads(1))
+            assert main(_resume(ws, "ref_run")) == 0
+        shutil.copy2(ws / "clean_pred" / "predict_summary.json", ws / "ref_record.json")
+        assert main(["eval", str(ws / "clean_pred"), "--json", str(ws / "ref_eval.json")]) == 0
+    elif name == "bag":
+        assert main(["synth", "kitti", str(ws / "k"), "--frames", "4", "--image-size", "64x20", "--lidar-beams", "8",
+                     "--lidar-columns", "64", "--no-progress", "--workers", "1", "--format", "rosbag2-mcap"]) == 0
+        assert main(_preprocess_bag(ws, "clean.zarr")) == 0
+        (mcap,) = (ws / "k/bags/00").glob("*.mcap")
+        (ws / "ref_messages.json").write_text(json.dumps(mcap_messages(mcap.read_bytes())))
     else:
         raise KeyError(name)
     return ws
+
+
+class _one_thread:
+    def __enter__(self):
+        import torch
+
+        self.threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+
+    def __exit__(self, *exc):
+        import torch
+
+        torch.set_num_threads(self.threads)
+
+
+#: A results spec of several tables, groups and rows, in block style, whose text cells hold specials already.
+SPEC_TEXT = """spec_version: 1
+gt: poses
+rows:
+  - table: kitti_drift
+    method: "Mine | v2 $x$"
+    config: LIO
+    predictions: orb
+  - table: kitti_drift
+    method: Base_line {1}
+    config: VIO
+    predictions: orb
+  - table: ablation
+    method: NN router
+    group: "ASMoE & co #1"
+    predictions: orb
+    sequences: {static: '05', dynamic: ['07', '10']}
+  - table: ablation
+    method: '-0.5 ~ ^'
+    group: Fixed
+    predictions: [orb]
+    sequences: {static: '05', dynamic: '07'}
+"""
 
 
 # ---------------------------------------------------------------- commands
@@ -118,6 +194,28 @@ def _train(ws: Path, overrides: list[str] | None = None) -> list[str]:
 def _train_with_overrides(ws: Path) -> list[str]:
     text = (ws / "overrides.txt").read_bytes().decode("utf-8", errors="surrogateescape")
     return _train(ws, [line for line in text.split("\n") if line])
+
+
+def _eval_prediction_folder(ws: Path) -> list[str]:
+    return ["eval", str(ws / "clean_pred"), "--json", str(ws / "results.json")]
+
+
+def _resume(ws: Path, run: str = "run") -> list[str]:
+    return ["train", str(ws / "config.yaml"), "--store", str(ws / "store.zarr"), "--out", str(ws / run), "--resume",
+            "--epochs", "2", "--quiet"]
+
+
+def _preprocess_bag(ws: Path, out: str = "out.zarr") -> list[str]:
+    return ["preprocess", "rosbag", str(ws / "k/bags/00"), "-o", str(ws / out), "--imu-topic", "/imu",
+            "--camera-topic", "/image_2", "--gt-topic", "/gt", "--extrinsics", str(ws / "k/bags/extrinsics.yaml"),
+            "--no-progress", "-j", "1", "--lidar-height", "8", "--lidar-width", "32", "--rgb-height", "8",
+            "--rgb-width", "16"]
+
+
+def _stale_lock(ws: Path) -> None:
+    """A lock left by a killed run of this host (a pid above any kernel's pid_max), taken over on --resume."""
+    (ws / "run" / "admbench.lock").write_text(json.dumps({"pid": 4194305, "host": socket.gethostname(),
+                                                          "started": "2026-01-01T00:00:00Z"}))
 
 
 def _predict(ws: Path) -> list[str]:
@@ -368,6 +466,351 @@ def _checkpoint_damage(ws: Path) -> str | None:
     return None
 
 
+# ---------------------------------------------------------------- run folders (--resume)
+
+
+def _close(a, b, rel: float = 1e-5) -> bool:
+    """Two metric values agree: same type family; NaN with NaN; floats to ``rel``; anything else equal."""
+    if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, (int, float)) or not isinstance(b, (int, float)):
+        return type(a) is type(b) and a == b
+    if math.isnan(b):
+        return isinstance(a, float) and math.isnan(a)
+    return math.isfinite(a) and abs(a - b) <= rel * max(abs(b), 1e-12)
+
+
+def _metrics_rows(path: Path) -> list[dict] | str:
+    rows = []
+    for i, line in enumerate(path.read_bytes().decode("utf-8").split("\n")):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except ValueError:
+            return f"metrics.jsonl line {i + 1} is not JSON"
+        if not isinstance(row, dict):
+            return f"metrics.jsonl line {i + 1} is not a row"
+        rows.append(row)
+    return rows
+
+
+def _resume_damage(ws: Path) -> str | None:
+    """The resumed run is the reference resume of the intact run: one row per epoch 1..2 whose values are the
+    reference's (samples/s aside: finite, positive), latest at epoch 2 with the reference's config and weights,
+    still marked a run, its lock released."""
+    import torch
+
+    from admbench.ownership import read_marker
+    from admbench.train.checkpoint import load_checkpoint
+
+    run, ref = ws / "run", ws / "ref_run"
+    rows, want = _metrics_rows(run / "metrics.jsonl"), _metrics_rows(ref / "metrics.jsonl")
+    if isinstance(rows, str):
+        return rows
+    epochs = [row.get("epoch") for row in rows]
+    if epochs != [1, 2] or not all(type(e) is int for e in epochs):
+        return f"metrics.jsonl holds rows of epochs {epochs}, not one each of 1, 2"
+    for row, good in zip(rows, want):
+        if set(row) != set(good):
+            return f"epoch {row['epoch']} row keys differ: {sorted(set(row) ^ set(good))[:4]}"
+        for key, value in good.items():
+            if key == "samples_per_s":
+                ok = isinstance(row[key], float) and math.isfinite(row[key]) and row[key] > 0
+            else:
+                ok = _close(row[key], value)
+            if not ok:
+                return f"epoch {row['epoch']} row: {key}={row[key]!r}, the reference resume has {value!r}"
+    pointer = (run / "checkpoints" / "latest").read_bytes()
+    if pointer.strip() != b"epoch_0002.pt":
+        return f"checkpoints/latest is {pointer[:40]!r} after the resume, not epoch_0002.pt"
+    ckpt, good = load_checkpoint(run), load_checkpoint(ref)
+    if ckpt["epoch"] != 2 or ckpt["step"] != good["step"]:
+        return f"latest checkpoint at epoch {ckpt['epoch']} step {ckpt['step']}, the reference at 2 / {good['step']}"
+    if ckpt["config"] != good["config"]:
+        theirs, ours = dict(_leaves(good["config"])), dict(_leaves(ckpt["config"]))
+        key = next(k for k in sorted(set(theirs) | set(ours)) if theirs.get(k) != ours.get(k))
+        return f"resumed with {key}={ours.get(key, '<missing>')!r}, the original run has {theirs.get(key, '<missing>')!r}"
+    for name, tensor in good["model"].items():
+        other = ckpt["model"].get(name)
+        if other is None or other.shape != tensor.shape or not torch.allclose(other, tensor, rtol=1e-4, atol=1e-6):
+            return f"weights {name} differ from the reference resume"
+    marker = read_marker(run)
+    if marker is None or marker.get("admbench_output") != "run":
+        return f"the run folder's marker reads {marker!r} after the resume, not a run's"
+    if (run / "admbench.lock").exists():
+        return "the writer lock is left behind after the resume finished"
+    return None
+
+
+# ---------------------------------------------------------------- prediction folders (eval)
+
+
+def _flat(obj, prefix: str = "") -> dict[str, object]:
+    if isinstance(obj, dict):
+        return {k: v for key, val in obj.items() for k, v in _flat(val, f"{prefix}{key}.").items()}
+    if isinstance(obj, list):
+        return {k: v for i, val in enumerate(obj) for k, v in _flat(val, f"{prefix}{i}.").items()}
+    return {prefix[:-1]: obj}
+
+
+def _prediction_damage(ws: Path) -> str | None:
+    """Exactly the intact folder's sequences and pose counts (its record's) are scored, to the same numbers
+    as the eval of the intact folder."""
+    try:
+        result = json.loads((ws / "results.json").read_text(), parse_constant=lambda c: 1 / 0)
+    except (OSError, ValueError, ZeroDivisionError):
+        return "exit 0 without a valid results.json (or one holding NaN)"
+    record = json.loads((ws / "ref_record.json").read_text())
+    scored = sorted(result.get("sequences") or {})
+    if scored != sorted(record["sequences"]):
+        return f"scored sequences {scored}, the intact record lists {record['sequences']}"
+    for name, want in record["poses"].items():
+        if result["sequences"][name]["n_poses"] != want:
+            return f"scored {result['sequences'][name]['n_poses']} poses of {name}, the intact record says {want}"
+    ours, ref = _flat(result), _flat(json.loads((ws / "ref_eval.json").read_text()))
+    if set(ours) != set(ref):
+        return f"results.json keys differ from the intact eval: {sorted(set(ours) ^ set(ref))[:3]}"
+    for key, value in ref.items():
+        if isinstance(value, str) and "/" in value:
+            continue  # a path of the workspace
+        if not _close(ours[key], value, rel=1e-9):
+            return f"{key}={ours[key]!r}, the intact folder's eval gives {value!r}"
+    return None
+
+
+# ---------------------------------------------------------------- results spec text cells (md, tex, csv)
+
+#: Line ends of CommonMark and of TeX's input; a table row must not hold one.
+LINE_END = re.compile(r"\r\n|\r|\n")
+_MD_ESCAPED = re.compile(r"\\([!-/:-@\[-`{-~])")
+_TEX_TOKENS = {r"\textbackslash{}": "\\", r"\textasciitilde{}": "~", r"\textasciicircum{}": "^", r"\~{}": "~",
+               r"\^{}": "^", r"\textbar{}": "|", r"\textless{}": "<", r"\textgreater{}": ">", r"$\pm$": "±",
+               r"\&": "&", r"\%": "%", r"\$": "$", r"\#": "#", r"\_": "_", r"\{": "{", r"\}": "}"}
+_TEX_TOKEN = re.compile("|".join(re.escape(t) for t in sorted(_TEX_TOKENS, key=len, reverse=True)))
+#: A character no text cell may hold raw: control characters (tab aside) and Unicode line separators.
+_RAW_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f\x85\u2028\u2029]")
+CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
+
+
+def _shown(text: str) -> str:
+    """What a Markdown or LaTeX reader shows of a text cell: whitespace runs as one space, trimmed."""
+    return " ".join(text.split())
+
+
+def _unescaped(text: str, char: str) -> int:
+    """How many ``char`` in ``text`` are not backslash-escaped (an even run of backslashes before it)."""
+    return sum(1 for m in re.finditer(r"(\\*)" + re.escape(char), text) if len(m.group(1)) % 2 == 0)
+
+
+def _split_md_row(line: str) -> list[str]:
+    cells, cur, i = [], "", 0
+    while i < len(line):
+        if line[i] == "\\" and i + 1 < len(line):
+            cur += line[i:i + 2]
+            i += 2
+            continue
+        if line[i] == "|":
+            cells.append(cur)
+            cur = ""
+        else:
+            cur += line[i]
+        i += 1
+    cells.append(cur)
+    return cells[1:-1]
+
+
+def _spec_rows(ws: Path, name: str) -> list[dict] | str:
+    try:
+        spec = yaml.safe_load((ws / name).read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError, RecursionError):
+        return f"exit 0 although {name} is not YAML"
+    if not isinstance(spec, dict) or spec.get("spec_version") != 1 or not isinstance(spec.get("rows"), list):
+        return f"exit 0 although {name} has no spec_version 1 and list of rows"
+    for i, row in enumerate(spec["rows"], start=1):
+        if not isinstance(row, dict) or not all(isinstance(row.get(k, ""), str) for k in ("table", "method", "group",
+                                                                                           "config")):
+            return f"exit 0 although rows[{i}] is not a mapping of text (table, method, group, config)"
+    return spec["rows"]
+
+
+def _spec_text_damage(ws: Path) -> str | None:
+    """Every table file renders each spec row once with its method (and ablation group) intact: Markdown rows of
+    the header's cell count without a line break, LaTeX rows of the tabular's column count, no raw control
+    character, CSV rows of the header's width whose text cells equal the text, quoted when a spreadsheet would
+    run it as a formula; numbers are numbers."""
+    rows = _spec_rows(ws, "spec_text.yaml")
+    if isinstance(rows, str):
+        return rows
+    per_table: dict[str, list[dict]] = {}
+    for row in rows:
+        per_table.setdefault(row["table"], []).append(row)
+    out = ws / "tables"
+    for table, trows in per_table.items():
+        names = Counter(_shown(r["method"]) for r in trows)
+        for ext in ("md", "tex", "csv"):
+            if not (out / f"{table}.{ext}").is_file():
+                return f"exit 0 without tables/{table}.{ext}"
+        text = (out / f"{table}.md").read_text(encoding="utf-8")
+        lines = [line for line in LINE_END.split(text) if line.startswith("|")]
+        width = _unescaped(lines[0], "|") if lines else 0
+        for line in lines:
+            if _unescaped(line, "|") != width:
+                return f"{table}.md row of {_unescaped(line, '|') - 1} cells under a header of {width - 1}: {line[:80]!r}"
+            if _RAW_CONTROL.search(line):
+                return f"{table}.md row holds a raw control character: {line[:80]!r}"
+        measured = [_split_md_row(line) for line in lines if len(_split_md_row(line)) > 1
+                    and _split_md_row(line)[1].strip() == "measured"]
+        got = Counter(_shown(_MD_ESCAPED.sub(r"\1", cells[0])) for cells in measured)
+        if got != names:
+            return f"{table}.md shows methods {sorted(got)}, the spec has {sorted(names)}"
+        tex = (out / f"{table}.tex").read_text(encoding="utf-8")
+        spec_cols = re.search(r"\\begin\{tabular\}\{([lcr]+)\}", tex)
+        ncols = len(spec_cols.group(1)) if spec_cols else 0
+        tex_rows = [line for line in LINE_END.split(tex) if "& measured &" in line]
+        for line in tex_rows:
+            if _unescaped(line, "&") != ncols - 1 or not line.endswith(r"\\"):
+                return f"{table}.tex row of {_unescaped(line, '&') + 1} cells in a tabular of {ncols}: {line[:80]!r}"
+            if _RAW_CONTROL.search(line):
+                return f"{table}.tex row holds a raw control character: {line[:80]!r}"
+        got = Counter(_shown(_TEX_TOKEN.sub(lambda m: _TEX_TOKENS[m.group(0)], line.split(" & measured &")[0]))
+                      for line in tex_rows)
+        if got != Counter(_shown(n.replace("–", "--")) for n in names.elements()):
+            return f"{table}.tex shows methods {sorted(got)}, the spec has {sorted(names)}"
+        found = _csv_damage(out / f"{table}.csv", table, trows)
+        if found:
+            return found
+    return None
+
+
+def _csv_cell(text: str) -> str:
+    return "'" + text if text.startswith(CSV_FORMULA) else text
+
+
+def _csv_damage(path: Path, table: str, trows: list[dict]) -> str | None:
+    with open(path, newline="", encoding="utf-8") as fh:
+        table_rows = list(csv.reader(fh))
+    head, body = table_rows[0], table_rows[1:]
+    if any(len(r) != len(head) for r in body):
+        return f"{path.name}: a row of another width than its header"
+    col = {name: i for i, name in enumerate(head)}
+    measured = [r for r in body if r[col["source"]] == "measured"]
+    got = Counter(r[col["method"]] for r in measured)
+    want = Counter(_csv_cell(r["method"]) for r in trows)
+    if got != want:
+        return f"{path.name} method cells {sorted(got)}, expected {sorted(want)} (formulas quoted)"
+    if table == "ablation":
+        groups = Counter(r[col["group"]] for r in measured)
+        if groups != Counter(_csv_cell(r.get("group") or "Measured") for r in trows):
+            return f"{path.name} group cells {sorted(groups)} differ from the spec's (formulas quoted)"
+    for r in body:
+        for cell in r:
+            if cell.startswith(CSV_FORMULA) and not re.fullmatch(r"[-+]?\d+(\.\d*)?(e[-+]?\d+)?|[-+]?(inf|nan)", cell):
+                return f"{path.name}: the cell {cell[:40]!r} would run as a formula"
+        for name in head[6:]:
+            cell = r[col[name]]
+            if cell not in ("", "fail"):
+                try:
+                    float(cell)
+                except ValueError:
+                    return f"{path.name}: value cell {cell[:40]!r} is not a number"
+    return None
+
+
+# ---------------------------------------------------------------- MCAP bags (preprocess rosbag)
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def mcap_messages(data: bytes) -> dict[str, list[list]] | None:
+    """topic -> [log time, SHA-256 of the message data] of every message, in file order, read by walking the
+    records from the magic to DataEnd (never the indexes or summary); None when that walk fails or a chunk's
+    stored CRC-32 does not match its records."""
+    if not data.startswith(MCAP_MAGIC) or not data.endswith(MCAP_MAGIC):
+        return None
+    topics: dict[int, str] = {}
+    out: dict[str, list[list]] = {}
+
+    def records(start: int, end: int, top: bool) -> bool:
+        pos = start
+        while pos < end:
+            if pos + 9 > end:
+                return False
+            op, length = struct.unpack_from("<BQ", data, pos)
+            body = pos + 9
+            if body + length > end:
+                return False
+            if op == 0x0F and top:
+                return True
+            if op == 0x04:  # Channel: id u16, topic string, encoding string, metadata map
+                (cid,) = struct.unpack_from("<H", data, body)
+                (n,) = struct.unpack_from("<I", data, body + 2)
+                topics[cid] = data[body + 6:body + 6 + n].decode("utf-8", errors="replace")
+            elif op == 0x05:  # Message: channel u16, sequence u32, log time u64, publish time u64, data
+                cid, _, log = struct.unpack_from("<HIQ", data, body)
+                if cid not in topics:
+                    return False
+                out.setdefault(topics[cid], []).append(
+                    [log, hashlib.sha256(data[body + 22:body + length]).hexdigest()])
+            elif op == 0x06 and top:
+                (crc,) = struct.unpack_from("<I", data, body + 24)
+                (n,) = struct.unpack_from("<I", data, body + 28)
+                if data[body + 32:body + 32 + n] != b"":
+                    return False
+                (size,) = struct.unpack_from("<Q", data, body + 32 + n)
+                start_r = body + 40 + n
+                if start_r + size > body + length or (crc and zlib.crc32(data[start_r:start_r + size]) != crc):
+                    return False
+                if not records(start_r, start_r + size, False):
+                    return False
+            pos = body + length
+        return not top
+
+    try:
+        return out if records(len(MCAP_MAGIC), len(data), True) else None
+    except (struct.error, IndexError):
+        return None
+
+
+def _bag_damage(ws: Path) -> str | None:
+    """The store of a bag whose messages are the intact bag's is the intact bag's store, frame for frame; where
+    messages changed (behind a refreshed CRC), every frame whose own LiDAR and camera messages are intact keeps
+    the intact store's LiDAR and camera data, and the store passes its check with finite data."""
+    from admbench.store import open_store
+
+    found = _store_damage(ws)
+    if found:
+        return found
+    (mcap,) = (ws / "k/bags/00").glob("*.mcap")
+    now = mcap_messages(mcap.read_bytes())
+    clean = json.loads((ws / "ref_messages.json").read_text())
+    ours, ref = open_store(ws / "out.zarr")["00"], open_store(ws / "clean.zarr")["00"]
+    if now is None or now == clean:
+        if len(ours) != len(ref):
+            return f"the store has {len(ours)} frames, the intact bag's {len(ref)}"
+        valid = ref.read("frame_valid")
+        if not np.array_equal(ours.read("frame_valid"), valid):
+            return "frame_valid differs from the intact bag's store"
+        for array in ref.arrays:
+            a, b = ours.read(array)[valid.astype(bool)], ref.read(array)[valid.astype(bool)]
+            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+                return f"{array} of a valid frame differs from the intact bag's store"
+        return None
+    lidar = now.get("/velodyne", [])
+    if len(ours) != len(lidar):
+        return f"the store has {len(ours)} frames, the bag {len(lidar)} LiDAR messages"
+    if len(ours) != len(ref):
+        return None  # frames cannot be paired with the intact bag's
+    for topic, array, valid_name in (("/velodyne", "lidar", "lidar_valid"), ("/image_2", "rgb", "rgb_valid")):
+        msgs, good = now.get(topic, []), clean.get(topic, [])
+        valid = ours.read("frame_valid").astype(bool) & ref.read("frame_valid").astype(bool)
+        if valid_name in ours.arrays:
+            valid &= ours.read(valid_name).astype(bool)
+        for k in np.flatnonzero(valid):
+            if k < len(msgs) and k < len(good) and msgs[k][1] == good[k][1] and \
+                    not np.array_equal(ours.read(array)[k], ref.read(array)[k], equal_nan=True):
+                return f"{array} of frame {k} differs from the intact bag's store though its message is intact"
+    return None
+
+
 KITTI = dict(base="kitti", argv=_preprocess_kitti)
 #: A config error is clear when it names the file or the config key at fault (model checks name the key).
 CONFIG_NAMES = ("config.yaml", "model.", "model:", "train.", "loss.", "data.")
@@ -403,4 +846,26 @@ KINDS: dict[str, FileKind] = {k.name: k for k in [
              damage=_run_damage(_config_with_overrides), names=("override",) + CONFIG_NAMES),
     FileKind("checkpoint", base="train", target="run/checkpoints/epoch_0001.pt", binary=True, argv=_predict,
              damage=_checkpoint_damage),
+    FileKind("run_metrics", base="train", target="run/metrics.jsonl", binary=False, argv=_resume,
+             damage=_resume_damage),
+    FileKind("run_latest", base="train", target="run/checkpoints/latest", binary=False, argv=_resume,
+             damage=_resume_damage, names=("checkpoints/latest",)),
+    FileKind("run_config", base="train", target="run/config.yaml", binary=False, argv=_resume,
+             damage=_resume_damage, names=("run/config.yaml",)),
+    FileKind("run_marker", base="train", target="run/admbench_output.json", binary=False, argv=_resume,
+             damage=_resume_damage, names=("run/admbench_output.json",)),
+    FileKind("run_lock", base="train", target="run/admbench.lock", binary=False, argv=_resume,
+             damage=_resume_damage, setup=_stale_lock),
+    FileKind("pred_record", base="train", target="clean_pred/predict_summary.json", binary=False,
+             argv=_eval_prediction_folder, damage=_prediction_damage),
+    FileKind("pred_marker", base="train", target="clean_pred/admbench_output.json", binary=False,
+             argv=_eval_prediction_folder, damage=_prediction_damage, names=("clean_pred/admbench_output.json",)),
+    FileKind("pred_trajectory", base="train", target="clean_pred/trajectories/c.txt", binary=False,
+             argv=_eval_prediction_folder, damage=_prediction_damage),
+    FileKind("results_spec_text", base="eval", target="spec_text.yaml", binary=False,
+             argv=lambda ws: ["eval", "--table", str(ws / "spec_text.yaml"), "--out", str(ws / "tables"), "--format",
+                              "all", "--no-reported"], damage=_spec_text_damage,
+             names=("spec_text.yaml", "ws/orb", "ws/poses"), mutations=(*GENERIC, *YAML)),
+    FileKind("mcap", base="bag", target="k/bags/00/*.mcap", binary=True, argv=_preprocess_bag, damage=_bag_damage,
+             names=("bags/00",), mutations=(*GENERIC, *MCAP)),
 ]}

@@ -1,5 +1,6 @@
-"""A fast seeded subset of the fuzzer: every input kind, two mutations each (all nine mutations across kinds), must end in a correct
-result or one clear error line naming the file; never a traceback or a damaged result.
+"""A fast seeded subset of the fuzzer: every input kind, two mutations each (all generic mutations across kinds)
+plus one input per format-specific mutation of a kind (YAML for results specs, MCAP for bags), must end in a
+correct result or one clear error line naming the file; never a traceback or a damaged result.
 
 The long run is `scripts/fuzz.py --budget SECONDS`; both share tests/fuzz/harness.py and kinds.py.
 """
@@ -13,7 +14,7 @@ import pytest
 from tests.fuzz.harness import Fuzzer, plan
 from tests.fuzz.kinds import KINDS
 
-CASES = plan(seed=0, per_kind=2)
+CASES = plan(seed=0, per_kind=2, every_mutation=True)
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +23,14 @@ def fuzzer(tmp_path_factory):
 
 
 def test_subset_covers_every_kind_and_mutation():
-    from tests.fuzz.mutations import MUTATIONS
+    from tests.fuzz.mutations import GENERIC, MUTATIONS
 
     assert {kind for kind, _, _ in CASES} == set(KINDS)
     assert {mutation for _, mutation, _ in CASES} == set(MUTATIONS)
+    for name, kind in KINDS.items():
+        tried = {m for k, m, _ in CASES if k == name}
+        assert set(kind.mutations) <= set(MUTATIONS) and tried <= set(kind.mutations), name
+        assert {m for m in kind.mutations if m not in GENERIC} <= tried, name
 
 
 @pytest.mark.parametrize("kind, mutation, seed", CASES, ids=[f"{k}-{m}-{s}" for k, m, s in CASES])
