@@ -284,3 +284,29 @@ def test_a_legacy_run_without_marker_resumes_and_gets_one(store, tmp_path):
         train(store, run, overwrite=True)
     train(store, run, resume=True, epochs=2)
     assert read_marker(run)["admbench_output"] == "run"
+
+
+def _refused_worker(rank, world, init_file, store, run_dir, out_dir):
+    import torch.distributed as dist
+
+    dist.init_process_group("gloo", init_method=f"file://{init_file}", rank=rank, world_size=world)
+    try:
+        train(store, run_dir)
+        message = "trained"
+    except AdmbenchError as exc:
+        message = str(exc)
+    finally:
+        dist.destroy_process_group()
+    (out_dir / f"rank{rank}.txt").write_text(message)
+
+
+@pytest.mark.slow
+def test_under_ddp_every_rank_stops_when_rank_0_refuses_the_folder(store, tmp_path):
+    import torch.multiprocessing as mp
+
+    run = tmp_path / "run"
+    train(store, run)
+    mp.spawn(_refused_worker, args=(2, str(tmp_path / "init"), store, run, tmp_path), nprocs=2, join=True)
+    first, second = ((tmp_path / f"rank{r}.txt").read_text() for r in (0, 1))
+    assert "pass --resume to continue it or --overwrite" in first
+    assert second.startswith("rank 0 refused the run folder: ") and first in second
