@@ -224,13 +224,11 @@ def train(
                            inputs=[*inputs, source, None if isinstance(init_from, dict) else init_from],
                            enabled=rank == 0)
         on_rank0(folder.prepare, rank, world)
+    label = str(init_ckpt.get("source", init_ckpt["path"]) if isinstance(init_from, dict) else init_from)
     try:
-        return _train_in_folder(cfg, run_dir, tcfg, rank, world, device, model=model, loss_fn=loss_fn, train_set=train_set,
-                                validate=validate, resume=resume, init_ckpt=init_ckpt,
-                                init_label=str(init_ckpt.get("source", init_ckpt["path"]) if isinstance(init_from, dict)
-                                               else init_from),
-                                epochs=epochs,
-                                progress=progress, on_epoch=on_epoch)
+        return _train_in_folder(cfg, run_dir, tcfg, rank, world, device, model=model, loss_fn=loss_fn,
+                                train_set=train_set, validate=validate, resume=resume, init_ckpt=init_ckpt,
+                                init_label=label, epochs=epochs, progress=progress, on_epoch=on_epoch)
     finally:
         if run_folder is None:
             folder.release()
@@ -420,7 +418,8 @@ def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = N
 
     A half-written last line (a kill during its write) is dropped; rows of epochs after the checkpoint being
     resumed (a crashed epoch's, or those of a later checkpoint that was lost) are dropped; the checkpoint's own
-    row, when a kill came between the checkpoint and its row, is taken from the checkpoint. Each is logged.
+    row, when a kill came between the checkpoint and its row or when it differs from the copy the checkpoint
+    holds, is taken from the checkpoint. Each is logged.
     """
     text = path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
     lines = text.splitlines()
@@ -431,8 +430,10 @@ def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = N
             continue
         try:
             row = json.loads(line)
-            epoch = int(row["epoch"])
-        except (ValueError, TypeError, KeyError):
+            epoch = row["epoch"]
+            if type(epoch) is not int or epoch < 1:  # what admbench writes; `inf`, `-1e39`, `1.5` are damage
+                raise ValueError(f"epoch {epoch!r}")
+        except (ValueError, TypeError, KeyError, IndexError, RecursionError):
             if i == last:
                 log.warning("%s: dropped its half-written last line (the run was stopped while writing it)", path)
                 continue
@@ -447,6 +448,10 @@ def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = N
     if checkpoint_record and upto_epoch not in by_epoch:
         rows.append(json.loads(checkpoint_record))
         log.warning("%s: the row of epoch %d was missing; restored from its checkpoint", path, upto_epoch)
+    elif checkpoint_record and json.dumps(rows[-1]) != json.dumps(json.loads(checkpoint_record)):
+        rows[-1] = json.loads(checkpoint_record)
+        log.warning("%s: the row of epoch %d differs from the one its checkpoint holds (the file was changed); "
+                    "restored from its checkpoint", path, upto_epoch)
     write_text_atomic(path, "".join(json.dumps(r) + "\n" for r in rows))
     return rows
 

@@ -1,4 +1,5 @@
-"""--init-from keeps a fine-tuning in its units: heads converted to the new model's units, another motion frame refused."""
+"""--init-from keeps a fine-tuning in its units: heads converted to the new model's units, another motion frame
+refused."""
 
 import json
 

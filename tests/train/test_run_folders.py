@@ -38,7 +38,8 @@ def train(store, run, **kw):
 
 
 def cli(store, run, *extra):
-    args = ["train", "tiny", "--store", str(store), "--out", str(run), "--quiet", "--val-sequences", "", "--epochs", "1"]
+    args = ["train", "tiny", "--store", str(store), "--out", str(run), "--quiet", "--val-sequences", "",
+            "--epochs", "1"]
     for s in FAST:
         args += ["--set", s]
     return main(args + list(extra))
