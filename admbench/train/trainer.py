@@ -416,10 +416,10 @@ def _append_record(path: Path, record: dict[str, Any]) -> None:
 def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = None) -> list[dict[str, Any]]:
     """Metrics of the epochs a resumed run keeps, one row per epoch up to the checkpoint's, rewritten atomically.
 
-    A half-written last line (a kill during its write) is dropped; rows of epochs after the checkpoint being
-    resumed (a crashed epoch's, or those of a later checkpoint that was lost) are dropped; the checkpoint's own
-    row, when a kill came between the checkpoint and its row or when it differs from the copy the checkpoint
-    holds, is taken from the checkpoint. Each is logged.
+    A damaged last line (half written by a kill, or not a row: its epoch not a positive integer) is dropped; rows
+    of epochs after the checkpoint being resumed (a crashed epoch's, or those of a later checkpoint that was lost)
+    are dropped; the checkpoint's own row is the copy the checkpoint holds (restored when the file lacks it or
+    holds another). Each is logged; a damaged line before the last is an error naming it.
     """
     text = path.read_text(encoding="utf-8", errors="replace") if path.exists() else ""
     lines = text.splitlines()
@@ -430,28 +430,29 @@ def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = N
             continue
         try:
             row = json.loads(line)
-            epoch = row["epoch"]
-            if type(epoch) is not int or epoch < 1:  # what admbench writes; `inf`, `-1e39`, `1.5` are damage
-                raise ValueError(f"epoch {epoch!r}")
-        except (ValueError, TypeError, KeyError, IndexError, RecursionError):
+            torn = False
+        except ValueError:
+            row, torn = None, True
+        epoch = row.get("epoch") if isinstance(row, dict) else None
+        if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch < 1:
             if i == last:
-                log.warning("%s: dropped its half-written last line (the run was stopped while writing it)", path)
+                log.warning("%s: dropped its %s last line", path,
+                            "half-written" if torn else "damaged (its epoch is not a positive integer)")
                 continue
             raise AdmbenchError(f"{path}: line {i + 1} is not a metrics row ({line[:60]!r}); the file is damaged "
-                                "before its last line, remove that line to resume") from None
+                                "before its last line, remove that line to resume")
         by_epoch[epoch] = row  # a repeated epoch keeps its newest row
     later = sorted(e for e in by_epoch if e > upto_epoch)
     if later:
         log.warning("%s: dropped the rows of epoch(s) %s, after the checkpoint of epoch %d being resumed", path,
                     ", ".join(map(str, later)), upto_epoch)
+    if checkpoint_record:
+        own = json.loads(checkpoint_record)
+        if upto_epoch not in by_epoch or json.dumps(by_epoch[upto_epoch]) != json.dumps(own):
+            log.warning("%s: the row of epoch %d was %s; restored from its checkpoint", path, upto_epoch,
+                        "missing" if upto_epoch not in by_epoch else "not the one the checkpoint holds")
+            by_epoch[upto_epoch] = own
     rows = [by_epoch[e] for e in sorted(by_epoch) if e <= upto_epoch]
-    if checkpoint_record and upto_epoch not in by_epoch:
-        rows.append(json.loads(checkpoint_record))
-        log.warning("%s: the row of epoch %d was missing; restored from its checkpoint", path, upto_epoch)
-    elif checkpoint_record and json.dumps(rows[-1]) != json.dumps(json.loads(checkpoint_record)):
-        rows[-1] = json.loads(checkpoint_record)
-        log.warning("%s: the row of epoch %d differs from the one its checkpoint holds (the file was changed); "
-                    "restored from its checkpoint", path, upto_epoch)
     write_text_atomic(path, "".join(json.dumps(r) + "\n" for r in rows))
     return rows
 
