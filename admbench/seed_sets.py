@@ -85,8 +85,8 @@ def seed_folders(root: str | Path, *, complete_only: bool = True) -> dict[int, P
         raise AdmbenchError(f"{root}: not a seed set (no {SEEDS_FILE})")
     missing = [s for s in record["seeds"] if s not in record["complete"]]
     if complete_only and missing:
-        raise AdmbenchError(f"{root}: seed(s) {', '.join(map(str, missing))} did not finish; rerun the same command "
-                            "to resume them")
+        raise AdmbenchError(f"{root}: seed(s) {', '.join(map(str, missing))} did not finish; resume them first "
+                            "(`admbench train ... --seeds ... --resume`, or rerun the command that made the set)")
     return {s: seed_folder(root, s) for s in record["seeds"]}
 
 
