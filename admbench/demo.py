@@ -290,7 +290,10 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
                          "predictions": str(out / "predictions"), "tables": str(out / "tables"),
                          "plots": str(out / "plots")}}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_nan_none))
+    from admbench.demo_claims import claims, figures_of, measured_spread
+
+    summary["claims"] = claims(figures_of(summary), measured_spread())
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_nan_none))
     log("      held-out KITTI-layout sequences (pooled drift, mean ATE):")
     for method, r in results.items():
         log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
@@ -307,6 +310,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     log(f"      t_rel clean / with {s.degrade} on every other span: fine-tuned with it "
         f"{d['clean']['t_rel_percent']:.2f} / {d['degraded']['t_rel_percent']:.2f} %, fine-tuned clean "
         f"{dc['clean']['t_rel_percent']:.2f} / {dc['degraded']['t_rel_percent']:.2f} %")
+    for line in summary["claims"]["statements"]:
+        log(f"      measured spread: {line}")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
 

@@ -32,6 +32,10 @@ import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from admbench.demo_claims import figures_of as headline  # noqa: E402
+
 SETTINGS = {
     "native": {},
     "avx2": {"ATEN_CPU_CAPABILITY": "avx2"},
@@ -51,23 +55,6 @@ run_demo(out, DemoSettings(train_seed=seed), log=lambda line: print(line, flush=
 """
 
 
-def headline(summary: dict) -> dict[str, float]:
-    """The demo's learned figures, flat."""
-    model = next(v for k, v in summary["kitti_test"].items() if k.startswith("ADM-Fusion"))
-    r = summary["routing_headline"]
-    out = {"heldout_t_rel_percent": model["t_rel_percent"], "heldout_r_rel_deg_per_100m": model["r_rel_deg_per_100m"],
-           "heldout_ate_m": model["ate_raw_m"]}
-    for branch in ("rotation", "translation"):
-        out[f"ratio_{branch}_degradation_trained"] = r["weights"][branch]["ratio"]
-        out[f"ratio_{branch}_clean_trained"] = r["weights_clean_trained"][branch]["ratio"]
-    for who, key in (("degradation_trained", "drift"), ("clean_trained", "drift_clean_trained")):
-        for cond in ("clean", "degraded"):
-            out[f"t_rel_{cond}_{who}"] = r[key][cond]["t_rel_percent"]
-    for who, gap in r["t_rel_gap_percent"].items():
-        out[f"t_rel_gap_{who.replace('-', '_')}"] = gap
-    return out
-
-
 def prepare(folder: Path, base: Path) -> None:
     """Hard-link the shared, machine-independent inputs of a finished demo folder into a new one."""
     for rel in SHARED:
@@ -81,11 +68,25 @@ def prepare(folder: Path, base: Path) -> None:
             os.link(src, dst)
 
 
+def machine() -> dict[str, str | int]:
+    """Where the spread was measured: CPU model, cores, torch and its native kernel path."""
+    import platform
+
+    import torch
+
+    model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                  if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").is_file() else ""
+    return {"cpu": model, "cores": os.cpu_count() or 0, "torch": torch.__version__,
+            "native_kernels": torch.backends.cpu.get_cpu_capability(), "threads": torch.get_num_threads()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--settings", default="native,avx2,default")
+    ap.add_argument("--package", action="store_true",
+                    help="Also write the record to admbench/eval/data/demo_spread.json (what the demo's summary cites).")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     settings = args.settings.split(",")
@@ -106,11 +107,15 @@ def main() -> int:
                 print(f"[spread] {key}: {time.perf_counter() - t0:.0f} s", flush=True)
             base = base or folder
             summary = json.loads((folder / "summary.json").read_text())
+            record["machine"] = machine()
             record["runs"][key] = {"setting": name, "env": SETTINGS[name], "seed": seed, **headline(summary)}
             figures = [k for k in next(iter(record["runs"].values())) if k not in ("setting", "env", "seed")]
             record["range"] = {f: [min(r[f] for r in record["runs"].values()),
                                    max(r[f] for r in record["runs"].values())] for f in figures}
             record_path.write_text(json.dumps(record, indent=2))
+    if args.package:
+        packaged = Path(__file__).resolve().parents[1] / "admbench" / "eval" / "data" / "demo_spread.json"
+        packaged.write_text(json.dumps(record, indent=2) + "\n")
     runs = record["runs"]
     figures = list(record["range"])
     print("| figure | " + " | ".join(runs) + " | range |")
