@@ -128,3 +128,28 @@ def test_a_reused_step_keeps_the_time_of_the_run_that_did_it(tmp_path):
     third.reused()
     third.start("other", "more work")
     assert third.finish() == {"slow_s": 123.0, "other_s": third.timings["other_s"]} and third.timings["other_s"] < 456
+
+
+def _spread(*ratios):
+    base = {"heldout_t_rel_percent": 10.0, "heldout_r_rel_deg_per_100m": 9.0, "heldout_ate_m": 8.0,
+            "ratio_translation_degradation_trained": 0.9, "ratio_rotation_clean_trained": 0.9,
+            "ratio_translation_clean_trained": 0.95, "t_rel_gap_degradation_trained": 10.0,
+            "t_rel_gap_clean_trained": 20.0}
+    return {"runs": {f"native-s{i}": {"setting": "native", "seed": i, **base, "ratio_rotation_degradation_trained": r,
+                                      "heldout_t_rel_percent": 10.0 + i}
+                     for i, r in enumerate(ratios)}}
+
+
+def test_claims_state_ranges_and_word_only_what_held_in_every_run():
+    from admbench.demo_claims import claims
+
+    this = {**_spread(0.5)["runs"]["native-s0"], "heldout_t_rel_percent": 30.0}
+    held = claims(this, _spread(0.4, 0.6, 0.7))
+    assert held["ranges"]["heldout_t_rel_percent"] == [10.0, 12.0]
+    assert held["this_run_within_range"]["heldout_t_rel_percent"] is False     # 30 % lies outside 10-12 %
+    assert held["this_run_within_range"]["ratio_rotation_degradation_trained"] is True
+    assert "falls on degraded steps in every seed and kernel setting, by x0.40-x0.70" in held["statements"][1]
+    not_held = claims(this, _spread(0.4, 1.2))
+    assert not not_held["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
+    assert "did not fall in every run" in not_held["statements"][1]
+    assert claims(this, None)["measured"] is False
