@@ -5,8 +5,9 @@ an ownership marker (`admbench_output.json`, kind ``predictions``) written befor
 completion record `predict_summary.json`, written atomically after everything else. The marker names
 the *request* (checkpoint content hash, the sequences with their stores' content hashes, the test-time
 degradation); a folder holding another request is not written into without ``--overwrite``. The record
-names the checkpoint (path, epoch, step, content hash, config hash), the stores, the sequences and
-their pose counts. A folder with a marker but no record is an interrupted (or running) prediction.
+names the checkpoint (path, epoch, step, content hash, config hash), the stores, the sequences,
+their pose counts and the SHA-256 of each trajectory and ground-truth file (eval refuses a file changed
+since). A folder with a marker but no record is an interrupted (or running) prediction.
 
 A prediction seed set is ``OUT/seed-N/`` (each an ordinary prediction folder) beside `OUT/seeds.json`
 and a marker of kind ``prediction-seed-set``.
@@ -18,6 +19,7 @@ folder of KITTI / TUM files written by any other tool (checked for nothing but i
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -118,6 +120,27 @@ def prepare(out: str | Path, request: dict[str, Any], *, kind: str = KIND, overw
     return out
 
 
+def content_digests(out: str | Path, sequences: Iterable[str]) -> dict[str, str]:
+    """SHA-256 of each sequence's trajectory and ground-truth file, by path relative to ``out`` (the record's
+    ``sha256``: eval refuses a file changed after prediction)."""
+    out = Path(out)
+    digests = {}
+    for name in sequences:
+        for sub in (TRAJECTORIES, GROUND_TRUTH):
+            path = out / sub / f"{name}.txt"
+            if path.is_file():
+                digests[path.relative_to(out).as_posix()] = _sha256(path)
+    return digests
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def write_record(out: str | Path, record: dict[str, Any]) -> Path:
     """Write the completion record of ``out`` (atomically; call it after every other file)."""
     path = Path(out) / RECORD
@@ -135,9 +158,25 @@ def read_record(folder: str | Path) -> dict[str, Any] | None:
         record = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise PredictionFolderError(f"{path}: unreadable completion record ({exc})") from None
-    if not isinstance(record, dict) or not isinstance(record.get("sequences"), list):
+    if not isinstance(record, dict) or not isinstance(record.get("sequences"), list) or \
+            not all(isinstance(s, str) for s in record["sequences"]):
         raise PredictionFolderError(f"{path}: not a completion record (no list of sequences)")
+    poses = record.get("poses")
+    if poses is not None and not (isinstance(poses, dict) and all(
+            isinstance(k, str) and type(v) is int and v >= 0 for k, v in poses.items())):
+        raise PredictionFolderError(f"{path}: damaged completion record (poses is not a count per sequence)")
+    digests = record.get("sha256")
+    if digests is not None and not (isinstance(digests, dict) and all(
+            isinstance(k, str) and isinstance(v, str) and _inside(k) for k, v in digests.items())):
+        raise PredictionFolderError(f"{path}: damaged completion record (sha256 is not a hash per file of the "
+                                    "folder)")
     return record
+
+
+def _inside(relative: str) -> bool:
+    """A path relative to a prediction folder that stays inside it."""
+    parts = Path(relative).parts
+    return bool(parts) and not Path(relative).is_absolute() and ".." not in parts
 
 
 # ---------------------------------------------------------------- reading (used by `admbench eval`, tables)
@@ -182,6 +221,12 @@ def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int 
             [f"not predicted by its run: {', '.join(extra)}"] if extra else [])
         raise PredictionFolderError(f"{traj}: does not match its completion record {folder / RECORD} (sequences "
                                     f"{', '.join(listed)}): {'; '.join(parts)}")
+    for relative, digest in (record.get("sha256") or {}).items():  # records written before hashes have none
+        path = folder / relative
+        if not path.is_file() or _sha256(path) != digest:
+            raise PredictionFolderError(f"{path}: {'differs from' if path.is_file() else 'missing, unlike'} the "
+                                        f"file its completion record {folder / RECORD} names (SHA-256); the folder "
+                                        "was changed after prediction; rerun the same predict command")
     gt = folder / GROUND_TRUTH
     return PredictionSource(label, traj, given, record, gt if gt.is_dir() else None, seed)
 
@@ -218,7 +263,21 @@ def resolve_source(path: str | Path, label: str | None = None) -> list[Predictio
         return [_checked_prediction_folder(path, path, name)]
     if path.name == TRAJECTORIES and output_kind(path.parent) == KIND:
         return [_checked_prediction_folder(path.parent, path, name)]
+    for folder in (path, path.parent) if path.name == TRAJECTORIES else (path,):
+        if _holds_admbench_record(folder):
+            raise PredictionFolderError(f"{folder / MARKER}: missing or damaged (or of another kind), though "
+                                        f"{folder / RECORD} is the completion record of an admbench prediction; "
+                                        "rerun the same predict command")
     return [PredictionSource(name, path, path, None)]
+
+
+def _holds_admbench_record(folder: Path) -> bool:
+    """Whether ``folder`` holds a completion record `write_record` wrote (a stray file of that name does not count)."""
+    try:
+        record = json.loads((folder / RECORD).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(record, dict) and "admbench_predictions" in record
 
 
 def resolve_sources(paths: Sequence[str | Path]) -> list[PredictionSource]:
@@ -257,10 +316,10 @@ def sequence_names(source: PredictionSource) -> list[str]:
 def check_pose_counts(source: PredictionSource, loaded: dict) -> None:
     """A prediction folder's trajectories hold the pose counts its record names (a file changed afterwards is
     refused)."""
-    poses = (source.record or {}).get("poses") or {}
+    poses = (source.record or {}).get("poses") or {}   # checked by `read_record`: a count per sequence
     for name, traj in loaded.items():
         want = poses.get(name)
-        if want is not None and len(traj) != int(want):
+        if want is not None and len(traj) != want:
             raise PredictionFolderError(f"{traj.path}: {len(traj)} poses, its completion record "
                                         f"{source.trajectories.parent / RECORD} says {want}; the file was changed "
                                         "after prediction")

@@ -244,6 +244,6 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                "poses": {p.name: len(p.poses) for p in preds}, "frames": frames,
                "seconds": seconds, "frames_per_s": frames / seconds if seconds else None,
                "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation,
-               "request": request["identity"]}
+               "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
     pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds

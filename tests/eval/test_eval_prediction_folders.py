@@ -239,3 +239,42 @@ def test_a_training_run_given_as_predictions_is_named(tmp_path, capsys):
     (run / "checkpoints").mkdir(parents=True)
     assert main(["eval", str(run), "--gt", str(tmp_path)]) == 2
     assert "is a training run, not predictions" in _one_line(capsys)
+
+
+def _with_record(out, **changes):
+    record = json.loads((out / pf.RECORD).read_text())
+    record.update(changes)
+    (out / pf.RECORD).write_text(json.dumps(record))
+
+
+@pytest.mark.parametrize("which", ["trajectories", "ground_truth"])
+def test_a_file_changed_after_prediction_is_refused_by_its_hash(tmp_path, capsys, which):
+    out = make_prediction_folder(tmp_path / "pred", sequences=("05",))
+    _with_record(out, sha256=pf.content_digests(out, ["05"]))
+    assert main(["eval", str(out)]) == 0
+    path = out / which / "05.txt"
+    lines = path.read_text().splitlines()
+    lines[3], lines[4] = lines[4], lines[3]          # the same pose count, other poses
+    path.write_text("\n".join(lines) + "\n")
+    capsys.readouterr()
+    assert main(["eval", str(out), "--json", str(tmp_path / "r.json")]) == 2
+    assert f"{path}: differs from the file its completion record" in _one_line(capsys)
+    assert not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.parametrize("poses", [{"05": float("nan")}, {"05": float("inf")}, [300], {"05": "300"}, {"05": -1},
+                                   {"05": 300.5}])
+def test_a_damaged_pose_count_in_the_record_is_one_line(tmp_path, capsys, poses):
+    out = make_prediction_folder(tmp_path / "pred", sequences=("05",))
+    _with_record(out, poses=poses)
+    assert main(["eval", str(out)]) == 2
+    assert f"{out / pf.RECORD}: damaged completion record (poses" in _one_line(capsys)
+
+
+def test_a_damaged_marker_beside_an_admbench_record_is_named(tmp_path, capsys):
+    out = make_prediction_folder(tmp_path / "pred", sequences=("05",))
+    for marker in ("{damaged", json.dumps({"admbench_output": "predictionz"})):
+        (out / "admbench_output.json").write_text(marker)
+        for given in (out, out / "trajectories"):
+            assert main(["eval", str(given), "--gt", str(out / "ground_truth")]) == 2
+            assert f"{out / 'admbench_output.json'}: missing or damaged" in _one_line(capsys)

@@ -55,6 +55,7 @@ def test_record_names_checkpoint_sequences_and_frames(setup, tmp_path):
     assert ident["epoch"] == 1 and len(ident["sha256"]) == 64 and ident["path"].endswith("epoch_0001.pt")
     assert record["checkpoint"].endswith("epoch_0001.pt")
     assert set(record["stores"][0]["content_hash"]) == {"a", "c"}
+    assert record["sha256"] == pf.content_digests(out, ["a", "c"]) and len(record["sha256"]) == 4
     # a rerun of the same prediction into the same folder is fine
     assert _predict(runs / "seed-0", store, out, "--sequences", "a,c") == 0
     assert json.loads((out / "predict_summary.json").read_text())["sequences"] == ["a", "c"]
