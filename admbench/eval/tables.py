@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -372,9 +373,14 @@ def _fmt(v, decimals: int, pm: str = "±") -> str:
 _MD_SPECIALS = set("\\`*_{}[]<>#|$~^&")
 
 
+#: Line breaks (CommonMark and TeX end a line at CR too), Unicode line separators and other control characters:
+#: in a table cell each becomes a space (a raw one would end the row, or stop LaTeX).
+_LINE_BREAKING = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
 def md_escape(text: str) -> str:
     """``text`` as literal Markdown (a `|` no longer splits the cell, `_`/`*`/`$`/`~` start nothing)."""
-    return "".join("\\" + ch if ch in _MD_SPECIALS else ch for ch in str(text)).replace("\n", " ")
+    return "".join("\\" + ch if ch in _MD_SPECIALS else ch for ch in _LINE_BREAKING.sub(" ", str(text)))
 
 
 def _md_label(row: Row) -> str:
@@ -405,13 +411,12 @@ def to_markdown(table: Table) -> str:
 
 _TEX_SPECIALS = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
                  "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
-                 "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}", "–": "--", "±": r"$\pm$",
-                 "\n": " "}
+                 "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}", "–": "--", "±": r"$\pm$"}
 
 
 def tex_escape(text: str) -> str:
     """``text`` as literal LaTeX (each special character replaced once, so the escapes never stack)."""
-    return "".join(_TEX_SPECIALS.get(ch, ch) for ch in str(text))
+    return "".join(_TEX_SPECIALS.get(ch, ch) for ch in _LINE_BREAKING.sub(" ", str(text)))
 
 
 _tex = tex_escape

@@ -197,3 +197,18 @@ def test_group_and_method_of_a_spec_are_escaped_end_to_end(tmp_path):
     assert r"| NN \| 50% \_x\_ | measured |" in md and r"**R\&D \#2**" in md
     tex = (tmp_path / "t" / "ablation.tex").read_text()
     assert r"NN \textbar{} 50\% \_x\_ & measured" in tex and r"\textbf{R\&D \#2}" in tex
+
+
+@pytest.mark.parametrize("breaking", ["\r", "\r\n", "\n", "\u2028", "\u2029", "\x85", "\x0b", "\x0c", "\x00", "\x1b",
+                                      "\x7f", "\t"])
+def test_line_breaks_and_control_characters_in_text_cells_become_spaces(breaking):
+    """CommonMark ends a line at CR as at LF; LaTeX stops at control characters and U+2028: a cell holds none."""
+    table = _table(method=f"a{breaking}b|c", group=f"G{breaking}1")
+    md, tex = tb.to_markdown(table), tb.to_latex(table)
+    for text in (md, tex):
+        assert not re.search("[\x00-\x08\x0b-\x1f\x7f-\x9f\u2028\u2029]", text)
+    md_rows = [line for line in re.split(r"\r\n|\r|\n", md) if line.startswith("|")]
+    assert len({len(re.findall(r"(?<!\\)\|", line)) for line in md_rows}) == 1
+    sp = " " * len(breaking)
+    assert rf"| a{sp}b\|c | measured |" in md and f"| **G{sp}1** |" in md
+    assert rf"a{sp}b\textbar{{}}c & measured" in tex and rf"\textbf{{G{sp}1}}" in tex
