@@ -110,11 +110,27 @@ def resolve_checkpoint(path: Path, which: str = LATEST) -> Path:
         for folder in (path, path / "checkpoints"):
             pointer = folder / which
             if pointer.is_file():
-                return folder / pointer.read_text().strip()
+                return _pointed(pointer)
         raise AdmbenchError(f"{path}: no '{which}' checkpoint pointer in this folder or its checkpoints/")
     if not path.is_file():
         raise AdmbenchError(f"{path}: checkpoint not found")
     return path
+
+
+def _pointed(pointer: Path) -> Path:
+    """The checkpoint a pointer (one file name in its folder) names; a damaged pointer is an error naming it."""
+    raw = pointer.read_bytes()
+    try:
+        name = raw.decode("utf-8").strip()
+    except UnicodeDecodeError:
+        name = ""
+    if not name or name in (".", "..") or any(c in name for c in "/\\\0\n\r"):
+        raise AdmbenchError(f"{pointer}: damaged checkpoint pointer ({raw[:60]!r}); it holds the file name of a "
+                            f"checkpoint in {pointer.parent}, e.g. epoch_0001.pt")
+    target = pointer.parent / name
+    if not target.is_file():
+        raise AdmbenchError(f"{pointer}: names the checkpoint {name!r}, which is not a file in {pointer.parent}")
+    return target
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:

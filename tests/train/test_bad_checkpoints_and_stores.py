@@ -121,3 +121,21 @@ def test_nan_lidar_frame_found_when_predicting(tmp_path, capsys, trained):
     err = _one_error_line(capsys)
     assert f"{bad}, frame {NAN_FRAME}: sequence 'a', array 'lidar'" in err
     assert not (out / "trajectories").exists()
+
+
+@pytest.mark.parametrize("pointer", [b"\xb0poch_0001.pt", b"", b" \n", b"epoch_0009.pt", b"../epoch_0001.pt",
+                                     b"epoch_0001.pt\nepoch_0001.pt", b"epoch\x00.pt", b"."])
+def test_a_damaged_latest_pointer_is_one_error_naming_it(tmp_path, pointer):
+    from admbench.errors import AdmbenchError
+    from admbench.train.checkpoint import resolve_checkpoint
+
+    ckpts = tmp_path / "run" / "checkpoints"
+    ckpts.mkdir(parents=True)
+    (ckpts / "epoch_0001.pt").write_bytes(b"weights")
+    (tmp_path / "run" / "epoch_0001.pt").write_bytes(b"outside")
+    (ckpts / LATEST).write_bytes(pointer)
+    with pytest.raises(AdmbenchError, match=f"^{ckpts / LATEST}: ") as err:
+        resolve_checkpoint(tmp_path / "run")
+    assert "\n" not in str(err.value)
+    (ckpts / LATEST).write_bytes(b"epoch_0001.pt\n")
+    assert resolve_checkpoint(tmp_path / "run") == ckpts / "epoch_0001.pt"
