@@ -23,7 +23,7 @@ LOCK_FILE = "admbench.lock"
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):  # OverflowError: beyond any pid, so no process of this host
         return False
     except PermissionError:
         return True

@@ -71,3 +71,15 @@ def test_lock_of_other_host_is_respected(tmp_path):
     (out / LOCK_FILE).write_text(json.dumps({"pid": 1, "host": "elsewhere", "started": "2026-01-01T00:00:00Z"}))
     with pytest.raises(StoreError, match="pid 1 on host elsewhere"):
         run_preprocess(toy_spec(4), out, SMALL, progress=False)
+
+
+def test_a_lock_naming_a_pid_beyond_any_process_is_stale(tmp_path):
+    from admbench.store.lock import StoreLock
+
+    (tmp_path / LOCK_FILE).write_text('{"pid": %s, "host": "%s", "started": "then"}' % ("9" * 400,
+                                                                                       socket.gethostname()))
+    lock = StoreLock(tmp_path)
+    lock.acquire()  # a damaged pid is no running process: taken over, not a traceback
+    assert "took over the lock of a run that no longer runs" in lock.notice
+    lock.release()
+    assert not (tmp_path / LOCK_FILE).exists()
