@@ -740,10 +740,9 @@ def mcap_messages(data: bytes) -> dict[str, list[list]] | None:
                 return False
             if op == 0x0F and top:
                 return True
-            if op == 0x04:  # Channel: id u16, topic string, encoding string, metadata map
-                (cid,) = struct.unpack_from("<H", data, body)
-                (n,) = struct.unpack_from("<I", data, body + 2)
-                topics[cid] = data[body + 6:body + 6 + n].decode("utf-8", errors="replace")
+            if op == 0x04:  # Channel: id u16, schema id u16, topic string, encoding string, metadata map
+                (cid, n) = struct.unpack_from("<HxxI", data, body)
+                topics[cid] = data[body + 8:body + 8 + n].decode("utf-8", errors="replace")
             elif op == 0x05:  # Message: channel u16, sequence u32, log time u64, publish time u64, data
                 cid, _, log = struct.unpack_from("<HIQ", data, body)
                 if cid not in topics:
