@@ -59,7 +59,13 @@ def load_yaml(text: str | bytes, source: str, *, error: type[AdmbenchError] = Co
         if _expanded_size(node, {}, max_values) > max_values:
             raise error(f"{source}: the YAML expands to more than {max_values} values through its anchors and "
                         "aliases (&name / *name); refused")
-        return loader.construct_document(node)
+        try:
+            return loader.construct_document(node)
+        except (ValueError, TypeError, KeyError, IndexError, AttributeError, OverflowError) as exc:
+            # PyYAML's constructors fail this way on a value its tag does not fit: an explicit one (`!!int abc`,
+            # `!!timestamp x`, `!!bool maybe`) or the one a date-like plain value implies (`2001-13-45`)
+            raise error(f"{source}: not valid YAML: a value does not fit its type (a tag such as !!int or "
+                        f"!!timestamp, or a date): {type(exc).__name__}: {str(exc)[:120]}") from None
     except yaml.YAMLError as exc:
         raise error(f"{source}: not valid YAML: {yaml_problem(exc)}") from None
     except RecursionError:

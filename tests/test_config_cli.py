@@ -114,3 +114,13 @@ def test_bad_augment_config_is_a_config_error():
     with pytest.raises(ConfigError, match="degradation"):
         Augment.from_config({"degrade": ["imu=bogus"]})
     assert Augment.from_config({"imu_noise": 0.1, "degrade": ["imu=noise:2"], "degrade_prob": 0.5}).active
+
+
+@pytest.mark.parametrize("value", ["!!timestamp x", "!!int abc", "!!bool maybe", "!!int", "!!timestamp 2001-13-45",
+                                   "!!float .", "2001-13-45", "2001-02-30"])
+def test_a_value_that_does_not_fit_its_tag_is_one_error_naming_the_file(tmp_path, value):
+    from admbench.yaml_io import load_yaml
+
+    with pytest.raises(ConfigError, match=r"^spec.yaml: not valid YAML: a value does not fit its type"):
+        load_yaml(f"a: 1\nb: {value}\n", "spec.yaml")
+    assert load_yaml("a: !!int 0x1f\nb: !!timestamp 2001-12-14\n", "spec.yaml")["a"] == 31
