@@ -478,11 +478,26 @@ def _csv_number(v) -> str:
     return repr(float(v)) if _is_num(v) else ""
 
 
+class _CsvRows:
+    """A csv writer of rows ending in LF that also quotes a cell holding a CR (csv quotes only the characters of
+    its line terminator, and a raw CR ends the row for every CSV reader)."""
+
+    def __init__(self, out: io.StringIO):
+        self.out, self.row = out, io.StringIO()
+        self.writer = csv.writer(self.row, lineterminator="\r\n")
+
+    def writerow(self, cells) -> None:
+        self.row.seek(0)
+        self.row.truncate()
+        self.writer.writerow(cells)
+        self.out.write(self.row.getvalue()[:-2] + "\n")
+
+
 def to_csv(table: Table) -> str:
     """One line per row; a table with multi-run rows gets `<column> std` and `<column> n` beside each column
     (the column itself holds the mean)."""
     buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
+    writer = _CsvRows(buf)
     multi = any(r.multi_run for r in table.rows)
     heads = [csv_text(h) for h in table.headers]
     if multi:

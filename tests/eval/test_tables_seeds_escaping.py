@@ -212,3 +212,12 @@ def test_line_breaks_and_control_characters_in_text_cells_become_spaces(breaking
     sp = " " * len(breaking)
     assert rf"| a{sp}b\|c | measured |" in md and f"| **G{sp}1** |" in md
     assert rf"a{sp}b\textbar{{}}c & measured" in tex and rf"\textbf{{G{sp}1}}" in tex
+
+
+def test_csv_text_with_carriage_returns_stays_in_its_cell():
+    table = _table(method="\rx\r\ny,\"q\"", group="g\r1")
+    text = tb.to_csv(table)
+    rows = list(csv.reader(io.StringIO(text, newline="")))
+    assert len(rows) == 3 and {len(r) for r in rows} == {len(rows[0])}
+    assert rows[1][1:3] == ["g\r1", "'\rx\r\ny,\"q\""]
+    assert text.count("\n") == 4 and "\r\n" not in text.replace("\rx\r\ny", "")   # rows end in LF as before
