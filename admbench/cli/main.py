@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import re
 import sys
 
 import typer
@@ -74,18 +75,27 @@ def _os_error_line(exc: OSError) -> str | None:
     return f"error: {where}: {exc.strerror}"
 
 
+#: What ends a line for a terminal or a log reader (Python's str.splitlines): shown escaped inside a message.
+_LINE_BREAKS = re.compile("[\n\r\x0b\x0c\x1c-\x1e\x85\u2028\u2029]")
+
+
+def _one_line(text: str) -> str:
+    """An error message on one line: a line break inside it (a path or a value holding one) is shown escaped."""
+    return _LINE_BREAKS.sub(lambda m: repr(m.group())[1:-1], text)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; user errors print one line to stderr and exit 2 (no traceback), Ctrl-C exits 130."""
     try:
         app(args=argv, prog_name="admbench")
     except AdmbenchError as exc:
-        typer.echo(f"error: {exc}", err=True)
+        typer.echo(_one_line(f"error: {exc}"), err=True)
         return 2
     except OSError as exc:
         line = _os_error_line(exc)
         if line is None:
             raise
-        typer.echo(line, err=True)
+        typer.echo(_one_line(line), err=True)
         return 2
     except KeyboardInterrupt:
         typer.echo(INTERRUPTED, err=True)

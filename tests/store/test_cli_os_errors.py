@@ -103,3 +103,12 @@ def test_synth_reports_its_own_interruption_once(tmp_path, monkeypatch, capsys):
     assert main(["synth", "kitti", str(tmp_path / "k"), "--frames", "3", "--no-progress"]) == 130
     line = _one_line(capsys.readouterr().err)
     assert line.startswith("interrupted") and "resume" in line
+
+
+@pytest.mark.parametrize("breaking", ["\n", "\r", "\u2028", "\x85"])
+def test_a_path_holding_a_line_break_is_still_one_error_line(tmp_path, capsys, breaking):
+    missing = tmp_path / f"pred{breaking}x"
+    assert main(["eval", str(missing), "--gt", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and err.startswith("error: ")
+    assert str(missing).replace(breaking, repr(breaking)[1:-1]) in err
