@@ -592,8 +592,9 @@ CSV_FORMULA = ("=", "+", "-", "@", "\t", "\r")
 
 
 def _shown(text: str) -> str:
-    """What a Markdown or LaTeX reader shows of a text cell: whitespace runs as one space, trimmed."""
-    return " ".join(text.split())
+    """What a Markdown or LaTeX reader shows of a text cell: control characters and whitespace runs as one
+    space, trimmed."""
+    return " ".join(re.sub("[\x00-\x1f\x7f-\x9f\u2028\u2029]", " ", text).split())
 
 
 def _unescaped(text: str, char: str) -> int:
@@ -813,7 +814,8 @@ def _bag_damage(ws: Path) -> str | None:
 KITTI = dict(base="kitti", argv=_preprocess_kitti)
 #: A config error is clear when it names the file or the config key at fault (model checks name the key).
 CONFIG_NAMES = ("config.yaml", "model.", "model:", "train.", "loss.", "data.")
-#: A results spec error may name the spec or the prediction / ground-truth path the spec points at.
+#: A results spec error may name the spec or the prediction / ground-truth path the spec points at (the text
+#: spec's mutations change those paths too: any path of the workspace).
 SPEC_NAMES = ("spec.yaml", "ws/orb", "ws/poses")
 KINDS: dict[str, FileKind] = {k.name: k for k in [
     FileKind("kitti_bin", target=str(SEQ / "velodyne/000001.bin"), binary=True, damage=_kitti_damage(), **KITTI),
@@ -864,7 +866,7 @@ KINDS: dict[str, FileKind] = {k.name: k for k in [
     FileKind("results_spec_text", base="eval", target="spec_text.yaml", binary=False,
              argv=lambda ws: ["eval", "--table", str(ws / "spec_text.yaml"), "--out", str(ws / "tables"), "--format",
                               "all", "--no-reported"], damage=_spec_text_damage,
-             names=("spec_text.yaml", "ws/orb", "ws/poses"), mutations=(*GENERIC, *YAML)),
+             names=("spec_text.yaml", "/ws/"), mutations=(*GENERIC, *YAML)),
     FileKind("mcap", base="bag", target="k/bags/00/*.mcap", binary=True, argv=_preprocess_bag, damage=_bag_damage,
              names=("bags/00",), mutations=(*GENERIC, *MCAP)),
 ]}

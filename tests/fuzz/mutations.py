@@ -180,10 +180,12 @@ def deep_nesting(data: bytes, rng: random.Random, binary: bool) -> bytes:
     return _replace_value(data, rng, new)
 
 
-#: YAML tags a safe loader must refuse or turn into something that is not text.
+#: YAML tags a safe loader must refuse or turn into something that is not text, values that do not fit their
+#: (explicit or implied) tag.
 TAGS = [b"!!python/object/apply:os.system [\"true\"]", b"!!python/name:os.system", b"!!binary aGVsbG8=",
         b"!!timestamp 2001-12-14t21:59:43.10-05:00", b"!!set {a, b}", b"!!float nan", b"!!int 0x7fffffffffffffffff",
-        b"!!str", b"!!null", b"!!omap [a: 1, b: 2]", b"!foo bar", b"!!bool yes"]
+        b"!!str", b"!!null", b"!!omap [a: 1, b: 2]", b"!foo bar", b"!!bool yes", b"!!bool maybe", b"!!int abc",
+        b"!!timestamp x", b"2026-13-45", b"!!float .", b"<<: 5"]
 
 
 def yaml_tag(data: bytes, rng: random.Random, binary: bool) -> bytes:
