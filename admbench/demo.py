@@ -292,7 +292,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                          "plots": str(out / "plots")}}
     from admbench.demo_claims import claims, figures_of, measured_spread
 
-    summary["claims"] = claims(figures_of(summary), measured_spread())
+    summary["claims"] = claims(figures_of(summary), measured_spread(), asdict(s))
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_nan_none))
     log("      held-out KITTI-layout sequences (pooled drift, mean ATE):")
     for method, r in results.items():

@@ -63,10 +63,22 @@ def held_in_every_run(runs: list[dict[str, float]]) -> dict[str, bool]:
     }
 
 
-def claims(this_run: dict[str, float], spread: dict[str, Any] | None) -> dict[str, Any]:
-    """The summary's `claims`: ranges over the measured runs, this run's place in them, and sentences."""
+def comparable_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """Demo settings without the training seed (the spread varies it)."""
+    return {k: v for k, v in json.loads(json.dumps(settings)).items() if k != "train_seed"}
+
+
+def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
+           settings: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The summary's `claims`: ranges over the measured runs, this run's place in them, and sentences.
+
+    ``settings``: this run's demo settings; a spread measured with other settings is not cited."""
     if spread is None:
         return {"measured": False, "statements": ["no spread measurement is packaged: every figure is one run"]}
+    if settings is not None and spread.get("demo_settings") is not None \
+            and comparable_settings(settings) != comparable_settings(spread["demo_settings"]):
+        return {"measured": False, "statements": ["the packaged spread was measured with other demo settings: "
+                                                  "every figure of this run is one run"]}
     runs = list(spread["runs"].values())
     n, seeds, settings = len(runs), sorted({r["seed"] for r in runs}), sorted({r["setting"] for r in runs})
     where = f"{n} runs: training seeds {', '.join(map(str, seeds))} x CPU kernel settings {', '.join(settings)}"

@@ -34,6 +34,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from dataclasses import asdict  # noqa: E402
+
+from admbench.demo import DemoSettings  # noqa: E402
 from admbench.demo_claims import figures_of as headline  # noqa: E402
 
 SETTINGS = {
@@ -108,6 +111,7 @@ def main() -> int:
             base = base or folder
             summary = json.loads((folder / "summary.json").read_text())
             record["machine"] = machine()
+            record["demo_settings"] = asdict(DemoSettings())
             record["runs"][key] = {"setting": name, "env": SETTINGS[name], "seed": seed, **headline(summary)}
             figures = [k for k in next(iter(record["runs"].values())) if k not in ("setting", "env", "seed")]
             record["range"] = {f: [min(r[f] for r in record["runs"].values()),

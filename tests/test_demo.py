@@ -153,3 +153,6 @@ def test_claims_state_ranges_and_word_only_what_held_in_every_run():
     assert not not_held["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
     assert "did not fall in every run" in not_held["statements"][1]
     assert claims(this, None)["measured"] is False
+    measured = {**_spread(0.4), "demo_settings": {"seed": 0, "train_seed": 0, "kitti_frames": 250}}
+    assert claims(this, measured, {"seed": 0, "train_seed": 3, "kitti_frames": 250})["measured"] is True
+    assert claims(this, measured, {"seed": 0, "train_seed": 0, "kitti_frames": 60})["measured"] is False  # --quick
