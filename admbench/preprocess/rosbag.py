@@ -324,14 +324,23 @@ class BagSequence:
 
         rosbags checks each MCAP chunk's CRC-32 where the writer stored one (a mismatch is reported here)
         and raises its own errors on truncated or malformed records; garbage that passes them fails to
-        deserialise. All name the bag, what was being read and the frame where known.
+        deserialise. Reading a whole topic, fewer or more messages than the bag's own count for it (its
+        metadata, statistics or index) means records the reader skipped: a message whose log time lies
+        outside its chunk's time range is silently left out by rosbags. All name the bag, what was being
+        read and the frame where known.
         """
         it = reader.messages(connections=conns, **window)
+        expected, count = sum(int(getattr(c, "msgcount", 0) or 0) for c in conns), 0
         while True:
             try:
                 item = next(it, None)
                 if item is None:
+                    if not window and expected and count != expected:
+                        raise InputError(f"cannot read {what}: the bag counts {expected} of them, {count} could be "
+                                         "read (records outside their chunk's time range or index: the file is "
+                                         "damaged)", path=self.path, frame=frame)
                     return
+                count += 1
                 conn, t, raw = item
                 msg = reader.deserialize(raw, conn.msgtype)
             except InputError:

@@ -176,3 +176,40 @@ def test_extrinsics_yaml_bomb_is_refused_in_one_line(tmp_path, capsys):
     ext.write_text("\n".join(levels) + "\nT_body_lidar: *a5\n")
     code, err = _run(bag, tmp_path / "s.zarr", capsys, "--extrinsics", str(ext))
     _assert_one_line(code, err, ext, "expands to more than")
+
+
+def test_a_message_moved_outside_its_chunk_time_range_is_refused_not_skipped(mcap_bag, tmp_path, capsys):
+    """rosbags leaves out a message whose log time lies outside its chunk's range: a store short of a sweep."""
+    import shutil
+
+    from admbench.synth.rosbag_writer import fill_chunk_crcs
+
+    bag = tmp_path / "05"
+    shutil.copytree(mcap_bag, bag)
+    (f,) = bag.glob("*.mcap")
+    data = bytearray(f.read_bytes())
+    pos, channels, moved = 8, {}, False
+    while not moved:  # the Chunk's records: Channel (id u16, schema u16, topic), Message (channel u16, seq u32, log)
+        op, length = struct.unpack_from("<BQ", data, pos)
+        if op == 0x06:
+            (name_len,) = struct.unpack_from("<I", data, pos + 9 + 28)
+            inner = pos + 9 + 32 + name_len + 8
+            end = inner + struct.unpack_from("<Q", data, inner - 8)[0]
+            while inner < end and not moved:
+                iop, ilen = struct.unpack_from("<BQ", data, inner)
+                body = inner + 9
+                if iop == 0x04:
+                    cid, n = struct.unpack_from("<HxxI", data, body)
+                    channels[cid] = bytes(data[body + 8:body + 8 + n])
+                elif iop == 0x05 and channels[struct.unpack_from("<H", data, body)[0]] == b"/velodyne":
+                    (log,) = struct.unpack_from("<Q", data, body + 6)
+                    struct.pack_into("<Q", data, body + 6, log - 10**9)  # a second before the chunk starts
+                    moved = True
+                inner = body + ilen
+        pos += 9 + length
+    f.write_bytes(bytes(data))
+    assert fill_chunk_crcs(f) == 1  # the chunk's CRC matches its (changed) records again
+    out = tmp_path / "s.zarr"
+    code, err = _run(bag, out, capsys)
+    _assert_one_line(code, err, bag, "the /velodyne messages", "the bag counts 4 of them, 3 could be read")
+    assert not (out / "zarr.json").exists()
