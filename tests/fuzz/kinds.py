@@ -799,6 +799,16 @@ def _bag_damage(ws: Path) -> str | None:
         return f"the store has {len(ours)} frames, the bag {len(lidar)} LiDAR messages"
     if len(ours) != len(ref):
         return None  # frames cannot be paired with the intact bag's
+    changed = {topic for topic in set(now) | set(clean) if now.get(topic) != clean.get(topic)}
+    both = ours.read("frame_valid").astype(bool) & ref.read("frame_valid").astype(bool)
+    for arrays, topics in ((("time",), {"/velodyne"}), (("pose",), {"/velodyne", "/gt"}),
+                           (("rgb", "rgb_valid"), {"/velodyne", "/image_2"}),
+                           (("imu", "imu_valid"), {"/velodyne", "/imu"})):
+        if changed & topics:
+            continue
+        for array in arrays:
+            if not np.array_equal(ours.read(array)[both], ref.read(array)[both]):
+                return f"{array} differs from the intact bag's store though only {', '.join(sorted(changed))} changed"
     for topic, array, valid_name in (("/velodyne", "lidar", "lidar_valid"), ("/image_2", "rgb", "rgb_valid")):
         msgs, good = now.get(topic, []), clean.get(topic, [])
         valid = ours.read("frame_valid").astype(bool) & ref.read("frame_valid").astype(bool)

@@ -284,8 +284,9 @@ def crc_refreshed(data: bytes, rng: random.Random, binary: bool) -> bytes:
     _, crc_at, start, size = rng.choice(chunks)
     messages = [(b, n) for op, b, n in _records(data, start, size) if op == _MESSAGE and n > 22]
     out = bytearray(data)
-    if messages:
-        body, length = rng.choice(messages)
+    if messages:  # half the time any message, else one picked by size (the LiDAR scans and images)
+        body, length = (rng.choice(messages) if rng.random() < 0.5 else
+                        rng.choices(messages, weights=[n for _, n in messages])[0])
         choice = rng.randrange(4)
         payload, plen = body + 22, length - 22  # channel id u16, sequence u32, log and publish time u64
         if choice == 0:
