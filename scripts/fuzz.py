@@ -2,8 +2,8 @@
 
     python scripts/fuzz.py --budget 600 [--seed 1] [--kinds poses,checkpoint] [--keep failures/]
 
-Each round tries one new seeded mutation of every kind (see tests/fuzz/kinds.py for the kinds and
-how each judges a result damaged). Exit status 1 when any input ended in a traceback, silent
+Each round tries one new seeded mutation of every kind, cycling through the mutations that apply to
+it (see tests/fuzz/kinds.py for the kinds, their mutations and how each judges a result damaged). Exit status 1 when any input ended in a traceback, silent
 damage or an unclear error; --keep saves those workspaces to reproduce them.
 """
 

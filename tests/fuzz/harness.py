@@ -181,7 +181,8 @@ def _quiet():
 def plan(seed: int, per_kind: int, kinds: list[str] | None = None,
          every_mutation: bool = False) -> list[tuple[str, str, int]]:
     """``per_kind`` inputs of each kind, cycling through the kind's mutations (offset per kind), seeds from
-    ``seed``; ``every_mutation`` adds one input for each mutation of a kind that the cycle left out."""
+    ``seed``; ``every_mutation`` adds one input for each format-specific (not `GENERIC`) mutation of a kind
+    that the cycle left out."""
     names = kinds or list(KINDS)
     out = []
     for ki, kind in enumerate(names):
