@@ -160,5 +160,6 @@ def dataclass_from_section(cls: type, section: str, data: Any) -> Any:
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ConfigError(f"{section}: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+        raise ConfigError(f"{section}: unknown key(s) {', '.join(f'{section}.{k}' for k in unknown)} (known: "
+                          f"{', '.join(sorted(known))})")
     return cls(**dict(data))

@@ -117,5 +117,6 @@ class LossConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise ConfigError(f"loss: unknown key(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})")
+            raise ConfigError(f"loss: unknown key(s) {', '.join(f'loss.{k}' for k in unknown)} (known: "
+                              f"{', '.join(sorted(known))})")
         return cls(**dict(data))

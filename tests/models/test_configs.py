@@ -40,3 +40,10 @@ def test_balance_switch_and_unknown_keys():
     assert loss.lambda_bal == 0.0
     with pytest.raises(ConfigError, match="unknown key"):
         build_model("tiny", ["model.rooter=nn"])
+
+
+def test_an_unknown_loss_key_is_named_by_its_path():
+    from admbench.models.config import LossConfig
+
+    with pytest.raises(ConfigError, match=r"^loss: unknown key\(s\) loss\.lamda_bal \(known: "):
+        LossConfig.from_dict({"lamda_bal": 0.1})

@@ -134,13 +134,13 @@ def test_tensorboard_event_file_holds_losses_lr_router_weights_and_trajectory(st
 def test_train_section_refuses_unknown_keys_by_name(store, tmp_path, capsys):
     cfg = load_config("tiny", SMALL)
     cfg["train"]["optimiser"] = "sgd"
-    with pytest.raises(ConfigError, match="train: unknown key.*optimiser"):
+    with pytest.raises(ConfigError, match=r"train: unknown key\(s\) train\.optimiser \(known: "):
         run_training(cfg, tmp_path / "r", stores=[store], progress=False)
     path = tmp_path / "typo.yaml"
     path.write_text(yaml.safe_dump(cfg))
     assert main(["train", str(path), "--store", str(store), "--out", str(tmp_path / "r2"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "optimiser" in err[0]
+    assert len(err) == 1 and "train.optimiser" in err[0]  # the key path, as a config error names it
     with pytest.raises(ConfigError, match="train.precision"):
         TrainConfig.from_dict({"precision": "fp8"})
 
