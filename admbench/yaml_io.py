@@ -51,8 +51,9 @@ def load_yaml(text: str | bytes, source: str, *, error: type[AdmbenchError] = Co
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise error(f"{source}: not UTF-8 text (byte {exc.start})") from None
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)  # its reader refuses non-printable characters here already
         node = loader.get_single_node()
         if node is None:
             return None
@@ -71,4 +72,5 @@ def load_yaml(text: str | bytes, source: str, *, error: type[AdmbenchError] = Co
     except RecursionError:
         raise error(f"{source}: the YAML is nested too deeply to read") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()

@@ -124,3 +124,11 @@ def test_a_value_that_does_not_fit_its_tag_is_one_error_naming_the_file(tmp_path
     with pytest.raises(ConfigError, match=r"^spec.yaml: not valid YAML: a value does not fit its type"):
         load_yaml(f"a: 1\nb: {value}\n", "spec.yaml")
     assert load_yaml("a: !!int 0x1f\nb: !!timestamp 2001-12-14\n", "spec.yaml")["a"] == 31
+
+
+@pytest.mark.parametrize("text", ["a: b\x07c\n", "a: 1\x00\n", "\x1b[0m: 1\n"])
+def test_a_non_printable_character_is_one_error_naming_the_file(text):
+    from admbench.yaml_io import load_yaml
+
+    with pytest.raises(ConfigError, match=r"^spec.yaml: not valid YAML: unacceptable character"):
+        load_yaml(text, "spec.yaml")
