@@ -128,7 +128,11 @@ def _pointed(pointer: Path) -> Path:
         raise AdmbenchError(f"{pointer}: damaged checkpoint pointer ({raw[:60]!r}); it holds the file name of a "
                             f"checkpoint in {pointer.parent}, e.g. epoch_0001.pt")
     target = pointer.parent / name
-    if not target.is_file():
+    try:
+        found = target.is_file()
+    except OSError:  # a name longer than the file system allows
+        found = False
+    if not found:
         raise AdmbenchError(f"{pointer}: names the checkpoint {name!r}, which is not a file in {pointer.parent}")
     return target
 

@@ -124,7 +124,7 @@ def test_nan_lidar_frame_found_when_predicting(tmp_path, capsys, trained):
 
 
 @pytest.mark.parametrize("pointer", [b"\xb0poch_0001.pt", b"", b" \n", b"epoch_0009.pt", b"../epoch_0001.pt",
-                                     b"epoch_0001.pt\nepoch_0001.pt", b"epoch\x00.pt", b"."])
+                                     b"epoch_0001.pt\nepoch_0001.pt", b"epoch\x00.pt", b".", b"epoch_" + b"9" * 400])
 def test_a_damaged_latest_pointer_is_one_error_naming_it(tmp_path, pointer):
     from admbench.errors import AdmbenchError
     from admbench.train.checkpoint import resolve_checkpoint
