@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, TypeVar
 
 from admbench.errors import AdmbenchError
-from admbench.ownership import check_replaceable, read_marker, write_marker
+from admbench.ownership import MARKER, check_replaceable, read_marker, write_marker
 from admbench.store.lock import LOCK_FILE, StoreLock
 
 log = logging.getLogger(__name__)
@@ -163,10 +163,13 @@ class RunFolder:
     def _check_resumable(self) -> None:
         if self.kind != RUN:
             return
-        if has_checkpoint(self.path):
-            return
         marker = read_marker(self.path)
         kind = marker["admbench_output"] if marker else None
+        if kind not in (None, RUN, SEED_SET):  # resumed, it would stay marked (and replaceable) as that
+            raise RunFolderError(f"{self.path / MARKER}: marks the folder an admbench {kind!r} output, not a run; "
+                                 "--resume continues only a run folder (choose another --out)")
+        if has_checkpoint(self.path) and kind != SEED_SET:
+            return
         if kind == SEED_SET:
             raise RunFolderError(f"{self.path}: is a seed set (one run per seed), not a run; pass the same --seeds "
                                  "with --resume to continue it")

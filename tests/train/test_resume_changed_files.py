@@ -1,5 +1,6 @@
-"""--resume with a metrics.jsonl changed after the run: the checkpoint's own row comes back from the copy the
-checkpoint holds, and a row whose epoch is not a positive integer is damaged (dropped when it is the last line)."""
+"""--resume with files of the run changed after it: a metrics.jsonl row of the resumed epoch comes back from the
+copy the checkpoint holds, a row whose epoch is not a positive integer is damaged (dropped when it is the last
+line), and a marker of another kind is refused (resumed, the run would stay marked, and replaceable, as that)."""
 
 import json
 import logging
@@ -62,3 +63,20 @@ def test_a_row_with_a_damaged_epoch_before_the_last_is_an_error(store, trained, 
     path.write_text(_changed(row, "inf") + row)
     with pytest.raises(AdmbenchError, match=r"metrics.jsonl: line 1 is not a metrics row"):
         train(store, run, resume=True, epochs=2)
+
+
+@pytest.mark.parametrize("kind", ["predictions", "store", "rum", "seed-set"])
+def test_a_run_whose_marker_names_another_kind_is_not_resumed(store, trained, tmp_path, kind):
+    import shutil
+
+    from admbench.ownership import MARKER
+    from admbench.train.run_folder import RunFolderError
+
+    run = tmp_path / "run"
+    shutil.copytree(trained, run)
+    marker = json.loads((run / MARKER).read_text())
+    (run / MARKER).write_text(json.dumps({**marker, "admbench_output": kind}))
+    before = (run / "metrics.jsonl").read_text()
+    with pytest.raises(RunFolderError, match=f"^{run}"):
+        train(store, run, resume=True, epochs=2)
+    assert (run / "metrics.jsonl").read_text() == before and not (run / "checkpoints" / "epoch_0002.pt").exists()
