@@ -772,8 +772,9 @@ def mcap_messages(data: bytes) -> dict[str, list[list]] | None:
 
 def _bag_damage(ws: Path) -> str | None:
     """The store of a bag whose messages are the intact bag's is the intact bag's store, frame for frame; where
-    messages changed (behind a refreshed CRC), every frame whose own LiDAR and camera messages are intact keeps
-    the intact store's LiDAR and camera data, and the store passes its check with finite data."""
+    messages changed (behind a refreshed CRC) the store still has one frame per LiDAR message, every array that
+    depends only on unchanged topics equals the intact store's, every frame whose own LiDAR and camera messages
+    are intact keeps the intact store's LiDAR and camera data, and the store passes its check with finite data."""
     from admbench.store import open_store
 
     found = _store_damage(ws)
