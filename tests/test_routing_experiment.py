@@ -1,11 +1,13 @@
-"""`admbench experiment routing` on a small store, fixed seed: the degradation-trained twin is the robust one.
+"""`admbench experiment routing` on a small store: the degradation-trained twin is the robust one.
 
 From scratch at this budget (3 drives x 70 frames, 3 epochs, no pretraining) the model does not lean on
-the gyro yet and the router does not move the IMU's weight (rotation x1.01, measured); what training with
-the degradation already buys is robustness: degrading the IMU on every other span moves the
-degradation-trained model's ATE by 0.01 m and the clean-trained one's by 0.52 m. The router's halving of
-the IMU weight needs a model that relies on the IMU; it is asserted on the demo's pretrained and fine-tuned
-model (tests/test_demo.py, x0.44 at seed 0)."""
+the gyro yet and the router does not move the IMU's weight reliably (rotation x1.01 / x0.89 / x0.85 for
+seeds 0 / 1 / 2, measured with `--seeds 0,1,2`); what training with the degradation buys in every seed is
+robustness: degrading the IMU on every other span moves the degradation-trained model's ATE by 0.01 / 1.74 /
+0.57 m and the clean-trained one's by 0.52 / 6.14 / 1.51 m (ratio 0.02 / 0.28 / 0.38). The slow test asserts
+the ratio below 1 (2.6x margin over the worst seed) rather than the seed-0 value. The router's lowering of the
+IMU weight needs a model that relies on the IMU; it is asserted on the demo's pretrained and fine-tuned model
+(tests/test_demo.py, from the spread over seeds and CPU kernel settings in docs/model.md)."""
 
 import json
 
@@ -44,7 +46,8 @@ def test_degradation_trained_twin_is_the_robust_one(store, tmp_path):
                  "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12"]) == 0
     res = json.loads((out / "routing.json").read_text())
     head = res["headline"]
-    assert head["ate_gap_m"]["degradation-trained"] < 0.5 * head["ate_gap_m"]["clean-trained"], head
+    # measured gap ratio 0.02-0.38 over seeds 0-2 (module docstring): the twin moves less, with margin
+    assert head["ate_gap_m"]["degradation-trained"] < head["ate_gap_m"]["clean-trained"], head
     for model in res["models"].values():
         for branch, w in model["weights"].items():
             assert 0.0 < w["degraded"] < 1.0 and w["ratio"] == pytest.approx(w["degraded"] / w["clean"]), branch
