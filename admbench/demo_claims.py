@@ -89,8 +89,8 @@ def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
     statements = [f"held-out pooled t_rel of the fine-tuned model: {lo:.1f}-{hi:.1f} % over {where}"]
     rlo, rhi = ranges["ratio_rotation_degradation_trained"]
     if held["imu_rotation_weight_falls_for_degradation_trained_twin"]:
-        statements.append(f"the degradation-trained twin's IMU rotation weight falls on degraded steps in every seed "
-                          f"and kernel setting, by x{rlo:.2f}-x{rhi:.2f}")
+        statements.append(f"the degradation-trained twin's IMU rotation weight falls on degraded steps in every "
+                          f"measured run ({where}), by x{rlo:.2f}-x{rhi:.2f}")
     else:
         statements.append(f"the degradation-trained twin's IMU rotation weight ratio ranged x{rlo:.2f}-x{rhi:.2f}: "
                           "it did not fall in every run")

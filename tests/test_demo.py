@@ -1,5 +1,12 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
+Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
+package data `admbench/eval/data/demo_spread.json`): this CPU (AVX2) natively and with oneDNN limited to SSE4.1,
+plus the AVX-512/AMX machine of the same kind a fresh clone ran on. Over those, held-out t_rel 10.65-11.93 %, the
+degradation-trained twin's IMU rotation-weight ratio x0.44-x0.58, and its t_rel gap (degraded - clean) 0.46-0.50x
+the clean-trained model's. Each assert keeps a margin over the worst of them, so another CPU or seed passes and a
+real regression does not.
+
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
 with other settings is refused, so a reused run is always the default one.
@@ -45,7 +52,7 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 15.0, model   # held-out pooled drift (measured 10.65 % at seed 0)
+    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 10.65-11.93 % (module docstring)
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
@@ -84,12 +91,15 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
     for key in ("drift", "drift_clean_trained"):
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
-    # the paper's claim on a fixed seed: in the rotation branch (the one that relies on the gyro) the
-    # degradation-trained model at least halves the IMU's weight on degraded steps (measured x0.44) ...
-    assert head["weights"]["rotation"]["ratio"] <= 0.5, head["weights"]
-    # ... and degradation moves its drift less than it moves the clean-trained model's (11.2 vs 22.4 points)
+    # the paper's claim: in the rotation branch (the one that relies on the gyro) the degradation-trained model
+    # lowers the IMU's weight on degraded steps; measured x0.44-x0.58 over CPUs (module docstring), asserted < x0.8
+    assert head["weights"]["rotation"]["ratio"] < 0.8, head["weights"]
+    # ... and degradation moves its drift less than it moves the clean-trained model's (measured 0.46-0.50x)
     gap = head["t_rel_gap_percent"]
     assert gap["degradation-trained"] < gap["clean-trained"], gap
+    claims = summary["claims"]   # the summary states the measured ranges, and words only what held in all runs
+    assert claims["measured"] and claims["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
+    assert "in every measured run" in claims["statements"][1]
     # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
     assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
         summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])
@@ -148,7 +158,7 @@ def test_claims_state_ranges_and_word_only_what_held_in_every_run():
     assert held["ranges"]["heldout_t_rel_percent"] == [10.0, 12.0]
     assert held["this_run_within_range"]["heldout_t_rel_percent"] is False     # 30 % lies outside 10-12 %
     assert held["this_run_within_range"]["ratio_rotation_degradation_trained"] is True
-    assert "falls on degraded steps in every seed and kernel setting, by x0.40-x0.70" in held["statements"][1]
+    assert "falls on degraded steps in every measured run" in held["statements"][1] and "by x0.40-x0.70" in held["statements"][1]
     not_held = claims(this, _spread(0.4, 1.2))
     assert not not_held["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
     assert "did not fall in every run" in not_held["statements"][1]
