@@ -7,7 +7,6 @@ and writing predictions (KITTI trajectories, router weights, plots).
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 from pathlib import Path

@@ -4,12 +4,12 @@ exit 130 with one line saying how to resume."""
 from __future__ import annotations
 
 import os
-import subprocess
 from pathlib import Path
 
 import pytest
 
 from admbench.cli.main import INTERRUPTED, main
+from tests.read_only import make_read_only, make_writable
 
 LIDAR = ["--lidar-height", "8", "--lidar-width", "64", "--sensors", "lidar"]
 
@@ -41,30 +41,11 @@ def test_a_file_name_longer_than_the_filesystem_allows(synth, tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
-def _make_read_only(folder: Path) -> bool:
-    """Make ``folder`` unwritable for this process; False where the OS cannot (root without chattr)."""
-    if os.geteuid() != 0:
-        folder.chmod(0o555)
-        return True
-    try:  # root ignores permission bits, not the immutable attribute
-        subprocess.run(["chattr", "+i", str(folder)], check=True, capture_output=True)
-    except (OSError, subprocess.CalledProcessError):
-        return False
-    return True
-
-
-def _make_writable(folder: Path) -> None:
-    if os.geteuid() != 0:
-        folder.chmod(0o755)
-    else:
-        subprocess.run(["chattr", "-i", str(folder)], capture_output=True)
-
-
 def test_a_read_only_output_folder(synth, tmp_path, monkeypatch, capsys):
     ro = tmp_path / "ro"
     ro.mkdir()
     out = ro / "s.zarr"
-    if not _make_read_only(ro):  # the same failure as the OS would raise, where it cannot be made for real
+    if not make_read_only(ro):  # the same failure as the OS would raise, where it cannot be made for real
         real_mkdir = os.mkdir
 
         def mkdir(path, *args, **kwargs):
@@ -79,7 +60,7 @@ def test_a_read_only_output_folder(synth, tmp_path, monkeypatch, capsys):
         assert line in (f"error: {out}: {os.strerror(13)}", f"error: {out}: {os.strerror(1)}"), line  # EACCES/EPERM
         assert list(ro.iterdir()) == []
     finally:
-        _make_writable(ro)
+        make_writable(ro)
 
 
 def test_ctrl_c_is_exit_130_with_one_line(synth, tmp_path, monkeypatch, capsys):

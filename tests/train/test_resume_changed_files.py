@@ -8,7 +8,7 @@ import logging
 import pytest
 
 from tests.train.fake_store import make_fake_store
-from tests.train.test_run_folders import cfg, train
+from tests.train.test_run_folders import train
 
 
 @pytest.fixture(scope="module")

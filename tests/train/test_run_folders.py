@@ -263,16 +263,20 @@ def test_an_unwritable_out_is_one_line(store, tmp_path, capsys, monkeypatch):
     assert "Read-only file system" in line and "not writable" in line and "Traceback" not in line
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
 def test_a_read_only_folder_is_one_line(store, tmp_path, capsys):
+    """A real read-only parent (chmod, or chattr +i as root); the simulated EROFS case is the test above."""
+    from tests.read_only import make_read_only, make_writable
+
     ro = tmp_path / "ro"
     ro.mkdir()
-    ro.chmod(0o555)
+    assert make_read_only(ro), "cannot make a read-only folder here (root without chattr +i)"
     try:
         assert cli(store, ro / "run") == 2
-        assert "not writable" in one_line(capsys)
+        line = one_line(capsys)
+        assert "not writable" in line and "Traceback" not in line
+        assert list(ro.iterdir()) == []
     finally:
-        ro.chmod(0o755)
+        make_writable(ro)
 
 
 def test_a_legacy_run_without_marker_resumes_and_gets_one(store, tmp_path):
