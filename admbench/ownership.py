@@ -66,8 +66,9 @@ def output_kind(folder: str | Path) -> str | None:
     return record["admbench_output"] if record else None
 
 
-def _overlap(folder: Path, inputs: Iterable[str | Path]) -> Path | None:
-    target = folder.resolve()
+def overlapping_input(folder: str | Path, inputs: Iterable[str | Path | None]) -> Path | None:
+    """The first of ``inputs`` that ``folder`` equals or contains (None when it holds none of them)."""
+    target = Path(folder).resolve()
     for item in inputs:
         if item is None:
             continue
@@ -91,7 +92,7 @@ def check_replaceable(folder: str | Path, kinds: str | Iterable[str], inputs: It
                              "pass the folder it points to or a new one")
     if not folder.exists():
         return False
-    inp = _overlap(folder, inputs)
+    inp = overlapping_input(folder, inputs)
     if inp is not None:
         same = folder.resolve() == inp.resolve()
         raise OwnershipError(f"{folder}: {'is' if same else 'contains'} the input {inp}; refusing to delete it, "

@@ -29,8 +29,8 @@ from typing import Any, Iterable, Sequence
 
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError, InputError
-from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, read_marker, remove_owned,
-                                write_marker)
+from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, overlapping_input,
+                                read_marker, remove_owned, write_marker)
 from admbench.seed_sets import SEEDS_FILE, read_seed_set, seed_folders
 
 #: Marker kind of one prediction folder, and of a folder of per-seed prediction folders.
@@ -73,14 +73,13 @@ def identity(request: dict[str, Any]) -> Any:
 
 def _refuse_inputs_inside(out: Path, inputs: Iterable[str | Path | None]) -> None:
     """An output folder inside an input (a store, a checkpoint file's folder is fine) is refused."""
+    held = overlapping_input(out, inputs)
+    if held is not None:
+        same = Path(held).resolve() == out.resolve()
+        raise OwnershipError(f"{out}: {'is' if same else 'contains'} the input {held}; choose another output folder")
     target = out.resolve()
-    for item in inputs:
-        if item is None:
-            continue
+    for item in (i for i in inputs if i is not None):
         path = Path(item).resolve()
-        if path == target or target in path.parents:
-            raise OwnershipError(f"{out}: {'is' if path == target else 'contains'} the input {item}; choose another "
-                                 "output folder")
         if path.is_dir() and path in target.parents and (path / "zarr.json").is_file():
             raise OwnershipError(f"{out}: lies inside the store {item}; choose an output folder outside it")
 
