@@ -15,20 +15,10 @@ import pytest
 from admbench.cli.main import main
 from admbench.eval import prediction_folder as pf
 from admbench.eval import write_kitti
-from admbench.geometry.se3 import euler_to_matrix, make_pose
 from admbench.seed_sets import write_seed_set
+from tests.curves import curve as _curve
 
 SEQS = {"05": 300, "07": 150, "10": 200}
-
-
-def _curve(n: int, seed: int = 0, noise: float = 0.0) -> np.ndarray:
-    """A curving 1 m/frame path (not collinear, so SE(3) alignment is defined)."""
-    rng = np.random.default_rng(seed)
-    yaw = np.cumsum(np.full(n, 0.01))
-    rot = euler_to_matrix(np.stack([np.zeros(n), yaw, np.zeros(n)], 1))
-    pos = np.cumsum(np.stack([np.sin(yaw), np.zeros(n), np.cos(yaw)], 1), axis=0)
-    pos += rng.normal(0, noise, pos.shape)
-    return make_pose(rot, pos)
 
 
 def make_prediction_folder(out, seed: int = 1, sequences=tuple(SEQS), record: bool = True):

@@ -9,6 +9,7 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.store import StoreWriter, check_store, open_store
+from tests.cli_output import one_error_line as _one_error_line, snapshot as _snapshot
 
 LIDAR = ["--lidar-height", "8", "--lidar-width", "64", "--sensors", "lidar,rgb", "--rgb-height", "8",
          "--rgb-width", "16"]
@@ -26,20 +27,6 @@ def synth(tmp_path_factory):
 def _preprocess(synth, out, *extra):
     return main(["preprocess", "kitti", str(synth / "odometry" / "dataset"), "--raw", str(synth / "raw"),
                  "-o", str(out), "--no-progress", "-j", "1", *LIDAR, *extra])
-
-
-def _snapshot(folder):
-    """Every file under ``folder`` with its bytes (symlinks as their target)."""
-    return {str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else None)
-            for p in sorted(folder.rglob("*"))}
-
-
-def _one_error_line(capsys, where) -> str:
-    err = capsys.readouterr().err.strip()
-    lines = err.splitlines()
-    assert "Traceback" not in err and len(lines) == 1 and lines[0].startswith("error: "), err
-    assert str(where) in lines[0], err
-    return lines[0]
 
 
 def test_overwrite_refuses_a_user_folder_and_keeps_it(synth, tmp_path, capsys):

@@ -11,23 +11,12 @@ from admbench.cli.main import main
 from admbench.ownership import MARKER, output_kind
 from admbench.synth import generate_carla_loc, generate_kitti
 from admbench.synth.carla_loc import CarlaSensors
+from tests.cli_output import one_error_line as _one_error_line, snapshot as _snapshot
 
 KITTI = ["--frames", "2", "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "64", "--workers", "1",
          "--no-progress"]
 CARLA = ["--frames", "2", "--camera-size", "32x24", "--lidar-channels", "8", "--lidar-points-per-second", "10240",
          "--weather", "ClearNoon", "--dynamics", "static", "--workers", "1", "--no-progress"]
-
-
-def _snapshot(folder):
-    return {str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else None) for p in sorted(folder.rglob("*"))}
-
-
-def _one_error_line(capsys, where) -> str:
-    err = capsys.readouterr().err.strip()
-    lines = err.splitlines()
-    assert "Traceback" not in err and len(lines) == 1 and lines[0].startswith("error: "), err
-    assert str(where) in lines[0], err
-    return lines[0]
 
 
 @pytest.mark.parametrize("command, options", [("kitti", KITTI), ("carla-loc", CARLA)])
