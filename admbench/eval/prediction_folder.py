@@ -128,11 +128,12 @@ def content_digests(out: str | Path, sequences: Iterable[str]) -> dict[str, str]
         for sub in (TRAJECTORIES, GROUND_TRUTH):
             path = out / sub / f"{name}.txt"
             if path.is_file():
-                digests[path.relative_to(out).as_posix()] = _sha256(path)
+                digests[path.relative_to(out).as_posix()] = file_sha256(path)
     return digests
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (hex), read in 1 MiB blocks."""
     digest = hashlib.sha256()
     with open(path, "rb") as handle:
         for block in iter(lambda: handle.read(1 << 20), b""):
@@ -222,7 +223,7 @@ def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int 
                                     f"{', '.join(listed)}): {'; '.join(parts)}")
     for relative, digest in (record.get("sha256") or {}).items():  # records written before hashes have none
         path = folder / relative
-        if not path.is_file() or _sha256(path) != digest:
+        if not path.is_file() or file_sha256(path) != digest:
             raise PredictionFolderError(f"{path}: {'differs from' if path.is_file() else 'missing, unlike'} the "
                                         f"file its completion record {folder / RECORD} names (SHA-256); the folder "
                                         "was changed after prediction; rerun the same predict command")

@@ -13,18 +13,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from admbench.errors import AdmbenchError
+from admbench.eval.prediction_folder import file_sha256
 from admbench.seed_sets import read_seed_set, seed_folder, seed_folders, write_seed_set
-
-_CHUNK = 1 << 20
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a file's bytes (hex)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(_CHUNK), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def config_sha256(cfg: dict[str, Any]) -> str:
