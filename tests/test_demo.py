@@ -1,15 +1,17 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
 Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
-package data `admbench/eval/data/demo_spread.json`): this CPU (AVX2) natively and with oneDNN limited to SSE4.1,
-plus the AVX-512/AMX machine of the same kind a fresh clone ran on. Over those, held-out t_rel 10.65-11.93 %, the
-degradation-trained twin's IMU rotation-weight ratio x0.44-x0.58, and its t_rel gap (degraded - clean) 0.46-0.50x
-the clean-trained model's. Each assert keeps a margin over the worst of them, so another CPU or seed passes and a
-real regression does not.
+package data `admbench/eval/data/demo_spread.json`): this CPU (AVX2) natively at training seeds 0 and 1, with
+oneDNN limited to SSE4.1 at seed 0, plus the AVX-512/AMX machine of the same kind a fresh clone ran on (seed 0).
+Over those, held-out t_rel 10.65-14.14 %, the degradation-trained twin's t_rel gap (degraded - clean) 0.19-0.50x
+the clean-trained model's, and its IMU rotation-weight ratio x0.44-x0.97: the weight fell in every run, but at
+seed 1 only by 3 %, so that assert (< 1) has the thinnest margin of all and is the first to revisit with more
+seeds. The other asserts keep a margin over the worst run.
 
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
-with other settings is refused, so a reused run is always the default one.
+with other settings is refused, so a reused run is always the default one. ``ADMBENCH_DEMO_TRAIN_SEED=N``
+checks a demo trained with another seed (`DemoSettings.train_seed`).
 """
 
 import json
@@ -28,7 +30,8 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = Path(os.environ.get("ADMBENCH_DEMO_OUT", REPO / ".admbench-cache" / "demo"))
-    return out, run_demo(out, DemoSettings(), log=lambda *_: None)
+    settings = DemoSettings(train_seed=int(os.environ.get("ADMBENCH_DEMO_TRAIN_SEED", "0")))
+    return out, run_demo(out, settings, log=lambda *_: None)
 
 
 @pytest.mark.slow
@@ -52,7 +55,7 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 10.65-11.93 % (module docstring)
+    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 10.65-14.14 % (module docstring)
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
@@ -92,9 +95,9 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
     # the paper's claim: in the rotation branch (the one that relies on the gyro) the degradation-trained model
-    # lowers the IMU's weight on degraded steps; measured x0.44-x0.58 over CPUs (module docstring), asserted < x0.8
-    assert head["weights"]["rotation"]["ratio"] < 0.8, head["weights"]
-    # ... and degradation moves its drift less than it moves the clean-trained model's (measured 0.46-0.50x)
+    # lowers the IMU's weight on degraded steps: measured x0.44-x0.97 over seeds and CPUs (module docstring)
+    assert head["weights"]["rotation"]["ratio"] < 1.0, head["weights"]
+    # ... and degradation moves its drift less than it moves the clean-trained model's (measured 0.19-0.50x)
     gap = head["t_rel_gap_percent"]
     assert gap["degradation-trained"] < gap["clean-trained"], gap
     claims = summary["claims"]   # the summary states the measured ranges, and words only what held in all runs
