@@ -80,8 +80,8 @@ def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
         return {"measured": False, "statements": ["the packaged spread was measured with other demo settings: "
                                                   "every figure of this run is one run"]}
     runs = list(spread["runs"].values())
-    n, seeds, settings = len(runs), sorted({r["seed"] for r in runs}), sorted({r["setting"] for r in runs})
-    where = f"{n} runs: training seeds {', '.join(map(str, seeds))} x CPU kernel settings {', '.join(settings)}"
+    where = (f"{len(runs)} runs (training seed, CPU kernel setting): "
+             + ", ".join(f"{r['seed']}/{r['setting']}" for r in runs))
     ranges = {f: [min(r[f] for r in runs), max(r[f] for r in runs)] for f in FIGURES}
     within = {f: bool(lo <= this_run[f] <= hi) for f, (lo, hi) in ranges.items() if f in this_run}
     held = held_in_every_run(runs)

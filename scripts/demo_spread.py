@@ -59,7 +59,15 @@ run_demo(out, DemoSettings(train_seed=seed), log=lambda line: print(line, flush=
 
 
 def prepare(folder: Path, base: Path) -> None:
-    """Hard-link the shared, machine-independent inputs of a finished demo folder into a new one."""
+    """Hard-link the shared, machine-independent inputs of a finished demo folder into a new one, with the
+    times the base recorded for making them (a reused step keeps the time of the run that did it)."""
+    timings = folder / "steps" / "timings.json"
+    shared = {k: v for k, v in json.loads((base / "steps" / "timings.json").read_text()).items()
+              if k in ("synth_carla_s", "synth_kitti_s", "preprocess_s")}
+    if timings.is_file():
+        shared = {**json.loads(timings.read_text()), **shared}
+    timings.parent.mkdir(parents=True, exist_ok=True)
+    timings.write_text(json.dumps(shared, indent=2))
     for rel in SHARED:
         src, dst = base / rel, folder / rel
         if dst.exists() or not src.exists():
