@@ -96,6 +96,8 @@ def main() -> int:
     ap.add_argument("out", type=Path)
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--settings", default="native,avx2,default")
+    ap.add_argument("--base", type=Path, default=None,
+                    help="A finished demo folder whose shared data and stores every run reuses (default: the first run).")
     ap.add_argument("--package", action="store_true",
                     help="Also write the record to admbench/eval/data/demo_spread.json (what the demo's summary cites).")
     args = ap.parse_args()
@@ -104,7 +106,7 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     record_path = args.out / "spread.json"
     record = json.loads(record_path.read_text()) if record_path.is_file() else {"runs": {}}
-    base = None
+    base = args.base
     for seed in seeds:
         for name in settings:
             key = f"{name}-s{seed}"
