@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError
 
@@ -36,7 +37,7 @@ def write_marker(folder: str | Path, kind: str, **info: Any) -> Path:
     record = {"admbench_output": kind, "admbench_version": __version__,
               "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **info}
     path = folder / MARKER
-    write_text_atomic(path, json.dumps(record, indent=2, default=str))
+    write_text_atomic(path, json_io.dumps(record, indent=2, default=str))
     return path
 
 

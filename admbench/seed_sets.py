@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError
 
@@ -59,7 +60,7 @@ def write_seed_set(root: str | Path, seeds: Iterable[int], complete: Iterable[in
     done = sorted(int(s) for s in complete)
     record = {"seeds": seeds, "complete": done, "folders": {str(s): seed_folder(".", s).name for s in seeds}, **info}
     path = Path(root) / SEEDS_FILE
-    write_text_atomic(path, json.dumps(record, indent=2, default=str))
+    write_text_atomic(path, json_io.dumps(record, indent=2, default=str))
     return path
 
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Optional
 
 import typer
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
 
@@ -252,7 +252,7 @@ def eval_command(
                                   rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
         typer.echo(f"wrote {count} evo result zips to {save_results}")
     if json_path is not None:
-        write_output_file(json_path, json.dumps(document, indent=2, allow_nan=False) + "\n", "--json")
+        write_output_file(json_path, json_io.dumps(document, indent=2) + "\n", "--json")
         typer.echo(f"wrote {json_path}")
 
 

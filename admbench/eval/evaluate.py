@@ -18,6 +18,7 @@ from admbench.eval import evo_metrics
 from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 from admbench.eval.kitti_drift import DriftSegments, kitti_drift, pool, protocol_params
 from admbench.eval.trajectory_io import Trajectory
+from admbench.json_io import finite_json
 
 RESULTS_FORMAT = 1
 
@@ -66,7 +67,7 @@ class EvalResult:
             "rpe_rotation_rmse_deg": pooled_rmse(lambda s: s.rpe["rotation"]),
             "note": "drift pooled over all segments (devkit); RMSEs pooled over all frames / pairs",
         }
-        return _nan_to_none({"admbench_results": RESULTS_FORMAT, "params": self.params,
+        return finite_json({"admbench_results": RESULTS_FORMAT, "params": self.params,
                              "units": {"ate": "m", "rpe_translation": "m", "rpe_rotation": "deg",
                                        "t_rel": "%", "r_rel": "deg/100m"},
                              "sequences": seqs, "pooled": pooled})
@@ -82,16 +83,6 @@ def _pooled_rmse(stats: list[dict | None]) -> float:
 def _drift_dict(d: DriftSegments) -> dict:
     return {"segments": d.count, "t_rel_percent": d.t_rel_percent, "r_rel_deg_per_100m": d.r_rel_deg_per_100m,
             "by_length": d.by_length(), "by_speed": d.by_speed()}
-
-
-def _nan_to_none(obj):
-    if isinstance(obj, float) and math.isnan(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
-    return obj
 
 
 def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "frames", align: str = "se3",

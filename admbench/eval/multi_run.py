@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from admbench.eval.evaluate import RESULTS_FORMAT, EvalResult, _nan_to_none
+from admbench.eval.evaluate import RESULTS_FORMAT, EvalResult
+from admbench.json_io import finite_json
 from admbench.seed_sets import aggregate
 
 #: Per-sequence metric -> how to read it from a `SequenceResult` (None where undefined).
@@ -55,7 +56,7 @@ def multi_run_dict(results: dict[str, EvalResult], paths: dict[str, str]) -> dic
     for label, res in results.items():
         d = res.to_dict()
         per_seed[label] = {"path": paths[label], "sequences": d["sequences"], "pooled": d["pooled"]}
-    return _nan_to_none({"admbench_results": RESULTS_FORMAT, "params": first["params"], "units": first["units"],
+    return finite_json({"admbench_results": RESULTS_FORMAT, "params": first["params"], "units": first["units"],
                          "runs": list(results), "per_seed": per_seed, "aggregate": aggregate_results(results),
                          "note": "aggregate over runs: mean, sample std (ddof=1), min, max, n of the finite values"})
 

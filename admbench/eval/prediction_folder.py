@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError, InputError
 from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, overlapping_input,
@@ -145,7 +146,7 @@ def write_record(out: str | Path, record: dict[str, Any]) -> Path:
     """Write the completion record of ``out`` (atomically; call it after every other file)."""
     path = Path(out) / RECORD
     body = {"admbench_predictions": RECORD_FORMAT, "complete": True, **record}
-    write_text_atomic(path, json.dumps(body, indent=2, default=str) + "\n")
+    write_text_atomic(path, json_io.dumps(body, indent=2, default=str) + "\n")
     return path
 
 

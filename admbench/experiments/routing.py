@@ -21,6 +21,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError
 
@@ -188,7 +189,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
                                            f"router weights, {test_sequences[0]}, {deg} on shaded spans "
                                            f"(model trained with it on {setup.degrade_prob:.0%} of windows)"))
     result["headline"] = headline(result, deg.sensor)
-    write_text_atomic(out / "routing.json", json.dumps(result, indent=2, default=_nan_none))
+    write_text_atomic(out / "routing.json", json_io.dumps(result, indent=2))
     for line in report_lines(result):
         log(line)
     return result
@@ -225,6 +226,3 @@ def report_lines(result: dict) -> list[str]:
                      f"{d['degraded']['t_rel_percent']:.2f} % degraded")
     return lines
 
-
-def _nan_none(obj):
-    return None if isinstance(obj, float) and math.isnan(obj) else obj

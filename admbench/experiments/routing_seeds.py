@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Sequence
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.seed_sets import aggregate, read_seed_set, seed_folder, write_seed_set
 
@@ -94,7 +95,7 @@ def run_routing_seeds(store: Path, out: Path, seeds: Sequence[int], *, setup, tr
         done.add(seed)
         write_seed_set(out, seeds, sorted(done & set(seeds)), experiment="routing")
     result = summarise(per_seed)
-    write_text_atomic(out / RESULT_FILE, json.dumps(result, indent=2, default=_none_for_nan))
+    write_text_atomic(out / RESULT_FILE, json_io.dumps(result, indent=2))
     return result
 
 
@@ -121,6 +122,3 @@ def report_lines(result: dict) -> list[str]:
     lines += [f"  in every seed: {k.replace('_', ' ')}: {'yes' if v else 'no'}" for k, v in h["in_every_seed"].items()]
     return lines
 
-
-def _none_for_nan(obj):
-    return None if isinstance(obj, float) and math.isnan(obj) else obj

@@ -14,6 +14,7 @@ import socket
 import time
 from pathlib import Path
 
+from admbench import json_io
 from admbench.store.format import StoreError
 
 #: Lock file name inside the store directory.
@@ -85,7 +86,7 @@ class StoreLock:
             raise self.error(f"{self.path}: another {self.writer} took the lock just now "
                              f"({describe(read_holder(self.path) or {})})") from None
         with os.fdopen(fd, "w") as fh:
-            json.dump(record, fh)
+            fh.write(json_io.dumps(record))
         self.held = True
 
     def release(self) -> None:

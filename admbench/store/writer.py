@@ -21,6 +21,7 @@ from typing import Any, Iterable
 import numpy as np
 import zarr
 
+from admbench import json_io
 from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
                                    StoreError, compressor)
 from admbench.store.hashing import array_hash, block_hash, sequence_hash
@@ -185,7 +186,7 @@ class StoreWriter:
         tmp = self._progress_path.with_suffix(".tmp")
         try:
             with open(tmp, "w") as fh:
-                json.dump(self.progress, fh)
+                fh.write(json_io.dumps(self.progress))
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, self._progress_path)

@@ -21,6 +21,7 @@ import threading
 from pathlib import Path
 from typing import Callable
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
 
@@ -92,7 +93,7 @@ class FramePool:
             nonlocal done
             results[k] = value
             if self._markers is not None:
-                write_text_atomic(self._markers / f"{k}.json", json.dumps(value))
+                write_text_atomic(self._markers / f"{k}.json", json_io.dumps(value))
             done += 1
             if progress is not None:
                 progress(done)

@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 
 BEST = "best"
@@ -53,7 +54,7 @@ class BestTracker:
         self.state = {"checkpoint": Path(checkpoint).name, "epoch": record["epoch"], "metric": name,
                       "value": record[name], "record": {k: record.get(k) for k in (*AUTO_METRICS, "epoch",
                                                                                    self.metric) if k in record}}
-        write_text_atomic(self.ckpt_dir / f"{BEST}.json", json.dumps(self.state, indent=2))
+        write_text_atomic(self.ckpt_dir / f"{BEST}.json", json_io.dumps(self.state, indent=2))
         write_text_atomic(self.ckpt_dir / BEST, Path(checkpoint).name + "\n")
         return True
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import re
 import shutil
 import time
@@ -121,6 +122,8 @@ def aggregate_results(results: dict[str, dict[str, Any]], seeds: Iterable[int]) 
         if not res:
             continue
         for key, value in (res.get("last") or {}).items():
+            if value is None:   # a non-finite value, written as null in metrics.jsonl: counted as non-finite
+                value = math.nan
             if (key == "loss" or key.startswith("val/")) and key not in NOT_AGGREGATED \
                     and isinstance(value, (int, float)) and not isinstance(value, bool):
                 values.setdefault(key, []).append(float(value))

@@ -23,6 +23,7 @@ import torch
 import torch.distributed as dist
 from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.config import dump_config
 from admbench.errors import AdmbenchError, ConfigError
@@ -359,7 +360,7 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
                 last_ckpt = save_checkpoint(
                     ckpt_dir / f"epoch_{epoch + 1:04d}.pt", model=model, optimizer=optimizer, epoch=epoch + 1,
                     step=step, config=cfg, inputs=inputs_meta,
-                    extra={"loss": loss_fn.state_dict(), "record": json.dumps(record),
+                    extra={"loss": loss_fn.state_dict(), "record": json_io.dumps(record),
                            "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict()})
                 best.update(record, last_ckpt)
                 prune_checkpoints(ckpt_dir, tcfg.keep_last, {last_ckpt.name, best.checkpoint or ""})
@@ -408,7 +409,7 @@ def _all_reduce_mean(value: float) -> float:
 def _append_record(path: Path, record: dict[str, Any]) -> None:
     """One metrics.jsonl row, in one write, on disk before training goes on (a kill can tear only this row)."""
     with open(path, "a", encoding="utf-8") as fh:
-        fh.write(json.dumps(record) + "\n")
+        fh.write(json_io.dumps(record) + "\n")
         fh.flush()
         os.fsync(fh.fileno())
 
@@ -448,17 +449,17 @@ def _read_history(path: Path, upto_epoch: int, checkpoint_record: str | None = N
                     ", ".join(map(str, later)), upto_epoch)
     if checkpoint_record:
         own = json.loads(checkpoint_record)
-        if upto_epoch not in by_epoch or json.dumps(by_epoch[upto_epoch]) != json.dumps(own):
+        if upto_epoch not in by_epoch or json_io.dumps(by_epoch[upto_epoch]) != json_io.dumps(own):
             log.warning("%s: the row of epoch %d was %s; restored from its checkpoint", path, upto_epoch,
                         "missing" if upto_epoch not in by_epoch else "not the one the checkpoint holds")
             by_epoch[upto_epoch] = own
     rows = [by_epoch[e] for e in sorted(by_epoch) if e <= upto_epoch]
-    write_text_atomic(path, "".join(json.dumps(r) + "\n" for r in rows))
+    write_text_atomic(path, "".join(json_io.dumps(r) + "\n" for r in rows))
     return rows
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    write_text_atomic(path, json.dumps(obj, indent=2))
+    write_text_atomic(path, json_io.dumps(obj, indent=2))
 
 
 class _progress:
