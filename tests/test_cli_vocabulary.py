@@ -20,6 +20,98 @@ def _commands(cmd, path: str = "admbench"):
         yield path, cmd
 
 
+#: Every spelling of a sequence option the README and docs/conventions.md document.
+DOCUMENTED = {"--sequences", "-s", "--seq", "--sequence", "--train-sequences", "--val-sequences", "--test-sequences"}
+#: Older spellings: they work, hidden from --help.
+HIDDEN = {"--seq", "--sequence"}
+#: Older split spellings kept by one command only (hidden too).
+OLD_SPLITS = {"admbench experiment routing": {"--train", "--test"}}
+#: The commands that choose among a dataset's sequences (each takes -s/--sequences).
+SELECTING = {"admbench eval", "admbench predict", "admbench synth kitti", "admbench preprocess kitti",
+             "admbench baseline kiss-icp"}
+#: The commands that split sequences into training and held-out ones, and their option names.
+SPLITTING = {"admbench train": {"--train-sequences", "--val-sequences"},
+             "admbench experiment routing": {"--train-sequences", "--test-sequences"}}
+
+
+def _spellings(p) -> list[str]:
+    return list(getattr(p, "opts", [])) + list(getattr(p, "secondary_opts", []))
+
+
+def _is_sequence_option(path: str, p) -> bool:
+    """An option about sequences: its name or a spelling says so, or it is one of the old split words."""
+    words = [p.name or "", *_spellings(p)]
+    return any("seq" in w.lower() for w in words) or bool(set(_spellings(p)) & OLD_SPLITS.get(path, set()))
+
+
+def test_every_command_spells_sequence_options_as_documented():
+    seen = {}
+    for path, cmd in _commands(typer.main.get_command(app)):
+        options = [p for p in cmd.params if p.param_type_name == "option" and _is_sequence_option(path, p)]
+        spelled = {s for p in options for s in _spellings(p)}
+        allowed = DOCUMENTED | OLD_SPLITS.get(path, set())
+        assert spelled <= allowed, f"{path}: undocumented sequence option(s) {sorted(spelled - allowed)}"
+        for p in options:
+            old = set(_spellings(p)) & (HIDDEN | OLD_SPLITS.get(path, set()))
+            assert not old or p.hidden, f"{path}: older spelling {sorted(old)} shown in --help"
+        if spelled:
+            seen[path] = spelled
+    for path in SELECTING:
+        assert {"--sequences", "-s", "--seq", "--sequence"} <= seen.get(path, set()), (path, seen.get(path))
+        sequences = [p for p in _commands_by_path()[path].params if "--sequences" in _spellings(p)]
+        assert len(sequences) == 1 and "-s" in sequences[0].opts and not sequences[0].hidden, path
+    for path, split in SPLITTING.items():
+        assert split <= seen.get(path, set()), (path, seen.get(path))
+        assert "--sequences" not in seen[path], path
+    assert set(seen) == SELECTING | set(SPLITTING), f"sequence options in other commands: {set(seen)}"
+
+
+def _commands_by_path():
+    return dict(_commands(typer.main.get_command(app)))
+
+
+def test_the_walk_catches_an_undocumented_spelling():
+    """The walk above fails on a command that spells its sequences another way (the test can fail)."""
+    import click
+
+    bad = click.Command("x", params=[click.Option(["--seqs"])])
+    p = bad.params[0]
+    assert _is_sequence_option("admbench x", p) and not set(_spellings(p)) <= DOCUMENTED
+
+
+def test_every_spelling_of_sequences_reaches_predict(monkeypatch, tmp_path, capsys):
+    import admbench.train.run as run
+
+    got = []
+    monkeypatch.setattr(run, "run_prediction", lambda ckpt, stores, out, **kw: got.append(kw["sequences"]) or [])
+    ckpt = tmp_path / "c.pt"
+    ckpt.write_bytes(b"x")
+    for spelling in (["-s", "a,c"], ["--sequences", "a", "--sequences", "c"], ["--seq", "a,c"],
+                     ["--sequence", "a", "--sequence", "c"]):
+        assert main(["predict", str(ckpt), str(tmp_path), str(tmp_path / "o"), *spelling]) == 0
+    assert got == [["a", "c"]] * 4
+    err = capsys.readouterr().err
+    assert "note: --seq is now --sequences" in err and "note: --sequence is now --sequences" in err
+
+
+def test_routing_takes_the_split_names_and_the_old_train_test(monkeypatch, tmp_path, capsys):
+    import admbench.experiments.routing as routing
+
+    got = []
+    monkeypatch.setattr(routing, "run_routing_experiment",
+                        lambda store, out, **kw: got.append((kw["train_sequences"], kw["test_sequences"]))
+                        or {"plot": "p"})
+    base = ["experiment", "routing", str(tmp_path / "s.zarr"), str(tmp_path / "out")]
+    assert main(base + ["--train-sequences", "00,01", "--test-sequences", "05"]) == 0
+    assert "note:" not in capsys.readouterr().err
+    assert main(base + ["--train", "00,01", "--test", "05"]) == 0
+    assert "note: --train is now --train-sequences" in capsys.readouterr().err
+    assert got == [(["00", "01"], ["05"])] * 2
+    assert main(base + ["--test-sequences", "05"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "error: --train-sequences: give at least one sequence name (comma list, e.g. 00,01,02)"
+
+
 def test_short_s_means_sequences_in_every_command():
     seen = []
     for path, cmd in _commands(typer.main.get_command(app)):

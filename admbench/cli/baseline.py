@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
+from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option, wanted_sequences
 from admbench.errors import ConfigError
 
 DATASETS = ("kitti", "carla-loc", "rosbag")
-
-
-def _parse_sequences(value: Optional[str]) -> list[str] | None:
-    return [v.strip() for v in value.split(",") if v.strip()] if value else None
 
 
 def open_lidar_dataset(dataset: str, data: list[Path], sequences: list[str] | None, **bag_options):
@@ -37,8 +34,10 @@ def kiss_icp_command(
                                       "or ROS bag file(s) / folder(s)."),
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (trajectories/, ground_truth/, config.yaml)."),
     dataset: str = typer.Option("kitti", "--dataset", help="kitti, carla-loc or rosbag."),
-    sequences: Optional[str] = typer.Option(None, "--sequences", "-s", help="Comma list, e.g. 05,07,10 or Town05 "
-                                            "(a CARLA-Loc town selects all its conditions); default: all."),
+    sequences: Optional[List[str]] = sequences_option("Comma list, e.g. 05,07,10 or Town05 (a CARLA-Loc town "
+                                                      "selects all its conditions); default: all."),
+    seq: Optional[List[str]] = seq_alias(),
+    sequence: Optional[List[str]] = sequence_alias(),
     config: Optional[Path] = typer.Option(None, "--config", help="KISS-ICP YAML configuration file."),
     max_range: Optional[float] = typer.Option(None, "--max-range", help="KISS-ICP data.max_range (m)."),
     min_range: Optional[float] = typer.Option(None, "--min-range", help="KISS-ICP data.min_range (m)."),
@@ -62,7 +61,7 @@ def kiss_icp_command(
                                    ("mapping.voxel_size", voxel_size)) if v is not None}
     if not deskew:
         overrides["data.deskew"] = False
-    wanted = _parse_sequences(sequences)
+    wanted = wanted_sequences(sequences, seq, sequence)
     bag_options = {k: v for k, v in (("lidar_topic", lidar_topic), ("gt_path", gt), ("gt_topic", gt_topic),
                                               ("extrinsics", extrinsics)) if v is not None}
     if bag_options and dataset != "rosbag":

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from admbench import json_io
+from admbench.cli.vocabulary import sequence_alias, seq_alias
 from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
 
@@ -142,7 +143,8 @@ def eval_command(
                                       "folders: their ground_truth/)."),
     sequences: Optional[list[str]] = typer.Option(None, "--sequences", "-s", help="Sequences to score, comma list "
                                                   "(default: every prediction file)."),
-    seq: Optional[list[str]] = typer.Option(None, "--seq", hidden=True, help="Older spelling of --sequences."),
+    seq: Optional[list[str]] = seq_alias(),
+    sequence: Optional[list[str]] = sequence_alias(),
     align: str = typer.Option("se3", "--align", help="Aligned ATE: se3 (the paper's *), sim3, or none."),
     rpe_delta: float = typer.Option(1, "--rpe-delta", help="RPE pair distance."),
     rpe_unit: str = typer.Option("frames", "--rpe-unit", help="Unit of --rpe-delta: frames or m."),
@@ -173,11 +175,9 @@ def eval_command(
     from admbench.eval import prediction_folder as pf
     from admbench.eval.trajectory_io import prediction_file
 
-    from admbench.cli.vocabulary import legacy_notice, parse_sequences
+    from admbench.cli.vocabulary import wanted_sequences
 
-    if seq:
-        legacy_notice("--seq", "--sequences 05,07")
-    wanted = parse_sequences(sequences, seq)
+    wanted = wanted_sequences(sequences, seq, sequence)
     if json_path is not None:
         check_output_file(json_path, "--json")
     sources = pf.resolve_sources(predictions)

@@ -10,12 +10,15 @@ import typer
 experiment_app = typer.Typer(help="Controlled experiments on a store.", no_args_is_help=True)
 
 
-def _names(text: str, option: str) -> list[str]:
-    names = [s.strip() for s in text.split(",") if s.strip()]
+def _names(option: str, *values: Optional[List[str]]) -> list[str]:
+    """The sequences of a split given under its name or its older spelling; none at all is one error naming it."""
+    from admbench.cli.vocabulary import parse_sequences
+
+    names = parse_sequences(*values)
     if not names:
         from admbench.errors import ConfigError
 
-        raise ConfigError(f"{option}: give at least one sequence name")
+        raise ConfigError(f"{option}: give at least one sequence name (comma list, e.g. 00,01,02)")
     return names
 
 
@@ -23,8 +26,13 @@ def _names(text: str, option: str) -> list[str]:
 def routing_command(
     store: Path = typer.Argument(..., help="Store holding the training (and, without --test-store, held-out) sequences."),
     out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
-    train: str = typer.Option(..., "--train", help="Comma-separated training sequences."),
-    test: str = typer.Option(..., "--test", help="Comma-separated held-out sequences."),
+    train_sequences: Optional[List[str]] = typer.Option(None, "--train-sequences", help="Training sequences, "
+                                                        "comma list (required)."),
+    test_sequences: Optional[List[str]] = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
+                                                       "list (required)."),
+    train: Optional[List[str]] = typer.Option(None, "--train", hidden=True, help="Older spelling of "
+                                              "--train-sequences."),
+    test: Optional[List[str]] = typer.Option(None, "--test", hidden=True, help="Older spelling of --test-sequences."),
     degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.train.degrade)."),
     prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
     epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
@@ -42,9 +50,15 @@ def routing_command(
                                               help="Store of the held-out sequences (default: STORE)."),
 ) -> None:
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
+    from admbench.cli.vocabulary import legacy_notice
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
     from admbench.train.degrade import Degradation
 
+    for old, new, given in (("--train", "--train-sequences", train), ("--test", "--test-sequences", test)):
+        if given:
+            legacy_notice(old, new)
+    train_names = _names("--train-sequences", train_sequences, train)
+    test_names = _names("--test-sequences", test_sequences, test)
     Degradation.parse(degrade)   # a bad spec fails before any training
     if not 0.0 < prob <= 1.0:
         from admbench.errors import ConfigError
@@ -52,7 +66,7 @@ def routing_command(
         raise ConfigError(f"--prob must be in (0, 1], got {prob}")
     setup = RoutingSetup(config=config, sensors=sensors, degrade=degrade, degrade_prob=prob, epochs=epochs,
                          span=span, seed=seed, overrides=tuple(set_))
-    common = dict(train_sequences=_names(train, "--train"), test_sequences=_names(test, "--test"), setup=setup,
+    common = dict(train_sequences=train_names, test_sequences=test_names, setup=setup,
                   init_from=init_from, clean_run=clean_run, test_store=test_store, log=typer.echo)
     if seeds is not None:
         from admbench.experiments.routing_seeds import RESULT_FILE, report_lines, run_routing_seeds

@@ -7,17 +7,25 @@ from typing import List, Optional
 
 import typer
 
+from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option
+
+CHECKPOINT_CHOICES = "latest, best, an epoch number (2: epoch_0002.pt) or a checkpoint file"
+
 
 def predict_command(
-    checkpoint: Path = typer.Argument(..., help="Checkpoint file, a run folder (its 'latest'), or a training seed "
-                                      "set (every seed is predicted into OUT/seed-N)."),
+    checkpoint: Path = typer.Argument(..., help="Checkpoint file (also the checkpoints/latest, best or best.json "
+                                      "pointer), a run folder (its --checkpoint), or a training seed set (every "
+                                      "seed is predicted into OUT/seed-N)."),
     store: Path = typer.Argument(..., help="Store to predict."),
     out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, "
                                "router_weights/, predict_summary.json (written last: the folder is complete)."),
-    sequences: Optional[str] = typer.Option(None, help="Comma-separated sequences (default: all)."),
+    sequences: Optional[List[str]] = sequences_option("Sequences to predict, comma list (default: all)."),
+    seq: Optional[List[str]] = seq_alias(),
+    sequence: Optional[List[str]] = sequence_alias(),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="Plot router weights along each sequence."),
-    checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest or best "
-                                        "(lowest validation metric, see train.best_metric)."),
+    checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest, best (lowest "
+                                        "validation metric, see train.best_metric), an epoch number (2 is "
+                                        "checkpoints/epoch_0002.pt), or a checkpoint file."),
     device: str = typer.Option("auto", "--device", help="auto (cuda when available), cpu, cuda, cuda:N."),
     degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
                                       "rgb=noise:60, lidar=range:10 (repeatable; see admbench.train.degrade)."),
@@ -28,17 +36,23 @@ def predict_command(
                                    "is never deleted."),
 ) -> None:
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
+    from admbench.cli.vocabulary import wanted_sequences
     from admbench.errors import AdmbenchError
     from admbench.seed_sets import read_seed_set
     from admbench.train.prediction_folder import predict_seed_set
     from admbench.train.run import run_prediction
 
-    if checkpoint_name not in ("latest", "best"):
-        raise AdmbenchError(f"--checkpoint {checkpoint_name!r}: use latest or best (or pass a checkpoint file)")
-    seqs = None if sequences is None else [s.strip() for s in sequences.split(",") if s.strip()]
-    options = dict(sequences=seqs, plots=plots, device=device, which=checkpoint_name, degrade=degrade,
+    which = checkpoint_choice(checkpoint_name, checkpoint)
+    seed_set = checkpoint.is_dir() and read_seed_set(checkpoint) is not None
+    if isinstance(which, Path):
+        if seed_set:
+            raise AdmbenchError(f"--checkpoint {checkpoint_name}: a file is one checkpoint; for the seed set "
+                                f"{checkpoint} use latest, best or an epoch number")
+        checkpoint, which = which, "latest"
+    seqs = wanted_sequences(sequences, seq, sequence)
+    options = dict(sequences=seqs, plots=plots, device=device, which=which, degrade=degrade,
                    degrade_span=degrade_span, overwrite=overwrite)
-    if checkpoint.is_dir() and read_seed_set(checkpoint) is not None:
+    if seed_set:
         per_seed = predict_seed_set(checkpoint, [store], out, **options,
                                     on_seed=lambda seed, preds: typer.echo(
                                         f"seed {seed}: {', '.join(f'{p.name} ({len(p.poses)} poses)' for p in preds)}"))
@@ -52,6 +66,36 @@ def predict_command(
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     typer.echo(f"{frames} frames in {seconds:.2f} s ({frames / max(seconds, 1e-9):.1f} frames/s)")
+
+
+def checkpoint_choice(value: str, source: Path) -> str | Path:
+    """`--checkpoint` as latest, best, an epoch number (as text) or a file; anything else is one line naming it.
+
+    A file is looked for as given, then in the run folder ``source`` and its checkpoints/ (so `epoch_0002.pt`
+    and `checkpoints/best.json` name the run's own files).
+    """
+    from admbench.errors import AdmbenchError
+    from admbench.train.checkpoint import epoch_number
+
+    text = value.strip()
+    if text in ("latest", "best"):
+        return text
+    epoch = epoch_number(text)
+    if epoch is not None:
+        if epoch < 1:
+            raise AdmbenchError(f"--checkpoint {value}: epochs are counted from 1; give {CHECKPOINT_CHOICES}")
+        return str(epoch)
+    candidates = [Path(value)]
+    if source.is_dir():
+        candidates += [source / value, source / "checkpoints" / value]
+    for path in candidates:
+        try:
+            if path.is_file():
+                return path
+        except OSError:   # a name longer than the file system allows
+            break
+    raise AdmbenchError(f"--checkpoint {value!r}: not a checkpoint file (looked in the current folder"
+                        f"{' and ' + str(source) if source.is_dir() else ''}); give {CHECKPOINT_CHOICES}")
 
 
 def register(app: typer.Typer) -> None:

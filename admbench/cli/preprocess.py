@@ -8,10 +8,11 @@ resume, LiDAR image, RGB size, shard size) are the module-level `Option` objects
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, List, Optional
 
 import typer
 
+from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option, wanted_sequences
 from admbench.defaults import LIDAR, RGB
 from admbench.defaults import SHARD_FRAMES as DEFAULT_SHARD_FRAMES
 
@@ -97,7 +98,9 @@ def kitti(
     odometry_root: Path = typer.Argument(..., help="KITTI odometry 'dataset' folder (sequences/, poses/)."),
     out: Path = OUT,
     raw: Optional[Path] = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_XXXX_{sync,extract})."),
-    sequences: Optional[str] = typer.Option(None, "--sequences", "-s", help="Comma list, e.g. 00,05 (default: all with poses)."),
+    sequences: Optional[List[str]] = sequences_option("Comma list, e.g. 00,05 (default: all with poses)."),
+    seq: Optional[List[str]] = seq_alias(),
+    sequence: Optional[List[str]] = sequence_alias(),
     sensors: str = typer.Option("lidar,rgb,imu", "--sensors", help="Streams to build: lidar, rgb, imu."),
     mapping: Optional[Path] = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
                                            "mapping.txt beside the odometry root, else the devkit table."),
@@ -118,7 +121,7 @@ def kitti(
     inputs = [odometry_root, raw, mapping]
     check_out(out, overwrite, inputs)
     streams = parse_list(sensors)
-    spec = open_dataset("kitti", odometry_root, parse_list(sequences) if sequences else None, raw_root=raw,
+    spec = open_dataset("kitti", odometry_root, wanted_sequences(sequences, seq, sequence, "00,05"), raw_root=raw,
                         sensors=streams, mapping=mapping, imu_source=imu_source,
                         allow_missing_imu=allow_missing_imu, imu_max_gap=imu_max_gap)
     params: dict[str, Any] = {}

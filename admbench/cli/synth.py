@@ -71,6 +71,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets odometry/ and raw/."),
         sequences: List[str] = typer.Option([], "--sequences", "-s", help="Odometry sequence ids, two digits, comma "
                                             "list (default 00)."),
+        seq: List[str] = typer.Option([], "--seq", hidden=True, help="Older spelling of --sequences."),
         sequence: List[str] = typer.Option([], "--sequence", hidden=True, help="Older spelling of --sequences."),
         frames: int = typer.Option(300, help="Frames per sequence (10 Hz LiDAR sweeps)."),
         seed: int = typer.Option(0, help="Seed of world, trajectory and noise; same seed -> byte-identical output."),
@@ -97,11 +98,9 @@ def register(app: typer.Typer) -> None:
         from admbench.synth.rosbag_writer import FORMATS
         from admbench.synth.world import WorldOptions
 
-        from admbench.cli.vocabulary import legacy_notice, parse_sequences
+        from admbench.cli.vocabulary import wanted_sequences
 
-        if sequence:
-            legacy_notice("--sequence", "--sequences 00,05")
-        sequences = parse_sequences(sequences, sequence) or ["00"]
+        sequences = wanted_sequences(sequences, seq, sequence, example="00,05") or ["00"]
         if fmt not in ("native", *FORMATS):
             raise InputError(f"--format must be native, {', '.join(FORMATS)}; got {fmt!r}")
         with _Bar(progress, out) as bar:

@@ -1,4 +1,10 @@
-"""The option words every command shares: `--sequences 05,07` (comma list, `-s`), and notices for older spellings."""
+"""The option words every command shares: `--sequences 05,07` (comma list, `-s`), and notices for older spellings.
+
+Every command that takes sequences declares them with `sequences_option`, `seq_alias` and `sequence_alias`
+and reads them with `wanted_sequences`, so `-s`, `--sequences`, `--seq` and `--sequence` mean the same
+everywhere (the last two hidden, with a notice). Training splits are named `--train-sequences`,
+`--val-sequences` and `--test-sequences` (`tests/test_cli_vocabulary.py` walks every command for these).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +13,22 @@ from typing import Iterable, Optional
 import typer
 
 SEQUENCES_HELP = "Comma list of sequences, e.g. 05,07,10 (may be repeated)."
+_OLDER = "Older spelling of --sequences."
+
+
+def sequences_option(help: str = SEQUENCES_HELP):
+    """`-s/--sequences`: a comma list, repeatable."""
+    return typer.Option(None, "--sequences", "-s", help=help)
+
+
+def seq_alias():
+    """The hidden older spelling `--seq`."""
+    return typer.Option(None, "--seq", hidden=True, help=_OLDER)
+
+
+def sequence_alias():
+    """The hidden older spelling `--sequence`."""
+    return typer.Option(None, "--sequence", hidden=True, help=_OLDER)
 
 
 def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
@@ -18,6 +40,15 @@ def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
         for item in [value] if isinstance(value, str) else value:
             out.extend(v.strip() for v in item.split(",") if v.strip() and v.strip() not in out)
     return out or None
+
+
+def wanted_sequences(sequences, seq=None, sequence=None, example: str = "05,07") -> list[str] | None:
+    """The sequences asked for under any spelling (a notice for each older one used); None when none given."""
+    if seq:
+        legacy_notice("--seq", f"--sequences {example}")
+    if sequence:
+        legacy_notice("--sequence", f"--sequences {example}")
+    return parse_sequences(sequences, seq, sequence)
 
 
 def legacy_notice(old: str, new: str) -> None:

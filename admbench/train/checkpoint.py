@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import pickle
 import random
+import re
 import zipfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -23,10 +24,12 @@ import yaml
 from admbench.atomic import write_text_atomic
 from admbench.disk_full import reporting_disk_full
 from admbench.errors import AdmbenchError
+from admbench.train.keeping import BEST
 from admbench.yaml_io import load_yaml
 
 CHECKPOINT_FORMAT = 1
 LATEST = "latest"
+_EPOCH_FILE = re.compile(r"^epoch_(\d+)\.pt$")
 
 
 def rng_state() -> dict[str, Any]:
@@ -103,10 +106,20 @@ def _removing_on_failure(*temporaries: Path) -> Iterator[None]:
         raise
 
 
-def resolve_checkpoint(path: Path, which: str = LATEST) -> Path:
-    """A checkpoint file, or a run / checkpoints folder whose ``which`` pointer (latest, best) names one."""
+def resolve_checkpoint(path: Path, which: str | int = LATEST) -> Path:
+    """The checkpoint file that ``path`` names.
+
+    ``path`` is a checkpoint file; a pointer given as a path (`latest`, `best`, or `best.json`, the record
+    naming the best checkpoint); or a run (or its checkpoints/) folder, whose ``which`` is taken: `latest`,
+    `best`, or an epoch number (``2`` is `epoch_0002.pt`).
+    """
     path = Path(path)
+    epoch = epoch_number(which)
     if path.is_dir():
+        if epoch is not None:
+            return _epoch_file(path, epoch)
+        if which not in (LATEST, BEST):
+            raise AdmbenchError(f"checkpoint {which!r}: not latest, best or an epoch number")
         for folder in (path, path / "checkpoints"):
             pointer = folder / which
             if pointer.is_file():
@@ -114,7 +127,51 @@ def resolve_checkpoint(path: Path, which: str = LATEST) -> Path:
         raise AdmbenchError(f"{path}: no '{which}' checkpoint pointer in this folder or its checkpoints/")
     if not path.is_file():
         raise AdmbenchError(f"{path}: checkpoint not found")
+    if epoch is not None:
+        raise AdmbenchError(f"{path}: is a checkpoint file; epoch {epoch} is chosen from a run folder")
+    if path.name in (LATEST, BEST):
+        return _pointed(path)
+    if path.name == f"{BEST}.json":
+        return _best_record(path)
     return path
+
+
+def epoch_number(which: str | int) -> int | None:
+    """``which`` as an epoch number (``2``, ``"2"``, ``"0002"``), or None when it is not one."""
+    if isinstance(which, bool):
+        return None
+    if isinstance(which, int):
+        return which
+    text = str(which).strip()
+    return int(text) if text.isascii() and text.isdigit() else None
+
+
+def _epoch_file(folder: Path, epoch: int) -> Path:
+    """The checkpoint of ``epoch`` in a run (or its checkpoints/) folder, as the run named it."""
+    found: dict[int, Path] = {}
+    for where in (folder, folder / "checkpoints"):
+        if where.is_dir():
+            for item in where.iterdir():
+                match = _EPOCH_FILE.match(item.name)
+                if match and item.is_file():
+                    found.setdefault(int(match.group(1)), item)
+    if epoch in found:
+        return found[epoch]
+    have = ", ".join(map(str, sorted(found))) or "none"
+    raise AdmbenchError(f"{folder}: no checkpoint of epoch {epoch} (epochs kept: {have})")
+
+
+def _best_record(record: Path) -> Path:
+    """The checkpoint `best.json` names (its ``checkpoint`` entry, a file name beside it)."""
+    import json
+
+    try:
+        name = json.loads(record.read_text(encoding="utf-8"))["checkpoint"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        name = None
+    if not isinstance(name, str):
+        raise AdmbenchError(f"{record}: damaged best-checkpoint record (no 'checkpoint' file name in it)")
+    return _named(record, name, name.encode("utf-8", "replace"))
 
 
 def _pointed(pointer: Path) -> Path:
@@ -124,6 +181,11 @@ def _pointed(pointer: Path) -> Path:
         name = raw.decode("utf-8").strip()
     except UnicodeDecodeError:
         name = ""
+    return _named(pointer, name, raw)
+
+
+def _named(pointer: Path, name: str, raw: bytes) -> Path:
+    """The file ``name`` beside ``pointer``; a name that is not one file there is an error naming the pointer."""
     if not name or name in (".", "..") or any(c in name for c in "/\\\0\n\r"):
         raise AdmbenchError(f"{pointer}: damaged checkpoint pointer ({raw[:60]!r}); it holds the file name of a "
                             f"checkpoint in {pointer.parent}, e.g. epoch_0001.pt")

@@ -99,7 +99,7 @@ def predict_seed_set(run_set: Path, stores: Sequence[Path], out: Path, *, sequen
     results: dict[int, list] = {}
     for seed in seeds:
         results[seed] = run_prediction(checkpoints[seed], stores, seed_folder(out, seed), sequences=sequences,
-                                       plots=plots, device=device, which=which, degrade=degrade,
+                                       plots=plots, device=device, degrade=degrade,
                                        degrade_span=degrade_span)
         done.append(seed)
         write_seed_set(out, seeds, done, **info)
