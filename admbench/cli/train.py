@@ -25,8 +25,10 @@ def train_command(
                                                   "(default: split=train, or all)."),
     val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences "
                                                 "(default: split=test)."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out exactly where it stopped "
-                                "(with --seeds: resume the unfinished seeds, skip the finished ones)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out where it stopped, with its own "
+                                "config; --epochs and --set train.lr / the lr schedule change it from the next "
+                                "epoch (recorded), other changed --set keys are refused (with --seeds: resume the "
+                                "unfinished seeds, skip the finished ones)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench run (or seed set) in --out: "
                                    "checkpoints, metrics, TensorBoard events, config. Refuses any other folder."),
     seeds: Optional[str] = typer.Option(None, "--seeds", help="Train one run per seed into --out/seed-N "
@@ -66,9 +68,11 @@ def train_command(
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
     spec = device or TrainConfig.from_dict(cfg.get("train")).device
+    from admbench.train.resume_changes import explicit_changes
+
     common = dict(stores=store, val_stores=val_store, train_sequences=_split(train_sequences),
                   val_sequences=_split(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
-                  device=device)
+                  device=device, changes=explicit_changes(cfg, set_) if resume else None)
     with distributed_from_env(resolve_device(spec)) as (rank, world):
         if seed_list is not None:
             from admbench.train.seeds import train_seeds
@@ -76,7 +80,7 @@ def train_command(
             record = train_seeds(cfg, run_dir, seed_list, resume=resume, overwrite=overwrite, config_name=name,
                                  on_seed=lambda seed, res: typer.echo(f"seed {seed}: {_seed_line(res)}"), **common)
         else:
-            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, **common)
+            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, config_name=name, **common)
     if rank == 0 and seed_list is not None:
         _print_seed_set(run_dir, record)
         return
@@ -86,8 +90,11 @@ def train_command(
         typer.echo(f"last checkpoint: {result.last_checkpoint}")
         if result.best_checkpoint is not None:
             typer.echo(f"best checkpoint: {result.best_checkpoint}")
-        if result.ignored_on_resume:
-            typer.echo("ignored on --resume (the run's own config was used): " + "; ".join(result.ignored_on_resume))
+        if result.resume_changes:
+            from admbench.train.resume_changes import RECORD, describe
+
+            typer.echo(f"changed on --resume (recorded in {RECORD}): "
+                       + "; ".join(describe(c) for c in result.resume_changes))
         if last:
             shown = {k: round(v, 4) if isinstance(v, float) else v for k, v in last.items()}
             typer.echo(f"epoch {last['epoch']}: {shown}")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -18,7 +18,7 @@ import torch
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.train.checkpoint import LATEST, load_checkpoint, resolve_checkpoint
-from admbench.train.config import TrainConfig, config_differences
+from admbench.train.config import TrainConfig
 from admbench.train.data import Augment, WindowDataset
 from admbench.train.device import resolve_device
 from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
@@ -83,12 +83,16 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
                  train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
                  progress: bool = True, on_epoch=None, device: str | None = None,
-                 overwrite: bool = False) -> TrainResult:
+                 overwrite: bool = False, changes: Mapping[str, Any] | None = None,
+                 config_name: str | None = None) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
 
-    With ``resume`` the run's own checkpointed config is used: ``epochs`` may extend it and ``device``
-    may move it, every other key of ``cfg`` that differs is reported (`TrainResult.ignored_on_resume`)
-    and not used. The model is built after seeding, so two runs of one config start from the same weights.
+    With ``resume`` the run's own checkpointed config is used (``cfg`` is only checked): ``device`` may move
+    it, and ``changes`` (dotted key -> value, what the user named; ``epochs`` counts as ``train.epochs``) may
+    change its lr, epochs and lr schedule from the next epoch on, recorded in `RUN/resume_changes.json`
+    (`admbench.train.resume_changes`); a named change of any other key is refused. The model is built after
+    seeding, so two runs of one config start from the same weights. ``config_name`` (the bundled name or
+    file the config came from) is written into a new run's marker, for `admbench runs`.
 
     ``run_dir`` gets the ownership marker of a run and is locked for the whole run (`RunFolder`): an existing
     non-empty folder needs ``resume`` (continue it) or ``overwrite`` (clear it first; refused for a folder that
@@ -112,13 +116,14 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
         check_init_compatible(cfg, init_ckpt)
     rank, world = _dist_info()
     folder = RunFolder(run_dir, resume=resume, overwrite=overwrite, enabled=rank == 0,
-                       inputs=[*stores, *val_stores, init_from, init_ckpt["path"] if init_ckpt else None])
+                       inputs=[*stores, *val_stores, init_from, init_ckpt["path"] if init_ckpt else None],
+                       marker_info={"config": config_name} if config_name else None)
     on_rank0(folder.prepare, rank, world)
     try:
         return _run_training_in(folder, cfg, run_dir, stores=stores, val_stores=val_stores,
                                 train_sequences=train_sequences, val_sequences=val_sequences, resume=resume,
                                 init_ckpt=init_ckpt, epochs=epochs, progress=progress,
-                                on_epoch=on_epoch, device=device)
+                                on_epoch=on_epoch, device=device, changes=changes)
     finally:
         folder.release()
 
@@ -126,19 +131,25 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
 def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list[Path], val_stores: list[Path],
                      train_sequences: Sequence[str] | None, val_sequences: Sequence[str] | None, resume: bool,
                      init_ckpt: dict[str, Any] | None, epochs: int | None, progress: bool,
-                     on_epoch, device: str | None) -> TrainResult:
+                     on_epoch, device: str | None, changes: Mapping[str, Any] | None = None) -> TrainResult:
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
         val_sequences = _split_sequences(val_stores, "test")
-    ignored: list[str] = []
+    made: list[dict[str, Any]] = []
     if resume:
-        given = cfg
-        cfg = load_checkpoint(run_dir)["config"]
-        skip = {"train.device"} | ({"train.epochs"} if epochs is not None else set())
-        ignored = [d for d in config_differences(given, cfg) if d.split(" ", 1)[0] not in skip]
-        if ignored:
-            log.warning("--resume continues with the run's own config; ignored: %s", "; ".join(ignored))
+        from admbench.config import dump_config
+        from admbench.train import resume_changes
+        from admbench.train.trainer import _dist_info
+
+        ckpt = load_checkpoint(run_dir)
+        asked = {**(changes or {}), **({"train.epochs": int(epochs)} if epochs is not None else {})}
+        cfg, made = resume_changes.apply_changes(ckpt["config"], asked, ckpt["epoch"])
+        if made and _dist_info()[0] == 0:
+            resume_changes.record_changes(run_dir, made)
+            dump_config(cfg, run_dir / "config.yaml")   # config.yaml stays the config the run trains with
+            for change in made:
+                log.info("--resume: %s (recorded in %s)", resume_changes.describe(change), resume_changes.RECORD)
     if epochs is not None:
         cfg = {**cfg, "train": {**cfg["train"], "epochs": int(epochs)}}
     if device is not None:
@@ -159,7 +170,7 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
     result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
                    init_from=init_ckpt, progress=progress, on_epoch=on_epoch,
                    run_folder=folder)
-    result.ignored_on_resume = ignored
+    result.resume_changes = made
     return result
 
 

@@ -305,7 +305,7 @@ def train_seeds(cfg: dict[str, Any], run_dir: str | Path, seeds: str | Sequence[
             log.info("seed %d: %s %s", seed, {"partial": "resuming", "restart": "restarting"}.get(state, "training"),
                      run)
             run_training(seed_config(cfg, seed), run, resume=state == "partial", overwrite=state == "restart",
-                         **run_training_kwargs)
+                         config_name=config_name, **run_training_kwargs)
             trained.append(seed)
         result = seed_result(run) if rank == 0 else {}
         on_rank0(lambda: index.update(done=[seed], results={seed: result}), rank, world)

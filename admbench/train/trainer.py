@@ -34,7 +34,7 @@ from admbench.train.device import resolve_device, to_model_batch
 from admbench.train.keeping import BestTracker, prune_checkpoints
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0
-from admbench.train.schedule import make_scheduler
+from admbench.train.schedule import lr_factor, make_scheduler
 from admbench.train.tensorboard_log import RunLogger
 
 log = logging.getLogger(__name__)
@@ -48,7 +48,7 @@ class TrainResult:
     last_checkpoint: Path
     history: list[dict[str, Any]]
     best_checkpoint: Path | None = None
-    ignored_on_resume: list[str] = field(default_factory=list)  #: config keys a resumed run did not take
+    resume_changes: list[dict[str, Any]] = field(default_factory=list)  #: what a resume changed (resume_changes)
 
 
 def _dist_info() -> tuple[int, int]:
@@ -268,6 +268,7 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
         optimizer.load_state_dict(ckpt["optimizer"])
         if "scheduler" in ckpt["extra"]:
             scheduler.load_state_dict(ckpt["extra"]["scheduler"])
+        _follow_config_lr(optimizer, scheduler, tcfg, len(loader))
         if ckpt["extra"].get("scaler"):
             scaler.load_state_dict(ckpt["extra"]["scaler"])
         set_rng_state(ckpt["rng"])
@@ -355,6 +356,8 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
                             images[f"val/{k[len('figure/'):]}"] = v
                         else:
                             record[f"val/{k}"] = v
+            record["epoch_seconds"] = time.perf_counter() - t0   # training and validation (`admbench runs`)
+            record["device"] = str(device)
             history.append(record)
             if rank == 0:
                 last_ckpt = save_checkpoint(
@@ -377,6 +380,23 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
     best_path = ckpt_dir / best.checkpoint if best.checkpoint else None
     return TrainResult(run_dir=run_dir, epochs=epochs, last_checkpoint=last_ckpt, history=history,
                        best_checkpoint=best_path)
+
+
+def _follow_config_lr(optimizer: torch.optim.Optimizer, scheduler: torch.optim.lr_scheduler.LambdaLR,
+                      tcfg: TrainConfig, steps_per_epoch: int) -> None:
+    """After a resume, go on with the config's lr and schedule where they changed (`--resume --set train.lr=..`).
+
+    The restored optimiser and scheduler carry the base lr they were made with; the next step's lr becomes
+    ``train.lr`` times the schedule's factor at the step count reached. Unchanged settings are left as restored.
+    """
+    lr = tcfg.lr * lr_factor(scheduler.last_epoch, tcfg, steps_per_epoch)
+    groups = optimizer.param_groups
+    if all(b == tcfg.lr for b in scheduler.base_lrs) and all(g["lr"] == lr for g in groups):
+        return
+    scheduler.base_lrs = [tcfg.lr for _ in groups]
+    for group in groups:
+        group["initial_lr"], group["lr"] = tcfg.lr, lr
+    scheduler._last_lr = [lr for _ in groups]
 
 
 def _input_meta(model: torch.nn.Module, train_set: Dataset) -> dict[str, Any]:

@@ -155,19 +155,6 @@ def test_sgd_is_honoured(store, tmp_path):
     assert "exp_avg" in res["adamw"]["optimizer"]["state"][0]
 
 
-def test_resume_lists_the_keys_it_ignores(store, tmp_path, capsys):
-    base = ["train", "tiny", "--store", str(store), "--out", str(tmp_path / "run"), "--quiet", "--val-sequences", ""]
-    for s in SMALL + ["train.logger=none", "model.sensors=[imu]"]:
-        base += ["--set", s]
-    assert main(base + ["--epochs", "1"]) == 0
-    capsys.readouterr()
-    assert main(base + ["--resume", "--epochs", "2", "--set", "train.lr=0.5", "--device", "cpu"]) == 0
-    out = capsys.readouterr().out
-    line = [x for x in out.splitlines() if x.startswith("ignored on --resume")]
-    assert line and "train.lr (given 0.5, run uses 0.001)" in line[0]
-    assert "train.epochs" not in line[0] and "train.device" not in line[0]
-
-
 def test_predict_refuses_a_store_of_another_resolution(store, tmp_path, capsys):
     res = run_training(small_cfg("train.epochs=1", "model.sensors=LIO"), tmp_path / "run", stores=[store],
                        val_sequences=[], progress=False)
