@@ -32,8 +32,8 @@ def store(tmp_path_factory):
 
 
 def test_bad_degradation_is_one_clear_line(tmp_path, capsys):
-    assert main(["experiment", "routing", str(tmp_path / "none.zarr"), str(tmp_path / "out"), "--train", "00",
-                 "--test", "05", "--degrade", "rgb=blur"]) == 2
+    assert main(["experiment", "routing", str(tmp_path / "none.zarr"), str(tmp_path / "out"),
+                 "--train-sequences", "00", "--test-sequences", "05", "--degrade", "rgb=blur"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown kind 'blur'" in err[0]
     assert not (tmp_path / "out").exists()
@@ -42,8 +42,8 @@ def test_bad_degradation_is_one_clear_line(tmp_path, capsys):
 @pytest.mark.slow
 def test_degradation_trained_twin_is_the_robust_one(store, tmp_path):
     out = tmp_path / "exp"
-    assert main(["experiment", "routing", str(store), str(out), "--train", "00,01,02", "--test", "05",
-                 "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12"]) == 0
+    assert main(["experiment", "routing", str(store), str(out), "--train-sequences", "00,01,02",
+                 "--test-sequences", "05", "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12"]) == 0
     res = json.loads((out / "routing.json").read_text())
     head = res["headline"]
     # measured gap ratio 0.02-0.38 over seeds 0-2 (module docstring): the twin moves less, with margin
@@ -84,8 +84,8 @@ def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():
 @pytest.mark.slow
 def test_routing_over_seeds_writes_each_seed_and_the_aggregate(store, tmp_path):
     out = tmp_path / "exp"
-    args = ["experiment", "routing", str(store), str(out), "--train", "00,01", "--test", "05", "--epochs", "1",
-            "--span", "12", "--seeds", "0,1"]
+    args = ["experiment", "routing", str(store), str(out), "--train-sequences", "00,01", "--test-sequences", "05",
+            "--epochs", "1", "--span", "12", "--seeds", "0,1"]
     assert main(args) == 0
     index = json.loads((out / "seeds.json").read_text())
     assert index["seeds"] == [0, 1] and index["complete"] == [0, 1]
