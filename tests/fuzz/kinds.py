@@ -494,8 +494,8 @@ def _metrics_rows(path: Path) -> list[dict] | str:
 
 def _resume_damage(ws: Path) -> str | None:
     """The resumed run is the reference resume of the intact run: one row per epoch 1..2 whose values are the
-    reference's (samples/s aside: finite, positive), latest at epoch 2 with the reference's config and weights,
-    still marked a run, its lock released."""
+    reference's (samples/s and the epoch's seconds aside: finite, positive), latest at epoch 2 with the reference's
+    config and weights, still marked a run, its lock released."""
     import torch
 
     from admbench.ownership import read_marker
@@ -512,7 +512,7 @@ def _resume_damage(ws: Path) -> str | None:
         if set(row) != set(good):
             return f"epoch {row['epoch']} row keys differ: {sorted(set(row) ^ set(good))[:4]}"
         for key, value in good.items():
-            if key == "samples_per_s":
+            if key in ("samples_per_s", "epoch_seconds"):   # timings: another run, another value
                 ok = isinstance(row[key], float) and math.isfinite(row[key]) and row[key] > 0
             else:
                 ok = _close(row[key], value)
