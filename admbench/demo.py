@@ -17,7 +17,6 @@ interrupted run of the same settings finished, so re-running resumes.
 from __future__ import annotations
 
 import json
-import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
+from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError
 
@@ -101,7 +101,7 @@ class _Steps:
             key = f"{self._name}_s"
             if not (self._reused and key in self.timings):
                 self.timings[key] = round(time.perf_counter() - self._t0, 2)
-                write_text_atomic(self.record, json.dumps(self.timings, indent=2))
+                write_text_atomic(self.record, json_io.dumps(self.timings, indent=2))
 
     def finish(self) -> dict[str, float]:
         self._close()
@@ -119,7 +119,7 @@ def _check_settings(out: Path, s: DemoSettings) -> None:
             diff = ", ".join(f"{k}: {theirs.get(k)!r} there, {v!r} now" for k, v in mine.items() if theirs.get(k) != v)
             raise AdmbenchError(f"{out}: holds a demo run with other settings ({diff}); use a new folder")
     else:
-        path.write_text(json.dumps(mine, indent=2))
+        path.write_text(json_io.dumps(mine, indent=2))
 
 
 def _done(out: Path, step: str) -> bool:
@@ -128,7 +128,7 @@ def _done(out: Path, step: str) -> bool:
 
 def _mark(out: Path, step: str, info: dict) -> None:
     """Record a finished step (with the generator's summary) so that a re-run reuses it."""
-    write_text_atomic(out / "steps" / f"{step}.json", json.dumps(info, indent=2, default=str))
+    write_text_atomic(out / "steps" / f"{step}.json", json_io.dumps(info, indent=2, default=str))
 
 
 def _store_done(path: Path) -> bool:
@@ -293,7 +293,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     from admbench.demo_claims import claims, figures_of, measured_spread
 
     summary["claims"] = claims(figures_of(summary), measured_spread(), asdict(s))
-    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=_nan_none))
+    write_text_atomic(out / "summary.json", json_io.dumps(summary, indent=2))
     log("      held-out KITTI-layout sequences (pooled drift, mean ATE):")
     for method, r in results.items():
         log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
@@ -314,10 +314,6 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
         log(f"      measured spread: {line}")
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
     return summary
-
-
-def _nan_none(obj):
-    return None if isinstance(obj, float) and math.isnan(obj) else obj
 
 
 def split_sequences(store_path: Path, split: str) -> list[str]:

@@ -95,8 +95,8 @@ def aggregate(values: Iterable[float]) -> dict[str, float | int | None]:
     """mean, std (sample, ddof=1; 0 for one value), min, max and n of the finite ``values``.
 
     Non-finite values are left out and counted in ``n_nonfinite``, so one diverged seed shows instead
-    of turning the mean into NaN."""
-    vals = [float(v) for v in values]
+    of turning the mean into NaN. ``None`` is a non-finite value read back from JSON (written as null)."""
+    vals = [math.nan if v is None else float(v) for v in values]
     finite = [v for v in vals if math.isfinite(v)]
     n = len(finite)
     if not n:

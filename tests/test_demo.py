@@ -25,6 +25,7 @@ import pytest
 from admbench.demo import DemoSettings, run_demo
 
 REPO = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.xdist_group("demo")   # one worker runs (or reuses) the demo for all of them
 
 
 @pytest.fixture(scope="module")
@@ -169,3 +170,22 @@ def test_claims_state_ranges_and_word_only_what_held_in_every_run():
     measured = {**_spread(0.4), "demo_settings": {"seed": 0, "train_seed": 0, "kitti_frames": 250}}
     assert claims(this, measured, {"seed": 0, "train_seed": 3, "kitti_frames": 250})["measured"] is True
     assert claims(this, measured, {"seed": 0, "train_seed": 0, "kitti_frames": 60})["measured"] is False  # --quick
+
+
+@pytest.mark.slow
+def test_every_json_file_the_demo_writes_is_strict_json(demo):
+    """No bare NaN/Infinity anywhere (a missing value is null), so jq and JavaScript read every record."""
+    out, _ = demo
+
+    def refuse(name):
+        raise ValueError(f"bare {name}")
+
+    files = [p for p in out.rglob("*.json*") if p.suffix in (".json", ".jsonl") and ".zarr" not in str(p)]
+    assert len(files) > 20
+    for path in files:
+        lines = path.read_text().splitlines() if path.suffix == ".jsonl" else [path.read_text()]
+        for line in filter(None, lines):
+            try:
+                json.loads(line, parse_constant=refuse)
+            except ValueError as exc:
+                raise AssertionError(f"{path.relative_to(out)}: {exc}") from None

@@ -147,3 +147,11 @@ def test_seed_sets_refuse_a_held_seed_another_config_and_a_plain_run(store, tmp_
     assert "holds a single run, not a seed set" in one_line(capsys)
     assert cli(store, tmp_path / "plain", "--seeds", "0", "--overwrite") == 2
     assert "is an admbench run, not a seed-set" in one_line(capsys)
+
+
+def test_aggregate_leaves_out_and_counts_nan_and_null():
+    from admbench.seed_sets import aggregate
+
+    agg = aggregate([1.0, None, float("nan"), 3.0])   # None: a non-finite value read back from JSON (null)
+    assert agg["mean"] == 2.0 and agg["min"] == 1.0 and agg["max"] == 3.0
+    assert agg["n"] == 2 and agg["n_nonfinite"] == 2 and agg["std"] == pytest.approx(2 ** 0.5)
