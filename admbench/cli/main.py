@@ -17,7 +17,8 @@ import typer
 from admbench import __version__
 from admbench.errors import AdmbenchError
 
-STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "eval", "experiment", "demo"]
+STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "eval", "experiment", "view",
+          "demo"]
 
 app = typer.Typer(
     name="admbench",
