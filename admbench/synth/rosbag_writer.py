@@ -167,10 +167,13 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
             raise InputError("sequences have different calibrations: write them to separate folders", path=raw_root)
         extrinsics = ext
         path = out_dir / (f"{seq.name}.bag" if fmt == "rosbag1" else seq.name)
-        tmp = path.with_name(path.name + ".partial")
-        if tmp.is_dir():
-            shutil.rmtree(tmp)
-        tmp.unlink(missing_ok=True)
+        # Written under its final name inside a hidden staging folder, then moved up: a rosbag2/MCAP bag
+        # names its data file after its folder, so a renamed ``00.partial/`` would keep ``00.partial.db3``.
+        stage = out_dir / f".{path.name}.partial"
+        if stage.is_dir():
+            shutil.rmtree(stage)
+        stage.mkdir()
+        tmp = stage / path.name
         bag = _BagOut(tmp, fmt)
         try:
             # Messages in log-time order: a sensor's log time is its stamp (as a recorder on the sensor clock).
@@ -188,6 +191,7 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
         if path.is_dir():
             shutil.rmtree(path)
         tmp.replace(path)
+        stage.rmdir()
         written.append(path)
     (out_dir / "extrinsics.yaml").write_text(yaml.safe_dump(extrinsics, sort_keys=False))
     return written

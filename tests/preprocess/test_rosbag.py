@@ -44,6 +44,10 @@ def test_bag_and_native_layout_give_identical_stores(native, fmt):
         from admbench.synth.rosbag_writer import write_kitti_bags
 
         bag = write_kitti_bags(raw / "odometry" / "dataset", raw / "raw", tmp / fmt, fmt)[0]
+        # a finished bag carries its final name inside too (rosbag2 names its data file after its folder)
+        assert bag.name == "05" and not any("partial" in p.name for p in (tmp / fmt).rglob("*")), \
+            sorted(p.name for p in (tmp / fmt).rglob("*"))
+        assert any(p.stem == "05" for p in bag.iterdir() if p.suffix in (".db3", ".mcap"))
     out = _bag_store(tmp, bag, fmt, ["--gt-topic", "/gt"])
     assert check_store(out) == []
     a, b = open_store(native_store), open_store(out)
