@@ -1,11 +1,72 @@
-"""A command's examples, shown at the end of its `--help` (one runnable command per line).
+"""Every command's examples, shown at the end of its `--help` (one runnable command per line).
 
-Each line is printed as written (no rewrapping, rich markup escaped), so it can be copied into a shell;
-`tests/test_cli_examples.py` parses every one with its command's own parser, so an example cannot name an
-option the command does not have. Keep lines under 76 characters: `--help` at 80 columns shows them whole.
+One table for the whole CLI, so the examples read alike and are kept in one place; `apply` copies each
+entry into its command's epilog when the app is built. Lines are printed as written (no rewrapping, rich
+markup escaped), so each can be copied into a shell; `tests/test_cli_examples.py` parses every one with its
+command's own parser, so an example cannot name an option the command does not have. Keep lines under 76
+characters: `--help` at 80 columns shows them whole.
 """
 
 from __future__ import annotations
+
+import typer
+
+#: Command path (below `admbench`) -> example command lines.
+EXAMPLES: dict[str, list[str]] = {
+    "": ["admbench demo demo-out",
+         "admbench preprocess kitti KITTI/dataset --raw KITTI_RAW -o kitti.zarr",
+         "admbench view kitti.zarr -s 05 -o kitti05.rrd"],
+    "synth": ["admbench synth kitti synth/kitti -s 00,05 --frames 250",
+              "admbench synth carla-loc synth/carla --town Town01 --town Town05"],
+    "synth kitti": ["admbench synth kitti synth/kitti -s 00,05 --frames 250",
+                    "admbench synth kitti synth/kitti --frames 100 --seed 3 --workers 2",
+                    "admbench synth kitti synth/bags --frames 100 --format rosbag1"],
+    "synth carla-loc": ["admbench synth carla-loc synth/carla --town Town01 --town Town05",
+                        "admbench synth carla-loc synth/carla --frames 300 --weather ClearNoon",
+                        "admbench synth carla-loc synth/carla --dynamics static --workers 2"],
+    "preprocess": ["admbench preprocess kitti KITTI/dataset --raw KITTI_RAW -o kitti.zarr",
+                   "admbench preprocess carla-loc DynaCARLA -o carla.zarr",
+                   "admbench preprocess rosbag run.bag -o bag.zarr --lidar-topic /velodyne"],
+    "preprocess kitti": ["admbench preprocess kitti KITTI/dataset --raw KITTI_RAW -o kitti.zarr",
+                         "admbench preprocess kitti KITTI/dataset -o k05.zarr -s 05 -j 2",
+                         "admbench preprocess kitti synth/kitti -o kitti.zarr --sensors lidar,imu"],
+    "preprocess carla-loc": ["admbench preprocess carla-loc DynaCARLA -o carla.zarr",
+                             "admbench preprocess carla-loc DynaCARLA -o town05.zarr --towns Town05",
+                             "admbench preprocess carla-loc synth/carla -o carla.zarr -j 2 --resume"],
+    "preprocess rosbag": ["admbench preprocess rosbag run.bag -o bag.zarr --lidar-topic /velodyne",
+                          "admbench preprocess rosbag run.bag -o bag.zarr --imu-topic /imu --gt-topic /gt"],
+    "inspect": ["admbench inspect kitti.zarr",
+                "admbench inspect carla.zarr --check"],
+    "train": ["admbench train paper --store carla.zarr --out runs/pretrain",
+              "admbench train tiny --store kitti.zarr --out runs/ft --init-from runs/pretrain",
+              "admbench train tiny --store kitti.zarr --out runs/ft --resume --epochs 80"],
+    "runs": ["admbench runs runs/",
+             "admbench runs compare runs/pre runs/ft"],
+    "runs list": ["admbench runs list runs/",
+                  "admbench runs list /shared/runs"],
+    "runs compare": ["admbench runs compare runs/pre runs/ft",
+                     "admbench runs compare runs/s/seed-0 runs/s/seed-1"],
+    "predict": ["admbench predict runs/kitti kitti.zarr preds/ -s 05,07,10",
+                "admbench predict runs/kitti kitti.zarr preds/ --checkpoint best",
+                "admbench predict runs/kitti kitti.zarr deg/ --degrade imu=noise:2"],
+    "baseline": ["admbench baseline kiss-icp KITTI/dataset -o kiss/ -s 05,07,10",
+                 "admbench baseline kiss-icp DynaCARLA -o kiss_carla/ --dataset carla-loc"],
+    "baseline kiss-icp": ["admbench baseline kiss-icp KITTI/dataset -o kiss/ -s 05,07,10",
+                          "admbench baseline kiss-icp DynaCARLA -o kiss_carla/ --dataset carla-loc"],
+    "eval": ["admbench eval preds/trajectories --gt KITTI/dataset/poses --json r.json",
+             "admbench eval preds/ --gt kitti.zarr -s 05 --plot plots/",
+             "admbench eval --table results.yaml --out tables/"],
+    "experiment": ["admbench experiment routing kitti.zarr runs/routing --degrade imu=noise:2",
+                   "admbench experiment routing kitti.zarr runs/r --test-sequences 05 --seeds 0,1"],
+    "experiment routing": ["admbench experiment routing kitti.zarr runs/routing --degrade imu=noise:2",
+                           "admbench experiment routing kitti.zarr runs/r --test-sequences 05 --seeds 0,1"],
+    "view": ["admbench view kitti.zarr -s 05 -o kitti05.rrd",
+             "admbench view preds/ -s 05 --every 2 --max-points 8000",
+             "admbench view runs/kitti --spawn"],
+    "demo": ["admbench demo demo-out",
+             "admbench demo demo-quick --quick",
+             "admbench demo demo-out --seed 1 --device cpu"],
+}
 
 
 def examples(*lines: str) -> str:
@@ -13,3 +74,20 @@ def examples(*lines: str) -> str:
     from rich.markup import escape
 
     return "Examples:\n\n" + "\n".join(escape(line) for line in lines)
+
+
+def apply(app: typer.Typer, prefix: str = "") -> None:
+    """Give ``app``, every registered command and every group its examples (an epilog already set is kept)."""
+    if not prefix and EXAMPLES.get("") and not app.info.epilog:
+        app.info.epilog = examples(*EXAMPLES[""])
+    for info in app.registered_commands:
+        name = info.name or (info.callback.__name__.replace("_", "-") if info.callback else "")
+        lines = EXAMPLES.get(f"{prefix}{name}")
+        if lines and not info.epilog:
+            info.epilog = examples(*lines)
+    for group in app.registered_groups:
+        name = group.name or group.typer_instance.info.name
+        lines = EXAMPLES.get(f"{prefix}{name}")
+        if lines and not group.epilog and not group.typer_instance.info.epilog:
+            group.epilog = examples(*lines)
+        apply(group.typer_instance, f"{prefix}{name} ")

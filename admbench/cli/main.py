@@ -15,6 +15,7 @@ import sys
 import typer
 
 from admbench import __version__
+from admbench.cli import examples
 from admbench.errors import AdmbenchError
 
 STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "eval", "experiment", "view",
@@ -24,7 +25,7 @@ app = typer.Typer(
     name="admbench",
     help="Learned multi-sensor ego-motion estimation: raw KITTI / CARLA-Loc -> Zarr -> ADM-Fusion -> paper tables.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
 
@@ -45,6 +46,7 @@ def _root(
 for _stage in STAGES:
     if importlib.util.find_spec(f"admbench.cli.{_stage}") is not None:
         importlib.import_module(f"admbench.cli.{_stage}").register(app)
+examples.apply(app)   # each command's --help ends with its examples (admbench/cli/examples.py)
 
 
 INTERRUPTED = "interrupted; rerun the same command to resume"

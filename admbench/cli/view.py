@@ -7,15 +7,7 @@ from typing import List, Optional
 
 import typer
 
-from admbench.cli.examples import examples
 from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option
-
-EXAMPLES = examples(
-    "admbench view kitti.zarr -s 05 -o kitti05.rrd",
-    "admbench view preds/ -s 05 --every 2 --max-points 8000",
-    "admbench view runs/kitti --spawn",
-)
-
 
 def view_command(
     source: Path = typer.Argument(..., help="A store (admbench preprocess), a prediction folder (admbench predict) "
@@ -45,4 +37,4 @@ def view_command(
 
 
 def register(app: typer.Typer) -> None:
-    app.command("view", epilog=EXAMPLES)(view_command)
+    app.command("view")(view_command)
