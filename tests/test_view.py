@@ -215,3 +215,13 @@ def test_a_250_frame_store_records_in_seconds(rerun_sdk, tmp_path):
     summary = record_view(store, tmp_path / "long.rrd", every=2, max_points=5000)
     assert summary.frames == {"x": 125}
     assert time.perf_counter() - start < 30
+
+
+def test_spawn_without_a_display_says_how_to_write_a_file(rerun_sdk, tmp_path, monkeypatch, capsys):
+    store = make_store(tmp_path / "s.zarr")
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", str(store), "--spawn"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--spawn needs a display" in err and "rerun view.rrd" in err
