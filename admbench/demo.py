@@ -279,7 +279,11 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     kiss_icp.add_to_spec(spec_path)
     from admbench.eval.tables import render_tables
 
-    render_tables(spec_path, out / "tables", plot_dir=out / "plots")
+    plots: list = []
+    render_tables(spec_path, out / "tables", plot_dir=out / "plots", plots=plots)
+    for plot in plots:
+        if plot.note:
+            log(f"      {plot.describe()}")
 
     steps.start("summary", "summary")
     results = _kitti_results(out, s, pred_kitti)
@@ -312,7 +316,9 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
         f"{dc['clean']['t_rel_percent']:.2f} / {dc['degraded']['t_rel_percent']:.2f} %")
     for line in summary["claims"]["statements"]:
         log(f"      measured spread: {line}")
-    log(f"tables: {out / 'tables'}   plots: {out / 'plots'}   summary: {out / 'summary.json'}")
+    n_plots = sum(1 for p in (out / "plots").iterdir() if p.is_file())
+    log(f"tables: {out / 'tables'}   plots: {out / 'plots'} ({n_plots} file{'' if n_plots == 1 else 's'})   "
+        f"summary: {out / 'summary.json'}")
     return summary
 
 
@@ -414,7 +420,7 @@ def _write_spec(out: Path, s: DemoSettings, pred_kitti: Path, pred_carla: Path, 
         {"table": "kitti_drift", "method": method, "config": s.finetune_sensors,
          "predictions": rel(pred_kitti / "trajectories"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
-        {"table": "kitti_drift", "method": "constant velocity, synthetic", "config": s.finetune_sensors,
+        {"table": "kitti_drift", "method": "constant velocity, synthetic", "group": "Baselines",
          "predictions": rel(out / "predictions" / "constant_velocity"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
         {"table": "carla_ate", "method": method, "config": s.pretrain_sensors,

@@ -13,25 +13,25 @@ from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
 
 
+def _fmt(v) -> str:
+    return "--" if v is None or v != v else f"{v:.4f}"
+
+
 def _print_results(result) -> None:
     from rich.console import Console
-    from rich.table import Table
 
-    table = Table(title="admbench eval")
-    for col in ("sequence", "poses", "ATE raw (m)", f"ATE {result.params['align']} (m)", "RPE t (m)",
-                "RPE r (deg)", "t_rel (%)", "r_rel (deg/100 m)", "segments"):
-        table.add_column(col, justify="right")
-    fmt = lambda v: "--" if v is None or v != v else f"{v:.4f}"  # noqa: E731
-    for name, s in result.sequences.items():
-        table.add_row(name, str(s.n_poses), fmt(s.ate_raw["rmse"]),
-                      fmt(s.ate_aligned["rmse"] if s.ate_aligned else None), fmt(s.rpe["translation"]["rmse"]),
-                      fmt(s.rpe["rotation"]["rmse"]), fmt(s.drift.t_rel_percent), fmt(s.drift.r_rel_deg_per_100m),
-                      str(s.drift.count))
+    from admbench.cli.result_table import print_table
+
+    headers = ["sequence", "poses", "ATE raw (m)", f"ATE {result.params['align']} (m)", "RPE t (m)", "RPE r (deg)",
+               "t_rel (%)", "r_rel (deg/100 m)", "segments"]
+    rows = [[name, str(s.n_poses), _fmt(s.ate_raw["rmse"]), _fmt(s.ate_aligned["rmse"] if s.ate_aligned else None),
+             _fmt(s.rpe["translation"]["rmse"]), _fmt(s.rpe["rotation"]["rmse"]), _fmt(s.drift.t_rel_percent),
+             _fmt(s.drift.r_rel_deg_per_100m), str(s.drift.count)] for name, s in result.sequences.items()]
     if len(result.sequences) > 1:
         d = result.pooled_drift
-        table.add_row("pooled", "", "", "", "", "", fmt(d.t_rel_percent), fmt(d.r_rel_deg_per_100m), str(d.count))
+        rows.append(["pooled", "", "", "", "", "", _fmt(d.t_rel_percent), _fmt(d.r_rel_deg_per_100m), str(d.count)])
     console = Console()
-    console.print(table)
+    print_table(console, "admbench eval", headers, rows)
     for name, s in result.sequences.items():
         if s.matched_by == "timestamps" and (s.unmatched_pred or s.unmatched_gt):
             console.print(f"{name}: paired {s.n_poses} poses by timestamp (within "
@@ -41,33 +41,21 @@ def _print_results(result) -> None:
 
 def _print_multi(results: dict, agg: dict, align: str) -> None:
     from rich.console import Console
-    from rich.table import Table
 
-    from admbench.eval.multi_run import format_aggregate
+    from admbench.cli.result_table import print_table
+    from admbench.eval.multi_run import format_aggregate, pooled_values
 
     metrics = (("ATE raw (m)", "ate_raw_rmse_m"), (f"ATE {align} (m)", "ate_aligned_rmse_m"),
                ("RPE t (m)", "rpe_translation_rmse_m"), ("RPE r (deg)", "rpe_rotation_rmse_deg"),
                ("t_rel (%)", "t_rel_percent"), ("r_rel (deg/100 m)", "r_rel_deg_per_100m"))
-    table = Table(title=f"admbench eval: {len(results)} runs, mean ± std (n)")
-    table.add_column("sequence", justify="right")
-    for head, _ in metrics:
-        table.add_column(head, justify="right")
-    for name, per_metric in agg["sequences"].items():
-        table.add_row(name, *(format_aggregate(per_metric[key]) for _, key in metrics))
-    table.add_row("pooled", *(format_aggregate(agg["pooled"].get(key, {})) for _, key in metrics))
-    runs = Table(title="per run (pooled)")
-    runs.add_column("run")
-    for head, _ in metrics:
-        runs.add_column(head, justify="right")
-    from admbench.eval.multi_run import pooled_values
-
-    fmt = lambda v: "--" if v is None or v != v else f"{v:.4f}"  # noqa: E731
-    for label, res in results.items():
-        vals = pooled_values(res)
-        runs.add_row(label, *(fmt(vals.get(key)) for _, key in metrics))
+    heads = [head for head, _ in metrics]
+    rows = [[name, *(format_aggregate(per_metric[key]) for _, key in metrics)]
+            for name, per_metric in agg["sequences"].items()]
+    rows.append(["pooled", *(format_aggregate(agg["pooled"].get(key, {})) for _, key in metrics)])
     console = Console()
-    console.print(table)
-    console.print(runs)
+    print_table(console, f"admbench eval: {len(results)} runs, mean ± std (n)", ["sequence", *heads], rows)
+    per_run = [[label, *(_fmt(pooled_values(res).get(key)) for _, key in metrics)] for label, res in results.items()]
+    print_table(console, "per run (pooled)", ["run", *heads], per_run)
 
 
 def check_output_file(path: Path, option: str) -> None:
@@ -107,7 +95,8 @@ def write_output_file(path: Path, text: str, option: str) -> None:
 EVO_RESULTS_KIND = "evo-results"
 
 
-def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs: list, **options) -> int:
+def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs: list, names: dict,
+                      **options) -> int:
     """evo result zips of every run, written into a hidden sibling of ``target`` renamed to it at the end
     (an earlier `--save-results` folder there is replaced; anything else is refused before any work)."""
     import shutil
@@ -124,7 +113,7 @@ def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs:
         count = 0
         for s in sources:
             folder = tmp if len(sources) == 1 else tmp / s.label
-            count += len(write_zips(loaded[s.label], gt_all, folder, method=s.label, **options))
+            count += len(write_zips(loaded[s.label], gt_all, folder, method=names[s.label], **options))
         replace_folder(tmp, target, EVO_RESULTS_KIND, inputs)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -161,13 +150,22 @@ def eval_command(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for plots (trajectories, coloured by error, "
                                         "drift)."),
     plot_format: str = typer.Option("png", "--plot-format", help="Plot file format: png, pdf or svg."),
+    plot_mode: Optional[str] = typer.Option(None, "--plot-mode", help="Plane of the trajectory plots: xy, xz or "
+                                            "yz (default: the dataset's ground plane, KITTI x-z, CARLA-Loc and "
+                                            "bags x-y)."),
+    name: Optional[list[str]] = typer.Option(None, "--name", help="Name of the run in evo result files "
+                                             "(est_name) and plot legends, one per prediction folder, comma "
+                                             "list (default: the training run's name, else the folder's)."),
     save_results: Optional[Path] = typer.Option(None, "--save-results", help="Folder for evo result zips, one per "
                                                 "sequence and metric (compare with evo_res); written complete or "
                                                 "not at all."),
 ) -> None:
     """Score trajectories: ATE (raw and aligned), RPE, KITTI t_rel / r_rel; or render the paper's tables."""
+    from admbench.eval.plot_plane import check_plane
+
+    check_plane(plot_mode)
     if table is not None:
-        _tables(table, out, fmt, not no_reported, plot, plot_format)
+        _tables(table, out, fmt, not no_reported, plot, plot_format, plot_mode)
         return
     if not predictions:
         raise ConfigError("give a prediction folder (or several, or a seed set) and --gt (or --table SPEC)")
@@ -181,6 +179,9 @@ def eval_command(
     if json_path is not None:
         check_output_file(json_path, "--json")
     sources = pf.resolve_sources(predictions)
+    from admbench.eval.run_names import run_names
+
+    names_given = run_names(sources, [n.strip() for n in ",".join(name or []).split(",") if n.strip()])
     if gt is None:
         gt = sources[0].ground_truth
         if gt is None or any(s.ground_truth is None for s in sources):
@@ -242,30 +243,53 @@ def eval_command(
         document = next(iter(results.values())).to_dict()
         _print_results(next(iter(results.values())))
     if plot is not None:
-        from admbench.eval.plots import plot_drift_by_length, plot_trajectories, plot_trajectory_errors
-
-        plot_trajectories(gt_all, loaded, plot, fmt=plot_format)
-        plot_trajectory_errors(gt_all, loaded, plot, fmt=plot_format, max_diff_s=t_max_diff, offset_s=t_offset)
-        plot_drift_by_length(gt_all, loaded, plot, max_diff_s=t_max_diff, offset_s=t_offset, fmt=plot_format)
+        _plots(gt, gt_all, sources, {names_given[s.label]: loaded[s.label] for s in sources}, names, plot,
+               plot_format, plot_mode, max_diff_s=t_max_diff, offset_s=t_offset)
     if save_results is not None:
-        count = _save_result_zips(sources, loaded, gt_all, save_results, inputs, align=align, rpe_delta=rpe_delta,
-                                  rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
-        typer.echo(f"wrote {count} evo result zips to {save_results}")
+        count = _save_result_zips(sources, loaded, gt_all, save_results, inputs, names_given, align=align,
+                                  rpe_delta=rpe_delta, rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
+        typer.echo(f"wrote {plural(count, 'evo result zip')} to {save_results}")
     if json_path is not None:
         write_output_file(json_path, json_io.dumps(document, indent=2) + "\n", "--json")
         typer.echo(f"wrote {json_path}")
 
 
+def plural(n: int, noun: str) -> str:
+    """`1 file`, `2 files`."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _plots(gt: Path, gt_all: dict, sources, methods: dict, names: list, plot: Path, plot_format: str,
+           plot_mode: Optional[str], **pairing) -> None:
+    """Every plot of one eval, each in its sequence's ground plane; one line per file written."""
+    from admbench.eval.plot_plane import choose_planes, record_datasets, store_dataset
+    from admbench.eval.plots import plot_drift_by_length, plot_trajectories, plot_trajectory_errors
+
+    gt_dataset = store_dataset(gt)
+    datasets = dict.fromkeys(names, gt_dataset) if gt_dataset else {}
+    for s in sources:
+        datasets.update(record_datasets(s.record))
+    planes = choose_planes(gt_all, names, datasets, plot_mode)
+    files = plot_trajectories(gt_all, methods, plot, fmt=plot_format, planes=planes)
+    files += plot_trajectory_errors(gt_all, methods, plot, fmt=plot_format, planes=planes, **pairing)
+    files.append(plot_drift_by_length(gt_all, methods, plot, fmt=plot_format, **pairing))
+    for f in files:
+        typer.echo(f.describe())
+
+
 def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path],
-            plot_format: str = "png") -> None:
+            plot_format: str = "png", plot_mode: Optional[str] = None) -> None:
     from admbench.eval import tables as tb
 
+    plots: list = []
     built, rendered = tb.render_tables(spec_path, out, fmt, include_reported=reported, plot_dir=plot,
-                                       plot_format=plot_format)
+                                       plot_format=plot_format, plot_mode=plot_mode, plots=plots)
     for t in built:
         typer.echo(tb.to_markdown(t))
     if out is not None:
-        typer.echo(f"wrote {len(rendered)} files to {out}")
+        typer.echo(f"wrote {plural(len(rendered), 'file')} to {out}")
+    for f in plots:
+        typer.echo(f.describe())
 
 
 def register(app: typer.Typer) -> None:

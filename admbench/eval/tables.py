@@ -42,42 +42,55 @@ def _carla(col: str) -> str:
 
 @dataclass(frozen=True)
 class Layout:
-    """One paper table: its columns (each either one value or a (t_rel, r) pair) and default sequences."""
+    """One paper table: its columns (each one value, or a pair of quantities) and default sequences."""
 
     kind: str
     title: str
     columns: tuple[str, ...]
-    paired: bool                       # columns hold (t_rel %, r deg/100 m)
+    pair: tuple[str, ...]              # the two quantities (with units) of each column, () for one value
     sequences: dict                    # column -> default sequence name(s); 'avg'/'overall' are derived
     value_header: str = ""
     note: str = ""
+    pair_tex: tuple[str, ...] = ()     # the same in LaTeX
+
+    @property
+    def paired(self) -> bool:
+        return bool(self.pair)
 
 
-_TOWN_COLS_III = ("CN(S)", "FN(S)", "RN(S)", "CN(D)", "FN(D)", "RN(D)")
-_TOWN_COLS_IV = ("CN(S)", "CN(D)", "FN(S)", "FN(D)", "RN(S)", "RN(D)")
+DRIFT_PAIR = ("t_rel (%)", "r (deg/100 m)")
+_DRIFT_PAIR_TEX = (r"$t_{\text{rel}}$ (\%)", r"$r$ ($^\circ$/100\,m)")
+RPE_PAIR = ("RPE_t (mm)", "RPE_r (deg)")
+_RPE_PAIR_TEX = (r"RPE$_t$ (mm)", r"RPE$_r$ (deg)")
+
+
+#: Town05 columns of the CARLA-Loc tables (Tables III and IV), in one order: per weather, static then dynamic.
+_TOWN_COLS = ("CN(S)", "CN(D)", "FN(S)", "FN(D)", "RN(S)", "RN(D)")
 LAYOUTS = {
     "kitti_drift": Layout("kitti_drift", "KITTI drift metrics (t_rel, r_rel) on sequences 05/07/10 and their mean",
-                          ("05", "07", "10", "overall", "pooled"), True, {"05": "05", "07": "07", "10": "10"},
+                          ("05", "07", "10", "overall", "pooled"), DRIFT_PAIR, {"05": "05", "07": "07", "10": "10"},
                           note="'overall' = plain mean of the per-sequence values, as the paper computes it; "
                                "'pooled' (measured rows only) = mean over all segments of 05/07/10 together "
-                               "(KITTI devkit). Reported rows as printed in the paper. r in deg/100 m."),
+                               "(KITTI devkit). Reported rows as printed in the paper. r in deg/100 m.",
+                          pair_tex=_DRIFT_PAIR_TEX),
     "lio_ate": Layout("lio_ate", "ATE (m) on CARLA-Loc Map05 using the LiDAR-IMU configuration; * = SE(3)-aligned",
-                      ("static", "dynamic", "avg"), False,
+                      ("static", "dynamic", "avg"), (),
                       {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"}, "ATE (m)",
                       note="Avg. = mean of the columns. * = SE(3)-aligned ATE, otherwise raw (rebased at the first pose)."),
     "carla_ate": Layout("carla_ate", "ATE (m) on CARLA-Loc Town05; CN/FN/RN = Clear Noon/Foggy Noon/Rainy Night, "
-                        "S/D = static/dynamic; * = SE(3)-aligned", _TOWN_COLS_III + ("avg",), False,
-                        {c: _carla(c) for c in _TOWN_COLS_III}, "ATE (m)",
+                        "S/D = static/dynamic; * = SE(3)-aligned", _TOWN_COLS + ("avg",), (),
+                        {c: _carla(c) for c in _TOWN_COLS}, "ATE (m)",
                         note="Avg. = mean of the six conditions. * = SE(3)-aligned ATE, otherwise raw."),
     "rpe": Layout("rpe", "RPE RMSE on Town05 for ADM-Fusion configurations: RLVIO vs LVIO",
-                  _TOWN_COLS_IV + ("avg",), False, {c: _carla(c) for c in _TOWN_COLS_IV}, "RPE",
-                  note="Consecutive frames; RPE_t in mm, RPE_r in deg. Avg. = mean of the six conditions."),
+                  _TOWN_COLS + ("avg",), RPE_PAIR, {c: _carla(c) for c in _TOWN_COLS}, "RPE",
+                  note="RMSE over consecutive frames; RPE_t in mm, RPE_r in deg. Avg. = mean of the six conditions.",
+                  pair_tex=_RPE_PAIR_TEX),
     "ablation": Layout("ablation", "Ablation with KITTI-style drift on CARLA-Loc Town05, LiDAR-IMU",
-                       ("static", "dynamic", "overall", "pooled"), True,
+                       ("static", "dynamic", "overall", "pooled"), DRIFT_PAIR,
                        {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"},
                        note="'overall' = plain mean of the static and dynamic values, as the paper computes it; "
                             "'pooled' (measured rows only) = mean over all segments of both sequences together "
-                            "(KITTI devkit). r in deg/100 m."),
+                            "(KITTI devkit). r in deg/100 m.", pair_tex=_DRIFT_PAIR_TEX),
 }
 _DERIVED = {"avg", "overall", "pooled"}
 
@@ -153,7 +166,7 @@ class Table:
     @property
     def headers(self) -> list[str]:
         if self.layout.paired:
-            return [f"{c} {q}" for c in self.layout.columns for q in ("t_rel (%)", "r (deg/100 m)")]
+            return [f"{'Avg.' if c == 'avg' else c} {q}" for c in self.layout.columns for q in self.layout.pair]
         unit = " (m)" if self.layout.value_header.startswith("ATE") else ""
         return [("Avg." if c == "avg" else c) + unit for c in self.layout.columns]
 
@@ -170,7 +183,22 @@ def _group_name(kind: str, group: str) -> str:
     return CONFIG_GROUPS.get(group, group)
 
 
+#: The paper prints Table IV as one row per metric; here each (config, method) is one row of (RPE_t, RPE_r) pairs.
+RPE_METRICS = ("rpe_t_mm", "rpe_r_deg")
+
+
+def _reported_rpe_rows() -> list[Row]:
+    by_method: dict[tuple[str, str], dict[str, dict]] = {}
+    for r in reported_numbers()["rpe"]["rows"]:
+        by_method.setdefault((r["group"], r["method"]), {})[r["metric"]] = r["values"]
+    return [Row(group, method, "reported", [metrics.get(m, {}).get(col) for col in LAYOUTS["rpe"].columns
+                                            for m in RPE_METRICS])
+            for (group, method), metrics in by_method.items()]
+
+
 def _reported_rows(kind: str) -> list[Row]:
+    if kind == "rpe":
+        return _reported_rpe_rows()
     data = reported_numbers()[kind]
     rows = []
     for r in data["rows"]:
@@ -213,8 +241,10 @@ def load_spec(path: str | Path) -> dict:
                               "non-empty list of folders")
         if row["table"] not in LAYOUTS:
             raise ConfigError(f"{where}: unknown table {row['table']!r} (one of {', '.join(LAYOUTS)})")
-        if row["table"] != "ablation" and row.get("config") not in CONFIG_GROUPS:
-            raise ConfigError(f"{where}: config must be one of {', '.join(CONFIG_GROUPS)}")
+        grouped_alone = row["table"] not in ("ablation", "rpe") and row.get("group") and "config" not in row
+        if row["table"] != "ablation" and not grouped_alone and row.get("config") not in CONFIG_GROUPS:
+            raise ConfigError(f"{where}: config must be one of {', '.join(CONFIG_GROUPS)} (or give a group, e.g. "
+                              "Baselines, for a row that is no sensor configuration)")
         if not (row.get("gt") or spec.get("gt")):
             raise ConfigError(f"{where}: no 'gt' (set it on the row or at the top level)")
         base = path.parent
@@ -250,12 +280,21 @@ def _paired_cells(layout: Layout, cols: dict[str, list[str]], seqs: dict) -> lis
     return sum((cells[c] for c in layout.columns), [])
 
 
+def row_group(layout: Layout, row: dict) -> str:
+    """A measured row's group: its spec's `group` (ablation groups, or e.g. "Baselines" for rows that are no
+    sensor configuration), else the group of its `config`."""
+    if row.get("group") and layout.kind != "rpe":
+        return row["group"]
+    if layout.kind == "ablation" or not row.get("config"):
+        return "Measured"
+    return _group_name(layout.kind, row["config"])
+
+
 def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
     cols = _column_sequences(layout, row)
     seqs = result.sequences
-    group = row.get("group") if layout.kind == "ablation" else _group_name(layout.kind, row["config"])
-    group = group or "Measured"
-    if layout.paired:
+    group = row_group(layout, row)
+    if layout.pair == DRIFT_PAIR:
         return [Row(group, row["method"], "measured", _paired_cells(layout, cols, seqs))]
 
     def per_column(getter) -> list:
@@ -263,9 +302,9 @@ def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
         return vals + [_mean(vals)]
 
     if layout.kind == "rpe":
-        return [Row(group, row["method"], "measured", per_column(lambda s: 1000.0 * s.rpe["translation"]["rmse"]),
-                    "rpe_t_mm"),
-                Row(group, row["method"], "measured", per_column(lambda s: s.rpe["rotation"]["rmse"]), "rpe_r_deg")]
+        t_mm = per_column(lambda s: 1000.0 * s.rpe["translation"]["rmse"])
+        r_deg = per_column(lambda s: s.rpe["rotation"]["rmse"])
+        return [Row(group, row["method"], "measured", [v for pair in zip(t_mm, r_deg) for v in pair])]
     return [Row(group, row["method"], "measured", per_column(lambda s: s.ate_raw["rmse"])),
             Row(group, row["method"], "measured", per_column(lambda s: s.ate_aligned["rmse"]), aligned=True)]
 
@@ -293,8 +332,10 @@ def row_sources(row: dict) -> list:
 def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table], dict]:
     """Evaluate every measured row of the spec and assemble the tables it touches (in paper order).
 
-    Returns the tables and, per measured row (and run), its predictions and ground truth (for plots).
+    Returns the tables and, per measured row (and run), its predictions, ground truth and the dataset of
+    each sequence where recorded (for plots).
     """
+    from admbench.eval.plot_plane import record_datasets, store_dataset
     from admbench.eval.prediction_folder import check_pose_counts
 
     kinds = [k for k in LAYOUTS if any(r["table"] == k for r in spec["rows"])] or list(spec.get("tables", []))
@@ -313,7 +354,9 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
             result = evaluate(pred, {n: gt_all[n] for n in names if n in gt_all}, align="se3")
             per_run.append(_measured_rows(layout, row, result))
             name = f"{row['method']} ({row.get('config') or row.get('group', '')})"
-            loaded[name if len(sources) == 1 else f"{name} {source.label}"] = (pred, gt_all)
+            gt_dataset = store_dataset(row["gt"])
+            datasets = {**(dict.fromkeys(names, gt_dataset) if gt_dataset else {}), **record_datasets(source.record)}
+            loaded[name if len(sources) == 1 else f"{name} {source.label}"] = (pred, gt_all, datasets)
         tables[row["table"]].rows.extend(combine_runs(per_run, any(s.seed is not None for s in sources)))
     for table in tables.values():
         order = list(dict.fromkeys(r.group for r in table.rows))
@@ -352,8 +395,9 @@ def _is_num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
 
 
-def _decimals(layout: Layout, row: Row) -> int:
-    return 3 if row.metric == "rpe_r_deg" else 2
+def _decimals(layout: Layout, column: int) -> int:
+    """Decimals of a column: RPE_r (deg) needs three, as in the paper; every other value two."""
+    return 3 if layout.kind == "rpe" and column % 2 == 1 else 2
 
 
 def _fmt(v, decimals: int, pm: str = "±") -> str:
@@ -399,7 +443,7 @@ def to_markdown(table: Table) -> str:
             lines.append(f"| **{md_escape(group)}** |" + " |" * (len(head) - 1))
         cells = []
         for c, v in enumerate(row.values):
-            text = _fmt(v, _decimals(lay, row))
+            text = _fmt(v, _decimals(lay, c))
             cells.append(f"**{text}**" if (i, c) in best else (f"*{text}*" if v == "fail" else text))
         lines.append("| " + " | ".join([_md_label(row), md_escape(row.source)] + cells) + " |")
     if any(r.multi_run for r in table.rows):
@@ -429,10 +473,9 @@ def to_latex(table: Table) -> str:
            r"\begin{tabular}{ll" + "c" * len(table.headers) + "}", r"\toprule"]
     if lay.paired:
         out.append(r"\textbf{Method} & \textbf{Source} & " + " & ".join(
-            rf"\multicolumn{{2}}{{c}}{{\textbf{{{_tex(c)}}}}}" for c in lay.columns) + r" \\")
+            rf"\multicolumn{{2}}{{c}}{{\textbf{{{_tex('Avg.' if c == 'avg' else c)}}}}}" for c in lay.columns) + r" \\")
         out.append("".join(rf"\cmidrule(lr){{{3 + 2 * k}-{4 + 2 * k}}}" for k in range(len(lay.columns))))
-        out.append("& & " + " & ".join([r"$t_{\text{rel}}$ (\%) & $r$ ($^\circ$/100\,m)"] * len(lay.columns))
-                   + r" \\")
+        out.append("& & " + " & ".join([" & ".join(lay.pair_tex)] * len(lay.columns)) + r" \\")
     else:
         heads = [_tex(h) for h in table.headers]
         out.append(r"\textbf{Method} & \textbf{Source} & " + " & ".join(rf"\textbf{{{h}}}" for h in heads) + r" \\")
@@ -446,13 +489,12 @@ def to_latex(table: Table) -> str:
             out += [rf"\multicolumn{{{ncols}}}{{c}}{{\textbf{{{_tex(group)}}}}} \\", r"\midrule"]
         cells = []
         for c, v in enumerate(row.values):
-            text = _fmt(v, _decimals(lay, row), pm=r"$\pm$")
+            text = _fmt(v, _decimals(lay, c), pm=r"$\pm$")
             text = r"\textit{fail}" if v == "fail" else text
             cells.append(rf"\textbf{{{text}}}" if (i, c) in best else text)
         label = _tex(row.method) + ("*" if row.aligned else "")
         if row.metric:
-            label += " " + {"rpe_t_mm": r"RPE$_t$ (mm)", "rpe_r_deg": r"RPE$_r$ (deg)"}.get(row.metric,
-                                                                                        _tex(row.metric))
+            label += " " + _tex(row.metric)
         out.append(" & ".join([label, _tex(row.source)] + cells) + r" \\")
     out += [r"\bottomrule", r"\end{tabular}"]
     notes = [lay.note] if lay.note else []
@@ -523,10 +565,13 @@ RENDERERS = {"md": (to_markdown, ".md"), "latex": (to_latex, ".tex"), "csv": (to
 
 def render_tables(spec_path: str | Path, out: str | Path | None = None, formats: str = "all",
                   include_reported: bool = True, plot_dir: str | Path | None = None,
-                  plot_format: str = "png") -> tuple[list[Table], dict[str, str]]:
+                  plot_format: str = "png", plot_mode: str | None = None,
+                  plots: list | None = None) -> tuple[list[Table], dict[str, str]]:
     """The tables of a results spec, rendered (``{file name: text}``), written to ``out`` and plotted.
 
     The one entry point the CLI (`eval --table`) and the demo both call. ``formats``: md, latex, csv or all.
+    Trajectory plots are drawn in each sequence's ground plane (``plot_mode`` overrides); the `PlotFile`s
+    written are appended to ``plots``.
     """
     from admbench.atomic import write_text_atomic
 
@@ -536,14 +581,21 @@ def render_tables(spec_path: str | Path, out: str | Path | None = None, formats:
     built, loaded = build_tables(load_spec(spec_path), include_reported=include_reported)
     rendered = {f"{t.layout.kind}{RENDERERS[f][1]}": RENDERERS[f][0](t) for t in built for f in chosen}
     if plot_dir is not None and loaded:
+        from admbench.eval.plot_plane import choose_planes
         from admbench.eval.plots import plot_drift_by_length, plot_trajectories
 
         gt_all: dict = {}
-        for _, gt in loaded.values():
+        datasets: dict = {}
+        for _, gt, recorded in loaded.values():
             gt_all.update(gt)
-        methods = {name: pred for name, (pred, _) in loaded.items()}
-        plot_trajectories(gt_all, methods, plot_dir, fmt=plot_format)
-        plot_drift_by_length(gt_all, methods, plot_dir, fmt=plot_format)
+            datasets.update(recorded)
+        methods = {name: pred for name, (pred, _, _) in loaded.items()}
+        sequences = list(dict.fromkeys(s for pred in methods.values() for s in pred))
+        planes = choose_planes(gt_all, sequences, datasets, plot_mode)
+        written = plot_trajectories(gt_all, methods, plot_dir, fmt=plot_format, planes=planes)
+        written.append(plot_drift_by_length(gt_all, methods, plot_dir, fmt=plot_format))
+        if plots is not None:
+            plots.extend(written)
     if out is not None:
         for name, text in rendered.items():
             write_text_atomic(Path(out) / name, text)

@@ -123,23 +123,18 @@ def plot_router_weights(path: Path, pred: SequencePrediction) -> Path:
     return path
 
 
-def trajectory_image(pred: SequencePrediction) -> np.ndarray:
-    """Top view (x-z of the camera-frame world, KITTI's ground plane) of prediction vs ground truth as RGB."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def trajectory_image(pred: SequencePrediction, plane: str | None = None) -> np.ndarray:
+    """Prediction vs ground truth as RGB, in ``plane`` (the dataset's ground plane, see
+    `admbench.eval.plot_plane`; by default the widest plane of the ground truth)."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(4.5, 4.5), dpi=80)
-    ax.plot(pred.gt[:, 0, 3], pred.gt[:, 2, 3], "k-", lw=1.5, label="ground truth")
-    ax.plot(pred.poses[:, 0, 3], pred.poses[:, 2, 3], "C3-", lw=1.2, label="predicted")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("z [m]")
-    ax.set_title(f"sequence {pred.name}")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
+    from admbench.eval.plot_plane import widest_plane
+    from admbench.eval.plots import trajectory_figure
+
+    fig = trajectory_figure(pred.gt, {"predicted": pred.poses}, plane or widest_plane(pred.gt),
+                            f"sequence {pred.name}", size=4.5, dpi=80)
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.canvas.draw()
     image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)

@@ -31,12 +31,13 @@ def checkpoint_identity(path: Path, ckpt: dict[str, Any]) -> dict[str, Any]:
 
 
 def store_sequences(data) -> tuple[list[str], list[dict[str, Any]]]:
-    """The dataset's sequences in order, and per store its path and each predicted sequence's content hash."""
+    """The dataset's sequences in order, and per store its path, dataset (its pose frame convention, for plots)
+    and each predicted sequence's content hash."""
     names = [name for _, name in data.sequence_names]
     stores: list[dict[str, Any]] = []
     for si in range(len(data.paths)):
         store = data.store(si)
-        stores.append({"path": str(Path(store.path).resolve()),
+        stores.append({"path": str(Path(store.path).resolve()), "dataset": store.attrs.get("dataset"),
                        "content_hash": {name: store[name].attrs.get("content_hash")
                                         for i, name in data.sequence_names if i == si}})
     return names, stores

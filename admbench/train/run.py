@@ -179,7 +179,11 @@ def validation(model: torch.nn.Module, data: WindowDataset, window: int, figure:
     preds = predict_all(model, data, window)
     metrics: dict[str, Any] = score(preds)
     if figure and preds:
-        metrics["figure/trajectory"] = trajectory_image(preds[0])
+        from admbench.eval.plot_plane import plane_of_dataset
+
+        first_store = data.sequence_names[0][0]
+        plane = plane_of_dataset(data.store(first_store).attrs.get("dataset"))
+        metrics["figure/trajectory"] = trajectory_image(preds[0], plane)
     return metrics
 
 

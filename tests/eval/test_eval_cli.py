@@ -144,5 +144,8 @@ def test_carla_ate_table_measured_raw_and_aligned(tmp_path):
     vins = next(dict(zip(rows[0], r)) for r in rows[1:] if r[2] == "VINS-SVIO")
     assert vins["FN(S) (m)"] == "fail" and vins["Avg. (m)"] == ""
     rpe = [line.split(",") for line in (out / "rpe.csv").read_text().splitlines()]
-    assert [r[4] for r in rpe[1:] if r[5] == "measured"] == ["rpe_t_mm", "rpe_r_deg"]
-    assert not math.isnan(float(rpe[-1][-1]))
+    (measured,) = [dict(zip(rpe[0], r)) for r in rpe[1:] if r[5] == "measured"]   # one row: RPE_t and RPE_r
+    assert measured["method"] == "Ours" and measured["metric"] == ""
+    assert rpe[0][6:8] == ["CN(S) RPE_t (mm)", "CN(S) RPE_r (deg)"]                 # units in the headers
+    assert not math.isnan(float(measured["Avg. RPE_t (mm)"])) and not math.isnan(float(measured["Avg. RPE_r (deg)"]))
+    assert [h.split()[0] for h in rpe[0][6::2]] == [h.split()[0] for h in rows[0][6:13]]   # same column order
