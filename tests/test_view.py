@@ -190,7 +190,7 @@ def test_prediction_recording_has_trajectories_router_weights_and_errors(rerun_s
     store = make_store(tmp_path / "s.zarr")
     run = tmp_path / "runs" / "r"
     write_marker(run, "run")
-    preds = make_predictions(tmp_path / "runs" / "preds", store, run / "checkpoints" / "epoch_0001.pt")
+    preds = make_predictions(tmp_path / "predictions" / "p", store, run / "checkpoints" / "epoch_0001.pt")
     out = tmp_path / "p.rrd"
     assert main(["view", str(preds / "trajectories"), "-o", str(out), "--every", "2"]) == 0
     got = _read_back(out)
@@ -198,7 +198,7 @@ def test_prediction_recording_has_trajectories_router_weights_and_errors(rerun_s
     assert got["/a/world/lidar"] == {0, 2, 4}                     # --every 2, sensors from the record's store
     assert got["/a/router/translation/lidar"] == {2, 4}           # frame 0 has no router weight
     assert got["/a/errors/position_m"] == {0, 2, 4} and "/a/errors/rpe_rotation_deg" in got
-    # a run shows its newest prediction folder, found beside it
+    # a run shows its newest prediction folder, found beside runs/ (as the demo lays them out)
     out_run = tmp_path / "r.rrd"
     assert main(["view", str(run), "-o", str(out_run)]) == 0
     assert _read_back(out_run)["/a/router/rotation/rgb"] == set(range(1, FRAMES))

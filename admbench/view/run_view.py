@@ -1,8 +1,9 @@
 """Which predictions belong to a run: the newest prediction folder made from one of its checkpoints.
 
 A run folder does not list its predictions; each prediction folder's completion record names the checkpoint
-it used. So the run's own folder and its parent's tree (a few levels, stores and checkpoint folders not
-entered) are searched for records whose checkpoint lies inside the run.
+it used. So the tree around the run (from the folder two above it, a few levels down; stores, checkpoint
+folders and hidden folders not entered) is searched for records whose checkpoint lies inside the run: that
+finds `preds/` beside `runs/kitti` and the demo's `predictions/` beside its `runs/`.
 """
 
 from __future__ import annotations
@@ -12,14 +13,15 @@ from pathlib import Path
 
 from admbench.ownership import is_store
 
-#: Levels below the run's parent searched for prediction folders.
+#: Levels below the run's grandparent searched for prediction folders.
 SEARCH_DEPTH = 3
 #: Folders never entered: a run's own bulky outputs.
 SKIP = {"checkpoints", "tensorboard", "__pycache__", ".git"}
 
 
 def _candidates(root: Path, depth: int):
-    if depth < 0 or not root.is_dir() or root.name in SKIP or root.is_symlink() or is_store(root):
+    if depth < 0 or not root.is_dir() or root.name in SKIP or root.name.startswith(".") or root.is_symlink() \
+            or is_store(root):
         return
     if (root / "predict_summary.json").is_file():
         yield root
@@ -46,7 +48,7 @@ def latest_predictions(run: Path) -> Path | None:
     """The most recently completed prediction folder made from a checkpoint of ``run`` (None when none is found)."""
     run = Path(run).resolve()
     found = []
-    for folder in _candidates(run.parent, SEARCH_DEPTH):
+    for folder in _candidates(run.parent.parent, SEARCH_DEPTH):
         checkpoint = _checkpoint_of(folder)
         if checkpoint is not None and run in checkpoint.resolve().parents:
             found.append(((folder / "predict_summary.json").stat().st_mtime, str(folder), folder))
