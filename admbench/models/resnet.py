@@ -140,8 +140,9 @@ def pair_resnet(depth: int, weights: str | Path | None, in_channels: int = 6, wi
         load_weight_file(net, weights)
         log.info("image encoder: ResNet-%d weights loaded from %s", depth, weights)
     else:
-        log.warning("image encoder: ResNet-%d randomly initialised (no weight file given; "
-                    "pretrained ImageNet weights are not downloaded)", depth)
+        # Said once by training from scratch (`admbench.train.run`), not here: predict, resume and
+        # --init-from build the same trunk and then load its weights from a checkpoint.
+        log.debug("image encoder: ResNet-%d built with random weights", depth)
     widen_first_conv(net, in_channels)
     net.out_features = net.fc.in_features
     net.fc = nn.Identity()

@@ -160,6 +160,8 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
                if val_sequences != [] else None)
     torch.manual_seed(int(cfg["train"].get("seed", 0)))
     model, loss = model_from_config(cfg)
+    if not resume and init_ckpt is None:
+        say_image_init(cfg, model)
     window = tcfg.window
     validate = None
     if val_set is not None and len(val_set.sequence_names):
@@ -261,3 +263,11 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
     pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds
+
+
+def say_image_init(cfg: dict[str, Any], model: Any) -> None:
+    """Say, once, that a camera model trained from scratch starts from random image weights (no weights are
+    downloaded). Only training from scratch says it: predict, resume and --init-from load theirs."""
+    if "rgb" in getattr(model, "sensors", ()) and not cfg["model"].get("resnet_weights"):
+        log.info("image encoder: ResNet-%s randomly initialised (no weight file given; pretrained ImageNet "
+                 "weights are not downloaded)", cfg["model"].get("resnet_depth", "?"))

@@ -284,9 +284,13 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
             report = init_from_checkpoint(model, init_ckpt)
             if rank == 0:
                 _write_json(run_dir / "init_from.json", {"checkpoint": init_from, **report})
-                log.warning("init from %s: %d tensors loaded, %d shape mismatch, %d not in checkpoint",
-                            init_from, len(report["loaded"]), len(report["shape_mismatch"]),
-                            len(report["not_in_checkpoint"]))
+                # A successful initialisation is news, not a warning; a tensor that could not be used is.
+                unfit = report["shape_mismatch"] or report["not_in_checkpoint"]
+                (log.warning if unfit else log.info)(
+                    "init from %s: %d tensors loaded, %d shape mismatch, %d not in checkpoint, %d of the checkpoint "
+                    "unused (sensors or parts this model does not have)", init_from, len(report["loaded"]),
+                    len(report["shape_mismatch"]), len(report["not_in_checkpoint"]),
+                    len(report["unused_from_checkpoint"]))
                 for branch, conv in report["units_converted"].items():
                     log.warning("init from %s: %s head converted from unit %g to %g (output layer x %g)",
                                 init_from, branch, conv["from"], conv["to"], conv["scale"])

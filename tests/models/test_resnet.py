@@ -70,7 +70,17 @@ def test_bad_weight_files_are_clear_errors(tmp_path):
         pair_resnet(18, path)
 
 
-def test_random_init_is_logged(caplog):
-    with caplog.at_level(logging.INFO, logger="admbench.models.resnet"):
-        pair_resnet(18, None)
-    assert "randomly initialised" in caplog.text
+def test_random_init_is_said_by_training_from_scratch_only(caplog):
+    from admbench.config import load_config
+    from admbench.models.build import model_from_config
+    from admbench.train.run import say_image_init
+
+    with caplog.at_level(logging.INFO, logger="admbench"):
+        pair_resnet(18, None)             # predict, resume and --init-from build the trunk, then load weights
+    assert "randomly initialised" not in caplog.text
+    cfg = load_config("tiny", ["model.sensors=VIO"])
+    model, _ = model_from_config(cfg)
+    with caplog.at_level(logging.INFO, logger="admbench"):
+        say_image_init(cfg, model)
+        say_image_init(load_config("tiny"), model_from_config(load_config("tiny"))[0])   # LIO: no camera
+    assert caplog.text.count("ResNet-18 randomly initialised") == 1
