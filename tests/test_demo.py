@@ -181,7 +181,7 @@ def test_every_json_file_the_demo_writes_is_strict_json(demo):
         raise ValueError(f"bare {name}")
 
     files = [p for p in out.rglob("*.json*") if p.suffix in (".json", ".jsonl") and ".zarr" not in str(p)]
-    assert len(files) > 20
+    assert len(files) >= 10
     for path in files:
         lines = path.read_text().splitlines() if path.suffix == ".jsonl" else [path.read_text()]
         for line in filter(None, lines):

@@ -50,14 +50,16 @@ def summarise(per_seed: dict[int, dict]) -> dict:
         out["models"][model] = {"weights": weights, "t_rel_percent": drift}
     gaps = {model: {s: r["headline"]["t_rel_gap_percent"][model] for s, r in per_seed.items()} for model in MODELS}
     ratios = {b: out["models"]["degradation-trained"]["weights"][b]["ratio"]["per_seed"] for b in BRANCHES}
-    finite = lambda v: isinstance(v, float) and math.isfinite(v)  # noqa: E731
+    finite = lambda v: isinstance(v, (int, float)) and math.isfinite(v)  # noqa: E731
     out["headline"] = {
         "weight_ratio": {b: aggregate(v.values()) for b, v in ratios.items()},
         "t_rel_gap_percent": {m: aggregate(v.values()) for m, v in gaps.items()},
         "in_every_seed": {
             **{f"imu_weight_falls_{b}": all(finite(r) and r < 1.0 for r in v.values()) for b, v in ratios.items()},
-            "degradation_trained_gap_smaller": all(gaps["degradation-trained"][s] < gaps["clean-trained"][s]
-                                                   for s in per_seed)},
+            # a gap read back as null (no 100 m segment: no t_rel) holds no claim, as NaN did
+            "degradation_trained_gap_smaller": all(finite(gaps["degradation-trained"][s]) and finite(
+                gaps["clean-trained"][s]) and gaps["degradation-trained"][s] < gaps["clean-trained"][s]
+                for s in per_seed)},
     }
     return out
 
