@@ -63,6 +63,9 @@ def predict_command(
         for p in preds:
             typer.echo(f"{p.name}: {len(p.poses)} poses")
         typer.echo(f"trajectories: {out / 'trajectories'}  (score: admbench eval {out})")
+        if plots:
+            n = len(preds)
+            typer.echo(f"router weight plots: {out / 'router_weights'} ({n} file{'' if n == 1 else 's'}, <seq>.png)")
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     typer.echo(f"{frames} frames in {seconds:.2f} s ({frames / max(seconds, 1e-9):.1f} frames/s)")

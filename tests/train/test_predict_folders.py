@@ -223,3 +223,17 @@ def test_eval_of_an_incomplete_prediction_seed_set_is_refused(setup, tmp_path, c
     write_seed_set(out, [0, 1], complete=[0, 1])
     assert main(["eval", str(out)]) == 2
     assert "incomplete prediction folder" in _one_line(capsys)
+
+
+def test_predict_says_its_plots_and_records_the_dataset_for_eval(setup, tmp_path, capsys):
+    from admbench.store import open_store
+
+    store, runs = setup
+    out = tmp_path / "pred"
+    assert main(["predict", str(runs / "seed-0"), str(store), str(out), "--sequences", "a", "--device", "cpu"]) == 0
+    assert f"router weight plots: {out / 'router_weights'} (1 file, <seq>.png)" in capsys.readouterr().out
+    record = json.loads((out / "predict_summary.json").read_text())
+    assert record["stores"][0]["dataset"] == open_store(store, verify=False).attrs.get("dataset")
+    assert main(["eval", str(out), "--plot", str(tmp_path / "p")]) == 0
+    said = [line for line in capsys.readouterr().out.splitlines() if line.startswith("wrote ")]
+    assert f"wrote {tmp_path / 'p' / 'trajectory_error_runs_seed-0_a.png'}" in said   # named after the run
