@@ -16,19 +16,22 @@ import torch
 from admbench.errors import ConfigError
 
 
-def resolve_device(spec: str | torch.device | None = "auto") -> torch.device:
-    """`auto` -> CUDA when available else CPU; plain `cuda` under torchrun -> `cuda:LOCAL_RANK`."""
+def resolve_device(spec: str | torch.device | None = "auto", option: str = "train.device") -> torch.device:
+    """`auto` -> CUDA when available else CPU; plain `cuda` under torchrun -> `cuda:LOCAL_RANK`.
+
+    ``option`` names what the user set (``train.device`` in a config, ``--device`` on predict)."""
     spec = "auto" if spec is None else str(spec)
     if spec == "auto":
         spec = "cuda" if torch.cuda.is_available() else "cpu"
     try:
         device = torch.device(spec)
     except RuntimeError as exc:
-        raise ConfigError(f"train.device: {spec!r} is not a device (auto, cpu, cuda, cuda:N)") from exc
+        raise ConfigError(f"{option}: {spec!r} is not a device (auto, cpu, cuda, cuda:N)") from exc
     if device.type == "cuda":
         if not torch.cuda.is_available():
-            raise ConfigError(f"train.device: {spec!r} asked for, but this machine has no usable CUDA device "
-                              f"(use --device cpu or auto)")
+            why = (f"the installed torch {torch.__version__} is a CPU build" if torch.version.cuda is None
+                   else "this machine has no usable CUDA device")
+            raise ConfigError(f"{option}: {spec!r} asked for, but {why} (use --device cpu or auto)")
         if device.index is None:
             device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
     return device

@@ -241,7 +241,7 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False,
                         statistics=(ckpt.get("inputs") or {}).get("statistics"))
     check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
-    model.to(resolve_device(device))
+    model.to(resolve_device(device, option="--device"))
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
     out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])

@@ -175,8 +175,16 @@ def test_predict_refuses_a_store_of_another_resolution(store, tmp_path, capsys):
 def test_cuda_device_without_cuda_is_one_clear_line(store, tmp_path, capsys):
     code = main(["train", "tiny", "--store", str(store), "--out", str(tmp_path / "r"), "--device", "cuda"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "no usable CUDA device" in err[0]
+    why = "is a CPU build" if torch.version.cuda is None else "no usable CUDA device"
+    assert code == 2 and len(err) == 1 and why in err[0] and "train.device" in err[0]
     assert not (tmp_path / "r").exists()  # refused before anything was written
+    ckpt = tmp_path / "r1"
+    assert main(["train", "tiny", "--store", str(store), "--out", str(ckpt), "--epochs", "1", "--quiet",
+                 "--set", "train.window=4", "--set", "train.stride=4"]) == 0
+    capsys.readouterr()
+    assert main(["predict", str(ckpt), str(store), str(tmp_path / "p"), "--device", "cuda"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].count("--device") == 2 and "train.device" not in err[0] and why in err[0], err
     from admbench.train.device import resolve_device
 
     with pytest.raises(ConfigError, match="'gpu0' is not a device"):
