@@ -216,7 +216,9 @@ def eval_command(
                 ([f"also has {', '.join(only_here)}"] if only_here else [])), path=s.given)
     for name in names:
         if name not in gt_all:
-            raise InputError(f"no ground truth for sequence {name!r} in {gt}",
+            held = ", ".join(sorted(gt_all)) or "none"
+            raise InputError(f"no ground truth for sequence {name!r} in {gt} (it holds {held}; a ground-truth "
+                             f"file is matched by its stem: {name}.txt, or pass the sequence's store)",
                              path=prediction_file(sources[0].trajectories, name))
     loaded = {}
     for s in sources:

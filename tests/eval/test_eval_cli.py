@@ -149,3 +149,13 @@ def test_carla_ate_table_measured_raw_and_aligned(tmp_path):
     assert rpe[0][6:8] == ["CN(S) RPE_t (mm)", "CN(S) RPE_r (deg)"]                 # units in the headers
     assert not math.isnan(float(measured["Avg. RPE_t (mm)"])) and not math.isnan(float(measured["Avg. RPE_r (deg)"]))
     assert [h.split()[0] for h in rpe[0][6::2]] == [h.split()[0] for h in rows[0][6:13]]   # same column order
+
+
+def test_a_ground_truth_file_of_another_stem_is_named_with_the_rule(tmp_path, capsys):
+    pred, gt = tmp_path / "pred", tmp_path / "gt"
+    write_kitti(pred / "00.txt", _curve(30, noise=0.01))
+    write_kitti(gt / "gt00_tum.txt", _curve(30))
+    assert main(["eval", str(pred), "--gt", str(gt)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no ground truth for sequence '00'" in err[0], err
+    assert "it holds gt00_tum" in err[0] and "matched by its stem: 00.txt" in err[0], err
