@@ -302,6 +302,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     for method, r in results.items():
         log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
             f"  ATE {r['ate_raw_m']:6.2f} m  ATE* {r['ate_aligned_m']:6.2f} m")
+    log_undefined_drift(results, log)
     for branch, by_weather in camera_weights.items():
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
         log(f"      mean camera router weight ({branch}) on Town05: {text}")
@@ -320,6 +321,13 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'} ({n_plots} file{'' if n_plots == 1 else 's'})   "
         f"summary: {out / 'summary.json'}")
     return summary
+
+
+def log_undefined_drift(results: dict[str, dict], log: Callable[[str], None]) -> None:
+    """Say why t_rel / r_rel are nan when no held-out drive has a 100 m segment (e.g. ``--quick``)."""
+    if results and not any(r.get("drift_segments") for r in results.values()):
+        log("      t_rel / r_rel are undefined (nan here, null in summary.json, -- in the tables): KITTI drift is "
+            "measured over 100-800 m segments and no held-out drive is 100 m long; ATE is measured")
 
 
 def split_sequences(store_path: Path, split: str) -> list[str]:

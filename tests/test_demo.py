@@ -189,3 +189,13 @@ def test_every_json_file_the_demo_writes_is_strict_json(demo):
                 json.loads(line, parse_constant=refuse)
             except ValueError as exc:
                 raise AssertionError(f"{path.relative_to(out)}: {exc}") from None
+
+
+def test_undefined_drift_is_explained_once():
+    from admbench.demo import log_undefined_drift
+
+    said = []
+    log_undefined_drift({"model": {"drift_segments": 0}, "zero motion": {"drift_segments": 0}}, said.append)
+    assert len(said) == 1 and "no held-out drive is 100 m long" in said[0]
+    log_undefined_drift({"model": {"drift_segments": 12}}, said.append)
+    assert len(said) == 1
