@@ -143,9 +143,9 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
     from admbench.train.run import run_training
 
     def epoch_line(r: dict) -> None:
-        val = (f", val ATE {r['val/ate_raw_m']:.2f} m, RPE {r['val/rpe_translation_m']:.3f} m / "
-               f"{r['val/rpe_rotation_deg']:.3f} deg" if "val/ate_raw_m" in r else "")
-        log(f"      epoch {r['epoch']}/{epochs}: loss {r['loss']:.4f}, {r['samples_per_s']:.1f} samples/s{val}")
+        from admbench.train.epoch_summary import describe_epoch
+
+        log(f"      {describe_epoch(r, epochs)}")
 
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
     if done < epochs:   # a folder of this demo killed before its first checkpoint is started again

@@ -96,8 +96,9 @@ def train_command(
             typer.echo(f"changed on --resume (recorded in {RECORD}): "
                        + "; ".join(describe(c) for c in result.resume_changes))
         if last:
-            shown = {k: round(v, 4) if isinstance(v, float) else v for k, v in last.items()}
-            typer.echo(f"epoch {last['epoch']}: {shown}")
+            from admbench.train.epoch_summary import describe_epoch
+
+            typer.echo(f"last {describe_epoch(last, detail=True)} (every epoch: {result.run_dir / 'metrics.jsonl'})")
 
 
 def _fmt(value) -> str:

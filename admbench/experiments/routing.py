@@ -143,6 +143,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
     from admbench.config import load_config
     from admbench.train.checkpoint import load_checkpoint
     from admbench.train.degrade import Degradation
+    from admbench.train.epoch_summary import describe_epoch
     from admbench.train.run import run_prediction, run_training
 
     store, out = Path(store), Path(out)
@@ -165,8 +166,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
         run_training(cfg, run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
                      resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
                      device=device,
-                     on_epoch=lambda r: log(f"        epoch {r['epoch']}: loss {r['loss']:.4f}, "
-                                            f"{r['samples_per_s']:.1f} samples/s"))
+                     on_epoch=lambda r: log(f"        {describe_epoch(r)}"))
     result = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store),
               "train_sequences": list(train_sequences), "test_sequences": list(test_sequences), "models": {}}
     for name, run_dir in runs.items():

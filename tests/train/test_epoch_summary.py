@@ -1,0 +1,18 @@
+"""The line a person reads after each epoch: named figures with units, never a raw dict or a bare nan."""
+
+from admbench.train.epoch_summary import describe_epoch
+
+
+def test_epoch_line_names_each_figure_with_its_unit():
+    record = {"epoch": 2, "step": 40, "loss": 0.123456, "loss/pose": 0.1, "samples_per_s": 8.46, "lr": 1e-4,
+              "val/ate_raw_m": 2.104, "val/rpe_translation_m": 0.1234, "val/rpe_rotation_deg": 0.4567,
+              "epoch_seconds": 12.34, "device": "cpu"}
+    assert describe_epoch(record, 3) == ("epoch 2/3: loss 0.1235, 8.5 samples/s, val ATE 2.10 m, "
+                                         "RPE 0.123 m / 0.457 deg")
+    line = describe_epoch(record, detail=True)
+    assert line.endswith("lr 0.0001, 12.3 s") and "{" not in line and line.startswith("epoch 2: ")
+
+
+def test_missing_and_non_finite_figures_read_n_a():
+    line = describe_epoch({"epoch": 1, "loss": float("nan"), "samples_per_s": 3.0, "val/ate_raw_m": None})
+    assert line == "epoch 1: loss n/a, 3.0 samples/s, val ATE n/a m, RPE n/a m / n/a deg"
