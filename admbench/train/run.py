@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -56,9 +57,18 @@ def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequenc
                          statistics=statistics)
 
 
-def predict_all(model: torch.nn.Module, data: WindowDataset, window: int) -> list[SequencePrediction]:
-    """Predict every sequence of a dataset."""
-    return [predict_sequence(model, data, si, name, window) for si, name in data.sequence_names]
+def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
+                say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
+    """Predict every sequence of a dataset; ``say`` gets one progress line per sequence (name, frames, rate)."""
+    preds, names = [], data.sequence_names
+    for k, (si, name) in enumerate(names, 1):
+        t0 = time.perf_counter()
+        preds.append(predict_sequence(model, data, si, name, window))
+        if say is not None:
+            frames = len(preds[-1].poses)
+            say(f"predicted {name} ({k}/{len(names)}): {frames} poses, "
+                f"{frames / max(time.perf_counter() - t0, 1e-9):.1f} frames/s")
+    return preds
 
 
 def score(preds: list[SequencePrediction]) -> dict[str, float]:
@@ -245,7 +255,7 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
     out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
-    preds = predict_all(model, data, int(cfg["train"]["window"]))
+    preds = predict_all(model, data, int(cfg["train"]["window"]), say=log.info)
     for p in preds:
         write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
         write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)

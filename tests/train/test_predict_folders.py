@@ -237,3 +237,14 @@ def test_predict_says_its_plots_and_records_the_dataset_for_eval(setup, tmp_path
     assert main(["eval", str(out), "--plot", str(tmp_path / "p")]) == 0
     said = [line for line in capsys.readouterr().out.splitlines() if line.startswith("wrote ")]
     assert f"wrote {tmp_path / 'p' / 'trajectory_error_runs_seed-0_a.png'}" in said   # named after the run
+
+
+def test_predict_says_each_sequence_as_it_finishes(setup, tmp_path, caplog):
+    import logging
+
+    store, runs = setup
+    with caplog.at_level(logging.INFO, logger="admbench"):
+        assert _predict(runs / "seed-0", store, tmp_path / "pred", "--sequences", "a,c") == 0
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("predicted ")]
+    assert [line.split(" (")[0] for line in lines] == ["predicted a", "predicted c"], lines
+    assert "(2/2): 24 poses" in lines[1] and lines[1].endswith("frames/s")
