@@ -487,11 +487,15 @@ def _write_json(path: Path, obj: Any) -> None:
 
 
 class _progress:
-    """A rich progress bar with loss and samples/s (silent when disabled)."""
+    """Progress within an epoch: a rich bar on a terminal; elsewhere (CI logs, pipes, files) one log line
+    every ``every_s`` seconds, so a long epoch is never silent. Nothing when disabled."""
 
-    def __init__(self, total: int, label: str, enabled: bool):
-        self.enabled = enabled
-        if enabled:
+    def __init__(self, total: int, label: str, enabled: bool, every_s: float = 30.0):
+        import sys
+
+        self.enabled, self.total, self.label, self.every_s = enabled, total, label, every_s
+        self._p, self._done, self._last = None, 0, time.perf_counter()
+        if enabled and sys.stderr.isatty():
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
             self._p = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -501,10 +505,16 @@ class _progress:
             self._task = self._p.add_task(label, total=total, loss=math.nan, rate=0.0)
 
     def update(self, loss: float, rate: float) -> None:
-        if self.enabled:
+        if not self.enabled:
+            return
+        self._done += 1
+        if self._p is not None:
             self._p.update(self._task, advance=1, loss=loss, rate=rate)
+        elif time.perf_counter() - self._last >= self.every_s and self._done < self.total:
+            self._last = time.perf_counter()
+            log.info("%s: step %d/%d, loss %.4f, %.1f samples/s", self.label, self._done, self.total, loss, rate)
 
     def close(self) -> None:
-        if self.enabled and self._p is not None:
+        if self._p is not None:
             self._p.stop()
             self._p = None

@@ -16,3 +16,18 @@ def test_epoch_line_names_each_figure_with_its_unit():
 def test_missing_and_non_finite_figures_read_n_a():
     line = describe_epoch({"epoch": 1, "loss": float("nan"), "samples_per_s": 3.0, "val/ate_raw_m": None})
     assert line == "epoch 1: loss n/a, 3.0 samples/s, val ATE n/a m, RPE n/a m / n/a deg"
+
+
+def test_a_long_epoch_off_a_terminal_logs_progress_lines(caplog):
+    import logging
+
+    from admbench.train.trainer import _progress
+
+    with caplog.at_level(logging.INFO, logger="admbench.train.trainer"):
+        bar = _progress(4, "epoch 1/2", enabled=True, every_s=0.0)   # pytest's stderr is not a terminal
+        for step in range(4):
+            bar.update(loss=0.5 - 0.1 * step, rate=8.0)
+        bar.close()
+        _progress(4, "epoch 2/2", enabled=False, every_s=0.0).update(loss=0.1, rate=8.0)
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines == [f"epoch 1/2: step {k}/4, loss {0.5 - 0.1 * (k - 1):.4f}, 8.0 samples/s" for k in (1, 2, 3)]
