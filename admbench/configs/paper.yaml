@@ -1,7 +1,7 @@
 # ADM-Fusion as in the paper: four sensors (RLVIO), ResNet-34 image encoder, ~34.8 M trainable parameters.
 config_version: 1
 model:
-  sensors: [radar, lidar, rgb, imu]   # or a set name: LIO, VIO, LVIO, RLVIO
+  sensors: [radar, lidar, rgb, imu]   # or a set name: LO, VO, LIO, VIO, LVIO, RLVIO
   d_model: 256
   heads: 8
   dropout: 0.1

@@ -2,7 +2,7 @@
 # (e.g. lidar 32x256, rgb 64x192, radar 64x64). Change sensors with model.sensors=LVIO (or a list).
 config_version: 1
 model:
-  sensors: [lidar, imu]               # LIO; also VIO, LVIO, RLVIO or any list of radar, lidar, rgb, imu
+  sensors: [lidar, imu]               # LIO; also LO, VO, VIO, LVIO, RLVIO or any list of radar, lidar, rgb, imu
   d_model: 32
   heads: 2
   dropout: 0.0

@@ -27,11 +27,11 @@ from admbench.errors import ConfigError
 from admbench.eval.evaluate import EvalResult, evaluate
 from admbench.eval.kitti_drift import pool
 from admbench.eval.trajectory_io import load_ground_truth, load_predictions
+from admbench.sensor_sets import LABELS
 from admbench.yaml_io import load_yaml
 
 SPEC_VERSION = 1
-CONFIG_GROUPS = {"LIO": "LiDAR–IMU", "VIO": "Vision–IMU", "LVIO": "LiDAR–Vision–IMU",
-                 "RLVIO": "Radar–LiDAR–Vision–IMU", "LO": "LiDAR only (classical)"}
+CONFIG_GROUPS = LABELS   # a row's config -> its group (`admbench.sensor_sets`, shared with the model)
 _CONDITIONS = {"CN": "ClearNoon", "FN": "FoggyNoon", "RN": "RainyNight"}
 _DYN = {"S": "static", "D": "dynamic"}
 
@@ -52,6 +52,7 @@ class Layout:
     value_header: str = ""
     note: str = ""
     pair_tex: tuple[str, ...] = ()     # the same in LaTeX
+    reported_note: str = ""            # added to the note only when the table shows the paper's rows
 
     @property
     def paired(self) -> bool:
@@ -71,8 +72,8 @@ LAYOUTS = {
                           ("05", "07", "10", "overall", "pooled"), DRIFT_PAIR, {"05": "05", "07": "07", "10": "10"},
                           note="'overall' = plain mean of the per-sequence values, as the paper computes it; "
                                "'pooled' (measured rows only) = mean over all segments of 05/07/10 together "
-                               "(KITTI devkit). Reported rows as printed in the paper. r in deg/100 m.",
-                          pair_tex=_DRIFT_PAIR_TEX),
+                               "(KITTI devkit). r in deg/100 m.",
+                          pair_tex=_DRIFT_PAIR_TEX, reported_note="Reported rows as printed in the paper."),
     "lio_ate": Layout("lio_ate", "ATE (m) on CARLA-Loc Map05 using the LiDAR-IMU configuration; * = SE(3)-aligned",
                       ("static", "dynamic", "avg"), (),
                       {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"}, "ATE (m)",
@@ -164,6 +165,12 @@ class Table:
     rows: list[Row] = field(default_factory=list)
 
     @property
+    def note(self) -> str:
+        """The layout's footnote, with what it says of the paper's rows only when they are shown."""
+        shown = any(r.source == "reported" for r in self.rows)
+        return " ".join(n for n in (self.layout.note, self.layout.reported_note if shown else "") if n)
+
+    @property
     def headers(self) -> list[str]:
         if self.layout.paired:
             return [f"{'Avg.' if c == 'avg' else c} {q}" for c in self.layout.columns for q in self.layout.pair]
@@ -227,7 +234,8 @@ def load_spec(path: str | Path) -> dict:
     if not isinstance(rows, list):
         raise ConfigError(f"{path}: rows must be a list")
     for i, row in enumerate(rows, start=1):
-        where = f"{path}: rows[{i}]"
+        named = f" (method {row['method']!r})" if isinstance(row, dict) and isinstance(row.get("method"), str) else ""
+        where = f"{path}: rows[{i}]{named}"
         if not isinstance(row, dict) or not isinstance(spec.get("gt", ""), str) or \
                 not all(isinstance(row.get(k, ""), str) for k in ("table", "method", "config", "group", "gt")):
             raise ConfigError(f"{where}: must be a mapping with table, method, config, predictions (and gt) as text")
@@ -241,6 +249,18 @@ def load_spec(path: str | Path) -> dict:
                               "non-empty list of folders")
         if row["table"] not in LAYOUTS:
             raise ConfigError(f"{where}: unknown table {row['table']!r} (one of {', '.join(LAYOUTS)})")
+        columns = LAYOUTS[row["table"]].sequences
+        chosen = row.get("sequences")
+        if chosen is not None:
+            if not isinstance(chosen, dict) or not all(
+                    isinstance(v, str) or (isinstance(v, list) and v and all(isinstance(x, str) for x in v))
+                    for v in chosen.values()):
+                raise ConfigError(f"{where}: sequences must map a column to a sequence name or a list of names")
+            unknown = [str(k) for k in chosen if k not in columns]
+            if unknown:
+                raise ConfigError(f"{where}: sequences names no column {', '.join(map(repr, unknown))} of table "
+                                  f"{row['table']!r} (its columns: {', '.join(columns)}); e.g. "
+                                  f"sequences: {{'{next(iter(columns))}': '00'}} scores sequence 00 in that column")
         grouped_alone = row["table"] not in ("ablation", "rpe") and row.get("group") and "config" not in row
         if row["table"] != "ablation" and not grouped_alone and row.get("config") not in CONFIG_GROUPS:
             raise ConfigError(f"{where}: config must be one of {', '.join(CONFIG_GROUPS)} (or give a group, e.g. "
@@ -449,7 +469,7 @@ def to_markdown(table: Table) -> str:
     if any(r.multi_run for r in table.rows):
         lines += ["", md_escape("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); "
                                 "bold by the mean.")]
-    lines += ["", f"_{md_escape(lay.note)}_"] if lay.note else []
+    lines += ["", f"_{md_escape(table.note)}_"] if table.note else []
     return "\n".join(lines) + "\n"
 
 
@@ -497,7 +517,7 @@ def to_latex(table: Table) -> str:
             label += " " + _tex(row.metric)
         out.append(" & ".join([label, _tex(row.source)] + cells) + r" \\")
     out += [r"\bottomrule", r"\end{tabular}"]
-    notes = [lay.note] if lay.note else []
+    notes = [table.note] if table.note else []
     if any(r.multi_run for r in table.rows):
         notes.append("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); bold by the mean.")
     if notes:

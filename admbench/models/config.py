@@ -11,14 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from admbench.errors import ConfigError
-
-ALL_SENSORS = ("radar", "lidar", "rgb", "imu")
-SENSOR_SETS = {
-    "LIO": ["lidar", "imu"],
-    "VIO": ["rgb", "imu"],
-    "LVIO": ["lidar", "rgb", "imu"],
-    "RLVIO": ["radar", "lidar", "rgb", "imu"],
-}
+from admbench.sensor_sets import SENSOR_SETS  # re-exported: the named configurations
+from admbench.sensor_sets import SENSORS as ALL_SENSORS
 ROUTERS = ("attention", "nn", "nn_attention", "feature_attention", "uncertainty", "gat")
 TEMPORALS = ("mamba", "gru")
 

@@ -111,6 +111,11 @@ def test_tables_from_spec_reported_next_to_measured(tmp_path, real_fixtures):
     assert r"\toprule" in tex and r"\bottomrule" in tex and r"\textbf{0.70}" in tex   # best in its group
     md = (out / "kitti_drift.md").read_text()
     assert "| ORB-SLAM2 | measured | **0.70** | **0.25** |" in md and "mean over all segments" in md
+    assert "Reported rows as printed in the paper" in md
+    assert main(["eval", "--table", str(spec), "--out", str(tmp_path / "alone"), "--no-reported"]) == 0
+    for name in ("kitti_drift.md", "kitti_drift.tex"):   # no paper rows shown, none spoken of
+        text = (tmp_path / "alone" / name).read_text()
+        assert "Reported rows" not in text and "mean over all segments" in text, name
 
 
 def test_spec_errors_are_clear(tmp_path, capsys):
@@ -121,6 +126,13 @@ def test_spec_errors_are_clear(tmp_path, capsys):
     spec.write_text("spec_version: 1\nrows:\n  - {table: carla_ate, method: X, config: VIO, predictions: p, gt: g}\n")
     assert main(["eval", "--table", str(spec)]) == 2
     assert "ground truth not found" in capsys.readouterr().err
+    # a column the table does not have is refused, naming the row by its method and the table's columns
+    spec.write_text("spec_version: 1\nrows:\n  - {table: kitti_drift, method: Mine, config: VO, predictions: p, "
+                    "gt: g, sequences: {'00': '00'}}\n")
+    assert main(["eval", "--table", str(spec)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "rows[1] (method 'Mine')" in err[0] and "no column '00'" in err[0], err
+    assert "its columns: 05, 07, 10" in err[0], err
 
 
 def test_carla_ate_table_measured_raw_and_aligned(tmp_path):

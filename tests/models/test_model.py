@@ -16,15 +16,17 @@ def _check_weights(w: torch.Tensor, valid: torch.Tensor) -> None:
     torch.testing.assert_close(w.sum(-1), torch.ones(w.shape[:2]), atol=1e-5, rtol=0)
 
 
-def _grad_check(model: ADMFusion, batch: dict) -> None:
-    """Every trainable parameter gets a non-zero gradient from the total loss."""
+def _grad_check(model: ADMFusion, batch: dict, unused: tuple[str, ...] = ()) -> None:
+    """Every trainable parameter gets a non-zero gradient from the total loss (but names containing one of
+    ``unused``: parts that cannot matter for this input)."""
     model.train()
     out = model(batch)
     b, t = out["translation"].shape[:2]
     target = torch_se3.translation_euler_to_pose(0.5 * torch.randn(b, t, 3), 0.1 * torch.randn(b, t, 3))
     loss_fn = ADMFusionLoss(lambda_bal=1.0)
     loss_fn(out, target)["total"].backward()
-    missing = [n for n, p in model.named_parameters() if p.grad is None or not torch.any(p.grad != 0)]
+    missing = [n for n, p in model.named_parameters() if (p.grad is None or not torch.any(p.grad != 0))
+               and not any(u in n for u in unused)]
     assert not missing, f"parameters without gradient: {missing}"
     assert loss_fn.s_t.grad is not None and loss_fn.s_r.grad is not None
 
@@ -35,17 +37,21 @@ def test_sensor_sets_shapes_weights_gradients(set_name, make_config, make_batch)
     model = ADMFusion(make_config(sensors=set_name))
     sensors = SENSOR_SETS[set_name]
     batch = make_batch(sensors, b=2, t=3)
-    batch["valid"]["imu"][0, 0] = False  # frame 0 of a sequence: no IMU window
+    if "imu" in sensors:
+        batch["valid"]["imu"][0, 0] = False  # frame 0 of a sequence: no IMU window
     out = model(batch)
     s = len(sensors)
     assert out["sensors"] == sensors
     assert out["translation"].shape == (2, 3, 3) and out["euler"].shape == (2, 3, 3)
     valid = torch.ones(2, 3, s, dtype=torch.bool)
-    valid[0, 0, sensors.index("imu")] = False
+    if "imu" in sensors:
+        valid[0, 0, sensors.index("imu")] = False
     for branch in ("translation", "rotation"):
         assert out["weights"][branch].shape == (2, 3, s)
         _check_weights(out["weights"][branch], valid)
-    _grad_check(model, batch)
+    # one sensor alone (LO, VO): its weight is 1 whatever the router says, so the router learns nothing,
+    # and with no invalid frame the learned "missing" token is not used
+    _grad_check(model, batch, unused=(".router.", "missing") if s == 1 else ())
 
 
 @pytest.mark.parametrize("router", ROUTERS)
