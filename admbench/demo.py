@@ -222,7 +222,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     base = [f"train.seed={s.train_seed}", f"train.stride={s.stride}"]
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
     if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
-                  s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device):  # scored once below
+                  s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device, config_name=s.config):  # scored once below
         steps.reused()
 
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
@@ -231,7 +231,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}"]
     if not _train(load_config(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
-                  val_sequences=[], init_from=pre_run, device=device):  # the predict step scores the held-out once
+                  val_sequences=[], init_from=pre_run, device=device, config_name=s.config):  # the predict step scores the held-out once
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")

@@ -59,9 +59,7 @@ def predict_command(
         preds = [p for ps in per_seed.values() for p in ps]
         typer.echo(f"predictions of {len(per_seed)} seeds: {out}  (score: admbench eval {out})")
     else:
-        preds = run_prediction(checkpoint, [store], out, **options)
-        for p in preds:
-            typer.echo(f"{p.name}: {len(p.poses)} poses")
+        preds = run_prediction(checkpoint, [store], out, **options, say=typer.echo)   # a line per sequence
         typer.echo(f"trajectories: {out / 'trajectories'}  (score: admbench eval {out})")
         if plots:
             n = len(preds)

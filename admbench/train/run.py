@@ -227,7 +227,8 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
 def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                    sequences: Sequence[str] | None = None, plots: bool = True, device: str | None = "auto",
                    which: str = LATEST, degrade: Sequence[str] = (),
-                   degrade_span: int | None = None, overwrite: bool = False) -> list[SequencePrediction]:
+                   degrade_span: int | None = None, overwrite: bool = False,
+                   say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
     """Predict whole sequences into ``out_dir`` on ``device``; a run folder gives its ``which`` checkpoint.
 
     Writes `trajectories/<seq>.txt` (KITTI format; a `/` in a sequence name is a subfolder, as the eval
@@ -238,7 +239,8 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     ``out_dir`` is a prediction folder (`admbench.eval.prediction_folder`): its marker is written before any
     other file and its completion record `predict_summary.json` (checkpoint identity, stores, sequences,
     pose counts) after every other. A folder holding another prediction (or anything admbench did not
-    write) is refused; ``overwrite`` deletes an earlier prediction folder there first.
+    write) is refused; ``overwrite`` deletes an earlier prediction folder there first. ``say`` gets a
+    progress line per predicted sequence (default: the log).
     """
     from admbench.eval import prediction_folder as pf
     from admbench.eval.trajectory_io import prediction_file, write_kitti
@@ -255,7 +257,7 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
     out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
-    preds = predict_all(model, data, int(cfg["train"]["window"]), say=log.info)
+    preds = predict_all(model, data, int(cfg["train"]["window"]), say=say or log.info)
     for p in preds:
         write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
         write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)

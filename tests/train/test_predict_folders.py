@@ -239,12 +239,10 @@ def test_predict_says_its_plots_and_records_the_dataset_for_eval(setup, tmp_path
     assert f"wrote {tmp_path / 'p' / 'trajectory_error_runs_seed-0_a.png'}" in said   # named after the run
 
 
-def test_predict_says_each_sequence_as_it_finishes(setup, tmp_path, caplog):
-    import logging
-
+def test_predict_says_each_sequence_as_it_finishes(setup, tmp_path, capsys):
     store, runs = setup
-    with caplog.at_level(logging.INFO, logger="admbench"):
-        assert _predict(runs / "seed-0", store, tmp_path / "pred", "--sequences", "a,c") == 0
-    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("predicted ")]
+    capsys.readouterr()
+    assert _predict(runs / "seed-0", store, tmp_path / "pred", "--sequences", "a,c") == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("predicted ")]
     assert [line.split(" (")[0] for line in lines] == ["predicted a", "predicted c"], lines
     assert "(2/2): 24 poses" in lines[1] and lines[1].endswith("frames/s")
