@@ -117,25 +117,45 @@ def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str
     Workers on other machines must see the raw data and the store at the same paths (a shared
     filesystem); each writes its blocks' shard files there.
     """
-    from distributed import as_completed
+    from concurrent.futures import CancelledError
+
+    from distributed import KilledWorker, as_completed
 
     client, cluster = _dask_client(address, workers, echo)
-    futures = []
+    futures: list = []
     try:
         shared = [client.scatter(p, broadcast=True, hash=False) for p in plans]
-        futures = [client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
-                                 True, pure=False)
-                   for si, start, stop in tasks]
-        for fut in as_completed(futures):
-            try:
-                yield fut.result()
-            except Exception as exc:  # noqa: BLE001 - a cluster failure that is not a user error
-                from distributed import KilledWorker
 
-                if isinstance(exc, KilledWorker):
-                    raise AdmbenchError(f"dask: a block task killed its workers repeatedly ({exc}); "
-                                        "see the worker logs") from None
-                raise
+        def submit(si: int, start: int, stop: int):
+            fut = client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
+                                True, pure=False)
+            futures.append(fut)
+            return fut
+
+        block_of = {}
+        for si, start, stop in tasks:
+            block_of[submit(si, start, stop).key] = (si, start, stop, 0)
+        pending = as_completed(list(futures))
+        for fut in pending:
+            try:
+                result = fut.result()
+            except CancelledError:
+                # A killed worker can take the last copy of a block's scattered plan with it; the scheduler
+                # then forgets the block's task. Scatter the plan again and resubmit the block (3 times at most).
+                si, start, stop, tries = block_of[fut.key]
+                if tries >= 3:
+                    raise AdmbenchError(f"dask: the block of frames {start}-{stop - 1} was lost with its workers "
+                                        f"{tries + 1} times; see the worker logs") from None
+                shared[si] = client.scatter(plans[si], broadcast=True, hash=False)
+                again = submit(si, start, stop)
+                block_of[again.key] = (si, start, stop, tries + 1)
+                pending.add(again)
+                echo(f"dask: the block of frames {start}-{stop - 1} was lost with a worker; resubmitted")
+                continue
+            except KilledWorker as exc:
+                raise AdmbenchError(f"dask: a block task killed its workers repeatedly ({exc}); "
+                                    "see the worker logs") from None
+            yield result
             fut.release()
     finally:
         for fut in futures:

@@ -89,6 +89,28 @@ def test_killed_dask_worker_block_is_redone(reference24, cluster, tmp_path):
     assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
 
 
+@pytest.mark.slow
+def test_a_block_the_cluster_forgot_is_resubmitted(reference24, cluster, tmp_path, monkeypatch):
+    from distributed import Client
+
+    submit, cancelled, said = Client.submit, [], []
+
+    def submit_then_lose_the_first(self, *args, **kwargs):
+        fut = submit(self, *args, **kwargs)
+        if not cancelled:              # as when a killed worker takes the last copy of the block's input
+            fut.cancel()
+            cancelled.append(fut.key)
+        return fut
+
+    monkeypatch.setattr(Client, "submit", submit_then_lose_the_first)
+    out = tmp_path / "lost.zarr"
+    run_preprocess(toy_spec(24, sensors=SENSORS), out, SMALL, progress=False, engine="dask",
+                   dask_address=cluster.scheduler_address, echo=said.append)
+    assert cancelled and any("was lost with a worker; resubmitted" in line for line in said), said
+    a, b = reference24, store_bytes(out)
+    assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
+
+
 def test_cli_engine_options_are_checked(tmp_path, capsys):
     from admbench.cli.main import main
 
