@@ -164,6 +164,10 @@ class StoreWriter:
             raise StoreError(f"{where}: exists with {FORMAT_KEY}={attrs.get(FORMAT_KEY)!r} (this admbench writes "
                              f"{FORMAT_VERSION}); pass --overwrite to rebuild it")
         if attrs.get("complete"):
+            if attrs.get("dataset") != self.dataset or attrs.get("params") != self.params:
+                diff = _param_diff(attrs.get("params") or {}, self.params)
+                raise StoreError(f"{where}: is already a complete store, made with other parameters ({diff}); "
+                                 "pass --overwrite to rebuild it, or choose another output folder")
             raise StoreError(f"{where}: is already a complete store; pass --overwrite to rebuild it")
         if not resume:
             raise StoreError(f"{where}: an interrupted store exists; resume it or pass --overwrite")

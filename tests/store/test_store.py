@@ -90,8 +90,10 @@ def test_resume_refuses_changed_parameters(tmp_path):
         run_preprocess(toy_spec(10), out, other, progress=False)
     run_preprocess(toy_spec(10), out, SMALL, progress=False)  # same parameters: resumes
     assert open_store(out).complete
-    with pytest.raises(StoreError, match="already a complete store"):
+    with pytest.raises(StoreError, match="already a complete store; pass --overwrite"):
         run_preprocess(toy_spec(10), out, SMALL, progress=False)
+    with pytest.raises(StoreError, match=r"complete store, made with other parameters \(lidar.width: 64 then, 32 now"):
+        run_preprocess(toy_spec(10), out, other, progress=False)
 
 
 def test_workers_give_identical_arrays(tmp_path):
