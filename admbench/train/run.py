@@ -29,6 +29,22 @@ from admbench.train.trainer import TrainResult, train
 log = logging.getLogger(__name__)
 
 
+def warn_validation_on_training(stores: Sequence[Path], val_stores: Sequence[Path],
+                                train_sequences: Sequence[str] | None) -> list[str]:
+    """Warn (and return the names) when validation, left to its default on a store without a train/test split
+    (a bag store, a store of one drive), would score sequences the model trains on."""
+    from admbench.store import open_store
+
+    trained = {(Path(p).resolve(), n) for p in stores for n in open_store(p).sequences()
+               if train_sequences is None or n in train_sequences}
+    both = sorted(n for p in val_stores for n in open_store(p).sequences() if (Path(p).resolve(), n) in trained)
+    if both:
+        log.warning("validating on sequences it also trains on (%s): the store has no train/test split; name them "
+                    "with --train-sequences / --val-sequences (an empty --val-sequences '' validates on none)",
+                    ", ".join(both))
+    return both
+
+
 def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
     """Sequences whose `split` attribute is ``wanted``; None (= all) when no sequence has a split."""
     from admbench.store import open_store
@@ -146,6 +162,8 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
         val_sequences = _split_sequences(val_stores, "test")
+        if val_sequences is None and not resume:
+            warn_validation_on_training(stores, val_stores, train_sequences)
     made: list[dict[str, Any]] = []
     if resume:
         from admbench.config import dump_config

@@ -1,4 +1,4 @@
-"""The line a person reads after each epoch: named figures with units, never a raw dict or a bare nan."""
+"""What training says to a person: the end-of-epoch line, progress off a terminal, a validation warning."""
 
 from admbench.train.epoch_summary import describe_epoch
 
@@ -31,3 +31,18 @@ def test_a_long_epoch_off_a_terminal_logs_progress_lines(caplog):
         _progress(4, "epoch 2/2", enabled=False, every_s=0.0).update(loss=0.1, rate=8.0)
     lines = [r.getMessage() for r in caplog.records]
     assert lines == [f"epoch 1/2: step {k}/4, loss {0.5 - 0.1 * (k - 1):.4f}, 8.0 samples/s" for k in (1, 2, 3)]
+
+
+def test_validation_on_the_sequences_it_trains_on_is_warned(tmp_path, caplog):
+    import logging
+
+    from admbench.train.run import warn_validation_on_training
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", {"a": "train", "b": "train"}, frames=8)
+    other = make_fake_store(tmp_path / "o.zarr", {"a": "train"}, frames=8)
+    with caplog.at_level(logging.WARNING, logger="admbench.train.run"):
+        assert warn_validation_on_training([store], [store], None) == ["a", "b"]
+        assert warn_validation_on_training([store], [store], ["b"]) == ["b"]
+        assert warn_validation_on_training([store], [other], None) == []   # another store: other drives
+    assert len(caplog.records) == 2 and "--val-sequences" in caplog.records[0].getMessage()
