@@ -142,6 +142,11 @@ def eval_command(
                                      "many seconds (as evo_ape tum); otherwise frame by frame."),
     t_offset: float = typer.Option(0.0, "--t-offset", help="Seconds added to the prediction's timestamps for "
                                    "that pairing (evo's --t_offset)."),
+    gt_times: Optional[Path] = typer.Option(None, "--gt-times", help="Frame times of KITTI-format ground truth "
+                                            "(KITTI times.txt, or a folder with <seq>.txt / <seq>/times.txt), so "
+                                            "a TUM estimate with dropped poses pairs by time."),
+    est_times: Optional[Path] = typer.Option(None, "--est-times", help="Frame times of KITTI-format estimates, "
+                                             "as --gt-times."),
     json_path: Optional[Path] = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
     table: Optional[Path] = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
     out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
@@ -191,6 +196,8 @@ def eval_command(
         from admbench.ownership import check_replaceable
 
         check_replaceable(save_results, EVO_RESULTS_KIND, inputs)
+    from admbench.eval.frame_times import with_times
+
     gt_all = load_ground_truth(gt)
     names_of = {}
     for s in sources:
@@ -220,9 +227,10 @@ def eval_command(
             raise InputError(f"no ground truth for sequence {name!r} in {gt} (it holds {held}; a ground-truth "
                              f"file is matched by its stem: {name}.txt, or pass the sequence's store)",
                              path=prediction_file(sources[0].trajectories, name))
+    gt_all = {**gt_all, **with_times({n: gt_all[n] for n in names}, gt_times, "--gt-times")}   # scored ones
     loaded = {}
     for s in sources:
-        loaded[s.label] = load_predictions(s.trajectories, names)
+        loaded[s.label] = with_times(load_predictions(s.trajectories, names), est_times, "--est-times")
         pf.check_pose_counts(s, loaded[s.label])
     if rpe_unit == "frames":
         if not float(rpe_delta).is_integer() or rpe_delta < 1:
