@@ -20,6 +20,7 @@ import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,6 +54,7 @@ class Layout:
     note: str = ""
     pair_tex: tuple[str, ...] = ()     # the same in LaTeX
     reported_note: str = ""            # added to the note only when the table shows the paper's rows
+    metric: str = ""                   # a spec's own layout: drift, ate or rpe (the paper's are known by kind)
 
     @property
     def paired(self) -> bool:
@@ -220,6 +222,49 @@ def _reported_rows(kind: str) -> list[Row]:
 
 # ---------------------------------------------------------------- spec and measured rows
 
+#: What a spec's own table (`layouts:`) may show per sequence column, and its derived columns.
+FREE_METRICS = {"drift": (DRIFT_PAIR, ("overall", "pooled")), "ate": ((), ("avg",)), "rpe": (RPE_PAIR, ("avg",))}
+_FREE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$")
+
+
+def free_layout(name: str, entry: Any, where: str) -> Layout:
+    """A table of the user's own sequences (any, any number) and one metric, from a spec's `layouts:` entry
+    ``{sequences: [00, 02], metric: drift|ate|rpe, title: ...}``."""
+    if not _FREE_NAME.match(str(name)) or name in LAYOUTS:
+        raise ConfigError(f"{where}: layout name {name!r} must be letters, digits, - or _ and not one of the "
+                          f"paper's tables ({', '.join(LAYOUTS)})")
+    if not isinstance(entry, dict) or set(entry) - {"sequences", "metric", "title"}:
+        raise ConfigError(f"{where}: layout {name!r} must be a mapping of sequences, metric and (optional) title")
+    seqs = entry.get("sequences")
+    if not isinstance(seqs, list) or not seqs or not all(isinstance(q, (str, int)) for q in seqs):
+        raise ConfigError(f"{where}: layout {name!r}: sequences must be a non-empty list of sequence names")
+    seqs = [str(q) for q in seqs]
+    derived = set(FREE_METRICS["drift"][1] + FREE_METRICS["ate"][1])
+    if len(set(seqs)) != len(seqs) or derived & set(seqs):
+        raise ConfigError(f"{where}: layout {name!r}: sequences must be distinct and not named "
+                          f"{', '.join(sorted(derived))}")
+    metric = entry.get("metric", "drift")
+    if metric not in FREE_METRICS:
+        raise ConfigError(f"{where}: layout {name!r}: metric must be one of {', '.join(FREE_METRICS)}, got {metric!r}")
+    pair, extra = FREE_METRICS[metric]
+    notes = {"drift": "'overall' = plain mean of the sequence values; 'pooled' = mean over all their segments "
+                      "(KITTI devkit). r in deg/100 m.",
+             "ate": "Avg. = mean of the sequences. * = SE(3)-aligned ATE, otherwise raw.",
+             "rpe": "RMSE over consecutive frames; RPE_t in mm, RPE_r in deg. Avg. = mean of the sequences."}
+    heads = {"drift": "", "ate": "ATE (m)", "rpe": "RPE"}
+    titles = {"drift": "KITTI drift (t_rel, r_rel) on {}", "ate": "ATE (m) on {}; * = SE(3)-aligned",
+              "rpe": "RPE RMSE on {}"}
+    title = entry.get("title") or titles[metric].format(", ".join(seqs))
+    return Layout(str(name), str(title), tuple(seqs) + extra,
+                  pair, {q: q for q in seqs}, heads[metric], note=notes[metric],
+                  pair_tex={"drift": _DRIFT_PAIR_TEX, "rpe": _RPE_PAIR_TEX}.get(metric, ()), metric=metric)
+
+
+def spec_layouts(spec: dict) -> dict[str, Layout]:
+    """The paper's layouts and the spec's own (`layouts:`), by name."""
+    return {**LAYOUTS, **spec.get("_layouts", {})}
+
+
 def load_spec(path: str | Path) -> dict:
     """A results spec (YAML): `spec_version`, optional `gt`, and `rows` naming method, config, table, predictions."""
     path = Path(path)
@@ -230,6 +275,11 @@ def load_spec(path: str | Path) -> dict:
         raise ConfigError(f"{path}: the top level must be a mapping (spec_version, gt, rows)")
     if spec.get("spec_version") != SPEC_VERSION:
         raise ConfigError(f"{path}: spec_version must be {SPEC_VERSION}, got {spec.get('spec_version')!r}")
+    own = spec.get("layouts") or {}
+    if not isinstance(own, dict):
+        raise ConfigError(f"{path}: layouts must map a table name to its sequences and metric")
+    spec["_layouts"] = {str(k): free_layout(str(k), v, str(path)) for k, v in own.items()}
+    layouts = spec_layouts(spec)
     rows = spec.get("rows") or []
     if not isinstance(rows, list):
         raise ConfigError(f"{path}: rows must be a list")
@@ -247,9 +297,10 @@ def load_spec(path: str | Path) -> dict:
                 isinstance(preds, list) and preds and all(isinstance(p, str) and p for p in preds)):
             raise ConfigError(f"{where}: predictions must be a folder (a prediction folder or seed set) or a "
                               "non-empty list of folders")
-        if row["table"] not in LAYOUTS:
-            raise ConfigError(f"{where}: unknown table {row['table']!r} (one of {', '.join(LAYOUTS)})")
-        columns = LAYOUTS[row["table"]].sequences
+        if row["table"] not in layouts:
+            raise ConfigError(f"{where}: unknown table {row['table']!r} (one of {', '.join(layouts)}, or a "
+                              "table of your own under layouts:)")
+        columns = layouts[row["table"]].sequences
         chosen = row.get("sequences")
         if chosen is not None:
             if not isinstance(chosen, dict) or not all(
@@ -321,7 +372,7 @@ def _measured_rows(layout: Layout, row: dict, result: EvalResult) -> list[Row]:
         vals = [_mean([getter(seqs[n]) for n in cols[c]]) for c in layout.columns if c not in _DERIVED]
         return vals + [_mean(vals)]
 
-    if layout.kind == "rpe":
+    if layout.kind == "rpe" or layout.metric == "rpe":
         t_mm = per_column(lambda s: 1000.0 * s.rpe["translation"]["rmse"])
         r_deg = per_column(lambda s: s.rpe["rotation"]["rmse"])
         return [Row(group, row["method"], "measured", [v for pair in zip(t_mm, r_deg) for v in pair])]
@@ -358,12 +409,13 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
     from admbench.eval.plot_plane import record_datasets, store_dataset
     from admbench.eval.prediction_folder import check_pose_counts
 
-    kinds = [k for k in LAYOUTS if any(r["table"] == k for r in spec["rows"])] or list(spec.get("tables", []))
-    tables = {k: Table(LAYOUTS[k], _reported_rows(k) if include_reported else []) for k in kinds}
+    layouts = spec_layouts(spec)
+    kinds = [k for k in layouts if any(r["table"] == k for r in spec["rows"])] or list(spec.get("tables", []))
+    tables = {k: Table(layouts[k], _reported_rows(k) if include_reported and k in LAYOUTS else []) for k in kinds}
     gt_cache: dict[str, dict] = {}
     loaded = {}
     for row in spec["rows"]:
-        layout = LAYOUTS[row["table"]]
+        layout = layouts[row["table"]]
         names = sorted(set(sum(_column_sequences(layout, row).values(), [])))
         gt_all = gt_cache.setdefault(row["gt"], load_ground_truth(row["gt"]))
         sources = row_sources(row)
@@ -417,7 +469,7 @@ def _is_num(v) -> bool:
 
 def _decimals(layout: Layout, column: int) -> int:
     """Decimals of a column: RPE_r (deg) needs three, as in the paper; every other value two."""
-    return 3 if layout.kind == "rpe" and column % 2 == 1 else 2
+    return 3 if (layout.kind == "rpe" or layout.metric == "rpe") and column % 2 == 1 else 2
 
 
 def _fmt(v, decimals: int, pm: str = "±") -> str:
