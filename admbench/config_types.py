@@ -18,7 +18,7 @@ from admbench.yaml_io import load_yaml, yaml_problem  # noqa: F401 - yaml_proble
 
 #: Integer ranges: every model size is at most this (the paper's largest layer is 1024 wide).
 MODEL_INT_MAX = 8192
-INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "train.epochs": (0, 10**6),
+INT_RANGES = {"train.seed": (0, 2**32 - 1), "train.num_workers": (0, 256), "train.cache_mb": (0, 10**7), "train.epochs": (0, 10**6),
               "train.window": (1, 10**4), "train.stride": (1, 10**6), "train.batch_size": (1, 65536)}
 FLOAT_ABS_MAX = 1e6
 #: Sections that, when given, must be mappings (missing keys take their defaults in load_config).

@@ -47,6 +47,7 @@ train:
   seed: 0                             # model init, sample order and augmentation
   num_workers: 0                      # DataLoader worker processes (persistent, with prefetch)
   prefetch_factor: 2                  # batches each worker keeps ready
+  cache_mb: 2048                      # store arrays kept in memory after their first read (0: read from disk)
   device: auto                        # auto (cuda when available, else cpu), cpu, cuda, cuda:1, ...
   precision: fp32                     # fp32 | bf16 | fp16 (autocast; fp16 adds a gradient scaler)
   compile: false                      # torch.compile the model for training

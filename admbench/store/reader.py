@@ -20,11 +20,30 @@ from admbench.store import integrity
 from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, StoreError
 
 
+class ReadCache:
+    """A byte budget for whole arrays kept in memory after their first read, shared by a store's sequences.
+
+    Training reads short windows at random places: from disk each read decodes its shard's chunks again
+    (most of an epoch's time on small models); from memory it is a copy. The bytes are the same either way."""
+
+    def __init__(self, budget_bytes: int):
+        self.budget, self.used = int(budget_bytes), 0
+
+    def take(self, nbytes: int) -> bool:
+        """Reserve ``nbytes`` if they fit in what is left of the budget."""
+        if self.used + nbytes > self.budget:
+            return False
+        self.used += nbytes
+        return True
+
+
 class SequenceView:
     """One sequence group: its arrays (lazy zarr arrays), attributes and frame count."""
 
     def __init__(self, name: str, group: zarr.Group, store_path: Path | None = None,
-                 shard_frames: int = DEFAULT_SHARD_FRAMES, verify: bool = False):
+                 shard_frames: int = DEFAULT_SHARD_FRAMES, verify: bool = False, cache: ReadCache | None = None):
+        self.cache = cache
+        self._held: dict[str, np.ndarray] = {}
         self.name = name
         self.group = group
         self.attrs: dict[str, Any] = dict(group.attrs)
@@ -77,6 +96,14 @@ class SequenceView:
         stop = len(self) if stop is None else stop
         if not 0 <= start <= stop <= len(self):
             raise StoreError(f"sequence {self.name!r}: frame range [{start}, {stop}) outside [0, {len(self)})")
+        held = self._held.get(name)
+        if held is None and self.cache is not None and self.cache.take(int(self.arrays[name].nbytes)):
+            held = self._held[name] = self._read(name, 0, len(self))
+        if held is not None:
+            return held[start:stop].copy()   # a fresh array, as a read from disk gives
+        return self._read(name, start, stop)
+
+    def _read(self, name: str, start: int, stop: int) -> np.ndarray:
         if self.verify:
             self._check_blocks(name, start, stop)
         try:
@@ -89,9 +116,10 @@ class SequenceView:
 class Store:
     """An opened store; index it with a sequence name."""
 
-    def __init__(self, path: Path, root: zarr.Group, verify: bool = False):
+    def __init__(self, path: Path, root: zarr.Group, verify: bool = False, cache_bytes: int = 0):
         self.path = path
         self.root = root
+        self.cache = ReadCache(cache_bytes) if cache_bytes > 0 else None
         self.attrs: dict[str, Any] = dict(root.attrs)
         self.verify = verify
         self._views: dict[str, SequenceView] = {}
@@ -117,7 +145,8 @@ class Store:
             raise StoreError(f"{self.path}: no sequence {name!r}; it has {', '.join(self.sequences()) or 'none'}")
         if name not in self._views:  # one view per sequence, so each block is verified once
             self._views[name] = SequenceView(name, self.root[name], self.path,
-                                             int(self.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES)), self.verify)
+                                             int(self.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES)), self.verify,
+                                             self.cache)
         return self._views[name]
 
     def read(self, seq: str, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
@@ -125,11 +154,13 @@ class Store:
         return self[seq].read(name, start, stop)
 
 
-def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = True) -> Store:
+def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = True,
+               cache_bytes: int = 0) -> Store:
     """Open a store read-only; refuses other format versions and (unless allowed) incomplete stores.
 
     ``verify`` (complete stores): check every array and shard file now, and each block's content
-    hash on its first read.
+    hash on its first read. ``cache_bytes``: keep whole arrays in memory after their first read, up to
+    this many bytes (`ReadCache`).
     """
     path = Path(path)
     if not path.exists():
@@ -144,7 +175,7 @@ def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = 
     if version != FORMAT_VERSION:
         raise StoreError(f"{path}: store format {version}, this admbench reads format {FORMAT_VERSION}; "
                          "re-create it with this version's `admbench preprocess`")
-    store = Store(path, root, verify=False)
+    store = Store(path, root, verify=False, cache_bytes=cache_bytes)
     if not store.complete and not allow_incomplete:
         raise StoreError(f"{path}: incomplete store (preprocessing was interrupted or failed); re-run the same "
                          "`admbench preprocess` command to resume it, or open with allow_incomplete=True")

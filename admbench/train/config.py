@@ -38,6 +38,7 @@ class TrainConfig:
     seed: int = 0
     num_workers: int = 0
     prefetch_factor: int = 2  #: batches each loader worker keeps ready (with num_workers > 0)
+    cache_mb: int = 2048  #: store arrays kept in memory after their first read, per dataset and loader process
     device: str = "auto"  #: auto (cuda when available), cpu, cuda, cuda:N
     precision: str = "fp32"  #: fp32 | bf16 | fp16 (autocast; fp16 with a gradient scaler)
     compile: bool = False  #: torch.compile the model for training

@@ -100,14 +100,17 @@ class WindowDataset(Dataset):
     def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = 10, stride: int = 1,
                  sequences: Sequence[str] | None = None, split: str | None = None,
                  augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False,
-                 motion_frame: str = "body", statistics: dict[str, Any] | None = None):
+                 motion_frame: str = "body", statistics: dict[str, Any] | None = None, cache_mb: int = 0):
         self.paths = [Path(p) for p in stores]
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)
         self.augment = augment or Augment()
         self.seed, self.epoch = int(seed), 0
         self.test_degradations: list = []  #: (Degradation, {sequence: frame mask} or None = every frame)
-        self._stores = [open_store(p, allow_incomplete=allow_incomplete) for p in self.paths]
+        # ``cache_mb``: arrays kept in memory after their first read (`admbench.store.ReadCache`), split over the
+        # stores; windows are read at random places, each read from disk decoding its chunks again.
+        per_store = int(cache_mb) * 2**20 // max(1, len(self.paths))
+        self._stores = [open_store(p, allow_incomplete=allow_incomplete, cache_bytes=per_store) for p in self.paths]
         if self.augment.mirror_prob and "radar" in self.sensors:
             for path, store in zip(self.paths, self._stores):
                 if not symmetric_radar_grid(dict(store.attrs)):

@@ -70,7 +70,7 @@ def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequenc
     return WindowDataset(stores, sensors, window=int(tcfg["window"]), stride=int(tcfg.get("stride", 1)),
                          sequences=sequences, augment=Augment.from_config(dcfg.get("augment")) if augment else None,
                          seed=int(tcfg.get("seed", 0)), motion_frame=str(dcfg.get("motion_frame", "body")),
-                         statistics=statistics)
+                         statistics=statistics, cache_mb=int(tcfg.get("cache_mb", 2048)))
 
 
 def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
