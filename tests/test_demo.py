@@ -1,12 +1,13 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
 Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
-package data `admbench/eval/data/demo_spread.json`): this CPU (AVX2) natively at training seeds 0 and 1, with
-oneDNN limited to SSE4.1 at seed 0, plus the AVX-512/AMX machine of the same kind a fresh clone ran on (seed 0).
-Over those, held-out t_rel 10.65-14.14 %, the degradation-trained twin's t_rel gap (degraded - clean) 0.19-0.50x
-the clean-trained model's, and its IMU rotation-weight ratio x0.44-x0.97: the weight fell in every run, but at
-seed 1 only by 3 %, so that assert (< 1) has the thinnest margin of all and is the first to revisit with more
-seeds. The other asserts keep a margin over the worst run.
+package data `admbench/eval/data/demo_spread.json`): training seeds 0, 1, 2 on this CPU (AVX2, where
+`ATEN_CPU_CAPABILITY=avx2` is the native path) natively and with no vector kernels (`ATEN_CPU_CAPABILITY=default`,
+`ONEDNN_MAX_CPU_ISA=SSE41`), seed 0 with oneDNN limited to SSE4.1, plus the AVX-512/AMX machine of the same kind
+a fresh clone ran on (seed 0): 8 runs. Over those, held-out t_rel 6.61-14.14 % (asserted <= 16), the
+degradation-trained twin's t_rel gap (degraded - clean) 0.19-0.50x the clean-trained model's (asserted < 1x), and
+its IMU rotation-weight ratio x0.44-x0.97: the weight fell in every run, but at native seed 1 only by 3 %, so
+that assert (< 1) has the thinnest margin of all and is the first to revisit with more seeds.
 
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
@@ -56,7 +57,7 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 10.65-14.14 % (module docstring)
+    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 6.61-14.14 % (module docstring)
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
