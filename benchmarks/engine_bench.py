@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
 
 CONFIGS = (("local", 1), ("local", 2), ("dask", 1), ("dask", 2))
 

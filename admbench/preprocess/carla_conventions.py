@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from admbench.geometry.se3 import MIRROR_Y, euler_to_matrix, invert, make_pose
+from admbench.geometry.se3 import MIRROR_Y, euler_to_matrix, invert, make_pose  # noqa: F401  (MIRROR_Y re-exported: the mirror these conventions use)
 
 
 

@@ -75,7 +75,6 @@ def test_bad_input_on_dask_fails_with_the_usual_message(cluster, tmp_path):
 
 @pytest.mark.slow
 def test_killed_dask_worker_block_is_redone(reference24, cluster, tmp_path):
-    from distributed import Client
 
     log = tmp_path / "reads.log"
     out = tmp_path / "killed.zarr"

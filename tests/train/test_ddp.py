@@ -5,7 +5,6 @@ statistics legitimately differ from full-batch ones (standard DDP behaviour).
 """
 
 import json
-import os
 
 import pytest
 import torch
