@@ -18,6 +18,8 @@ checks a demo trained with another seed (`DemoSettings.train_seed`).
 import json
 import math
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -29,10 +31,24 @@ REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("demo")   # one worker runs (or reuses) the demo for all of them
 
 
+RUN_DEMO = """
+import sys
+from pathlib import Path
+from admbench.demo import DemoSettings, run_demo
+run_demo(Path(sys.argv[1]), DemoSettings(train_seed=int(sys.argv[2])), log=lambda line: None)
+"""
+
+
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = Path(os.environ.get("ADMBENCH_DEMO_OUT", REPO / ".admbench-cache" / "demo"))
     settings = DemoSettings(train_seed=int(os.environ.get("ADMBENCH_DEMO_TRAIN_SEED", "0")))
+    if not (out / "summary.json").is_file():
+        # Made (or resumed) as `admbench demo` makes it, with every core: a test worker's thread share
+        # (tests/conftest.py) would train with other summation orders, i.e. another run than the user's.
+        env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+        subprocess.run([sys.executable, "-c", RUN_DEMO, str(out), str(settings.train_seed)], env=env, cwd=REPO,
+                       check=True)
     return out, run_demo(out, settings, log=lambda *_: None)
 
 
