@@ -21,6 +21,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from admbench.errors import ConfigError, InputError
+from admbench.ownership import MARKER, remove_owned, write_marker
 
 FORMATS = ("rosbag1", "rosbag2", "rosbag2-mcap")
 TOPICS = {"lidar": "/velodyne", "imu": "/imu", "rgb": "/image_2", "gt": "/gt"}
@@ -144,6 +145,10 @@ def _raw_imu(seq, raw_root: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return stamps, samples, np.asarray(raw.calib.T_velo_imu, dtype=np.float64)
 
 
+#: Ownership kind of the hidden folder a bag is written in before it is moved to its final name.
+STAGE_KIND = "bag-staging"
+
+
 def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: str,
                      sequences: Sequence[str] | None = None) -> list[Path]:
     """One bag per sequence in ``out_dir`` (``NN.bag`` for ROS1, folder ``NN`` for ROS2) + extrinsics.yaml."""
@@ -170,9 +175,8 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
         # Written under its final name inside a hidden staging folder, then moved up: a rosbag2/MCAP bag
         # names its data file after its folder, so a renamed ``00.partial/`` would keep ``00.partial.db3``.
         stage = out_dir / f".{path.name}.partial"
-        if stage.is_dir():
-            shutil.rmtree(stage)
-        stage.mkdir()
+        remove_owned(stage, STAGE_KIND)          # a leftover of an interrupted run; refused if not ours
+        write_marker(stage, STAGE_KIND)
         tmp = stage / path.name
         bag = _BagOut(tmp, fmt)
         try:
@@ -191,6 +195,7 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
         if path.is_dir():
             shutil.rmtree(path)
         tmp.replace(path)
+        (stage / MARKER).unlink()
         stage.rmdir()
         written.append(path)
     (out_dir / "extrinsics.yaml").write_text(yaml.safe_dump(extrinsics, sort_keys=False))

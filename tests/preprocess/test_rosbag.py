@@ -60,6 +60,25 @@ def test_bag_and_native_layout_give_identical_stores(native, fmt):
     assert np.array_equal(np.asarray(a["05"].attrs["T_cam0_velo"]), np.asarray(b["05"].attrs["T_body_lidar"]))
 
 
+def test_bag_staging_deletes_only_its_own_leftover(native):
+    from admbench.ownership import OwnershipError, write_marker
+    from admbench.synth.rosbag_writer import STAGE_KIND, write_kitti_bags
+
+    tmp, raw, _ = native
+    out = tmp / "staged"
+    mine = out / ".05.partial"                    # a user's folder with the staging name
+    mine.mkdir(parents=True)
+    (mine / "thesis.tex").write_text("keep me")
+    with pytest.raises(OwnershipError):
+        write_kitti_bags(raw / "odometry" / "dataset", raw / "raw", out, "rosbag2")
+    assert (mine / "thesis.tex").read_text() == "keep me"
+    (mine / "thesis.tex").unlink()
+    write_marker(mine, STAGE_KIND)                # an interrupted run's own leftover is cleared
+    (mine / "05").mkdir()
+    bag = write_kitti_bags(raw / "odometry" / "dataset", raw / "raw", out, "rosbag2")[0]
+    assert bag == out / "05" and not mine.exists()
+
+
 def test_ground_truth_from_a_kitti_file_is_bit_identical(native):
     tmp, raw, native_store = native
     gt = raw / "odometry" / "dataset" / "poses" / "05.txt"
