@@ -35,9 +35,12 @@ def warn_validation_on_training(stores: Sequence[Path], val_stores: Sequence[Pat
     (a bag store, a store of one drive), would score sequences the model trains on."""
     from admbench.store import open_store
 
-    trained = {(Path(p).resolve(), n) for p in stores for n in open_store(p).sequences()
+    def names(path: Path) -> list[str]:   # the sequence list only: the dataset verifies the stores
+        return open_store(path, verify=False).sequences()
+
+    trained = {(Path(p).resolve(), n) for p in stores for n in names(p)
                if train_sequences is None or n in train_sequences}
-    both = sorted(n for p in val_stores for n in open_store(p).sequences() if (Path(p).resolve(), n) in trained)
+    both = sorted(n for p in val_stores for n in names(p) if (Path(p).resolve(), n) in trained)
     if both:
         log.warning("validating on sequences it also trains on (%s): the store has no train/test split; name them "
                     "with --train-sequences / --val-sequences (an empty --val-sequences '' validates on none)",
