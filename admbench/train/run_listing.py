@@ -62,8 +62,18 @@ def find_runs(root: str | Path) -> list[RunSummary | SeedSetSummary]:
     return list(_walk(root, 0))
 
 
-def _walk(folder: Path, depth: int):
+def run_kind(folder: Path) -> str | None:
+    """The folder's marker kind; a run written before markers existed (config.yaml and checkpoints/latest, no
+    marker: it gets one on its next --resume) reads as a run, for listing and comparing only."""
     kind = output_kind(folder)
+    if kind is None and read_marker(folder) is None and (folder / "config.yaml").is_file() \
+            and (folder / "checkpoints" / "latest").is_file():
+        return RUN
+    return kind
+
+
+def _walk(folder: Path, depth: int):
+    kind = run_kind(folder)
     if kind == RUN:
         yield summarise_run(folder)
         return
@@ -227,7 +237,7 @@ def _shown_metric(key: str) -> bool:
 
 
 def _one_run(path: Path) -> RunSummary:
-    kind = output_kind(path) if path.is_dir() else None
+    kind = run_kind(path) if path.is_dir() else None
     if kind == SEED_SET:
         raise AdmbenchError(f"{path}: is a seed set; compare two runs, e.g. {path / 'seed-0'}")
     if kind != RUN:

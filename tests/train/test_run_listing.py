@@ -85,3 +85,19 @@ def test_what_is_not_a_run_is_one_line(runs, tmp_path, capsys):
     assert "not a folder" in _one_line(capsys)
     assert main(["runs", str(tmp_path)]) == 0 and "no run folders under" in capsys.readouterr().out
     assert find_runs(runs / "fake.zarr") == []   # a store is not entered
+
+
+def test_a_run_written_before_markers_is_listed_and_compared(runs, tmp_path, capsys):
+    import shutil
+
+    from admbench.ownership import MARKER
+
+    old = tmp_path / "old" / "a"
+    shutil.copytree(runs / "a", old)
+    (old / MARKER).unlink()                        # as runs of earlier admbench versions are
+    assert [r.path for r in find_runs(tmp_path / "old")] == [old]
+    capsys.readouterr()
+    assert main(["runs", "compare", str(old), str(runs / "deep" / "b")]) == 0
+    assert "train.lr" in capsys.readouterr().out
+    (old / "checkpoints" / "latest").unlink()      # no checkpoint: not a run
+    assert find_runs(tmp_path / "old") == []
