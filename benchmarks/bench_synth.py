@@ -4,7 +4,11 @@ All configurations run from this one process. The baseline is the real-sensor de
 64 x 2083, 1241x376 camera with shadows) rendered without frame workers; each other configuration
 prints its time and its speed ratio against it.
 Then one CARLA-Loc-layout town (3 weathers x static/dynamic) at the demo's sensor sizes, one process
-against one per core. Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME]
+against one per core. First, the ray casts of one frame (LiDAR sweep + camera rays) against the frame's
+scene rebuilt whole (static world and cars in one hierarchy, as a frame was cast before) and against the
+static world's kept hierarchy plus a per-frame car scene (what the generators do), with the share of
+rays whose closest hit differs between the two.
+Usage: .venv/bin/python benchmarks/bench_synth.py [--frames 300] [--only NAME] [--casts-only]
 """
 
 from __future__ import annotations
@@ -29,11 +33,59 @@ CONFIGS = {
 }
 
 
+def bench_casts(frames: int = 40) -> None:
+    """Per-frame ray casting: whole-scene rebuild (baseline) vs kept static hierarchy + car scene."""
+    import numpy as np
+    import open3d as o3d
+
+    from admbench.synth.camera import pixel_rays, rotate
+    from admbench.synth.kitti import KittiSynthOptions, scene
+    from admbench.synth.kitti_calib import build_calib
+    from admbench.synth.raycast import _rays, cast
+
+    opts = KittiSynthOptions(frames=frames * 5, seed=0, image_size=(310, 94), lidar_beams=32, lidar_columns=512)
+    calib = build_calib(opts.image_size)
+    traj, world, n = scene(opts, "00", calib)
+    rng = np.random.default_rng(0)
+    lidar = rng.normal(size=(32 * 512, 3)).astype(np.float32)
+    lidar /= np.linalg.norm(lidar, axis=1, keepdims=True)
+    cam = pixel_rays(calib.P[2][:, :3], *opts.image_size).astype(np.float32)
+    whole = kept = 0.0
+    differ = total = 0
+    for k in range(0, n, 5):
+        tk = k * opts.frame_period
+        pose = traj.pose(np.array([tk]))[0]
+        o = pose[:3, 3].astype(np.float32)
+        dirs = np.concatenate([lidar, rotate(cam, pose[:3, :3].astype(np.float32))])
+        t0 = time.perf_counter()
+        frame_scene = world.scene_at(tk)   # the cars of this instant (both ways need them)
+        t_cars = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        hits = cast(frame_scene, o, dirs)
+        kept += t_cars + time.perf_counter() - t0
+        t0 = time.perf_counter()
+        one = o3d.t.geometry.RaycastingScene()
+        for mesh in frame_scene.meshes:
+            one.add_triangles(o3d.core.Tensor(mesh.vertices), o3d.core.Tensor(mesh.triangles))
+        t_one = one.cast_rays(_rays(o, dirs))["t_hit"].numpy()
+        whole += t_cars + time.perf_counter() - t0
+        differ += int(np.sum(~((t_one == hits.t.astype(np.float32)) | (np.isinf(t_one) & np.isinf(hits.t)))))
+        total += len(dirs)
+    m = len(range(0, n, 5))
+    print(f"ray casts per frame ({len(lidar)} LiDAR + {len(cam)} camera rays, {m} frames): whole scene rebuilt "
+          f"{whole / m * 1e3:.1f} ms, kept static + car scene {kept / m * 1e3:.1f} ms, speed x{whole / kept:.2f}; "
+          f"closest-hit distances differing: {differ} of {total}", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--only", default=None, help="run only configurations whose name contains this text")
+    ap.add_argument("--casts-only", action="store_true", help="only the per-frame ray-casting comparison")
     args = ap.parse_args()
+    bench_casts()
+    if args.casts_only:
+        return
     base = None
     for name, kw in CONFIGS.items():
         if args.only and args.only not in name and base is not None:

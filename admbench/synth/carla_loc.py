@@ -31,7 +31,7 @@ from admbench.synth.camera import pixel_rays, render, to_bgr8
 from admbench.synth.common import frame_markers, staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
-from admbench.synth.parallel import FramePool, auto_workers
+from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
 from admbench.synth.radar import RadarModel, detect
 from admbench.synth.trajectory import MotionLimits, procedural_trajectory
 from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image
@@ -125,10 +125,11 @@ def generate_carla_loc(out_dir, *, towns=("Town01",), frames: int = 300, weather
                "weathers": list(weathers), "dynamics": list(dynamics), "seed": int(seed), "shadows": bool(shadows),
                "sensors": asdict(sensors), "imu_noise": asdict(imu_noise), "world": asdict(world_opts),
                "motion": asdict(motion)}
-    with staged_output(Path(out_dir), overwrite, request, kind=KIND) as root:
+    with staged_output(Path(out_dir), overwrite, request, kind=KIND) as root, \
+            WorkerProcesses(auto_workers(int(frames), workers)) as processes:
         for town in towns:
             info = _town(root / town, town, int(frames), weathers, dynamics, int(seed), sensors, shadows,
-                         imu_noise, world_opts, motion, progress, workers, frame_markers(root, town))
+                         imu_noise, world_opts, motion, progress, workers, frame_markers(root, town), processes)
             for w in weathers:
                 for d in dynamics:
                     summary["sequences"][f"{town}/{w}/{d}"] = info
@@ -169,10 +170,10 @@ def _town_scene(job: _TownJob):
 
 def _town(tdir: Path, town: str, n: int, weathers, dynamics, seed: int, sensors: CarlaSensors, shadows: bool,
           imu_noise: ImuNoise, world_opts: WorldOptions, motion: MotionLimits, progress, workers: int | None,
-          markers: Path) -> dict:
+          markers: Path, processes: WorkerProcesses) -> dict:
     job = _TownJob(tdir, town, n, tuple(weathers), tuple(dynamics), seed, sensors, shadows, world_opts, motion)
     # Frame workers start first: they import and build the scene while this process writes the tables.
-    with FramePool(_TownFrameWriter, job, auto_workers(n, workers), n, markers) as pool:
+    with FramePool(_TownFrameWriter, job, auto_workers(n, workers), n, markers, processes) as pool:
         traj, world, degr = _town_scene(job)
         _town_tables(job, traj, degr, imu_noise)
         counts = pool.map(None if progress is None else (lambda done: progress(town, done, n)))

@@ -29,7 +29,7 @@ from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib, build_calib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
 from admbench.synth.oxts import DATAFORMAT, format_packet, oxts_packets
-from admbench.synth.parallel import FramePool, auto_workers
+from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
 from admbench.synth.trajectory import MotionLimits, Trajectory, procedural_trajectory, read_kitti_poses, trajectory_from_poses
 from admbench.synth.world import World, WorldOptions
 
@@ -131,12 +131,13 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
         write_text(raw / "calib_velo_to_cam.txt", calib.velo_to_cam)
         write_text(raw / "calib_imu_to_velo.txt", calib.imu_to_velo)
         mapping = ["Nr.     Sequence name     Start   End"]
-        for i, seq in enumerate(sequences):
-            drive = f"{opts.first_drive + i:04d}"
-            info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress, workers,
-                             frame_markers(root, seq))
-            mapping.append(f"{seq}: {opts.date}_drive_{drive} {0:06d} {info['frames'] - 1:06d}")
-            summary["sequences"][seq] = info
+        with WorkerProcesses(auto_workers(opts.frames, workers)) as processes:
+            for i, seq in enumerate(sequences):
+                drive = f"{opts.first_drive + i:04d}"
+                info = _sequence(odo, raw, seq, drive, i, opts, calib, trajectory, progress, workers,
+                                 frame_markers(root, seq), processes)
+                mapping.append(f"{seq}: {opts.date}_drive_{drive} {0:06d} {info['frames'] - 1:06d}")
+                summary["sequences"][seq] = info
         write_text(root / "odometry" / "mapping.txt", "\n".join(mapping) + "\n")
         manifest = {"generator": "admbench synth kitti", "options": _plain(asdict(opts)),
                     "trajectory": str(trajectory) if trajectory is not None else "procedural",
@@ -216,7 +217,7 @@ class _FrameWriter:
 
 
 def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: KittiSynthOptions, calib: KittiCalib,
-              trajectory, progress, workers: int | None, markers: Path) -> dict:
+              trajectory, progress, workers: int | None, markers: Path, processes: WorkerProcesses) -> dict:
     traj, n = _trajectory(opts, seq, calib, trajectory)
     seq_dir = odo / "sequences" / seq
     sync = raw / f"{opts.date}_drive_{drive}_sync"
@@ -226,7 +227,7 @@ def _sequence(odo: Path, raw: Path, seq: str, drive: str, index: int, opts: Kitt
         d.mkdir(parents=True, exist_ok=True)
     # Frame workers start first: they import and build the scene while this process writes the rest.
     job = _FrameJob(opts, seq, calib, trajectory, seq_dir, sync)
-    with FramePool(_FrameWriter, job, auto_workers(n, workers), n, markers) as pool:
+    with FramePool(_FrameWriter, job, auto_workers(n, workers), n, markers, processes) as pool:
         info = _sequence_tables(odo, seq_dir, sync, extract, seq, index, opts, calib, traj, n)
         counts = pool.map(None if progress is None else (lambda done: progress(seq, done, n)))
     return {**info, "frames": n, "drive": f"{opts.date}_drive_{drive}", "raw_start": 0, "raw_end": n - 1,

@@ -46,21 +46,73 @@ def auto_workers(frames: int, workers: int | None) -> int:
     return max(1, min(usable_cpus(), frames // MIN_FRAMES_PER_WORKER))
 
 
+class WorkerProcesses:
+    """Up to ``count`` frame workers kept for a whole run: each renders one job's frames after another.
+
+    Starting a worker (imports, about 1.5 s) once per run instead of once per sequence saves that much
+    per sequence. Workers start on first use; every message a worker sends arrives, tagged with its
+    index, in one inbox.
+    """
+
+    def __init__(self, count: int):
+        self.count = int(count)
+        self._children: list[subprocess.Popen] = []
+        self.inbox: queue.Queue = queue.Queue()
+
+    def start(self, n: int) -> None:
+        """Have at least min(n, count) workers running."""
+        env = dict(os.environ, **{k: "1" for k in _THREAD_VARS})
+        root = str(Path(__file__).resolve().parents[2])
+        env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")] if p])
+        while len(self._children) < min(n, self.count):
+            child = subprocess.Popen([sys.executable, "-m", "admbench.synth.parallel"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, env=env)
+            threading.Thread(target=_drain, args=(len(self._children), child, self.inbox), daemon=True).start()
+            self._children.append(child)
+
+    def send(self, i: int, message) -> None:
+        try:
+            pickle.dump(message, self._children[i].stdin)
+            self._children[i].stdin.flush()
+        except BrokenPipeError:   # the worker failed; its message is in the inbox
+            pass
+
+    def close(self, failed: bool = False) -> None:
+        for child in self._children:
+            if failed:
+                child.kill()
+            elif child.stdin and not child.stdin.closed:
+                try:
+                    child.stdin.close()
+                except BrokenPipeError:
+                    pass
+            child.wait()
+        self._children = []
+
+    def __enter__(self) -> "WorkerProcesses":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(failed=exc_type is not None)
+
+
 class FramePool:
-    """Calls ``factory(job)(k)`` for the frames 0..frames-1 still to do, here or in ``workers`` child processes.
+    """Calls ``factory(job)(k)`` for the frames 0..frames-1 still to do, here or in ``workers`` worker processes.
 
     With ``markers`` (a folder), a frame whose marker exists is done: its recorded result is used and it is
     not rendered again; each newly finished frame gets a marker, written after all its files, so a resumed
     run re-renders exactly the frames that may be incomplete. Worker w renders every workers-th frame to do
-    (no workers start when nothing is left). Create the pool before other per-sequence work so the
-    children import and build the scene meanwhile; ``map`` returns the per-frame results (JSON values)
-    in frame order.
+    (no workers start when nothing is left). ``processes`` (a WorkerProcesses) lends running workers across
+    pools; without it the pool starts and stops its own. Create the pool before other per-sequence work so
+    the workers build the scene meanwhile; ``map`` returns the per-frame results (JSON values) in frame order.
     """
 
-    def __init__(self, factory: Callable, job, workers: int, frames: int, markers: Path | None = None):
+    def __init__(self, factory: Callable, job, workers: int, frames: int, markers: Path | None = None,
+                 processes: WorkerProcesses | None = None):
         self._factory, self._job, self._children, self._markers = factory, job, [], markers
         self._results: list = [None] * frames
         self._pending = []
+        self._processes, self._own = processes, processes is None
         if markers is not None:
             markers.mkdir(parents=True, exist_ok=True)
         for k in range(frames):
@@ -70,16 +122,15 @@ class FramePool:
             else:
                 self._pending.append(k)
         workers = min(workers, len(self._pending))
+        if processes is not None:
+            workers = min(workers, processes.count)
         if workers > 1:
-            env = dict(os.environ, **{k: "1" for k in _THREAD_VARS})
-            root = str(Path(__file__).resolve().parents[2])
-            env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")] if p])
-            for _ in range(workers):
-                child = subprocess.Popen([sys.executable, "-m", "admbench.synth.parallel"], stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, env=env)
-                pickle.dump((factory, job), child.stdin)
-                child.stdin.flush()
-                self._children.append(child)
+            if self._processes is None:
+                self._processes = WorkerProcesses(workers)
+            self._processes.start(workers)
+            self._children = list(range(workers))
+            for i in self._children:
+                self._processes.send(i, (factory, job))
 
     def map(self, progress: Callable[[int], None] | None = None) -> list:
         """Render the frames to do; ``progress(done)`` counts finished frames, those done before included."""
@@ -105,28 +156,22 @@ class FramePool:
                     finished(k, writer(k))
             return results
         n = len(self._children)
-        inbox: queue.Queue = queue.Queue()
-        for w, child in enumerate(self._children):
-            try:
-                pickle.dump(pending[w::n], child.stdin)
-                child.stdin.close()
-            except BrokenPipeError:   # the child failed while starting; its message is in the pipe
-                pass
-            threading.Thread(target=_drain, args=(child, inbox), daemon=True).start()
-        while done < frames:
-            status, k, value = inbox.get()
-            if status != "ok":
+        for w in self._children:
+            self._processes.send(w, pending[w::n])
+        working = set(self._children)
+        while working:
+            w, (status, k, value) = self._processes.inbox.get()
+            if status == "end":
+                working.discard(w)
+            elif status != "ok":
                 raise value
-            finished(k, value)
+            else:
+                finished(k, value)
         return results
 
     def close(self, failed: bool = False) -> None:
-        for child in self._children:
-            if failed:
-                child.kill()
-            elif child.stdin and not child.stdin.closed:
-                child.stdin.close()
-            child.wait()
+        if self._processes is not None and (self._own or failed):
+            self._processes.close(failed)
         self._children = []
 
     def __enter__(self) -> "FramePool":
@@ -136,21 +181,22 @@ class FramePool:
         self.close(failed=exc_type is not None)
 
 
-def _drain(child: subprocess.Popen, inbox: queue.Queue) -> None:
-    """Forward a child's (status, frame, value) messages; a child that dies without a message is an error."""
+def _drain(index: int, child: subprocess.Popen, inbox: queue.Queue) -> None:
+    """Forward a worker's (status, frame, value) messages; a worker that dies with an error status is an error."""
     try:
         while True:
-            inbox.put(pickle.load(child.stdout))
+            inbox.put((index, pickle.load(child.stdout)))
     except EOFError:
         code = child.wait()
         if code != 0:
-            inbox.put(("error", -1, RuntimeError(f"frame worker exited with status {code}")))
+            inbox.put((index, ("error", -1, RuntimeError(f"frame worker exited with status {code}"))))
     except Exception as e:  # noqa: BLE001 - a broken pipe must reach the waiting parent, not die in this thread
-        inbox.put(("error", -1, e))
+        inbox.put((index, ("error", -1, e)))
 
 
 def _child() -> None:
-    """Worker main: read (factory, job), build the writer, read the frame list, send one message per frame.
+    """Worker main: for each job, read (factory, job), build the writer, read the frame list, send one
+    message per frame and an "end"; stop when the parent closes the pipe.
 
     Ctrl-C reaches the whole process group; the parent handles it (it kills the workers and reports the
     interruption once), so a worker ignores SIGINT instead of printing its own traceback.
@@ -161,21 +207,24 @@ def _child() -> None:
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)   # anything a library prints goes to stderr, not into the result pipe
     inp = sys.stdin.buffer
-    factory, job = pickle.load(inp)
-    try:
-        writer = factory(job)
-        frames = pickle.load(inp)
-    except EOFError:   # the parent failed before sending the frames
-        return
-    except Exception as e:  # noqa: BLE001 - reported to the parent, which raises it
-        _send(out, ("error", -1, e))
-        sys.exit(1)
-    for k in frames:
+    while True:
         try:
-            _send(out, ("ok", k, writer(k)))
-        except Exception as e:  # noqa: BLE001
-            _send(out, ("error", k, e))
+            factory, job = pickle.load(inp)
+            writer = factory(job)
+            frames = pickle.load(inp)
+        except EOFError:   # the parent is done (or failed before sending the frames)
+            return
+        except Exception as e:  # noqa: BLE001 - reported to the parent, which raises it
+            _send(out, ("error", -1, e))
             sys.exit(1)
+        for k in frames:
+            try:
+                _send(out, ("ok", k, writer(k)))
+            except Exception as e:  # noqa: BLE001
+                _send(out, ("error", k, e))
+                sys.exit(1)
+        del writer
+        _send(out, ("end", -1, None))
 
 
 def _send(out, message) -> None:

@@ -1,8 +1,13 @@
-"""One ray-casting call per sensor reading against the scene of that instant (static world plus moving cars).
+"""One ray-casting call per sensor reading and geometry against the scene of that instant.
 
-The static mesh and the cars of an instant go into one RaycastingScene as two geometries, so every
-query is a single call; surface properties live in contiguous per-triangle arrays and are gathered
-by (geometry offset + primitive id) only when a sensor asks for them.
+The static world is one RaycastingScene built once per sequence: its bounding-volume hierarchy is
+built on the first query and kept. The cars of an instant form a second, small scene rebuilt per
+frame. A query casts against both and keeps the nearer hit (the static hit on a tie), which gives
+the same closest hit as one scene holding both geometries, without rebuilding the world's hierarchy
+every frame (that build was 40 % of a frame's time). Among hits at exactly the same distance (two
+coincident cars) the lowest triangle wins, not whichever the caster's hierarchy happens to visit
+first. Surface properties live in contiguous
+per-triangle arrays and are gathered by (geometry offset + primitive id) only when a sensor asks.
 """
 
 from __future__ import annotations
@@ -27,28 +32,35 @@ class SurfaceTable:
 
 @dataclass(frozen=True)
 class CastScene:
-    """A RaycastingScene and its surface table; geometry g's triangles start at row offsets[g] of the table."""
+    """One RaycastingScene per geometry and their surface table; geometry g's triangles start at row offsets[g]."""
 
-    scene: o3d.t.geometry.RaycastingScene
+    scenes: tuple
     offsets: np.ndarray
     table: SurfaceTable
+    meshes: tuple = ()     #: the geometries' meshes (vertices, triangles), for exact-tie normals
 
 
-def build_scene(meshes, velocities, tensors=None) -> CastScene:
+def geometry_scene(vertices, triangles) -> o3d.t.geometry.RaycastingScene:
+    """A RaycastingScene of one triangle mesh (open3d tensors or arrays); keep it to reuse its hierarchy."""
+    scene = o3d.t.geometry.RaycastingScene()
+    as_tensor = lambda a: a if isinstance(a, o3d.core.Tensor) else o3d.core.Tensor(a)  # noqa: E731
+    scene.add_triangles(as_tensor(vertices), as_tensor(triangles))
+    return scene
+
+
+def build_scene(meshes, velocities, scenes=None) -> CastScene:
     """Scene of SceneMesh-like parts (vertices, triangles, albedo, reflectivity, tag, texture), one geometry each.
 
-    ``velocities`` gives (F, 3) per-triangle velocities or None (static) per mesh; ``tensors`` may hold
-    ready open3d (vertices, triangles) tensors of the first mesh, reused across frames.
+    ``velocities`` gives (F, 3) per-triangle velocities or None (static) per mesh; ``scenes`` may hold
+    ready RaycastingScenes of the first meshes (e.g. the static world's), reused across frames.
     """
-    scene = o3d.t.geometry.RaycastingScene()
-    for i, m in enumerate(meshes):
-        v, f = tensors if (i == 0 and tensors is not None) else (o3d.core.Tensor(m.vertices), o3d.core.Tensor(m.triangles))
-        scene.add_triangles(v, f)
+    ready = list(scenes or ())
+    built = tuple(ready[i] if i < len(ready) else geometry_scene(m.vertices, m.triangles) for i, m in enumerate(meshes))
     sizes = [len(m.triangles) for m in meshes]
     vel = [np.zeros((n, 3), np.float32) if u is None else np.asarray(u, np.float32) for n, u in zip(sizes, velocities)]
     cat = lambda name: np.concatenate([getattr(m, name) for m in meshes])  # noqa: E731
     table = SurfaceTable(cat("albedo"), cat("reflectivity"), cat("tag"), cat("texture"), np.concatenate(vel))
-    return CastScene(scene, np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64), table)
+    return CastScene(built, np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64), table, tuple(meshes))
 
 
 @dataclass
@@ -94,17 +106,50 @@ def _rays(origins: np.ndarray, dirs: np.ndarray) -> o3d.core.Tensor:
 
 
 def cast(scene: CastScene, origins: np.ndarray, dirs: np.ndarray) -> Hits:
-    """Closest hits of unit rays (N, 3) from origins (N, 3) or (3,)."""
-    r = scene.scene.cast_rays(_rays(origins, dirs))
+    """Closest hits of unit rays (N, 3) from origins (N, 3) or (3,), over every geometry of the scene."""
+    rays = _rays(origins, dirs)
+    r = scene.scenes[0].cast_rays(rays)
     t = r["t_hit"].numpy()
+    primitive, normal = r["primitive_ids"].numpy(), r["primitive_normals"].numpy()
+    geometry = np.zeros(len(t), np.int64)
+    for g, other in enumerate(scene.scenes[1:], start=1):
+        r = other.cast_rays(rays)
+        t_g = r["t_hit"].numpy()
+        nearer = t_g < t
+        if nearer.any():
+            rows = np.flatnonzero(nearer)
+            prim_g, normal_g = _lowest_of_ties(other, scene.meshes[g], rays.numpy()[rows], t_g[rows],
+                                               r["primitive_ids"].numpy()[rows], r["primitive_normals"].numpy()[rows])
+            t[rows], primitive[rows], normal[rows], geometry[rows] = t_g[rows], prim_g, normal_g, g
     index = np.flatnonzero(np.isfinite(t))
-    geometry = r["geometry_ids"].numpy()[index]
-    triangle = r["primitive_ids"].numpy()[index].astype(np.int64)
-    if len(scene.offsets) > 1:
-        triangle += scene.offsets[geometry]
-    return Hits(t.astype(np.float64), index, r["primitive_normals"].numpy()[index], triangle, scene.table)
+    triangle = primitive[index].astype(np.int64) + scene.offsets[geometry[index]]
+    return Hits(t.astype(np.float64), index, normal[index], triangle, scene.table)
+
+
+def _lowest_of_ties(scene, mesh, rays: np.ndarray, t: np.ndarray, primitive: np.ndarray, normal: np.ndarray):
+    """Primitive ids and normals of closest hits, the lowest id among hits at exactly the closest distance."""
+    lx = scene.list_intersections(o3d.core.Tensor(np.ascontiguousarray(rays)))
+    counts = np.diff(lx["ray_splits"].numpy())
+    ray = np.repeat(np.arange(len(rays)), counts)
+    t_all, prim_all = lx["t_hit"].numpy(), lx["primitive_ids"].numpy()
+    tie = t_all == t[ray]
+    lowest = np.full(len(rays), np.iinfo(np.int64).max)
+    np.minimum.at(lowest, ray[tie], prim_all[tie].astype(np.int64))
+    change = np.flatnonzero((lowest < primitive) & (np.bincount(ray[tie], minlength=len(rays)) > 1))
+    if len(change) == 0:
+        return primitive, normal
+    primitive, normal = primitive.copy(), normal.copy()
+    primitive[change] = lowest[change]
+    v = np.asarray(mesh.vertices, np.float32)[np.asarray(mesh.triangles)[lowest[change]]]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    normal[change] = n / np.linalg.norm(n, axis=1, keepdims=True)
+    return primitive, normal
 
 
 def occluded(scene: CastScene, origins: np.ndarray, dirs: np.ndarray, max_distance: float = np.inf) -> np.ndarray:
     """Any-hit test (cheaper than a closest-hit cast): True where something lies within max_distance along the ray."""
-    return scene.scene.test_occlusions(_rays(origins, dirs), tfar=max_distance).numpy().astype(bool)
+    rays = _rays(origins, dirs)
+    blocked = scene.scenes[0].test_occlusions(rays, tfar=max_distance).numpy().astype(bool)
+    for other in scene.scenes[1:]:
+        blocked |= other.test_occlusions(rays, tfar=max_distance).numpy().astype(bool)
+    return blocked

@@ -186,8 +186,7 @@ class World:
         self._buildings(parts, rng)
         self._street_furniture(parts, rng)
         self.static = parts.mesh()
-        self._static_tensors = (o3d.core.Tensor(self.static.vertices), o3d.core.Tensor(self.static.triangles))
-        self.static_scene = build_scene([self.static], [None], self._static_tensors)
+        self.static_scene = build_scene([self.static], [None])
         self.moving = self._moving(rng) if dynamic else None
 
     # -- static content ------------------------------------------------------------------------
@@ -339,4 +338,4 @@ class World:
         mesh = parts.mesh()
         tri_vel = np.concatenate([np.repeat(vel, 12, axis=0), np.repeat(vel, 12, axis=0)])
         assert len(tri_vel) == len(mesh.triangles) == 24 * len(idx)
-        return build_scene([self.static, mesh], [None, tri_vel], self._static_tensors)
+        return build_scene([self.static, mesh], [None, tri_vel], self.static_scene.scenes)
