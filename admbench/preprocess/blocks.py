@@ -19,6 +19,7 @@ import numpy as np
 from admbench.errors import InputError
 from admbench.preprocess.base import SequenceSource
 from admbench.preprocess.transforms import SensorTransform
+from admbench.preprocess.worker_setup import frame_worker
 from admbench.store.format import ArraySpec
 from admbench.store.schema import VALID_ARRAY
 from admbench.store.writer import write_block_arrays
@@ -46,13 +47,6 @@ def _channel_sums(values: np.ndarray, mask: np.ndarray | None) -> list[list[floa
         count, weighted = float(m.sum(dtype=np.float64)), flat * m
     return [[count] * flat.shape[0], weighted.sum(axis=1, dtype=np.float64).tolist(),
             np.einsum("ij,ij->i", weighted, flat, dtype=np.float64).tolist()]
-
-
-def single_threaded() -> None:
-    """One thread per worker process for OpenCV, so that N processes use N cores, not N x all."""
-    import cv2
-
-    cv2.setNumThreads(1)
 
 
 def _narrowed(source: SequenceSource, streams: tuple[str, ...]) -> SequenceSource:
@@ -173,7 +167,7 @@ def run_block(plan: Plan, store: str | Path, start: int, stop: int, params: dict
               on_error: str = "raise", worker_process: bool = False) -> dict[str, Any]:
     """Frames [start, stop) of `plan`'s sequence -> its shard files in `store`; returns the block record."""
     if worker_process:
-        single_threaded()
+        frame_worker()
     timing: dict[str, float] = {}
     results = [process_frame(plan, k, params, on_error, timing) for k in range(start, stop)]
     t0 = time.perf_counter()

@@ -16,6 +16,7 @@ from typing import Any, Callable, Iterator
 
 from admbench.errors import AdmbenchError
 from admbench.preprocess.blocks import Plan, run_block
+from admbench.preprocess.worker_setup import keep_large_blocks
 
 ENGINES = ("local", "dask")
 Task = tuple[int, int, int]
@@ -53,9 +54,10 @@ def _quiet_worker() -> None:
     """Pool worker start-up: Ctrl-C (SIGINT to the whole process group) is the parent's to handle.
 
     The parent stops the pool and reports the interruption once; without this, every worker would print
-    its own KeyboardInterrupt traceback.
+    its own KeyboardInterrupt traceback. The worker also keeps large allocations for reuse (worker_setup).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    keep_large_blocks()
 
 
 def _local_task(task: Task) -> dict[str, Any]:
@@ -69,6 +71,7 @@ def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[st
     _STATE.update(plans=plans, store=str(store), params=params, on_error=on_error)
     try:
         if workers <= 1 or len(tasks) <= 1:
+            keep_large_blocks()   # this process is the worker
             for task in tasks:
                 yield _local_task(task)
             return

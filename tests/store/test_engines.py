@@ -119,3 +119,19 @@ def test_cli_engine_options_are_checked(tmp_path, capsys):
                  "--dask-address", "tcp://127.0.0.1:1"])
     assert code == 2 and "--dask-address needs --engine dask" in capsys.readouterr().err
     assert not (tmp_path / "s.zarr").exists()
+
+
+@pytest.mark.slow
+def test_a_dask_scheduler_and_workers_started_from_the_command_line_give_identical_bytes(reference, tmp_path):
+    """The deployment users run (`dask scheduler` + `dask worker` programs), reached only by its address."""
+    from tests.dask_deployment import dask_deployment
+
+    lines = []
+    out = tmp_path / "deployed.zarr"
+    with dask_deployment(workers=2) as address:
+        run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
+                       engine="dask", dask_address=address, echo=lines.append)
+    assert any(f"joined {address} (2 workers)" in line for line in lines)
+    got = store_bytes(out)
+    assert sorted(got) == sorted(reference)
+    assert [k for k in reference if got[k] != reference[k]] == []
