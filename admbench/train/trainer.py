@@ -35,10 +35,13 @@ from admbench.train.keeping import BestTracker, prune_checkpoints
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0
 from admbench.train.schedule import lr_factor, make_scheduler
+from admbench.train.step_tally import StepTally
 from admbench.train.tensorboard_log import RunLogger
 
 log = logging.getLogger(__name__)
 _EXPERT = re.compile(r"\.experts\.(\d+)\.")
+#: Training steps between host reads of the loss (progress bar, finiteness check); see `step_tally`.
+LOG_EVERY = 20
 
 
 @dataclass
@@ -316,7 +319,8 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
             if hasattr(train_set, "set_epoch"):
                 train_set.set_epoch(epoch)
             model.train()
-            t0, seen, terms_sum, router_sum = time.perf_counter(), 0, {}, {}
+            t0, seen = time.perf_counter(), 0
+            tally = StepTally(LOG_EVERY, list(getattr(model, "sensors", [])))
             bar = _progress(len(loader), f"epoch {epoch + 1}/{epochs}", enabled=progress and rank == 0)
             for batch in loader:
                 inputs, target = to_model_batch(batch, device)
@@ -325,11 +329,6 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
                 out = outputs_fp32(out)
                 losses = loss_fn(out, target)
                 loss = losses["total"]
-                if not torch.isfinite(loss):
-                    bar.close()
-                    good = f"; last good checkpoint: {last_ckpt}" if last_ckpt.exists() else ""
-                    raise AdmbenchError(f"loss is {loss.item()} at epoch {epoch + 1}, step {step}: "
-                                        f"training stopped{good}")
                 optimizer.zero_grad(set_to_none=True)
                 scaler.scale(loss).backward()
                 if tcfg.grad_clip:
@@ -338,19 +337,20 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
                 scaler.step(optimizer)
                 scaler.update()
                 scheduler.step()
+                tally.add(step, losses, out)
                 step += 1
                 seen += target.shape[0] * world
-                for k, v in losses.items():
-                    terms_sum[k] = terms_sum.get(k, 0.0) + float(v.detach())
-                _add_router_weights(router_sum, out, list(getattr(model, "sensors", [])))
-                bar.update(loss=float(loss.detach()), rate=seen / max(time.perf_counter() - t0, 1e-9))
+                shown = _read_or_stop(tally, epoch, last_ckpt, bar) if tally.due() else None
+                bar.update(loss=shown, rate=seen / max(time.perf_counter() - t0, 1e-9))
+            _read_or_stop(tally, epoch, last_ckpt, bar)  # before anything of this epoch is validated or saved
             bar.close()
             n = len(loader)
-            losses_mean = {k: _all_reduce_mean(v / n) for k, v in terms_sum.items()}
+            terms_mean, router_mean = tally.means(n)
+            losses_mean = {k: _all_reduce_mean(v) for k, v in terms_mean.items()}
             record = {"epoch": epoch + 1, "step": step, "loss": losses_mean["total"],
                       **{f"loss/{k}": v for k, v in losses_mean.items() if k != "total"},
                       "samples_per_s": seen / (time.perf_counter() - t0), "lr": optimizer.param_groups[0]["lr"],
-                      **{k: float(v) / n for k, v in router_sum.items()}}
+                      **router_mean}
             images = {}
             if validate is not None and rank == 0:
                 model.eval()
@@ -410,15 +410,19 @@ def _input_meta(model: torch.nn.Module, train_set: Dataset) -> dict[str, Any]:
     return {"sensors": list(getattr(model, "sensors", []) or []), "shapes": shapes, "statistics": stats}
 
 
-def _add_router_weights(acc: dict[str, torch.Tensor], out: dict[str, Any], sensors: list[str]) -> None:
-    """Accumulate the mean router weight per branch and sensor (kept on the device until the epoch ends)."""
-    for branch, w in (out.get("weights") or {}).items():
-        if not isinstance(w, torch.Tensor) or w.shape[-1] != len(sensors):
-            continue
-        mean = w.detach().reshape(-1, len(sensors)).mean(dim=0)
-        for s, sensor in enumerate(sensors):
-            key = f"router/{branch}/{sensor}"
-            acc[key] = acc.get(key, 0.0) + mean[s]
+def _read_or_stop(tally: StepTally, epoch: int, last_ckpt: Path, bar: _progress) -> float | None:
+    """Read the steps the tally holds (one host sync); a non-finite loss among them stops training.
+
+    The optimiser has stepped on every step read here, so after a non-finite loss the weights in memory may be
+    non-finite too; the error is raised before this epoch is validated or checkpointed, so nothing on disk holds
+    them and the last good checkpoint is the one named.
+    """
+    loss, bad = tally.read()
+    if bad is not None:
+        bar.close()
+        good = f"; last good checkpoint: {last_ckpt}" if last_ckpt.exists() else ""
+        raise AdmbenchError(f"loss is {bad.value} at epoch {epoch + 1}, step {bad.step}: training stopped{good}")
+    return loss
 
 
 def _all_reduce_mean(value: float) -> float:
