@@ -3,12 +3,18 @@
 Each pipeline stage lives in its own module `admbench.cli.<stage>` exposing ``register(app)``;
 the stages are listed here in pipeline order, so `admbench --help` reads like the pipeline.
 Heavy libraries (torch, open3d) are imported inside the commands, so `--help` stays fast.
+
+A command line that starts with a stage's name (`admbench eval ...`) registers that stage only: building
+every command's parser (~30 ms) and importing every stage's module is time a short `eval` has no use for.
+Anything else (root options, `--help`, a typo, shell completion) and the module's `app` get every stage,
+in pipeline order.
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
 import re
 import sys
 
@@ -21,7 +27,7 @@ from admbench.errors import AdmbenchError
 STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "eval", "experiment", "view",
           "demo"]
 
-app = typer.Typer(
+_app = typer.Typer(
     name="admbench",
     help="Learned multi-sensor ego-motion estimation: raw KITTI / CARLA-Loc -> Zarr -> ADM-Fusion -> paper tables.",
     no_args_is_help=True,
@@ -36,17 +42,48 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
+@_app.callback()
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
 ) -> None:
     """admbench: preprocess, train, predict and evaluate multi-sensor odometry."""
 
 
-for _stage in STAGES:
-    if importlib.util.find_spec(f"admbench.cli.{_stage}") is not None:
-        importlib.import_module(f"admbench.cli.{_stage}").register(app)
-examples.apply(app)   # each command's --help ends with its examples (admbench/cli/examples.py)
+#: Stages registered so far, and the stage of each command or group `_app` holds (for the order).
+_registered: list[str] = []
+_stage_of: dict[int, int] = {}
+
+
+def _register(stages: list[str]) -> typer.Typer:
+    """``_app`` with ``stages`` registered (each once), commands and groups in pipeline order."""
+    for stage in stages:
+        if stage in _registered or importlib.util.find_spec(f"admbench.cli.{stage}") is None:
+            continue
+        before = {id(info) for info in _app.registered_commands + _app.registered_groups}
+        importlib.import_module(f"admbench.cli.{stage}").register(_app)
+        _registered.append(stage)
+        for info in _app.registered_commands + _app.registered_groups:
+            if id(info) not in before:
+                _stage_of[id(info)] = STAGES.index(stage)
+    _app.registered_commands.sort(key=lambda info: _stage_of.get(id(info), len(STAGES)))
+    _app.registered_groups.sort(key=lambda info: _stage_of.get(id(info), len(STAGES)))
+    examples.apply(_app)   # each command's --help ends with its examples (admbench/cli/examples.py)
+    return _app
+
+
+def __getattr__(name: str):
+    """`admbench.cli.main.app`: the app with every stage (for tests and tools that walk the commands)."""
+    if name == "app":
+        return _register(STAGES)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _app_for(argv: list[str] | None) -> typer.Typer:
+    """The app for one command line: only the named stage's commands when it starts with a stage."""
+    args = sys.argv[1:] if argv is None else argv
+    if args and args[0] in STAGES and "_ADMBENCH_COMPLETE" not in os.environ:   # not shell completion
+        return _register([args[0]])
+    return _register(STAGES)
 
 
 INTERRUPTED = "interrupted; rerun the same command to resume"
@@ -90,7 +127,7 @@ def _one_line(text: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; user errors print one line to stderr and exit 2 (no traceback), Ctrl-C exits 130."""
     try:
-        app(args=argv, prog_name="admbench")
+        _app_for(argv)(args=argv, prog_name="admbench")
     except AdmbenchError as exc:
         typer.echo(_one_line(f"error: {exc}"), err=True)
         return 2

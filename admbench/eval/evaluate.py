@@ -11,10 +11,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from evo.core.lie_algebra import LieAlgebraException
 
 from admbench.errors import InputError
-from admbench.eval import evo_metrics
+from admbench.eval import pose_errors
 from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 from admbench.eval.kitti_drift import DriftSegments, kitti_drift, pool, protocol_params
 from admbench.eval.trajectory_io import Trajectory
@@ -94,8 +93,8 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
     `max_diff_s` bounds the stamp difference of a prediction / ground-truth pair when both have stamps;
     `offset_s` is added to the prediction's stamps for that pairing (evo's `--t_offset`).
     """
-    if align not in evo_metrics.ALIGNMENTS:
-        raise ValueError(f"align must be one of {evo_metrics.ALIGNMENTS}, got {align!r}")
+    if align not in pose_errors.ALIGNMENTS:
+        raise ValueError(f"align must be one of {pose_errors.ALIGNMENTS}, got {align!r}")
     results = {}
     for name in pred:
         p_path = pred[name].path if isinstance(pred[name], Trajectory) else None
@@ -108,13 +107,13 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
         try:
             results[name] = SequenceResult(
                 name=name, n_poses=len(p),
-                ate_raw=evo_metrics.ate(g, p, "none"),
-                ate_aligned=None if align == "none" else evo_metrics.ate(g, p, align),
-                rpe=evo_metrics.rpe(g, p, rpe_delta, rpe_unit),
+                ate_raw=pose_errors.ate(g, p, "none"),
+                ate_aligned=None if align == "none" else pose_errors.ate(g, p, align),
+                rpe=pose_errors.rpe(g, p, rpe_delta, rpe_unit),
                 drift=kitti_drift(g, p, frame_period_s=frame_period_s),
                 matched_by=m.method, unmatched_pred=m.unmatched_pred, unmatched_gt=m.unmatched_gt,
             )
-        except LieAlgebraException as exc:  # our reader admits 1e-4 of rounding; evo's SO(3) check is stricter
+        except pose_errors.RotationRefused as exc:  # our reader admits 1e-4 of rounding; evo's SO(3) check is stricter
             raise InputError(f"sequence {name!r}: evo refuses a rotation ({exc}); write the poses with more "
                              f"significant digits (KITTI files use 9-10)", path=p_path or f"prediction {name}") from None
     params = {"align": align, "ate": "evo APE translation part; raw = both rebased at their first pose",

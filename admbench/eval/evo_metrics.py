@@ -2,6 +2,9 @@
 
 Raw ATE rebases both trajectories at their first pose (T_0^-1 T_k) before comparing; aligned ATE
 (the paper's `*`) uses evo's Umeyama alignment, SE(3) or Sim(3). RPE rotation is reported in degrees.
+`evaluate` scores with the numpy twin `pose_errors` (the same numbers, without importing evo and scipy);
+this module serves what needs evo's own objects (result zips, plots) and is the reference the parity
+tests hold `pose_errors` to.
 """
 
 from __future__ import annotations

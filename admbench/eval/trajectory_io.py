@@ -8,10 +8,10 @@ Ground truth goes through `load_ground_truth(path)`, the one place that decides 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
@@ -35,11 +35,14 @@ class Trajectory:
         return len(self.poses)
 
 
-def _numbers(path: Path, expected: int, skip_first_column_comment: bool = False) -> list[tuple[int, np.ndarray]]:
-    """Parse the non-empty lines of ``path`` into float rows of ``expected`` numbers, with 1-based line numbers."""
+def _numbers(path: Path, expected: int, skip_first_column_comment: bool = False) -> tuple[list[int], np.ndarray]:
+    """The non-empty lines of ``path`` as float rows of ``expected`` numbers (n, expected), with their 1-based
+    line numbers; the first bad line (in file order) is the error, as when each line is checked in turn."""
     if not path.is_file():
         raise InputError("file not found", path=path)
-    rows: list[tuple[int, np.ndarray]] = []
+    linenos: list[int] = []
+    rows: list[list[str]] = []
+    miscounted = None
     with open(path, encoding="utf-8", errors="replace") as handle:
         for lineno, raw in enumerate(handle, start=1):
             text = raw.strip()
@@ -47,17 +50,35 @@ def _numbers(path: Path, expected: int, skip_first_column_comment: bool = False)
                 continue
             fields = text.replace(",", " ").split()
             if len(fields) != expected:
-                raise InputError(f"{len(fields)} numbers, expected {expected}", path=path, line=lineno)
-            try:
-                values = np.array([float(f) for f in fields])
-            except ValueError as exc:
-                raise InputError(f"not a number ({exc})", path=path, line=lineno) from None
-            if not np.all(np.isfinite(values)):
-                raise InputError("NaN or infinite value", path=path, line=lineno)
-            rows.append((lineno, values))
+                miscounted = (lineno, len(fields))
+                break
+            linenos.append(lineno)
+            rows.append(fields)
+    values = _floats(path, linenos, rows, expected)   # a bad number above a miscounted line comes first
+    if miscounted is not None:
+        raise InputError(f"{miscounted[1]} numbers, expected {expected}", path=path, line=miscounted[0])
     if not rows:
         raise InputError("no poses in file", path=path)
-    return rows
+    return linenos, values
+
+
+def _floats(path: Path, linenos: list[int], rows: list[list[str]], expected: int) -> np.ndarray:
+    """Every row's fields through Python's float() in one go (a numpy array per line cost most of a read)."""
+    try:
+        values = np.fromiter(map(float, chain.from_iterable(rows)), dtype=np.float64, count=len(rows) * expected)
+        values = values.reshape(len(rows), expected)
+    except ValueError:
+        values = None
+    if values is not None and np.isfinite(values).all():
+        return values
+    for lineno, fields in zip(linenos, rows):   # only for the error: the first bad line, in file order
+        try:
+            line = np.array([float(f) for f in fields])
+        except ValueError as exc:
+            raise InputError(f"not a number ({exc})", path=path, line=lineno) from None
+        if not np.all(np.isfinite(line)):
+            raise InputError("NaN or infinite value", path=path, line=lineno)
+    raise AssertionError("unreachable: a row failed as a whole but no line fails")  # pragma: no cover
 
 
 def _check_rotations(rotations: np.ndarray, linenos: list[int], path: Path) -> None:
@@ -72,9 +93,8 @@ def _check_rotations(rotations: np.ndarray, linenos: list[int], path: Path) -> N
 def read_kitti(path: str | Path) -> Trajectory:
     """A KITTI pose file: one row-major 3x4 [R|t] (12 numbers) per line."""
     path = Path(path)
-    rows = _numbers(path, 12)
-    linenos = [r[0] for r in rows]
-    mats = np.stack([r[1] for r in rows]).reshape(-1, 3, 4)
+    linenos, values = _numbers(path, 12)
+    mats = values.reshape(-1, 3, 4)
     _check_rotations(mats[:, :, :3], linenos, path)
     return Trajectory(make_pose(mats[:, :, :3], mats[:, :, 3]), None, path)
 
@@ -82,18 +102,19 @@ def read_kitti(path: str | Path) -> Trajectory:
 def read_tum(path: str | Path) -> Trajectory:
     """A TUM file: `timestamp tx ty tz qx qy qz qw` per line ('#' comments allowed)."""
     path = Path(path)
-    rows = _numbers(path, 8, skip_first_column_comment=True)
-    data = np.stack([r[1] for r in rows])
+    linenos, data = _numbers(path, 8, skip_first_column_comment=True)
     quats = data[:, 4:8]
     norms = np.linalg.norm(quats, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_ATOL)
     if bad.size:
-        raise InputError(f"quaternion norm {norms[bad[0]]:.6g} is not 1", path=path, line=rows[bad[0]][0])
+        raise InputError(f"quaternion norm {norms[bad[0]]:.6g} is not 1", path=path, line=linenos[bad[0]])
+    from scipy.spatial.transform import Rotation   # scipy.spatial for TUM files only (KITTI files need none)
+
     rotations = Rotation.from_quat(quats / norms[:, None]).as_matrix()  # scipy order: x, y, z, w
     stamps = data[:, 0]
     back = np.flatnonzero(np.diff(stamps) <= 0)
     if back.size:
-        raise InputError("timestamps are not strictly increasing", path=path, line=rows[back[0] + 1][0])
+        raise InputError("timestamps are not strictly increasing", path=path, line=linenos[back[0] + 1])
     return Trajectory(make_pose(rotations, data[:, 1:4]), stamps, path)
 
 
@@ -125,6 +146,8 @@ def write_tum(path: str | Path, poses: np.ndarray, timestamps: np.ndarray) -> No
     stamps = np.asarray(timestamps, dtype=np.float64)
     if len(stamps) != len(poses):
         raise ValueError(f"{len(stamps)} timestamps for {len(poses)} poses")
+    from scipy.spatial.transform import Rotation
+
     quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
     lines = [" ".join(f"{v:.12e}" for v in (s, *p[:3, 3], *q)) + "\n" for s, p, q in zip(stamps, poses, quats)]
     write_text_atomic(Path(path), "".join(lines))
