@@ -1,8 +1,9 @@
 """Preprocessing speed: projection + normals per real scan vs open3d KD-tree normals; pipeline frames/s.
 
-Run: .venv/bin/python benchmarks/bench_preprocess.py [--frames 256] [--engines local1,local2,dask1,dask2]
-Targets: <= 10 ms per 124k-point scan for projection + normals; x1.7 from 1 to 2 workers and
->= 45 frames/s with 2 on 2 quiet cores (local and Dask LocalCluster, compared in one run).
+Run: .venv/bin/python benchmarks/bench_preprocess.py [--frames 1024] [--engines local1,local2,dask1,dask2,deployed2]
+Targets on 2 quiet cores: <= 4 ms per 124k-point scan for projection + normals; >= 130 frames/s with
+2 local workers; Dask (LocalCluster, start-up included; "deployed": `dask scheduler` + `dask worker`
+programs) >= 0.8x the local engine at the same number of workers, all compared in one run.
 """
 
 from __future__ import annotations
@@ -41,10 +42,16 @@ def bench_scan(repeat: int) -> None:
     from admbench.preprocess.lidar import DEFAULTS, lidar_image, spherical_projection
     from admbench.preprocess.normals import vertex_normals
 
+    from admbench.preprocess.worker_setup import keep_large_blocks
+
     pts = np.fromfile(FIXTURE / "sequences/00/velodyne/000000.bin", dtype=np.float32).reshape(-1, 4)
+    plain_best, plain_med = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
+    print(f"projection + normals, {len(pts)} points, default allocator: best {plain_best * 1e3:.1f} ms, "
+          f"median {plain_med * 1e3:.1f} ms")
+    keep_large_blocks()   # as every preprocessing worker does
     best, med = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
-    print(f"projection + normals, {len(pts)} points: best {best * 1e3:.1f} ms, median {med * 1e3:.1f} ms "
-          "(target <= 10 ms)")
+    print(f"projection + normals, {len(pts)} points, large blocks kept (workers): best {best * 1e3:.1f} ms, "
+          f"median {med * 1e3:.1f} ms, x{plain_med / med:.2f} (target <= 4 ms)")
     proj = {k: DEFAULTS[k] for k in ("height", "width", "fov_up_deg", "fov_down_deg", "min_range", "max_range")}
     pb, pm = _best(lambda: spherical_projection(pts, **proj), repeat)
     vertex, filled, _ = spherical_projection(pts, **proj)
@@ -102,14 +109,14 @@ def bench_pipeline(frames: int, configs) -> None:
     best2 = max((r for (e, w), r in rates.items() if w == 2), default=None)
     if best2:
         print(f"  -> KITTI odometry 00-10 (23 201 frames) at the best 2-worker rate: {23201 / best2 / 60:.0f} min; "
-              "targets: x1.7 from 1 to 2 workers, >= 45 frames/s with 2")
+              "target: >= 130 frames/s with 2 local workers")
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
-    ap.add_argument("--frames", type=int, default=128)
+    ap.add_argument("--frames", type=int, default=1024)
     ap.add_argument("--repeat", type=int, default=20)
-    ap.add_argument("--engines", default="local1,local2,dask1,dask2", help="subset, e.g. local1,local2")
+    ap.add_argument("--engines", default="local1,local2,dask1,dask2,deployed2", help="subset, e.g. local1,local2")
     ap.add_argument("--no-scan", action="store_true", help="skip the per-scan projection/normals timing")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # ENGINE:WORKERS, one run in this interpreter
     args = ap.parse_args()

@@ -1,13 +1,17 @@
 """Shared part of the preprocessing benchmarks: one spec through every engine, in one process.
 
-Prints frames/s for local 1 and 2 workers and Dask LocalCluster 1 and 2 workers, each run in a
+Prints frames/s for local 1 and 2 workers, Dask LocalCluster 1 and 2 workers and, as "deployed",
+a `dask scheduler` + `dask worker` programs deployment on 127.0.0.1 (its start not timed: it runs
+before admbench does), each run in a
 fresh interpreter (as a CLI run is; a fork pool started after this process itself compressed
 blocks can hang), the ratio 2 workers / 1 worker per engine, and where one frame's time goes in the workers: read, transforms,
-compression, write (disk + content hash), measured by the pipeline's own per-stage timers.
+compression, write (disk + content hash), measured by the pipeline's own per-stage timers; and
+each Dask configuration's rate against the local engine's at the same number of workers.
 """
 
 from __future__ import annotations
 
+import contextlib
 import subprocess
 import sys
 import tempfile
@@ -47,9 +51,11 @@ def compare_engines(make_spec: Callable[[], Any], params: dict[str, Any], label:
             out = Path(tmp) / "s.zarr"
             spec = make_spec()
             lines: list[str] = []
-            t = time.perf_counter()
-            s = run_preprocess(spec, out, params, workers=workers, progress=False, engine=engine, echo=lines.append)
-            wall = time.perf_counter() - t
+            with _deployment(engine, workers) as address:
+                t = time.perf_counter()
+                s = run_preprocess(spec, out, params, workers=workers, progress=False,
+                                   engine="dask" if address else engine, dask_address=address, echo=lines.append)
+                wall = time.perf_counter() - t
             rates[(engine, workers)] = s.frames / wall
             print(f"{label}: {engine:5s} {workers} worker(s): {s.frames / wall:6.1f} frames/s "
                   f"({s.frames} frames, {wall:.1f} s wall, {s.bytes_written / s.frames / 1e3:.0f} kB/frame)")
@@ -67,6 +73,19 @@ def compare_engines(make_spec: Callable[[], Any], params: dict[str, Any], label:
     return rates
 
 
+@contextlib.contextmanager
+def _deployment(engine: str, workers: int):
+    """The scheduler address of a command-line Dask deployment for engine "deployed", else None."""
+    if engine != "deployed":
+        yield None
+        return
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tests.dask_deployment import dask_deployment
+
+    with dask_deployment(workers) as address:
+        yield address
+
+
 def run_isolated(script: str, configs, extra: list[str]) -> dict[tuple[str, int], float]:
     """Each (engine, workers) as `script --one ENGINE:WORKERS ...` in its own interpreter; print ratios."""
     rates: dict[tuple[str, int], float] = {}
@@ -82,4 +101,8 @@ def run_isolated(script: str, configs, extra: list[str]) -> dict[tuple[str, int]
     for engine in sorted({e for e, _ in configs}):
         if (engine, 1) in rates and (engine, 2) in rates:
             print(f"{engine}: 2 workers / 1 worker = x{rates[(engine, 2)] / rates[(engine, 1)]:.2f}")
+    for (engine, workers), rate in sorted(rates.items()):
+        if engine != "local" and ("local", workers) in rates:
+            print(f"{engine} / local at {workers} worker(s) = x{rate / rates[('local', workers)]:.2f} "
+                  "(target >= 0.8)")
     return rates

@@ -3,7 +3,8 @@
 Both take the same tasks — (plan index, start, stop) of one shard-aligned block — run
 `blocks.run_block` on them and yield the records as blocks finish, in any order. The store
 bytes do not depend on the engine or the number of workers. Dask reruns the task of a worker
-that dies; the parent journals only finished blocks, so nothing is counted twice.
+that dies; the parent journals only finished blocks, so nothing is counted twice. The Dask side
+lives in `dask_engine.py`.
 """
 
 from __future__ import annotations
@@ -12,14 +13,13 @@ import multiprocessing as mp
 import os
 import signal
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Iterator
 
-from admbench.errors import AdmbenchError
 from admbench.preprocess.blocks import Plan, run_block
+from admbench.preprocess.dask_engine import Task, run_dask  # noqa: F401 - both engines importable from here
 from admbench.preprocess.worker_setup import keep_large_blocks
 
 ENGINES = ("local", "dask")
-Task = tuple[int, int, int]
 
 # Worker state of the local engine, inherited through fork (sources need not be picklable there).
 _STATE: dict[str, Any] = {}
@@ -87,82 +87,3 @@ def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[st
     finally:
         _STATE.clear()
 
-
-def _dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise AdmbenchError("--engine dask needs the 'distributed' package (pip install 'dask[distributed]')") from None
-    if address:
-        try:
-            client = Client(address, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise AdmbenchError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
-        echo(f"dask: joined {address} ({len(client.scheduler_info()['workers'])} workers)")
-        return client, None
-    import importlib.util
-
-    dashboard = ":0" if importlib.util.find_spec("bokeh") else None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=dashboard,
-                           silence_logs=40)
-    client = Client(cluster)
-    link = client.dashboard_link if dashboard else "none (install bokeh for the dashboard)"
-    echo(f"dask: local cluster of {workers} worker process(es), scheduler {cluster.scheduler_address}, "
-         f"dashboard {link}")
-    return client, cluster
-
-
-def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
-             workers: int, address: str | None = None,
-             echo: Callable[[str], None] = print) -> Iterator[dict[str, Any]]:
-    """Blocks as tasks of a Dask cluster: the one at `address`, else a LocalCluster of `workers` processes.
-
-    Workers on other machines must see the raw data and the store at the same paths (a shared
-    filesystem); each writes its blocks' shard files there.
-    """
-    from concurrent.futures import CancelledError
-
-    from distributed import KilledWorker, as_completed
-
-    client, cluster = _dask_client(address, workers, echo)
-    futures: list = []
-    try:
-        shared = [client.scatter(p, broadcast=True, hash=False) for p in plans]
-
-        def submit(si: int, start: int, stop: int):
-            fut = client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
-                                True, pure=False)
-            futures.append(fut)
-            return fut
-
-        block_of = {}
-        for si, start, stop in tasks:
-            block_of[submit(si, start, stop).key] = (si, start, stop, 0)
-        pending = as_completed(list(futures))
-        for fut in pending:
-            try:
-                result = fut.result()
-            except CancelledError:
-                # A killed worker can take the last copy of a block's scattered plan with it; the scheduler
-                # then forgets the block's task. Scatter the plan again and resubmit the block (3 times at most).
-                si, start, stop, tries = block_of[fut.key]
-                if tries >= 3:
-                    raise AdmbenchError(f"dask: the block of frames {start}-{stop - 1} was lost with its workers "
-                                        f"{tries + 1} times; see the worker logs") from None
-                shared[si] = client.scatter(plans[si], broadcast=True, hash=False)
-                again = submit(si, start, stop)
-                block_of[again.key] = (si, start, stop, tries + 1)
-                pending.add(again)
-                echo(f"dask: the block of frames {start}-{stop - 1} was lost with a worker; resubmitted")
-                continue
-            except KilledWorker as exc:
-                raise AdmbenchError(f"dask: a block task killed its workers repeatedly ({exc}); "
-                                    "see the worker logs") from None
-            yield result
-            fut.release()
-    finally:
-        for fut in futures:
-            fut.cancel()
-        client.close()
-        if cluster is not None:
-            cluster.close()
