@@ -135,3 +135,28 @@ def test_a_dask_scheduler_and_workers_started_from_the_command_line_give_identic
     got = store_bytes(out)
     assert sorted(got) == sorted(reference)
     assert [k for k in reference if got[k] != reference[k]] == []
+
+
+@pytest.mark.slow
+def test_blocks_run_locally_while_a_slow_local_cluster_starts_and_the_bytes_are_the_same(reference, tmp_path,
+                                                                                          monkeypatch):
+    import time as time_module
+
+    from admbench.preprocess import dask_engine
+
+    start_cluster = dask_engine._dask_client
+
+    def slow_start(*args, **kwargs):
+        time_module.sleep(3.0)   # a loaded machine: the cluster takes a while
+        return start_cluster(*args, **kwargs)
+
+    monkeypatch.setattr(dask_engine, "_dask_client", slow_start)
+    lines = []
+    out = tmp_path / "overlap.zarr"
+    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
+                   engine="dask", workers=2, echo=lines.append)
+    ran_here = [line for line in lines if "ran in a local process while the cluster started" in line]
+    assert ran_here, lines
+    got = store_bytes(out)
+    assert sorted(got) == sorted(reference)
+    assert [k for k in reference if got[k] != reference[k]] == []
