@@ -46,14 +46,14 @@ def estimate_lidar_geometry(scans: Iterable[np.ndarray], bin_deg: float = 0.05) 
     pts = [np.asarray(s)[:, :3].astype(np.float64) for s in scans]
     pts = [p[np.isfinite(p).all(axis=1) & (np.linalg.norm(p, axis=1) > 0.1)] for p in pts]
     if not pts or sum(len(p) for p in pts) < 100:
-        raise InputError("too few LiDAR points to estimate the beam layout; give --lidar-channels, "
-                         "--lidar-fov-up and --lidar-fov-down")
+        raise InputError("too few LiDAR points to estimate the beam layout; give --lidar-height "
+                         "(= channels), --fov-up and --fov-down")
     allp = np.concatenate(pts)
     elev = np.degrees(np.arctan2(allp[:, 2], np.hypot(allp[:, 0], allp[:, 1])))
     centres = _beam_centres(elev, bin_deg)
     if len(centres) < 2:
-        raise InputError("the LiDAR elevations show a single beam; give --lidar-channels, --lidar-fov-up "
-                         "and --lidar-fov-down")
+        raise InputError("the LiDAR elevations show a single beam; give --lidar-height (= channels), "
+                         "--fov-up and --fov-down")
     spacing = float(np.median(np.diff(centres)))
     channels = int(round((centres[-1] - centres[0]) / spacing)) + 1
     up, down = float(centres[-1]), float(centres[0])

@@ -563,7 +563,7 @@ def _lidar_geometry(sources: list[CarlaLocSequence], configs: dict[str, Any], ch
         c = ((cfg or {}).get("lidar") or {}).get("channels") if isinstance(cfg, dict) else None
         if c is not None and int(c) != est["channels"]:
             warnings.append(f"LiDAR channels estimated from the scans ({est['channels']}) differ from "
-                            f"sensor_config.yaml ({c}); pass --lidar-channels to choose")
+                            f"sensor_config.yaml ({c}); pass --lidar-height (= channels) to choose")
             break
     out = {k: (v if v is not None else est[k]) for k, v in given.items()}
     out["source"] = "options+estimated" if any(v is not None for v in given.values()) else "estimated"
