@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from admbench.atomic import write_atomic
 from admbench.eval import evo_metrics
 from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 
@@ -17,10 +18,7 @@ from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 def _save(result, path: Path) -> Path:
     from evo.tools import file_interface
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".partial")
-    file_interface.save_res_file(str(tmp), result, confirm_overwrite=False)
-    tmp.replace(path)
+    write_atomic(path, lambda tmp: file_interface.save_res_file(str(tmp), result, confirm_overwrite=False))
     return path
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import zarr
 
 from admbench import json_io
+from admbench.atomic import write_atomic
 from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
                                    StoreError, compressor)
 from admbench.store.hashing import array_hash, block_hash, sequence_hash
@@ -187,16 +188,14 @@ class StoreWriter:
                              "the store") from None
 
     def _save_progress(self) -> None:
-        tmp = self._progress_path.with_suffix(".tmp")
-        try:
+        text = json_io.dumps(self.progress)
+
+        def write(tmp: Path) -> None:
             with open(tmp, "w") as fh:
-                fh.write(json_io.dumps(self.progress))
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self._progress_path)
-        except BaseException:  # e.g. a full disk: keep the previous journal, leave no partial one
-            tmp.unlink(missing_ok=True)
-            raise
+                fh.write(text)
+
+        # on disk before it names blocks as done; a failure (a full disk) keeps the previous journal
+        write_atomic(self._progress_path, write, fsync=True)
 
     def sequence(self, name: str, n_frames: int, arrays: list[ArraySpec], attrs: dict[str, Any]) -> None:
         """Create the group and arrays of a sequence (or check them against an interrupted run)."""

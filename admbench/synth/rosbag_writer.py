@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
 from admbench.ownership import MARKER, remove_owned, write_marker
 
@@ -198,5 +199,5 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
         (stage / MARKER).unlink()
         stage.rmdir()
         written.append(path)
-    (out_dir / "extrinsics.yaml").write_text(yaml.safe_dump(extrinsics, sort_keys=False))
+    write_text_atomic(out_dir / "extrinsics.yaml", yaml.safe_dump(extrinsics, sort_keys=False))
     return written

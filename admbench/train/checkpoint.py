@@ -8,20 +8,18 @@ crash never leaves a truncated checkpoint behind; ``latest`` is a one-line text 
 
 from __future__ import annotations
 
-import os
 import pickle
 import random
 import re
 import zipfile
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 import torch
 import yaml
 
-from admbench.atomic import write_text_atomic
+from admbench.atomic import write_atomic, write_text_atomic
 from admbench.disk_full import reporting_disk_full
 from admbench.errors import AdmbenchError
 from admbench.train.keeping import BEST
@@ -77,33 +75,13 @@ def save_checkpoint(path: Path, *, model: torch.nn.Module, optimizer: torch.opti
         "sampler": sampler_state or {},
         "inputs": inputs or {},
     }
-    tmp = path.with_name(path.name + ".tmp")
-    with _removing_on_failure(tmp), reporting_disk_full(
+    tmp = path.with_name(path.name + ".tmp")   # named in the full-disk message
+    with reporting_disk_full(
             tmp, "a checkpoint", f"the previous checkpoints in {path.parent} are intact; free space and --resume"):
-        torch.save(payload, tmp)
-        _fsync(tmp)  # on disk before the rename makes it the checkpoint: a power cut leaves old or new, not empty
-        os.replace(tmp, path)
+        # on disk before the rename makes it the checkpoint: a power cut leaves old or new, not empty
+        write_atomic(path, lambda t: torch.save(payload, t), fsync=True, temp=tmp)
         write_text_atomic(path.parent / LATEST, path.name + "\n")
     return path
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-@contextmanager
-def _removing_on_failure(*temporaries: Path) -> Iterator[None]:
-    """Delete half-written temporary files when the block fails, so nothing partial is left behind."""
-    try:
-        yield
-    except BaseException:
-        for tmp in temporaries:
-            tmp.unlink(missing_ok=True)
-        raise
 
 
 def resolve_checkpoint(path: Path, which: str | int = LATEST) -> Path:
