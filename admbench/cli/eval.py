@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from admbench import json_io
-from admbench.cli.vocabulary import sequence_alias, seq_alias
+from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias
 from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError, InputError
 
@@ -186,7 +186,7 @@ def eval_command(
     sources = pf.resolve_sources(predictions)
     from admbench.eval.run_names import run_names
 
-    names_given = run_names(sources, [n.strip() for n in ",".join(name or []).split(",") if n.strip()])
+    names_given = run_names(sources, comma_list(name))
     if gt is None:
         gt = sources[0].ground_truth
         if gt is None or any(s.ground_truth is None for s in sources):

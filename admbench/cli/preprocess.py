@@ -12,7 +12,7 @@ from typing import Any, List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
 from admbench.defaults import LIDAR, RGB
 from admbench.defaults import SHARD_FRAMES as DEFAULT_SHARD_FRAMES
 
@@ -50,10 +50,6 @@ def lidar_params(height: int, width: int, fov_up: float, fov_down: float, min_ra
     """The `lidar` transform parameters from the shared options."""
     return {"height": height, "width": width, "fov_up_deg": fov_up, "fov_down_deg": fov_down,
             "min_range": min_range, "max_range": max_range, "max_depth_jump": depth_jump}
-
-
-def parse_list(value: str) -> list[str]:
-    return [v.strip() for v in value.split(",") if v.strip()]
 
 
 def check_engine(engine: str, dask_address: Optional[str]) -> None:
@@ -120,7 +116,7 @@ def kitti(
     check_engine(engine, dask_address)
     inputs = [odometry_root, raw, mapping]
     check_out(out, overwrite, inputs)
-    streams = parse_list(sensors)
+    streams = comma_list(sensors)
     spec = open_dataset("kitti", odometry_root, wanted_sequences(sequences, seq, sequence, "00,05"), raw_root=raw,
                         sensors=streams, mapping=mapping, imu_source=imu_source,
                         allow_missing_imu=allow_missing_imu, imu_max_gap=imu_max_gap)
@@ -184,11 +180,11 @@ def carla_loc(
             raise ConfigError(f"--key expects FIELD=NAME, got {item!r}")
         field, name = item.split("=", 1)
         keys[field.strip()] = name.strip()
-    streams = parse_list(sensors)
-    spec = open_dataset("carla-loc", root, towns=parse_list(towns) if towns else None,
-                        weathers=parse_list(weathers) if weathers else None,
-                        dynamics=parse_list(dynamics) if dynamics else None, sensors=streams, keys=keys,
-                        test_towns=parse_list(test_towns), input_handedness=input_handedness, flip_gyro=flip_gyro,
+    streams = comma_list(sensors)
+    spec = open_dataset("carla-loc", root, towns=comma_list(towns) if towns else None,
+                        weathers=comma_list(weathers) if weathers else None,
+                        dynamics=comma_list(dynamics) if dynamics else None, sensors=streams, keys=keys,
+                        test_towns=comma_list(test_towns), input_handedness=input_handedness, flip_gyro=flip_gyro,
                         handedness_check=handedness_check, imu_warmup=imu_warmup, count_mismatch=count_mismatch,
                         lidar_channels=lidar_height, lidar_fov_up=fov_up, lidar_fov_down=fov_down,
                         lidar_width=lidar_width)
@@ -237,7 +233,7 @@ def rosbag(
     check_out(out, overwrite, inputs)
     spec = open_dataset("rosbag", bags, lidar_topic=lidar_topic, imu_topic=imu_topic, camera_topic=camera_topic,
                         gt_path=gt, gt_topic=gt_topic, extrinsics=extrinsics,
-                        names=parse_list(names) if names else None, imu_max_gap=imu_max_gap)
+                        names=comma_list(names) if names else None, imu_max_gap=imu_max_gap)
     streams = spec.attrs["params"]["sensors"]
     params: dict[str, Any] = {"lidar": lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range,
                                                     max_range, depth_jump)}

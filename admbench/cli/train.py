@@ -9,9 +9,7 @@ from typing import List, Optional
 
 import typer
 
-
-def _split(value: Optional[str]) -> Optional[list[str]]:
-    return None if value is None else [v.strip() for v in value.split(",") if v.strip()]
+from admbench.cli.vocabulary import split_sequences
 
 
 def train_command(
@@ -70,8 +68,8 @@ def train_command(
     spec = device or TrainConfig.from_dict(cfg.get("train")).device
     from admbench.train.resume_changes import explicit_changes
 
-    common = dict(stores=store, val_stores=val_store, train_sequences=_split(train_sequences),
-                  val_sequences=_split(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
+    common = dict(stores=store, val_stores=val_store, train_sequences=split_sequences(train_sequences),
+                  val_sequences=split_sequences(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
                   device=device, changes=explicit_changes(cfg, set_) if resume else None)
     with distributed_from_env(resolve_device(spec)) as (rank, world):
         if seed_list is not None:

@@ -3,7 +3,8 @@
 Every command that takes sequences declares them with `sequences_option`, `seq_alias` and `sequence_alias`
 and reads them with `wanted_sequences`, so `-s`, `--sequences`, `--seq` and `--sequence` mean the same
 everywhere (the last two hidden, with a notice). Training splits are named `--train-sequences`,
-`--val-sequences` and `--test-sequences` (`tests/test_cli_vocabulary.py` walks every command for these).
+`--val-sequences` and `--test-sequences` (`tests/test_cli_vocabulary.py` walks every command for these) and
+read with `split_sequences`; every other comma-list option is read with `comma_list`.
 """
 
 from __future__ import annotations
@@ -31,15 +32,27 @@ def sequence_alias():
     return typer.Option(None, "--sequence", hidden=True, help=_OLDER)
 
 
-def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
-    """Flatten comma lists and repeated options into one ordered list without repeats; None when nothing given."""
+def comma_list(*values: Optional[Iterable[str] | str]) -> list[str]:
+    """Every item of comma lists and repeated options, in order, repeats kept (where the count matters: one
+    name per bag, one per run)."""
     out: list[str] = []
     for value in values:
         if value is None:
             continue
         for item in [value] if isinstance(value, str) else value:
-            out.extend(v.strip() for v in item.split(",") if v.strip() and v.strip() not in out)
-    return out or None
+            out.extend(v.strip() for v in item.split(",") if v.strip())
+    return out
+
+
+def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
+    """Flatten comma lists and repeated options into one ordered list without repeats; None when nothing given."""
+    return list(dict.fromkeys(comma_list(*values))) or None
+
+
+def split_sequences(value: Optional[str]) -> list[str] | None:
+    """A split's sequences (`--val-sequences 05,07`): None when the option is not given (the stores' split
+    decides), an empty list when it is given empty (`--val-sequences ''`: none)."""
+    return None if value is None else parse_sequences(value) or []
 
 
 def wanted_sequences(sequences, seq=None, sequence=None, example: str = "05,07") -> list[str] | None:
