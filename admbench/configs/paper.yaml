@@ -1,4 +1,4 @@
-# ADM-Fusion as in the paper: four sensors (RLVIO), ResNet-34 image encoder, ~34.8 M trainable parameters.
+# ADM-Fusion as in the paper: four sensors (RLVIO), its equations (Eq. 2-4, 7, 8-9), ResNet-34 image encoder.
 config_version: 1
 model:
   sensors: [radar, lidar, rgb, imu]   # or a set name: LO, VO, LIO, VIO, LVIO, RLVIO
@@ -25,6 +25,11 @@ model:
   post_gru: false                     # Table V: post-fusion GRU
   ffn_hidden: 1024
   head_hidden: 256
+  # the paper's own equations (docs/model.md, "The paper vs admbench"; tiny.yaml keeps admbench's forms)
+  router_residual: false              # logits MLP(MHA(X)), Eq. 2-4 (true: MLP(x + MHA(X)))
+  temporal_block: attention           # MHA(z), Eq. 7 (transformer: pre-norm encoder layer with FFN)
+  cross_task_residual: false          # h = CrossAttn(q, kv, kv), Eq. 8-9 (true: q + MHA(LN(q), LN(kv)))
+  head_init_scale: 1.0                # PyTorch's init of the heads, the paper states none (0.01: near-zero start)
   translation_unit: 1.0              # heads predict motion / unit (metres, radians); see models/config.py
   rotation_unit: 1.0
 loss:
@@ -62,7 +67,7 @@ data:
   motion_frame: body                  # targets in one x-fwd/y-left/z-up body convention for every dataset; native = as stored
   augment:                            # seeded augmentation / degradation injection (robustness runs)
     imu_noise: 0.0                    # std of noise on normalised IMU samples
-    sensor_dropout: 0.0               # probability a window loses one sensor (masked in the router)
+    sensor_dropout: 0.0               # per sensor, probability it is masked for a whole window (independently: several or all can go)
     lidar_max_range: null             # metres: empty LiDAR pixels beyond (fog-like), with ...
     lidar_attenuation_prob: 0.0       # ... this probability per window
     image_darken: 1.0                 # RGB intensity factor (night-like), with ...

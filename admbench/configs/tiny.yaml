@@ -26,6 +26,13 @@ model:
   post_gru: false
   ffn_hidden: 64
   head_hidden: 32
+  # admbench's forms, not the paper's (paper.yaml has those): what trains better at this size, and what the
+  # demo's figures were measured with. The router's residual lets it single out one sensor; the near-zero
+  # head start keeps F2G off the geodesic's antipode (docs/model.md, "The paper vs admbench")
+  router_residual: true               # logits MLP(x + MHA(X)); false: MLP(MHA(X)), paper Eq. 2-4
+  temporal_block: transformer         # pre-norm encoder layer with FFN; attention: MHA(z), paper Eq. 7
+  cross_task_residual: true           # q + MHA(LN(q), LN(kv)); false: CrossAttn(q, kv, kv), paper Eq. 8-9
+  head_init_scale: 0.01               # heads' output weights x 0.01, bias 0; 1.0: PyTorch's init (paper)
   translation_unit: 1.0              # heads predict motion / unit (metres, radians); see models/config.py
   rotation_unit: 0.01                 # a car turns ~0.01 rad per 10 Hz frame: Euler head at the scale of metres
 loss:
@@ -63,7 +70,7 @@ data:
   motion_frame: body                  # targets in one x-fwd/y-left/z-up body convention for every dataset; native = as stored
   augment:                            # seeded augmentation / degradation injection (robustness runs)
     imu_noise: 0.0                    # std of noise on normalised IMU samples
-    sensor_dropout: 0.0               # probability a window loses one sensor (masked in the router)
+    sensor_dropout: 0.0               # per sensor, probability it is masked for a whole window (independently: several or all can go)
     lidar_max_range: null             # metres: empty LiDAR pixels beyond (fog-like), with ...
     lidar_attenuation_prob: 0.0       # ... this probability per window
     image_darken: 1.0                 # RGB intensity factor (night-like), with ...

@@ -15,6 +15,11 @@ from admbench.sensor_sets import SENSOR_SETS  # re-exported: the named configura
 from admbench.sensor_sets import SENSORS as ALL_SENSORS
 ROUTERS = ("attention", "nn", "nn_attention", "feature_attention", "uncertainty", "gat")
 TEMPORALS = ("mamba", "gru")
+TEMPORAL_BLOCKS = ("transformer", "attention")
+#: Switches where admbench departs from the paper's equations, with their paper-faithful values
+#: (docs/model.md, "The paper vs admbench"); `paper.yaml` sets these, the defaults keep admbench's forms.
+PAPER_FORMS = {"router_residual": False, "temporal_block": "attention", "cross_task_residual": False,
+               "head_init_scale": 1.0}
 
 
 @dataclass
@@ -48,6 +53,11 @@ class ModelConfig:
     post_gru: bool = False
     ffn_hidden: int = 512
     head_hidden: int = 128
+    # departures from the paper's equations (PAPER_FORMS holds the paper-faithful values)
+    router_residual: bool = True  # True: logits MLP(x + MHA(X)); False: MLP(MHA(X)), paper Eq. 2-4
+    temporal_block: str = "transformer"  # "transformer": pre-norm encoder layer with FFN; "attention": MHA(z), Eq. 7
+    cross_task_residual: bool = True  # True: q + MHA(LN(q), LN(kv)); False: MHA(q, kv, kv), paper Eq. 8-9
+    head_init_scale: float = 0.01  # heads' output weights x this and bias 0 at init; 1.0: PyTorch's init untouched
     # units of the heads' outputs: a head predicts motion / unit. Adam moves every weight by about the
     # learning rate whatever the gradient's size, so a head whose targets are ~0.01 rad (a car's rotation
     # per 10 Hz frame) takes steps 100x coarser, relative to what it predicts, than one predicting metres;
@@ -66,12 +76,16 @@ class ModelConfig:
         if bad or not self.sensors or len(set(self.sensors)) != len(self.sensors):
             raise ConfigError(f"model.sensors: {self.sensors!r} must be distinct names from {', '.join(ALL_SENSORS)}")
         for key, allowed in (("router_translation", ROUTERS), ("router_rotation", ROUTERS),
-                             ("temporal", TEMPORALS), ("mamba_fused", ("auto", "off"))):
+                             ("temporal", TEMPORALS), ("mamba_fused", ("auto", "off")),
+                             ("temporal_block", TEMPORAL_BLOCKS)):
             if getattr(self, key) not in allowed:
                 raise ConfigError(f"model.{key}: {getattr(self, key)!r} is not one of {', '.join(allowed)}")
         if self.resnet_depth not in (18, 34):
             raise ConfigError(f"model.resnet_depth: {self.resnet_depth!r} must be 18 or 34")
-        for key in ("translation_unit", "rotation_unit"):
+        for key in ("router_residual", "cross_task_residual"):
+            if not isinstance(getattr(self, key), bool):
+                raise ConfigError(f"model.{key}: {getattr(self, key)!r} must be true or false")
+        for key in ("translation_unit", "rotation_unit", "head_init_scale"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise ConfigError(f"model.{key}: {value!r} must be a number > 0")

@@ -60,13 +60,14 @@ class ADMFusion(nn.Module):
         self.missing = nn.Parameter(torch.zeros(s, d))
         common = dict(num_sensors=s, d_model=d, heads=cfg.heads, expert_hidden=cfg.expert_hidden,
                       router_hidden=cfg.router_hidden, ffn_hidden=cfg.ffn_hidden, dropout=cfg.dropout,
-                      post_gru=cfg.post_gru)
+                      post_gru=cfg.post_gru, router_residual=cfg.router_residual,
+                      temporal_block=cfg.temporal_block)
         self.branch_translation = Branch(router=cfg.router_translation, **common)
         self.branch_rotation = Branch(router=cfg.router_rotation, **common)
-        self.cross_translation = CrossTaskAttention(d, cfg.heads, cfg.dropout)
-        self.cross_rotation = CrossTaskAttention(d, cfg.heads, cfg.dropout)
-        self.head_translation = Head(d, cfg.head_hidden)
-        self.head_rotation = Head(d, cfg.head_hidden)
+        self.cross_translation = CrossTaskAttention(d, cfg.heads, cfg.dropout, cfg.cross_task_residual)
+        self.cross_rotation = CrossTaskAttention(d, cfg.heads, cfg.dropout, cfg.cross_task_residual)
+        self.head_translation = Head(d, cfg.head_hidden, cfg.head_init_scale)
+        self.head_rotation = Head(d, cfg.head_hidden, cfg.head_init_scale)
 
     # ---- encoders -------------------------------------------------------------------------------
     def encode_frame(self, sensor: str, frames: torch.Tensor) -> torch.Tensor:

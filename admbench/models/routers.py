@@ -46,26 +46,29 @@ class _SensorAttention(nn.Module):
 class AttentionRouter(nn.Module):
     """Per-sensor attention (the paper's default): MHA across sensors, shared MLP -> logit per sensor.
 
-    The attention is residual (x + MHA(x)), as in a transformer block. Without the residual every
-    sensor's routing token is an attention-weighted mix of all sensors' tokens, near the same mix for
-    all of them at init: a degraded sensor then moves every logit alike and the softmax cancels it, so
-    the router cannot learn to single that sensor out.
+    `residual` (`model.router_residual`, default) scores x + MHA(x), as in a transformer block;
+    `residual=False` scores MHA(X) alone, the paper's Eq. 2-4. Without the residual every sensor's
+    routing token is an attention-weighted mix of all sensors' tokens, near the same mix for all of them
+    at init: a degraded sensor then moves every logit alike and the softmax cancels it, so the router
+    cannot learn to single that sensor out (tests/models/test_router_sensor_identity.py).
     """
 
-    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
+    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int, residual: bool = True):
         super().__init__()
+        self.residual = residual
         self.attn = _SensorAttention(d_model, heads)
         self.route = mlp(d_model, hidden, 1, out_bias=False)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        return masked_softmax(self.route(x + self.attn(x, valid)), valid)
+        y = self.attn(x, valid)
+        return masked_softmax(self.route(x + y if self.residual else y), valid)
 
 
 class FeatureAttentionRouter(AttentionRouter):
     """Per-sensor feature attention: as `AttentionRouter` but one weight per feature dimension."""
 
-    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
-        super().__init__(d_model, heads, hidden, num_sensors)
+    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int, residual: bool = True):
+        super().__init__(d_model, heads, hidden, num_sensors, residual)
         self.route = mlp(d_model, hidden, d_model, out_bias=False)
 
 
@@ -86,14 +89,17 @@ class NNRouter(nn.Module):
 
 
 class NNAttentionRouter(NNRouter):
-    """Gating network on attention-enhanced tokens: cross-sensor MHA, then the `NNRouter` MLP."""
+    """Gating network on attention-enhanced tokens: cross-sensor MHA (x + MHA(x), or MHA(x) without
+    `residual`), then the `NNRouter` MLP."""
 
-    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int):
+    def __init__(self, d_model: int, heads: int, hidden: int, num_sensors: int, residual: bool = True):
         super().__init__(d_model, heads, hidden, num_sensors)
+        self.residual = residual
         self.attn = _SensorAttention(d_model, heads)
 
     def _tokens(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        return x + self.attn(x, valid)
+        y = self.attn(x, valid)
+        return x + y if self.residual else y
 
 
 class UncertaintyRouter(nn.Module):
@@ -138,5 +144,12 @@ ROUTER_CLASSES = {
 }
 
 
-def make_router(kind: str, d_model: int, heads: int, hidden: int, num_sensors: int) -> nn.Module:
+#: Routers with cross-sensor attention: `residual` (`model.router_residual`) applies to these only.
+ATTENTION_ROUTERS = ("attention", "feature_attention", "nn_attention")
+
+
+def make_router(kind: str, d_model: int, heads: int, hidden: int, num_sensors: int,
+                residual: bool = True) -> nn.Module:
+    if kind in ATTENTION_ROUTERS:
+        return ROUTER_CLASSES[kind](d_model, heads, hidden, num_sensors, residual=residual)
     return ROUTER_CLASSES[kind](d_model, heads, hidden, num_sensors)
