@@ -1,9 +1,11 @@
 """ADM-Fusion speed on this machine: training step time and inference frames/s, window vs streaming.
 
-    .venv/bin/python benchmarks/bench_model.py [--reps N] [--device cpu|cuda]
+    .venv/bin/python benchmarks/bench_model.py [--reps N] [--device cpu|cuda] [--resolution demo|paper]
 
-Input resolution is the reduced CPU-demo one (lidar 32x256, rgb 64x192, radar 64x64, IMU 16x6),
-stated in the output. "window" re-encodes the whole T-step window for each new frame; "streaming"
+`--resolution demo` (default) uses the reduced CPU-demo input size (lidar 32x256, rgb 64x192, radar 64x64,
+IMU 16x6), stated in the output. `--resolution paper` measures inference only, of the paper RLVIO and LVIO
+models at the stores' default sizes (LiDAR 64x1024, RGB 192x640, radar BEV 100x64), at fp32 and bf16, with
+peak memory (`paper_inference`). "window" re-encodes the whole T-step window for each new frame; "streaming"
 (StreamingADMFusion) encodes only the new frame and reruns temporal + fusion on cached features.
 The paper reports 60-70 FPS on an RTX 3050 Ti (input resolution not stated there).
 """
@@ -14,6 +16,7 @@ import argparse
 import logging
 import statistics
 import time
+from pathlib import Path
 
 import torch
 
@@ -23,17 +26,17 @@ from admbench.models import SENSOR_SETS, StreamingADMFusion, build_model, format
 SIZES = {"lidar": (6, 32, 256), "rgb": (3, 64, 192), "radar": (3, 64, 64)}
 
 
-def window_batch(sensors, b, t, device):
-    batch = {s: torch.randn(b, t + 1, *SIZES[s], device=device) for s in sensors if s != "imu"}
+def window_batch(sensors, b, t, device, sizes=SIZES):
+    batch = {s: torch.randn(b, t + 1, *sizes[s], device=device) for s in sensors if s != "imu"}
     if "imu" in sensors:
         batch["imu"] = torch.randn(b, t, 16, 6, device=device)
     batch["valid"] = {s: torch.ones(b, t, dtype=torch.bool, device=device) for s in sensors}
     return batch
 
 
-def timed(fn, reps, device):
-    """Median seconds per call (robust to other processes on a shared machine), after two warm-ups."""
-    for _ in range(2):  # first calls pay for allocator and kernel set-up
+def timed(fn, reps, device, warmup=2):
+    """Median seconds per call (robust to other processes on a shared machine), after ``warmup`` calls."""
+    for _ in range(warmup):  # first calls pay for allocator and kernel set-up
         fn()
     times = []
     for _ in range(reps):
@@ -64,15 +67,26 @@ def train_step_time(name, sensors, reps, device, b=4, t=10):
     return timed(step, reps, device), parameter_table(model)[-1][1]
 
 
+def stream_frames(batch, sensors, t):
+    """(the T + 1 frames of ``batch`` that fill a stream's cache, the frame then pushed again and again).
+
+    Frame k carries the IMU window ending at it (step k - 1); sets without an IMU (LO, VO) carry none."""
+    def frame(k):
+        imu = {"imu": batch["imu"][:, max(k - 1, 0)]} if "imu" in sensors else {}
+        return {**{s: batch[s][:, k] for s in sensors if s != "imu"}, **imu}
+
+    return [frame(k) for k in range(t + 1)], frame(t)
+
+
 def inference_fps(set_name, reps, device, t=10):
     model, _, _ = build_model("paper", [f"model.sensors={set_name}"])
     model.to(device).eval()
     sensors = SENSOR_SETS[set_name]
     batch = window_batch(sensors, 1, t, device)
     stream = StreamingADMFusion(model, window=t)
-    for k in range(t + 1):  # fill the cache
-        stream.push({**{s: batch[s][:, k] for s in sensors if s != "imu"}, "imu": batch["imu"][:, max(k - 1, 0)]})
-    frame = {**{s: batch[s][:, -1] for s in sensors if s != "imu"}, "imu": batch["imu"][:, -1]}
+    fill, frame = stream_frames(batch, sensors, t)
+    for f in fill:  # fill the cache
+        stream.push(f)
     with torch.no_grad():
         window_s = timed(lambda: model(batch), reps, device)
         stream_s = timed(lambda: stream.push(frame), reps, device)
@@ -81,12 +95,23 @@ def inference_fps(set_name, reps, device, t=10):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reps", type=int, default=3)
+    parser.add_argument("--reps", type=int, default=None,
+                        help="timed calls per figure (default 3 at demo size; paper size: 2 on a CPU, 30 on CUDA)")
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--resolution", choices=("demo", "paper"), default="demo")
+    parser.add_argument("--json", type=Path, default=None, help="paper resolution: also write the rows here")
+    parser.add_argument("--bf16-window", action="store_true",
+                        help="paper resolution on a CPU without native bf16: time the bf16 window too (minutes)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.ERROR)
     dev = args.device
     print(f"device {dev}, torch {torch.__version__}, threads {torch.get_num_threads()}")
+    if args.resolution == "paper":
+        from paper_inference import run
+
+        run(dev, args.reps, json_path=args.json, bf16_window=args.bf16_window)
+        return
+    args.reps = args.reps or 3
     print("input resolution: " + ", ".join(f"{s} {'x'.join(map(str, v))}" for s, v in SIZES.items()) + ", imu 16x6")
     model, _, _ = build_model("paper")
     print("\nparameters, paper config (RLVIO, ResNet-34):\n" + format_parameter_table(parameter_table(model)))
