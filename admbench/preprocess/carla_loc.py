@@ -29,10 +29,11 @@ from admbench.preprocess.carla_conventions import (carla_poses_to_right_handed, 
                                                    poses_passthrough, radar_to_right_handed, rebase,
                                                    vectors_to_right_handed, yaw_rate_agreement)
 from admbench.preprocess.carla_lidar import estimate_lidar_geometry
-from admbench.preprocess.carla_timing import estimate_rate, first_non_increasing, match_nearest
+from admbench.preprocess.carla_timing import estimate_rate, first_non_increasing
 from admbench.preprocess.image_header import check_image_size, image_size
 from admbench.preprocess.imu import N_SAMPLES, imu_windows
 from admbench.preprocess.safe_pickle import safe_load
+from admbench.time_match import match_nearest
 from admbench.yaml_io import load_yaml
 
 TOWNS = ("Town01", "Town02", "Town03", "Town04", "Town05", "Town06", "Town07", "Town10HD")

@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 from admbench.errors import ConfigError, InputError
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows
+from admbench.time_match import match_nearest
 from admbench.yaml_io import load_yaml
 
 POINTCLOUD = "sensor_msgs/msg/PointCloud2"
@@ -286,7 +287,7 @@ class BagSequence:
             if camera_topic is None:
                 raise ConfigError("rgb requested but no camera topic given (--camera-topic)")
             cam_log, cam_stamps = self._index(reader, camera_topic, (IMAGE,))
-            idx = _nearest(stamps, cam_stamps, 0.5 * period * 1e9)
+            idx = match_nearest(stamps, cam_stamps, 0.5 * period * 1e9)
             if (idx < 0).any():
                 k = int(np.argmax(idx < 0))
                 raise InputError(f"no {camera_topic} image within {0.5 * period:.3f} s of the sweep", path=path,
@@ -379,7 +380,7 @@ class BagSequence:
                 return np.asarray(traj.poses, dtype=np.float64)
             gt_t = np.round(np.asarray(traj.timestamps, dtype=np.float64) * 1e9).astype(np.int64)
             gt_p, where = list(traj.poses), str(gt_path)
-        idx = _nearest(stamps, gt_t, 0.5 * period * 1e9)
+        idx = match_nearest(stamps, gt_t, 0.5 * period * 1e9)
         if (idx < 0).any():
             k = int(np.argmax(idx < 0))
             raise InputError(f"no ground-truth pose within {0.5 * period:.3f} s of the sweep at "
@@ -417,20 +418,6 @@ class BagSequence:
         if self.imu is not None:
             frame.imu, frame.imu_valid = self.imu[0][k].copy(), bool(self.imu[1][k])
         return frame
-
-
-def _nearest(query: np.ndarray, ref: np.ndarray, max_diff: float) -> np.ndarray:
-    """Index of the nearest ``ref`` stamp for each ``query`` stamp; -1 where none is within ``max_diff``."""
-    if len(ref) == 0:
-        return np.full(len(query), -1)
-    order = np.argsort(ref, kind="stable")
-    r = ref[order]
-    pos = np.clip(np.searchsorted(r, query), 1, len(r) - 1) if len(r) > 1 else np.zeros(len(query), int)
-    left = np.maximum(pos - 1, 0)
-    pick = np.where(np.abs(r[left] - query) <= np.abs(r[pos] - query), left, pos)
-    out = order[pick]
-    out[np.abs(ref[out] - query) > max_diff] = -1
-    return out
 
 
 @register_reader("rosbag")
