@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from admbench import number_rows
 from admbench.errors import InputError
 from admbench.eval.trajectory_io import Trajectory
 
@@ -37,19 +38,8 @@ def times_file(given: str | Path, sequence: str, single: bool) -> Path:
 
 
 def read_times(path: Path) -> np.ndarray:
-    """One time in seconds per non-empty line, strictly increasing."""
-    stamps = []
-    for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
-        text = line.strip()
-        if not text:
-            continue
-        try:
-            stamps.append(float(text.split()[0]))
-        except ValueError:
-            raise InputError(f"not a time in seconds: {text[:40]!r}", path=path, line=lineno) from None
-    times = np.asarray(stamps, dtype=np.float64)
-    if not np.isfinite(times).all():
-        raise InputError("a time is not finite", path=path)
+    """One finite time in seconds per line (`admbench.number_rows.read_times`), strictly increasing."""
+    times = number_rows.read_times(path)
     back = np.flatnonzero(np.diff(times) <= 0)
     if back.size:
         raise InputError("times are not strictly increasing", path=path, frame=int(back[0]) + 1)

@@ -2,8 +2,9 @@
 
 pykitti parses these with `float()` / `np.fromstring` and fails with a bare `ValueError` (or, for
 OXTS, a namedtuple arity error) that names neither file nor line, and it passes `nan` through
-silently. Each function here reads the file once, line by line, and raises `InputError` naming
-the file and the 1-based line for the first wrong field count, non-number or non-finite value.
+silently. Each function here reads the file once, line by line (through `admbench.number_rows`), and
+raises `InputError` naming the file and the 1-based line for the first wrong field count, non-number or
+non-finite value.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
+from admbench.number_rows import is_number, read_number_rows, read_times, text_lines
 from admbench.store.check import MAX_STEP_M
 
 #: Fields of one OXTS packet line (KITTI raw dataformat.txt): 25 floats then 5 integer flags / counts.
@@ -28,44 +30,6 @@ POSE_ROTATION_ATOL = 1e-4
 MAX_POSITION_M = 1e7
 #: Largest time accepted in times.txt (seconds from the sequence start: about 30 years).
 MAX_SECONDS = 1e9
-
-
-def _lines(path: Path) -> list[str]:
-    try:
-        return path.read_bytes().decode("utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text (byte {exc.start})", path=path) from None
-
-
-def read_number_rows(path: str | Path, expected: int, what: str) -> np.ndarray:
-    """Every line of ``path`` as ``expected`` finite float64 numbers -> (lines, expected); no blank lines inside."""
-    path = Path(path)
-    lines = _lines(path)
-    while lines and not lines[-1].strip():
-        lines.pop()
-    if not lines:
-        raise InputError(f"empty file (no {what})", path=path)
-    out = np.empty((len(lines), expected), dtype=np.float64)
-    for i, line in enumerate(lines):
-        fields = line.split()
-        if len(fields) != expected:
-            raise InputError(f"{len(fields)} numbers, expected {expected} ({what})", path=path, line=i + 1)
-        try:
-            out[i] = [float(f) for f in fields]
-        except ValueError:
-            bad = next(f for f in fields if not _is_float(f))
-            raise InputError(f"not a number: {bad[:40]!r} ({what})", path=path, line=i + 1) from None
-        if not np.isfinite(out[i]).all():
-            raise InputError(f"NaN or infinite value ({what})", path=path, line=i + 1)
-    return out
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def check_poses(path: str | Path) -> np.ndarray:
@@ -95,7 +59,7 @@ def check_poses(path: str | Path) -> np.ndarray:
 
 def check_times(path: str | Path) -> np.ndarray:
     """times.txt -> (N,) float64 seconds; one finite, non-negative number per line."""
-    times = read_number_rows(path, 1, "a time in seconds")[:, 0]
+    times = read_times(path)
     bad = np.flatnonzero((times < 0) | (times > MAX_SECONDS))
     if bad.size:
         raise InputError(f"time {times[bad[0]]} s is outside 0..{MAX_SECONDS:g} s", path=path, line=int(bad[0]) + 1)
@@ -105,14 +69,14 @@ def check_times(path: str | Path) -> np.ndarray:
 def check_oxts_packet(path: str | Path) -> None:
     """One OXTS data/NNNNNNNNNN.txt: a single line of 30 finite numbers, the last five integers."""
     path = Path(path)
-    lines = [line for line in _lines(path) if line.strip()]
+    lines = [line for line in text_lines(path) if line.strip()]
     if len(lines) != 1:
         raise InputError(f"{len(lines)} non-empty lines, expected one OXTS packet", path=path)
     fields = lines[0].split()
     if len(fields) != OXTS_FIELDS:
         raise InputError(f"{len(fields)} fields, expected {OXTS_FIELDS} (OXTS packet)", path=path, line=1)
     for j, field in enumerate(fields):
-        if not _is_float(field):
+        if not is_number(field):
             raise InputError(f"field {j + 1} is not a number: {field[:40]!r}", path=path, line=1)
         value = float(field)
         if not np.isfinite(value):
