@@ -26,9 +26,9 @@ model:
   post_gru: false
   ffn_hidden: 64
   head_hidden: 32
-  # admbench's forms, not the paper's (paper.yaml has those): what trains better at this size, and what the
-  # demo's figures were measured with. The router's residual lets it single out one sensor; the near-zero
-  # head start keeps F2G off the geodesic's antipode (docs/model.md, "The paper vs admbench")
+  # admbench's forms, not the paper's (paper.yaml has those): chosen to train better at this size -- the
+  # router's residual lets it single out one sensor, the near-zero head start keeps F2G off the geodesic's
+  # antipode -- and the forms the demo's figures were measured with (docs/model.md, "The paper vs admbench")
   router_residual: true               # logits MLP(x + MHA(X)); false: MLP(MHA(X)), paper Eq. 2-4
   temporal_block: transformer         # pre-norm encoder layer with FFN; attention: MHA(z), paper Eq. 7
   cross_task_residual: true           # q + MHA(LN(q), LN(kv)); false: CrossAttn(q, kv, kv), paper Eq. 8-9
