@@ -30,13 +30,22 @@ class KissIcpDemo:
 
         The CARLA-Loc tables need every condition; the demo runs KISS-ICP on DEMO_WEATHERS only, so its Town05
         numbers go to summary.json, not to a table."""
-        spec = yaml.safe_load(spec_path.read_text())
+        spec = _read_yaml(spec_path)
         rel = lambda p: str(Path(p).relative_to(spec_path.parent))  # noqa: E731
         kitti_cols = {c: (c if c in self.kitti_sequences else self.kitti_sequences[0]) for c in ("05", "07", "10")}
         spec["rows"].append({"table": "kitti_drift", "method": f"{METHOD}, synthetic", "config": "LO",
                              "predictions": rel(self.kitti / "trajectories"), "gt": rel(self.kitti / "ground_truth"),
                              "sequences": kitti_cols})
         spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))
+
+
+def _read_yaml(path: Path) -> Any:
+    """A file an earlier demo step wrote (kept for reuse, so possibly edited or damaged since): a bad one is one
+    error naming it."""
+    from admbench.errors import InputError
+    from admbench.yaml_io import load_yaml
+
+    return load_yaml(path.read_bytes(), str(path), error=InputError)
 
 
 def _scores(folder: Path, sequences: list[str]) -> dict[str, float]:
@@ -65,9 +74,9 @@ def run_demo_kiss_icp(out: Path, kitti_root: Path, carla_root: Path, kitti_test:
         run_kiss_icp(open_dataset("carla-loc", carla_root, towns=list(carla_test), weathers=list(DEMO_WEATHERS),
                                   sensors=("lidar",), test_towns=tuple(carla_test)), carla, data_path=str(carla_root),
                      progress=False)
-    carla_seqs = sorted(yaml.safe_load((carla / "config.yaml").read_text())["sequences"])
+    carla_seqs = sorted(_read_yaml(carla / "config.yaml")["sequences"])
     step = KissIcpDemo(kitti, carla, list(kitti_test), carla_seqs)
-    cfg = {name: yaml.safe_load((folder / "config.yaml").read_text()) for name, folder in
+    cfg = {name: _read_yaml(folder / "config.yaml") for name, folder in
            (("kitti", kitti), ("carla", carla))}
     step.summary = {"kitti_test": _scores(kitti, list(kitti_test)), "carla_test": _scores(carla, carla_seqs),
                     "frames_per_second": {k: c["frames_per_second"] for k, c in cfg.items()},
