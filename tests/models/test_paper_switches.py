@@ -179,3 +179,11 @@ def test_docs_table_names_every_switch():
     table = doc[doc.index("## The paper vs admbench"):]
     for key in PAPER_FORMS:
         assert f"`model.{key}" in table, key
+
+
+def test_paper_forms_model_trains_every_parameter(make_config, make_batch):
+    from tests.models.test_model import _grad_check
+
+    torch.manual_seed(0)
+    model = ADMFusion(make_config(**PAPER_FORMS))
+    _grad_check(model, make_batch(model.sensors))
