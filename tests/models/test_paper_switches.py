@@ -186,4 +186,6 @@ def test_paper_forms_model_trains_every_parameter(make_config, make_batch):
 
     torch.manual_seed(0)
     model = ADMFusion(make_config(**PAPER_FORMS))
-    _grad_check(model, make_batch(model.sensors))
+    batch = make_batch(model.sensors)
+    batch["valid"]["imu"][0, 0] = False  # an invalid step, so the learned missing token is used too
+    _grad_check(model, batch)
