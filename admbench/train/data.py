@@ -38,7 +38,7 @@ class Augment:
     """Seeded augmentation and degradation injection (all off by default)."""
 
     imu_noise: float = 0.0  #: std of white noise added to normalised IMU samples
-    sensor_dropout: float = 0.0  #: probability that one sensor is masked out for a whole window
+    sensor_dropout: float = 0.0  #: per sensor, independently: probability it is masked out for a whole window
     lidar_max_range: float | None = None  #: metres; pixels beyond are emptied (fog-like attenuation)
     lidar_attenuation_prob: float = 0.0  #: probability a window gets the range limit
     image_darken: float = 1.0  #: multiply RGB intensities (night-like), applied with image_darken_prob
