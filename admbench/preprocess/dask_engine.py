@@ -1,9 +1,9 @@
 """The `dask` engine: blocks as tasks of a Dask cluster, the one at an address or a LocalCluster.
 
 A LocalCluster takes seconds to start (a scheduler, a nanny and a worker process per worker, each
-importing distributed, then admbench on its first task). Those seconds are not waited out: this
-process runs blocks itself, one after another, until the cluster is up, then hands the remaining
-blocks to it. Blocks are independent and written where they are computed, so the store's bytes
+importing distributed, then admbench on its first task). Those seconds are not waited out: as many
+local processes as workers run blocks until the cluster is up; then the cluster takes the rest.
+Blocks are independent and written where they are computed, so the store's bytes
 do not depend on who ran which block.
 """
 
@@ -55,60 +55,86 @@ def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str
              workers: int, address: str | None = None,
              echo: Callable[[str], None] = print) -> Iterator[dict[str, Any]]:
     """Blocks as tasks of a Dask cluster: the one at `address`, else a LocalCluster of `workers` processes
-    (started in the background while this process runs the first blocks).
+    (started in the background while `workers` local processes run the first blocks).
 
     Workers on other machines must see the raw data and the store at the same paths (a shared
     filesystem); each writes its blocks' shard files there.
     """
-    remaining = list(tasks)
-    if address:
-        client, cluster = _dask_client(address, workers, echo)
-    else:
-        client, cluster, here = yield from _while_starting(plans, store, remaining, params, on_error, workers, echo)
-        if here:
-            echo(f"dask: {here} block(s) ran in a local process while the cluster started")
+    if not address:
+        yield from _local_cluster(plans, store, list(tasks), params, on_error, workers, echo)
+        return
+    client, cluster = _dask_client(address, workers, echo)
+    run = None
     try:
-        yield from _on_cluster(client, plans, store, remaining, params, on_error, echo)
+        run = _ClusterRun(client, plans, store, tasks, params, on_error, echo)
+        yield from run.records()
     finally:
+        if run is not None:
+            run.cancel()
         _close(client, cluster)
 
 
-def _while_starting(plans: list[Plan], store: Path, remaining: list[Task], params: dict[str, Any], on_error: str,
-                    workers: int, echo: Callable[[str], None]):
-    """Start a LocalCluster in the background; meanwhile run blocks from the front of ``remaining`` (popped)
-    in one forked process, one at a time, and yield their records. Returns (client, cluster, blocks run).
+def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params: dict[str, Any], on_error: str,
+                   workers: int, echo: Callable[[str], None]) -> Iterator[dict[str, Any]]:
+    """Start a LocalCluster in the background; until it is up, run blocks from the front of ``remaining`` in
+    ``workers`` forked processes; then the cluster takes the rest at once while the local blocks finish.
 
-    The process is forked before the cluster's threads exist (forking beside a running event loop is not
-    safe), and the blocks run there rather than here so that this process's start-up of the cluster does
-    not wait on them for the interpreter lock.
+    The processes are forked before the cluster's threads exist (forking beside a running event loop is
+    not safe), and the blocks run there rather than in this process so that this process's start-up of
+    the cluster does not wait on them for the interpreter lock.
     """
     import multiprocessing as mp
+    from collections import deque
 
     import cv2
 
-    here = 0
     if not remaining:
-        return (*_dask_client(None, workers, echo), here)
+        _close(*_dask_client(None, workers, echo))
+        return
     threads = cv2.getNumThreads()
     cv2.setNumThreads(1)  # before fork: OpenCV's thread pool does not survive fork
     _FORKED.update(plans=plans, store=str(Path(store).resolve()), params=params, on_error=on_error)
     try:
-        pool = mp.get_context("fork").Pool(1, initializer=_quiet_worker)   # inherits _FORKED (plans need not pickle)
+        pool = mp.get_context("fork").Pool(workers, initializer=_quiet_worker)   # inherits _FORKED
     finally:
         cv2.setNumThreads(threads)
         _FORKED.clear()
+    in_flight: deque = deque()
+    here = 0
+    run = None
     with pool, ThreadPoolExecutor(1, thread_name_prefix="dask-start") as starter:
         starting = starter.submit(_dask_client, None, workers, echo)
+        taken = False
         try:
             while remaining and not starting.done():
-                record = pool.apply_async(_forked_block, (remaining[0],)).get()
-                remaining.pop(0)
-                here += 1
-                yield record
-        except BaseException:
-            _close(*starting.result())
-            raise
-        return (*starting.result(), here)
+                while remaining and len(in_flight) < workers:
+                    in_flight.append(pool.apply_async(_forked_block, (remaining.pop(0),)))
+                in_flight[0].wait(0.05)
+                while in_flight and in_flight[0].ready():
+                    here += 1
+                    yield in_flight.popleft().get()
+            client, cluster = starting.result()
+            taken = True
+            try:
+                if remaining:
+                    run = _ClusterRun(client, plans, store, remaining, params, on_error, echo)
+                while in_flight:
+                    here += 1
+                    yield in_flight.popleft().get()
+                if here:
+                    echo(f"dask: {here} block(s) ran in local processes while the cluster started")
+                if run is not None:
+                    yield from run.records()
+            finally:
+                if run is not None:
+                    run.cancel()
+                _close(client, cluster)
+        finally:
+            if not taken:   # a local block failed (or Ctrl-C) while the cluster was starting
+                try:
+                    _close(*starting.result())
+                except Exception:  # noqa: BLE001 - the cluster failed to start too; the first error is raised
+                    pass
 
 
 _FORKED: dict[str, Any] = {}
@@ -127,51 +153,54 @@ def _quiet_worker() -> None:
     keep_large_blocks()
 
 
-def _on_cluster(client, plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
-                echo: Callable[[str], None]) -> Iterator[dict[str, Any]]:
-    """Submit every task, yield records as they finish; resubmit a block the scheduler forgot."""
-    from concurrent.futures import CancelledError
+class _ClusterRun:
+    """Every task submitted at once; `records` yields them as they finish and resubmits a forgotten block."""
 
-    from distributed import KilledWorker, as_completed
-
-    if not tasks:
-        return
-    futures: list = []
-    try:
-        used = sorted({si for si, _, _ in tasks})
-        shared = {si: client.scatter(plans[si], broadcast=True, hash=False) for si in used}
-
-        def submit(si: int, start: int, stop: int):
-            fut = client.submit(run_block, shared[si], str(Path(store).resolve()), start, stop, params, on_error,
-                                True, pure=False)
-            futures.append(fut)
-            return fut
-
-        block_of = {}
+    def __init__(self, client, plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any],
+                 on_error: str, echo: Callable[[str], None]):
+        self.client, self.plans, self.store, self.params, self.on_error = client, plans, str(Path(store).resolve()), \
+            params, on_error
+        self.echo = echo
+        self.futures: list = []
+        self.shared = {si: client.scatter(plans[si], broadcast=True, hash=False) for si in sorted({t[0] for t in tasks})}
+        self.block_of = {}
         for si, start, stop in tasks:
-            block_of[submit(si, start, stop).key] = (si, start, stop, 0)
-        pending = as_completed(list(futures))
+            self.block_of[self._submit(si, start, stop).key] = (si, start, stop, 0)
+
+    def _submit(self, si: int, start: int, stop: int):
+        fut = self.client.submit(run_block, self.shared[si], self.store, start, stop, self.params, self.on_error,
+                                 True, pure=False)
+        self.futures.append(fut)
+        return fut
+
+    def records(self) -> Iterator[dict[str, Any]]:
+        from concurrent.futures import CancelledError
+
+        from distributed import KilledWorker, as_completed
+
+        pending = as_completed(list(self.futures))
         for fut in pending:
             try:
                 result = fut.result()
             except CancelledError:
                 # A killed worker can take the last copy of a block's scattered plan with it; the scheduler
                 # then forgets the block's task. Scatter the plan again and resubmit the block.
-                si, start, stop, tries = block_of[fut.key]
+                si, start, stop, tries = self.block_of[fut.key]
                 if tries >= RESUBMITS:
                     raise AdmbenchError(f"dask: the block of frames {start}-{stop - 1} was lost with its workers "
                                         f"{tries + 1} times; see the worker logs") from None
-                shared[si] = client.scatter(plans[si], broadcast=True, hash=False)
-                again = submit(si, start, stop)
-                block_of[again.key] = (si, start, stop, tries + 1)
+                self.shared[si] = self.client.scatter(self.plans[si], broadcast=True, hash=False)
+                again = self._submit(si, start, stop)
+                self.block_of[again.key] = (si, start, stop, tries + 1)
                 pending.add(again)
-                echo(f"dask: the block of frames {start}-{stop - 1} was lost with a worker; resubmitted")
+                self.echo(f"dask: the block of frames {start}-{stop - 1} was lost with a worker; resubmitted")
                 continue
             except KilledWorker as exc:
                 raise AdmbenchError(f"dask: a block task killed its workers repeatedly ({exc}); "
                                     "see the worker logs") from None
             yield result
             fut.release()
-    finally:
-        for fut in futures:
+
+    def cancel(self) -> None:
+        for fut in self.futures:
             fut.cancel()

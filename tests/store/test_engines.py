@@ -155,7 +155,7 @@ def test_blocks_run_locally_while_a_slow_local_cluster_starts_and_the_bytes_are_
     out = tmp_path / "overlap.zarr"
     run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
                    engine="dask", workers=2, echo=lines.append)
-    ran_here = [line for line in lines if "ran in a local process while the cluster started" in line]
+    ran_here = [line for line in lines if "ran in local processes while the cluster started" in line]
     assert ran_here, lines
     got = store_bytes(out)
     assert sorted(got) == sorted(reference)
