@@ -130,7 +130,7 @@ def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
     from pathlib import Path
 
     out = tmp_path / "k"
-    cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", str(out), "--frames", "200",
+    cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", str(out), "--frames", "2000",
            "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
@@ -140,6 +140,7 @@ def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
         if markers.is_dir() and len(list(markers.iterdir())) >= 3:
             break
         time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
     err = proc.communicate(timeout=120)[1]
     assert proc.returncode == 130, err
