@@ -61,7 +61,7 @@ class WorkerProcesses:
 
     def start(self, n: int) -> None:
         """Have at least min(n, count) workers running."""
-        env = dict(os.environ, **{k: "1" for k in _THREAD_VARS})
+        env = dict(os.environ, ADMBENCH_RAYCAST_THREADS="1", **{k: "1" for k in _THREAD_VARS})
         root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")] if p])
         while len(self._children) < min(n, self.count):

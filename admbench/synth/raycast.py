@@ -12,11 +12,16 @@ per-triangle arrays and are gathered by (geometry offset + primitive id) only wh
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 import open3d as o3d
+
+
+THREADS = int(os.environ.get("ADMBENCH_RAYCAST_THREADS", "0"))
+"""Threads per ray-casting call (0: all cores). Frame workers use 1: N workers then use N cores, not N x all."""
 
 
 @dataclass(frozen=True)
@@ -108,12 +113,12 @@ def _rays(origins: np.ndarray, dirs: np.ndarray) -> o3d.core.Tensor:
 def cast(scene: CastScene, origins: np.ndarray, dirs: np.ndarray) -> Hits:
     """Closest hits of unit rays (N, 3) from origins (N, 3) or (3,), over every geometry of the scene."""
     rays = _rays(origins, dirs)
-    r = scene.scenes[0].cast_rays(rays)
+    r = scene.scenes[0].cast_rays(rays, nthreads=THREADS)
     t = r["t_hit"].numpy()
     primitive, normal = r["primitive_ids"].numpy(), r["primitive_normals"].numpy()
     geometry = np.zeros(len(t), np.int64)
     for g, other in enumerate(scene.scenes[1:], start=1):
-        r = other.cast_rays(rays)
+        r = other.cast_rays(rays, nthreads=THREADS)
         t_g = r["t_hit"].numpy()
         nearer = t_g < t
         if nearer.any():
@@ -128,7 +133,7 @@ def cast(scene: CastScene, origins: np.ndarray, dirs: np.ndarray) -> Hits:
 
 def _lowest_of_ties(scene, mesh, rays: np.ndarray, t: np.ndarray, primitive: np.ndarray, normal: np.ndarray):
     """Primitive ids and normals of closest hits, the lowest id among hits at exactly the closest distance."""
-    lx = scene.list_intersections(o3d.core.Tensor(np.ascontiguousarray(rays)))
+    lx = scene.list_intersections(o3d.core.Tensor(np.ascontiguousarray(rays)), nthreads=THREADS)
     counts = np.diff(lx["ray_splits"].numpy())
     ray = np.repeat(np.arange(len(rays)), counts)
     t_all, prim_all = lx["t_hit"].numpy(), lx["primitive_ids"].numpy()
@@ -149,7 +154,7 @@ def _lowest_of_ties(scene, mesh, rays: np.ndarray, t: np.ndarray, primitive: np.
 def occluded(scene: CastScene, origins: np.ndarray, dirs: np.ndarray, max_distance: float = np.inf) -> np.ndarray:
     """Any-hit test (cheaper than a closest-hit cast): True where something lies within max_distance along the ray."""
     rays = _rays(origins, dirs)
-    blocked = scene.scenes[0].test_occlusions(rays, tfar=max_distance).numpy().astype(bool)
+    blocked = scene.scenes[0].test_occlusions(rays, tfar=max_distance, nthreads=THREADS).numpy().astype(bool)
     for other in scene.scenes[1:]:
-        blocked |= other.test_occlusions(rays, tfar=max_distance).numpy().astype(bool)
+        blocked |= other.test_occlusions(rays, tfar=max_distance, nthreads=THREADS).numpy().astype(bool)
     return blocked
