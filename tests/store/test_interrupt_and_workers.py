@@ -32,7 +32,9 @@ def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path):
            "--raw", str(raw / "raw"), "-o", str(out), "--no-progress", "-j", "2", "--shard-frames", "1",
            "--lidar-height", "16", "--lidar-width", "128", "--rgb-height", "8", "--rgb-width", "16"]
     # Its own process group, signalled as a whole: what Ctrl-C in a terminal does (the workers get SIGINT too).
-    proc = subprocess.Popen(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    from tests.terminal import sigint_state, start_job
+
+    proc = start_job(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True)
     journal = out / "admbench_progress.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
@@ -45,7 +47,7 @@ def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path):
     assert proc.poll() is None, "the run ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
     err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"{err}\n{sigint_state()}"
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.strip().splitlines() == ["interrupted; rerun the same command to resume"], err
     assert json.loads((out / "zarr.json").read_text())["attributes"]["complete"] is False

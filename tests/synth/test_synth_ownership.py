@@ -132,8 +132,9 @@ def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
     out = tmp_path / "k"
     cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", str(out), "--frames", "2000",
            "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "2", "--no-progress"]
-    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    from tests.terminal import sigint_state, start_job
+
+    proc = start_job(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True)
     markers = tmp_path / "k.partial" / ".resume" / "frames" / "00"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
@@ -143,6 +144,6 @@ def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
     assert proc.poll() is None, "the run ended before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)
     err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"{err}\n{sigint_state()}"
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "resume" in err, err
     assert not out.exists() and markers.is_dir()
