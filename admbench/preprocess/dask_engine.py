@@ -15,9 +15,8 @@ from typing import Any, Callable, Iterator
 
 from admbench.errors import AdmbenchError
 from admbench.preprocess.blocks import Plan, run_block
-from admbench.preprocess.worker_setup import keep_large_blocks
+from admbench.preprocess.forked_blocks import Task, forked_pool, run_task
 
-Task = tuple[int, int, int]
 RESUBMITS = 3   #: times a block lost with its workers is submitted again
 
 
@@ -83,32 +82,22 @@ def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params
     not safe), and the blocks run there rather than in this process so that this process's start-up of
     the cluster does not wait on them for the interpreter lock.
     """
-    import multiprocessing as mp
     from collections import deque
 
-    import cv2
-
-    if not remaining:
-        _close(*_dask_client(None, workers, echo))
+    if not remaining:   # nothing to do: no cluster to start
         return
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)  # before fork: OpenCV's thread pool does not survive fork
-    _FORKED.update(plans=plans, store=str(Path(store).resolve()), params=params, on_error=on_error)
-    try:
-        pool = mp.get_context("fork").Pool(workers, initializer=_quiet_worker)   # inherits _FORKED
-    finally:
-        cv2.setNumThreads(threads)
-        _FORKED.clear()
     in_flight: deque = deque()
     here = 0
     run = None
-    with pool, ThreadPoolExecutor(1, thread_name_prefix="dask-start") as starter:
+    # The pool is forked before the starter thread exists (items enter left to right).
+    with forked_pool(plans, store, params, on_error, workers) as pool, \
+            ThreadPoolExecutor(1, thread_name_prefix="dask-start") as starter:
         starting = starter.submit(_dask_client, None, workers, echo)
         taken = False
         try:
             while remaining and not starting.done():
                 while remaining and len(in_flight) < workers:
-                    in_flight.append(pool.apply_async(_forked_block, (remaining.pop(0),)))
+                    in_flight.append(pool.apply_async(run_task, (remaining.pop(0),)))
                 in_flight[0].wait(0.05)
                 while in_flight and in_flight[0].ready():
                     here += 1
@@ -135,22 +124,6 @@ def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params
                     _close(*starting.result())
                 except Exception:  # noqa: BLE001 - the cluster failed to start too; the first error is raised
                     pass
-
-
-_FORKED: dict[str, Any] = {}
-
-
-def _forked_block(task: Task) -> dict[str, Any]:
-    si, start, stop = task
-    return run_block(_FORKED["plans"][si], _FORKED["store"], start, stop, _FORKED["params"], _FORKED["on_error"])
-
-
-def _quiet_worker() -> None:
-    """Ctrl-C (SIGINT to the whole process group) is the parent's to handle; large blocks kept for reuse."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    keep_large_blocks()
 
 
 class _ClusterRun:

@@ -9,14 +9,13 @@ lives in `dask_engine.py`.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
-import signal
 from pathlib import Path
 from typing import Any, Iterator
 
 from admbench.preprocess.blocks import Plan, run_block
-from admbench.preprocess.dask_engine import Task, run_dask  # noqa: F401 - both engines importable from here
+from admbench.preprocess.dask_engine import run_dask  # noqa: F401 - both engines importable from here
+from admbench.preprocess.forked_blocks import Task, forked_pool, run_task
 from admbench.preprocess.worker_setup import keep_large_blocks
 
 ENGINES = ("local", "dask")
@@ -50,40 +49,13 @@ def cap_workers(requested: int, blocks: int) -> tuple[int, str | None]:
     return n, notice
 
 
-def _quiet_worker() -> None:
-    """Pool worker start-up: Ctrl-C (SIGINT to the whole process group) is the parent's to handle.
-
-    The parent stops the pool and reports the interruption once; without this, every worker would print
-    its own KeyboardInterrupt traceback. The worker also keeps large allocations for reuse (worker_setup).
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    keep_large_blocks()
-
-
-def _local_task(task: Task) -> dict[str, Any]:
-    si, start, stop = task
-    return run_block(_STATE["plans"][si], _STATE["store"], start, stop, _STATE["params"], _STATE["on_error"])
-
-
 def run_local(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
               workers: int) -> Iterator[dict[str, Any]]:
     """Blocks in this process (workers=1) or in `workers` forked processes."""
-    _STATE.update(plans=plans, store=str(store), params=params, on_error=on_error)
-    try:
-        if workers <= 1 or len(tasks) <= 1:
-            keep_large_blocks()   # this process is the worker
-            for task in tasks:
-                yield _local_task(task)
-            return
-        import cv2
-
-        threads = cv2.getNumThreads()
-        cv2.setNumThreads(1)  # before fork: OpenCV's thread pool does not survive fork (children would hang)
-        try:
-            with mp.get_context("fork").Pool(min(workers, len(tasks)), initializer=_quiet_worker) as pool:
-                yield from pool.imap_unordered(_local_task, tasks, chunksize=1)
-        finally:
-            cv2.setNumThreads(threads)
-    finally:
-        _STATE.clear()
-
+    if workers <= 1 or len(tasks) <= 1:
+        keep_large_blocks()   # this process is the worker
+        for si, start, stop in tasks:
+            yield run_block(plans[si], str(store), start, stop, params, on_error)
+        return
+    with forked_pool(plans, store, params, on_error, min(workers, len(tasks))) as pool:
+        yield from pool.imap_unordered(run_task, tasks, chunksize=1)

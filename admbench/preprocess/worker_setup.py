@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 MMAP_THRESHOLD = 32 << 20   #: glibc's own upper bound for its dynamic threshold (DEFAULT_MMAP_THRESHOLD_MAX)
 TRIM_THRESHOLD = 2 * MMAP_THRESHOLD   #: freed heap kept before returning memory to the OS
 
 
+@functools.cache
 def keep_large_blocks() -> bool:
-    """Raise glibc's mmap and trim thresholds in this process; False where the C library is not glibc."""
+    """Raise glibc's mmap and trim thresholds in this process (once: finding libc runs ldconfig); False where
+    the C library is not glibc."""
     name = ctypes.util.find_library("c")
     if not name:
         return False
