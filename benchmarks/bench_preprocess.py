@@ -4,6 +4,8 @@ Run: .venv/bin/python benchmarks/bench_preprocess.py [--frames 1024] [--engines 
 Targets on 2 quiet cores: <= 4 ms per 124k-point scan for projection + normals; >= 130 frames/s with
 2 local workers; Dask (LocalCluster, start-up included; "deployed": `dask scheduler` + `dask worker`
 programs) >= 0.8x the local engine at the same number of workers, all compared in one run.
+--dask-allocator adds one scan's projection + normals in Dask workers, as Dask starts them and with the
+allocator setting every admbench worker makes (worker_setup.keep_large_blocks).
 """
 
 from __future__ import annotations
@@ -69,6 +71,43 @@ def bench_scan(repeat: int) -> None:
           f"ratio open3d / admbench (median) = {om / med:.1f}x")
 
 
+def _scan_cpu_ms(path: str, reps: int, keep: bool) -> float:
+    """CPU ms per projection + normals of the scan at ``path``, in the calling (Dask worker) process."""
+    import time as clock
+
+    import numpy as np
+
+    from admbench.preprocess.lidar import DEFAULTS, lidar_image
+    from admbench.preprocess.worker_setup import keep_large_blocks
+
+    if keep:
+        keep_large_blocks()
+    pts = np.fromfile(path, dtype=np.float32).reshape(-1, 4)
+    lidar_image(pts, DEFAULTS)
+    start = clock.process_time()
+    for _ in range(reps):
+        lidar_image(pts, DEFAULTS)
+    return (clock.process_time() - start) / reps * 1e3
+
+
+def bench_dask_allocator(reps: int = 30) -> None:
+    """One scan's projection + normals in two Dask LocalCluster workers, alternately: as Dask starts them
+    (its nanny sets MALLOC_TRIM_THRESHOLD_) and with large blocks kept (what every admbench worker does)."""
+    from distributed import Client, LocalCluster
+
+    path = str(FIXTURE / "sequences/00/velodyne/000000.bin")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=40) as cluster, Client(cluster) as client:
+        plain_w, kept_w = list(client.scheduler_info()["workers"])
+        plain, kept = [], []
+        for _ in range(3):
+            plain.append(client.submit(_scan_cpu_ms, path, reps, False, pure=False, workers=[plain_w]).result())
+            kept.append(client.submit(_scan_cpu_ms, path, reps, True, pure=False, workers=[kept_w]).result())
+    p, k = float(np.median(plain)), float(np.median(kept))
+    print(f"projection + normals in a Dask worker, CPU per scan: as Dask starts it {p:.1f} ms, large blocks kept "
+          f"{k:.1f} ms (x{p / k:.2f})", flush=True)
+
+
 _FILES = sorted((FIXTURE / "sequences/00/velodyne").glob("*.bin"))
 _IMAGE = np.random.default_rng(0).integers(0, 255, (376, 1241, 3), dtype=np.uint8)
 
@@ -118,6 +157,8 @@ if __name__ == "__main__":
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--engines", default="local1,local2,dask1,dask2,deployed2", help="subset, e.g. local1,local2")
     ap.add_argument("--no-scan", action="store_true", help="skip the per-scan projection/normals timing")
+    ap.add_argument("--dask-allocator", action="store_true",
+                    help="also time a scan in Dask workers with and without large blocks kept")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # ENGINE:WORKERS, one run in this interpreter
     args = ap.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -126,6 +167,8 @@ if __name__ == "__main__":
         bench_one(args.frames, engine, int(workers))
         sys.exit(0)
     configs = [(c.rstrip("0123456789"), int(c[len(c.rstrip("0123456789")):])) for c in args.engines.split(",")]
+    if args.dask_allocator:
+        bench_dask_allocator()
     if not args.no_scan:
         bench_scan(args.repeat)
     bench_pipeline(args.frames, configs)
