@@ -53,6 +53,13 @@ EXAMPLES: dict[str, list[str]] = {
                  "admbench baseline kiss-icp DynaCARLA -o kiss_carla/ --dataset carla-loc"],
     "baseline kiss-icp": ["admbench baseline kiss-icp KITTI/dataset -o kiss/ -s 05,07,10",
                           "admbench baseline kiss-icp DynaCARLA -o kiss_carla/ --dataset carla-loc"],
+    "benchmark": ["admbench benchmark robustness --store kitti.zarr --runs runs/kitti -o bench/",
+                  "admbench benchmark robustness --store k.zarr --runs runs/a,runs/b -o b/ -s 05"],
+    "benchmark robustness": [
+        "admbench benchmark robustness --store kitti.zarr --runs runs/kitti -o bench/",
+        "admbench benchmark robustness --store k.zarr --raw KITTI/dataset -o b/ -j 2",
+        "admbench benchmark robustness --store k.zarr --runs runs/s -o b/ --seeds 0,1",
+        "admbench benchmark robustness --store k.zarr -o b/ --severities light,heavy"],
     "eval": ["admbench eval preds/trajectories --gt KITTI/dataset/poses --json r.json",
              "admbench eval preds/ --gt kitti.zarr -s 05 --plot plots/",
              "admbench eval --table results.yaml --out tables/"],

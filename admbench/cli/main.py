@@ -24,7 +24,7 @@ from admbench import __version__
 from admbench.cli import examples
 from admbench.errors import AdmbenchError
 
-STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "eval", "experiment", "view",
+STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval", "experiment", "view",
           "demo"]
 
 _app = typer.Typer(

@@ -1,0 +1,159 @@
+"""The benchmark's conditions: one registry entry each (name, sensors it changes, level per severity, operation).
+
+To add a condition, add one `register(Condition(...))` below (or in your own module imported here): give the
+sensors it changes, its three levels, and per sensor an operation ``(raw, frames, level, ctx, name) -> raw``
+on the store's raw arrays (frames first; ``frames`` are the sequence's frame or step indices), or a
+``masked`` function that marks frames invalid (masked by the model, skipped by KISS-ICP). Nothing else needs
+to change: the runner, KISS-ICP and the learned model all apply conditions through `apply` / `masked_frames`.
+
+Scene conditions (a different world, e.g. a degenerate tunnel) are not sensor operations on stored frames: they
+need another store of the same sequences. `SCENE_CONDITIONS` is where such an entry (a name -> store path
+rule) goes; it is empty because no such store is generated yet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from admbench.benchmark import camera_ops, imu_ops, lidar_ops
+from admbench.benchmark.context import SequenceContext
+from admbench.errors import ConfigError
+
+SEVERITIES = ("light", "moderate", "heavy")
+CLEAN = "clean"
+
+#: (raw, frames, level, context, condition name) -> raw; frames first, in the store's units
+Operation = Callable[[np.ndarray, np.ndarray, Any, SequenceContext, str], np.ndarray]
+#: (n_frames, level, context, condition name) -> bool per frame (True = no data)
+MaskRule = Callable[[int, Any, SequenceContext, str], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One degradation: what it does, on which sensors, and its level at each severity."""
+
+    name: str
+    description: str
+    levels: dict[str, Any]                      #: severity -> level (a number or a tuple)
+    unit: str
+    operations: dict[str, Operation] = field(default_factory=dict)
+    masked: dict[str, MaskRule] = field(default_factory=dict)
+    acts_on: str = ""                           #: "points", "image", "samples" (for the docs and table)
+
+    @property
+    def sensors(self) -> tuple[str, ...]:
+        """Sensors whose data this condition changes."""
+        return tuple(dict.fromkeys([*self.operations, *self.masked]))
+
+    def level(self, severity: str) -> Any:
+        return None if self.name == CLEAN else self.levels[severity]
+
+
+CONDITIONS: dict[str, Condition] = {}
+
+
+def register(condition: Condition) -> Condition:
+    """Add a condition to the registry (names are unique; every severity needs a level)."""
+    if condition.name in CONDITIONS:
+        raise ValueError(f"condition {condition.name!r} registered twice")
+    if condition.name != CLEAN and set(condition.levels) != set(SEVERITIES):
+        raise ValueError(f"condition {condition.name!r}: levels for {', '.join(SEVERITIES)} needed")
+    CONDITIONS[condition.name] = condition
+    return condition
+
+
+def _lidar(op: lidar_ops.VertexOp) -> Operation:
+    def apply(raw, frames, level, ctx, name):
+        return lidar_ops.degrade_lidar_frames(op, raw, frames, level, ctx, name)
+    return apply
+
+
+register(Condition(CLEAN, "no degradation: the store's data as it is", {}, ""))
+register(Condition("lidar-range", "fog: LiDAR returns beyond a range vanish", {"light": 30.0, "moderate": 20.0,
+                   "heavy": 10.0}, "m", {"lidar": _lidar(lidar_ops.range_cut)}, acts_on="points"))
+register(Condition("lidar-dropout", "LiDAR points lost at random, anew each frame",
+                   {"light": 0.3, "moderate": 0.6, "heavy": 0.9}, "fraction",
+                   {"lidar": _lidar(lidar_ops.point_dropout)}, acts_on="points"))
+register(Condition("lidar-beams", "LiDAR beam loss: whole rings (image rows) missing, the same all sequence",
+                   {"light": 0.25, "moderate": 0.5, "heavy": 0.75}, "fraction of rings",
+                   {"lidar": _lidar(lidar_ops.beam_loss)}, acts_on="points"))
+register(Condition("lidar-noise", "LiDAR range noise (Gaussian along each ray)",
+                   {"light": 0.05, "moderate": 0.15, "heavy": 0.4}, "m (σ)",
+                   {"lidar": _lidar(lidar_ops.range_noise)}, acts_on="points"))
+register(Condition("lidar-outage", "LiDAR outage: one contiguous span of frames has no scan (invalid, masked)",
+                   {"light": 0.1, "moderate": 0.25, "heavy": 0.5}, "fraction of frames",
+                   masked={"lidar": lambda n, level, ctx, name: lidar_ops.outage_span(n, level, ctx, name)},
+                   acts_on="frames"))
+register(Condition("camera-dark", "camera under-exposed: intensities scaled down",
+                   {"light": 0.5, "moderate": 0.25, "heavy": 0.1}, "intensity factor",
+                   {"rgb": camera_ops.dark}, acts_on="image"))
+register(Condition("camera-black", "camera frames delivered black at random (fed as black, not masked)",
+                   {"light": 0.25, "moderate": 0.5, "heavy": 1.0}, "fraction of frames",
+                   {"rgb": camera_ops.black_frames}, acts_on="image"))
+register(Condition("camera-blur", "horizontal motion blur (box kernel along rows)",
+                   {"light": 0.02, "moderate": 0.05, "heavy": 0.1}, "kernel / image width",
+                   {"rgb": camera_ops.motion_blur}, acts_on="image"))
+register(Condition("imu-noise", "IMU white noise (gyro rad/s, accelerometer m/s²)",
+                   {"light": (0.01, 0.1), "moderate": (0.03, 0.3), "heavy": (0.1, 1.0)}, "σ (rad/s, m/s²)",
+                   {"imu": imu_ops.white_noise}, acts_on="samples"))
+register(Condition("imu-bias", "IMU constant bias, random direction per sequence (gyro rad/s, accel m/s²)",
+                   {"light": (0.005, 0.05), "moderate": (0.02, 0.2), "heavy": (0.05, 0.5)}, "norm (rad/s, m/s²)",
+                   {"imu": imu_ops.bias}, acts_on="samples"))
+register(Condition("spatial-misalign", "extrinsic error: LiDAR and IMU each rotated off the camera/body frame "
+                   "about a random axis (LiDAR points re-projected)", {"light": 1.0, "moderate": 2.0, "heavy": 3.0},
+                   "deg", {"lidar": _lidar(lidar_ops.misaligned), "imu": imu_ops.misaligned},
+                   acts_on="points, samples"))
+register(Condition("temporal-misalign", "IMU clock offset: each window holds the samples taken this much later",
+                   {"light": 0.010, "moderate": 0.025, "heavy": 0.050}, "s", {"imu": imu_ops.clock_offset},
+                   acts_on="samples"))
+
+#: Scene conditions (another world for the same sequences, e.g. a degenerate tunnel): name -> rule giving the
+#: store to read instead. None is defined: such stores are not generated yet (see the module docstring).
+SCENE_CONDITIONS: dict[str, Callable[[str], str]] = {}
+
+
+def get(name: str) -> Condition:
+    if name not in CONDITIONS:
+        raise ConfigError(f"--conditions: unknown condition {name!r}; known: {', '.join(CONDITIONS)}")
+    return CONDITIONS[name]
+
+
+def parse_conditions(text: str | None) -> list[str]:
+    """``--conditions`` (comma list; default all) -> names, clean always first (every ratio needs it)."""
+    names = [n.strip() for n in (text or "").split(",") if n.strip()] or list(CONDITIONS)
+    for n in names:
+        get(n)
+    if len(set(names)) != len(names):
+        raise ConfigError(f"--conditions {text!r}: a condition is given twice")
+    return [CLEAN] + [n for n in names if n != CLEAN]
+
+
+def parse_severities(text: str | None) -> list[str]:
+    """``--severities`` (comma list of light, moderate, heavy; default moderate)."""
+    names = [n.strip() for n in (text or "moderate").split(",") if n.strip()]
+    for n in names:
+        if n not in SEVERITIES:
+            raise ConfigError(f"--severities: unknown severity {n!r}; known: {', '.join(SEVERITIES)}")
+    if not names or len(set(names)) != len(names):
+        raise ConfigError(f"--severities {text!r}: give each of {', '.join(SEVERITIES)} at most once")
+    return [s for s in SEVERITIES if s in names]
+
+
+def apply(name: str, severity: str, sensor: str, raw: np.ndarray, frames: np.ndarray,
+          ctx: SequenceContext) -> np.ndarray:
+    """``raw`` (frames or steps ``frames`` of one sensor) under condition ``name`` at ``severity``."""
+    cond = get(name)
+    op = cond.operations.get(sensor)
+    if op is None:
+        return raw
+    return op(raw, np.asarray(frames), cond.level(severity), ctx, name)
+
+
+def masked_frames(name: str, severity: str, sensor: str, ctx: SequenceContext) -> np.ndarray | None:
+    """Bool per frame of the sequence where ``sensor`` has no data under the condition (None: it has all)."""
+    cond = get(name)
+    rule = cond.masked.get(sensor)
+    return None if rule is None else rule(ctx.n_frames, cond.level(severity), ctx, name)

@@ -1,0 +1,29 @@
+"""One cell of a learned method: the project's prediction path (`admbench predict`'s model, dataset and
+stitching) with the dataset seen through the condition."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from admbench.benchmark.conditioned_data import ConditionedDataset
+from admbench.benchmark.methods import Job, Prediction
+
+
+def predict_learned(checkpoint: Path, job: Job) -> Prediction:
+    from admbench.train.device import resolve_device
+    from admbench.train.predict import predict_sequence
+    from admbench.train.run import check_input_shapes, load_model, make_dataset
+
+    model, cfg, ckpt = load_model(checkpoint)
+    data = make_dataset(cfg, [job.store], job.sequences, augment=False,
+                        statistics=(ckpt.get("inputs") or {}).get("statistics"))
+    check_input_shapes(ckpt, data, str(job.store))
+    model.to(resolve_device(job.device, option="--device"))
+    data = ConditionedDataset.wrap(data, job.condition, job.severity, job.condition_seed)
+    window = int(cfg["train"]["window"])
+    poses, gt, weights = {}, {}, {}
+    sensors: list[str] = []
+    for si, name in data.sequence_names:
+        p = predict_sequence(model, data, si, name, window)
+        poses[name], gt[name], weights[name], sensors = p.poses, p.gt, p.weights, p.sensors
+    return Prediction(poses, gt, weights, sensors)

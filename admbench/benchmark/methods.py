@@ -1,0 +1,249 @@
+"""The benchmark's methods: one registry entry each (a factory that turns the command's inputs into rows).
+
+A `Method` is one table row: the sensors it reads (a condition on any other sensor leaves it unaffected, and
+the table says so instead of repeating a number), its replicates (training seeds of a learned method; one for
+a classical method) and `predict`, which returns the trajectories of one cell. To add a method, write its
+class and add its factory to `FACTORIES` (one line); `--methods` names factories.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from admbench.errors import AdmbenchError, ConfigError
+
+
+@dataclass
+class Job:
+    """What one cell predicts: the store, its sequences, and the condition."""
+
+    store: Path
+    sequences: list[str]
+    condition: str
+    severity: str
+    condition_seed: int
+    device: str = "cpu"
+    scratch: Path | None = None          #: a folder the method may write into (removed after the cell)
+
+
+@dataclass
+class Prediction:
+    """One cell's trajectories (T_world_body per frame), ground truth, and router weights where a model has them."""
+
+    poses: dict[str, np.ndarray]
+    gt: dict[str, np.ndarray]
+    weights: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)   #: seq -> branch -> (N, S)
+    sensors: list[str] = field(default_factory=list)                          #: columns of the weights
+
+
+@dataclass
+class Inputs:
+    """The command's inputs, as the factories read them."""
+
+    store: Path
+    sequences: list[str]
+    runs: list[Path] = field(default_factory=list)
+    raw: Path | None = None
+    seeds: list[int] | None = None
+    prior_store: Path | None = None
+    say: Callable[[str], None] = print
+
+
+class Method:
+    """One row of the table; subclasses set the attributes and implement `predict`."""
+
+    key: str = ""                 #: file-safe identity (cell folder name)
+    label: str = ""               #: row name in the tables
+    sensors: tuple[str, ...] = ()
+    learned: bool = False
+    clean_only: bool = False      #: scored on clean data only (its input cannot take the conditions)
+    replicates: tuple[str, ...] = ("-",)
+    note: str = ""
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
+        return {}
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        raise NotImplementedError
+
+
+def file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
+    from admbench.store import open_store
+
+    s = open_store(store, verify=False)
+    return {q: s[q].read("pose") for q in sequences}
+
+
+class ZeroMotion(Method):
+    key, label, note = "zero-motion", "zero motion", "never moves (t_rel 100 % by construction)"
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.train.baselines import zero_motion
+
+        gt = store_ground_truth(job.store, job.sequences)
+        return Prediction({q: zero_motion(g) for q, g in gt.items()}, gt)
+
+
+class ConstantVelocity(Method):
+    key, label = "constant-velocity", "constant velocity"
+
+    def __init__(self, prior_store: Path | None, store: Path):
+        self.prior_store = prior_store
+        self.note = (f"mean ground-truth motion of {prior_store} (train split, or all its sequences)" if prior_store
+                     else f"mean ground-truth motion of the evaluated store {store} itself (an oracle prior; give "
+                          "--prior-store for a fair one)")
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        return {"prior_store": str(self.prior_store) if self.prior_store else None}
+
+    def _step(self, store: Path) -> np.ndarray:
+        from admbench.store import open_store
+        from admbench.train.baselines import mean_motion
+
+        s = open_store(self.prior_store or store, verify=False)
+        train = [q for q in s.sequences() if s[q].attrs.get("split") == "train"] or s.sequences()
+        return mean_motion([s[q].read("pose") for q in train])
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.train.baselines import constant_velocity
+
+        gt = store_ground_truth(job.store, job.sequences)
+        step = self._step(job.store)
+        return Prediction({q: constant_velocity(g, step) for q, g in gt.items()}, gt)
+
+
+class KissIcpImages(Method):
+    """KISS-ICP on the points of the store's (degraded) vertex images: the scans the learned model sees."""
+
+    key, label, sensors = "kiss-icp", "KISS-ICP", ("lidar",)
+    note = ("on the points of the store's LiDAR vertex images (degraded as the model's); through an outage it "
+            "coasts on its own constant-velocity prediction")
+
+    def __init__(self, kitti_correction: bool | None = None):
+        self.kitti_correction = kitti_correction
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        import kiss_icp
+
+        return {"kiss_icp": kiss_icp.__version__, "kitti_correction": self.kitti_correction}
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.benchmark.kiss_images import kiss_on_images
+
+        poses, gt = {}, {}
+        for q in job.sequences:
+            poses[q], gt[q] = kiss_on_images(job, q, self.kitti_correction)
+        return Prediction(poses, gt)
+
+
+class KissIcpRaw(Method):
+    """KISS-ICP as `admbench baseline kiss-icp` runs it, on the raw scans (clean only): the image's cost."""
+
+    key, label, sensors, clean_only = "kiss-icp-raw", "KISS-ICP (raw scans)", ("lidar",), True
+
+    def __init__(self, raw: Path, dataset: str):
+        self.raw, self.dataset = Path(raw), dataset
+        self.note = f"`admbench baseline kiss-icp` on the raw scans of {raw}; clean data only"
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        import kiss_icp
+
+        return {"raw": str(self.raw.resolve()), "kiss_icp": kiss_icp.__version__}
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.baseline.kiss import run_kiss_icp
+        from admbench.eval.trajectory_io import prediction_file, read_kitti
+        from admbench.preprocess.base import open_dataset
+
+        if self.dataset != "kitti":
+            raise ConfigError(f"--raw: KISS-ICP on raw scans is wired for KITTI stores, this store is {self.dataset}")
+        spec = open_dataset("kitti", self.raw, list(job.sequences), sensors=("lidar",))
+        out = job.scratch / "kiss_raw"
+        run_kiss_icp(spec, out, data_path=str(self.raw), progress=False)
+        poses = {q: read_kitti(prediction_file(out / "trajectories", q)).poses for q in job.sequences}
+        return Prediction(poses, store_ground_truth(job.store, job.sequences))
+
+
+class AdmFusion(Method):
+    """A trained ADM-Fusion model (one or more training seeds of the same configuration)."""
+
+    learned = True
+
+    def __init__(self, label: str, key: str, checkpoints: dict[str, Path], sensors: tuple[str, ...], note: str):
+        self.label, self.key, self.checkpoints, self.sensors, self.note = label, key, checkpoints, sensors, note
+        self.replicates = tuple(checkpoints)
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        path = self.checkpoints[replicate]
+        return {"checkpoint": str(path), "sha256": file_digest(path)}
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.benchmark.learned import predict_learned
+
+        return predict_learned(self.checkpoints[replicate], job)
+
+
+def _kiss(inputs: Inputs) -> list[Method]:
+    return [KissIcpImages()]
+
+
+def _kiss_raw(inputs: Inputs) -> list[Method]:
+    if inputs.raw is None:
+        return []
+    if not Path(inputs.raw).is_dir():
+        raise ConfigError(f"--raw {inputs.raw}: no such folder (the KITTI odometry 'dataset' folder the store "
+                          "was built from)")
+    from admbench.store import open_store
+
+    return [KissIcpRaw(inputs.raw, str(open_store(inputs.store, verify=False).attrs.get("dataset")))]
+
+
+def _adm(inputs: Inputs) -> list[Method]:
+    from admbench.benchmark.runs import learned_methods
+
+    return learned_methods(inputs.runs, inputs.seeds, inputs.say)
+
+
+#: factory name -> (inputs -> rows); the table lists rows in this order.
+FACTORIES: dict[str, Callable[[Inputs], list[Method]]] = {
+    "adm-fusion": _adm,
+    "kiss-icp": _kiss,
+    "kiss-icp-raw": _kiss_raw,
+    "constant-velocity": lambda inputs: [ConstantVelocity(inputs.prior_store, inputs.store)],
+    "zero-motion": lambda inputs: [ZeroMotion()],
+}
+
+
+def build_methods(inputs: Inputs, names: list[str] | None = None) -> list[Method]:
+    """The rows for ``names`` (factory names; default all) in registry order; keys must be unique."""
+    wanted = list(FACTORIES) if not names else names
+    for n in wanted:
+        if n not in FACTORIES:
+            raise ConfigError(f"--methods: unknown method {n!r}; known: {', '.join(FACTORIES)}")
+    rows = [m for n in FACTORIES if n in wanted for m in FACTORIES[n](inputs)]
+    keys = [m.key for m in rows]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise AdmbenchError(f"two methods share the name {', '.join(dup)}; give runs with different folder names")
+    if not rows:
+        raise ConfigError("no method to run (--methods, --runs)")
+    return rows
+
+
+def fingerprint_text(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]

@@ -1,0 +1,234 @@
+"""The benchmark table as Markdown, LaTeX (booktabs, best bold), CSV and JSON, and a heatmap (PNG).
+
+Rows are methods, columns conditions (× severity). A cell a method's sensors do not see reads "n/a (no …)";
+a clean-only row reads "–" under every condition. Values are mean ± std over training seeds.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any
+
+from admbench import json_io
+from admbench.atomic import write_atomic, write_text_atomic
+from admbench.benchmark import conditions
+from admbench.benchmark.summary import CLEAN_KEY
+
+UNITS = {"t_rel": ("t_rel", "%"), "ate": ("ATE*", "m")}
+
+
+def columns(names: list[str], severities: list[str]) -> list[tuple[str, str]]:
+    cols = [CLEAN_KEY]
+    for c in names:
+        if c != conditions.CLEAN:
+            cols += [(c, s) for s in severities]
+    return cols
+
+
+def column_name(col: tuple[str, str], severities: list[str]) -> str:
+    c, s = col
+    return c if s == "-" or len(severities) == 1 else f"{c}/{s}"
+
+
+def cell_text(report: dict[str, Any], method: str, col: tuple[str, str], metric: str, digits: int = 2) -> str:
+    why = report["status"][method].get(col[0])
+    if why:
+        return why
+    agg = report["cells"][method].get("/".join(col), {}).get(metric)
+    if not agg or agg["mean"] is None:
+        return "–"
+    text = f"{agg['mean']:.{digits}f}"
+    return text + (f" ± {agg['std']:.{digits}f}" if agg.get("std") is not None else "")
+
+
+def _num(v: float | None, digits: int = 2) -> str:
+    return "–" if v is None else f"{v:.{digits}f}"
+
+
+def markdown(report: dict[str, Any]) -> str:
+    names, sev = report["conditions"], report["severities"]
+    cols = columns(names, sev)
+    labels = report["labels"]
+    lines = [f"# Robustness benchmark ({', '.join(sev)})", "",
+             f"Store `{report['store']}`, sequences {', '.join(report['sequences'])}; condition seed "
+             f"{report['condition_seed']}; reference for CE: {labels.get(report['reference'], 'none')}. "
+             f"t_rel: KITTI devkit, pooled over sequences (%); ATE*: SE(3)-aligned, pooled RMSE (m). "
+             f"Values are mean ± std over training seeds (n in the methods list). mRR: mean over conditions of "
+             f"clean ÷ corrupted error (1 = unaffected); mCE: mean over conditions of error ÷ the reference's. "
+             f"Wall time {report['wall_seconds']:.0f} s.", ""]
+    corrupted = [c for c in names if c != conditions.CLEAN]
+    for metric, (title, unit) in UNITS.items():
+        head = [f"{title} ({unit})"] + [column_name(c, sev) for c in cols] + ["mRR", "mCE"]
+        lines += [f"## {title} ({unit})", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for m in report["methods"]:
+            s = report["summary"][metric][m]
+            row = [labels[m]] + [cell_text(report, m, c, metric, 2 if metric == "t_rel" else 3) for c in cols]
+            lines.append("| " + " | ".join(row + [_num(s["mRR"]), _num(s["mCE"])]) + " |")
+        lines.append("")
+    for metric, (title, _) in UNITS.items():
+        for part, name in (("rr", "Resilience RR (clean ÷ corrupted)"), ("ce", "Corruption error CE (÷ reference)")):
+            lines += [f"### {name}, {title}", "", "| method | " + " | ".join(corrupted) + " |",
+                      "|" + "---|" * (len(corrupted) + 1)]
+            for m in report["methods"]:
+                vals = report["summary"][metric][m][part]
+                lines.append(f"| {labels[m]} | " + " | ".join(_num(vals.get(c)) for c in corrupted) + " |")
+            lines.append("")
+    lines += router_markdown(report) + wall_markdown(report, cols)
+    lines += ["## Methods", ""] + [f"- **{labels[m]}** ({', '.join(report['sensors'][m]) or 'no sensor'}; "
+                                   f"replicates: {', '.join(report['replicates'][m])}): {report['notes'][m]}"
+                                   for m in report["methods"]]
+    lines += ["", "## Conditions", "", "| condition | sensors | on | " + " | ".join(conditions.SEVERITIES) +
+              " | unit | what |", "|---|---|---|---|---|---|---|---|"]
+    for c in names:
+        cond = conditions.get(c)
+        levels = [str(cond.levels.get(s, "–")) for s in conditions.SEVERITIES]
+        lines.append(f"| {c} | {', '.join(cond.sensors) or '–'} | {cond.acts_on or '–'} | " + " | ".join(levels) +
+                     f" | {cond.unit or '–'} | {cond.description} |")
+    return "\n".join(lines) + "\n"
+
+
+def router_markdown(report: dict[str, Any]) -> list[str]:
+    """Mean router weight per sensor, per fused model and condition: does the degraded sensor lose weight?"""
+    out = []
+    for m in report["methods"]:
+        cells = report["cells"][m]
+        keys = [k for k in cells if cells[k].get("router_weights")]
+        if not keys:
+            continue
+        first = cells[keys[0]]["router_weights"]
+        for branch in first:
+            sensors = list(first[branch])
+            out += [f"## Router weights of {report['labels'][m]}, {branch} branch (mean over steps)", "",
+                    "| condition | " + " | ".join(sensors) + " |", "|" + "---|" * (len(sensors) + 1)]
+            for k in keys:
+                w = cells[k]["router_weights"][branch]
+                out.append(f"| {k.removesuffix('/-')} | " + " | ".join(f"{w[s]:.3f}" for s in sensors) + " |")
+            out.append("")
+    return out
+
+
+def wall_markdown(report: dict[str, Any], cols: list[tuple[str, str]]) -> list[str]:
+    sev = report["severities"]
+    out = ["## Wall time per cell (s, summed over replicates)", "",
+           "| method | " + " | ".join(column_name(c, sev) for c in cols) + " |", "|" + "---|" * (len(cols) + 1)]
+    for m in report["methods"]:
+        vals = [report["cells"][m].get("/".join(c), {}).get("seconds") for c in cols]
+        out.append(f"| {report['labels'][m]} | " + " | ".join(_num(v, 1) for v in vals) + " |")
+    return out + [""]
+
+
+def _tex(text: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
+                 ("±", r"$\pm$"), ("×", r"$\times$"), ("÷", r"$\div$")):
+        text = text.replace(a, b)
+    return text
+
+
+def latex(report: dict[str, Any]) -> str:
+    """t_rel table with mRR and mCE; the lowest measured error of each column in bold."""
+    sev = report["severities"]
+    cols = columns(report["conditions"], sev)
+    methods = report["methods"]
+    best = {}
+    for c in cols:
+        vals = [(report["cells"][m].get("/".join(c), {}).get("t_rel") or {}).get("mean") for m in methods]
+        vals = [(v, m) for v, m in zip(vals, methods) if v is not None and not report["status"][m].get(c[0])]
+        best[c] = min(vals)[1] if vals else None
+    lines = [r"\begin{table*}[t]", r"\centering", r"\scriptsize",
+             r"\caption{Robustness: KITTI $t_\mathrm{rel}$ (\%) per condition (" + _tex(", ".join(sev)) +
+             r"), mean $\pm$ std over training seeds; mRR / mCE over conditions.}",
+             r"\begin{tabular}{l" + "c" * (len(cols) + 2) + "}", r"\toprule",
+             "Method & " + " & ".join(_tex(column_name(c, sev)) for c in cols) + r" & mRR & mCE \\", r"\midrule"]
+    for m in methods:
+        cells = []
+        for c in cols:
+            t = _tex(cell_text(report, m, c, "t_rel"))
+            cells.append(r"\textbf{" + t + "}" if best[c] == m else t)
+        s = report["summary"]["t_rel"][m]
+        lines.append(_tex(report["labels"][m]) + " & " + " & ".join(cells) +
+                     f" & {_num(s['mRR'])} & {_num(s['mCE'])} " + r"\\")
+    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table*}"]
+    return "\n".join(lines) + "\n"
+
+
+def csv_text(report: dict[str, Any]) -> str:
+    """One row per method; per cell mean, std and n of t_rel and ATE*, then RR/CE per condition and mRR/mCE."""
+    sev = report["severities"]
+    cols = columns(report["conditions"], sev)
+    corrupted = [c for c in report["conditions"] if c != conditions.CLEAN]
+    head = ["method", "sensors", "replicates"]
+    for metric in UNITS:
+        for c in cols:
+            name = column_name(c, sev)
+            head += [f"{metric}[{name}]", f"{metric}_std[{name}]", f"{metric}_n[{name}]"]
+        head += [f"{metric}_rr[{c}]" for c in corrupted] + [f"{metric}_ce[{c}]" for c in corrupted]
+        head += [f"{metric}_mRR", f"{metric}_mCE"]
+    head += [f"seconds[{column_name(c, sev)}]" for c in cols]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(head)
+    for m in report["methods"]:
+        row: list[Any] = [report["labels"][m], " ".join(report["sensors"][m]), " ".join(report["replicates"][m])]
+        for metric in UNITS:
+            for c in cols:
+                why = report["status"][m].get(c[0])
+                agg = report["cells"][m].get("/".join(c), {}).get(metric) or {}
+                row += [why or agg.get("mean"), agg.get("std"), agg.get("n")]
+            s = report["summary"][metric][m]
+            row += [s["rr"].get(c) for c in corrupted] + [s["ce"].get(c) for c in corrupted] + [s["mRR"], s["mCE"]]
+        row += [report["cells"][m].get("/".join(c), {}).get("seconds") for c in cols]
+        w.writerow(["" if v is None else v for v in row])
+    return buf.getvalue()
+
+
+def heatmap(report: dict[str, Any], path: Path) -> None:
+    """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m); n/a cells grey."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    sev = report["severities"]
+    cols = columns(report["conditions"], sev)
+    methods = report["methods"]
+    metric = "t_rel" if any((report["cells"][m].get("clean/-", {}).get("t_rel") or {}).get("mean") is not None
+                            for m in methods) else "ate"
+    grid = np.full((len(methods), len(cols)), np.nan)
+    for i, m in enumerate(methods):
+        for j, c in enumerate(cols):
+            if report["status"][m].get(c[0]):
+                continue
+            v = (report["cells"][m].get("/".join(c), {}).get(metric) or {}).get("mean")
+            grid[i, j] = np.nan if v is None else v
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 1.2 + 0.45 * len(methods)))
+    cmap = plt.get_cmap("viridis_r").copy()
+    cmap.set_bad("#d0d0d0")
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
+    for i in range(len(methods)):
+        for j in range(len(cols)):
+            text = "n/a" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2g}"
+            ax.text(j, i, text, ha="center", va="center", fontsize=7, color="black")
+    ax.set_xticks(range(len(cols)), [column_name(c, sev) for c in cols], rotation=60, ha="right", fontsize=7)
+    ax.set_yticks(range(len(methods)), [report["labels"][m] for m in methods], fontsize=7)
+    title, unit = UNITS[metric]
+    fig.colorbar(im, ax=ax, label=f"{title} ({unit})")
+    ax.set_title(f"{title} per condition ({', '.join(sev)})", fontsize=9)
+    fig.tight_layout()
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    plt.close(fig)
+
+
+def write_all(report: dict[str, Any], out: Path) -> dict[str, Path]:
+    """Every table file; robustness.json last (present = the summary of a finished run)."""
+    out = Path(out)
+    paths = {"md": out / "robustness.md", "tex": out / "robustness.tex", "csv": out / "robustness.csv",
+             "png": out / "robustness_heatmap.png", "json": out / "robustness.json"}
+    write_text_atomic(paths["md"], markdown(report))
+    write_text_atomic(paths["tex"], latex(report))
+    write_text_atomic(paths["csv"], csv_text(report))
+    heatmap(report, paths["png"])
+    write_text_atomic(paths["json"], json_io.dumps(report, indent=1))
+    return paths

@@ -1,0 +1,100 @@
+"""`admbench benchmark robustness` as a library call: inputs checked, cells planned and run, tables written."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from admbench.benchmark import conditions, output, render, summary
+from admbench.benchmark.methods import Inputs, Job, build_methods
+from admbench.benchmark.runner import execute, plan_cells
+from admbench.errors import AdmbenchError, ConfigError
+
+FORMAT = 1
+
+
+@dataclass
+class Options:
+    store: Path
+    out: Path
+    runs: list[Path] = field(default_factory=list)
+    raw: Path | None = None
+    sequences: list[str] | None = None
+    seeds: list[int] | None = None
+    condition_names: list[str] | None = None       #: default: every registered condition
+    severities: list[str] = field(default_factory=lambda: ["moderate"])
+    methods: list[str] | None = None                #: factory names; default: all
+    reference: str | None = None                    #: method key; default kiss-icp where present
+    prior_store: Path | None = None
+    condition_seed: int = 0
+    workers: int = 1
+    device: str = "cpu"
+    overwrite: bool = False
+
+
+def _sequences(store: Path, wanted: list[str] | None) -> list[str]:
+    from admbench.store import open_store
+
+    if not Path(store).exists():
+        raise AdmbenchError(f"--store {store}: no such store")
+    names = open_store(store).sequences()
+    if not wanted:
+        return names
+    missing = [q for q in wanted if q not in names]
+    if missing:
+        raise AdmbenchError(f"--sequences: {', '.join(missing)} not in {store} (it has {', '.join(names)})")
+    return list(wanted)
+
+
+def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run (or resume) the benchmark into ``opts.out``; returns the report written to robustness.json."""
+    t0 = time.perf_counter()
+    names = conditions.parse_conditions(",".join(opts.condition_names or []))
+    severities = conditions.parse_severities(",".join(opts.severities))
+    sequences = _sequences(opts.store, opts.sequences)
+    if opts.prior_store is not None and not Path(opts.prior_store).exists():
+        raise AdmbenchError(f"--prior-store {opts.prior_store}: no such store")
+    inputs = Inputs(Path(opts.store), sequences, [Path(r) for r in opts.runs], opts.raw, opts.seeds,
+                    opts.prior_store, say)
+    methods = build_methods(inputs, opts.methods)
+    keys = [m.key for m in methods]
+    reference = opts.reference or ("kiss-icp" if "kiss-icp" in keys else None)
+    if reference is not None and reference not in keys:
+        raise ConfigError(f"--reference {reference!r}: not one of the methods ({', '.join(keys)})")
+    out = output.prepare(opts.out, [opts.store, opts.raw, opts.prior_store, *opts.runs], overwrite=opts.overwrite)
+    plan = plan_cells(methods, names, severities)
+    say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
+        f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
+    job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
+    records = execute(plan, job, out, opts.workers, say)
+    report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
+    report["wall_seconds"] = time.perf_counter() - t0
+    paths = render.write_all(report, out)
+    say(f"tables: {paths['md']}, {paths['tex']}, {paths['csv']}, {paths['json']}; heatmap {paths['png']} "
+        f"({report['wall_seconds']:.0f} s)")
+    return report
+
+
+def build_report(methods, plan, records, names, severities, reference, opts: Options, sequences) -> dict[str, Any]:
+    table = summary.cell_table(records)
+    unaffected = set(plan.unaffected)
+    clean_only = {m.key for m in methods if m.clean_only}
+    summaries = {}
+    for metric in summary.METRICS:
+        values = {m.key: {k: (v[metric]["mean"]) for k, v in table.get(m.key, {}).items()} for m in methods}
+        summaries[metric] = summary.summarise(values, names, severities, reference, unaffected, clean_only)
+    status = {m.key: {c: plan.unaffected[(m.key, c)] for c in names if (m.key, c) in plan.unaffected}
+              for m in methods}
+    return {"admbench_benchmark": FORMAT, "benchmark": "robustness", "store": str(opts.store),
+            "sequences": sequences, "conditions": names, "severities": severities,
+            "levels": {c: conditions.get(c).levels for c in names}, "condition_seed": int(opts.condition_seed),
+            "reference": reference, "methods": [m.key for m in methods],
+            "labels": {m.key: m.label for m in methods}, "sensors": {m.key: list(m.sensors) for m in methods},
+            "replicates": {m.key: list(m.replicates) for m in methods}, "learned": {m.key: m.learned for m in methods},
+            "notes": {m.key: m.note for m in methods}, "status": status,
+            "cells": {m: {f"{c}/{s}": v for (c, s), v in cells.items()} for m, cells in table.items()},
+            "summary": summaries,
+            "metrics": {"t_rel": "KITTI devkit t_rel (%), segments pooled over sequences",
+                        "ate": "ATE RMSE after SE(3) alignment (m), pooled over frames"}}

@@ -1,0 +1,119 @@
+"""Plan the cells, keep the finished ones, compute the rest (in worker processes with ``workers`` > 1)."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from admbench.benchmark import conditions
+from admbench.benchmark.cells import Cell, fingerprint, read_cell, run_cell, store_identity
+from admbench.benchmark.methods import Job, Method
+from admbench.errors import AdmbenchError, ConfigError
+
+SENSOR_NAMES = {"lidar": "LiDAR", "rgb": "camera", "imu": "IMU", "radar": "radar"}
+
+
+@dataclass
+class Plan:
+    cells: list[Cell] = field(default_factory=list)
+    unaffected: dict[tuple[str, str], str] = field(default_factory=dict)   #: (method key, condition) -> why
+
+
+def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> Plan:
+    """Every (method, replicate, condition, severity) cell to compute; a condition that changes none of a
+    method's sensors is recorded as unaffected (the method's input is exactly the clean one) instead."""
+    plan = Plan()
+    for m in methods:
+        for name in names:
+            cond = conditions.get(name)
+            if name != conditions.CLEAN:
+                if m.clean_only:
+                    plan.unaffected[(m.key, name)] = "clean data only"
+                    continue
+                if not set(cond.sensors) & set(m.sensors):
+                    plan.unaffected[(m.key, name)] = "n/a (no " + "/".join(SENSOR_NAMES.get(s, s) for s in cond.sensors) + ")"
+                    continue
+            for rep in m.replicates:
+                for sev in (["-"] if name == conditions.CLEAN else severities):
+                    plan.cells.append(Cell(m, rep, name, sev))
+    return plan
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+
+
+def _run(index: int) -> tuple[int, dict[str, Any]]:
+    cell, job, want, out = _WORKER["tasks"][index]
+    return index, run_cell(cell, job, want, out)
+
+
+def usable_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def execute(plan: Plan, job: Job, out: Path, workers: int = 1,
+            say: Callable[[str], None] = print) -> list[dict[str, Any]]:
+    """The records of every planned cell: read where finished with the same fingerprint, computed otherwise."""
+    if workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {workers}")
+    store_id = store_identity(job.store, job.sequences)
+    records: list[dict[str, Any] | None] = [None] * len(plan.cells)
+    todo = []
+    total, kept = len(plan.cells), 0
+    for i, cell in enumerate(plan.cells):
+        cjob = Job(**{**job.__dict__, "condition": cell.condition, "severity": cell.severity})
+        want = fingerprint(cell, cjob, store_id)
+        done = read_cell(cell.path(out), want)
+        if done is not None:
+            records[i] = done
+            kept += 1
+            say(f"[{kept}/{total}] {cell.name}: finished earlier, kept ({_brief(done)})")
+        else:
+            todo.append((cell, cjob, want, out))
+    count = kept
+
+    def report(k: int, rec: dict[str, Any]) -> None:
+        nonlocal count
+        count += 1
+        say(f"[{count}/{total}] {todo[k][0].name}: {_brief(rec)}, {rec['seconds']:.1f} s")
+
+    n = min(workers, usable_cpus(), len(todo))
+    index_of = {id(c): i for i, c in enumerate(plan.cells)}
+    if n <= 1:
+        for k, task in enumerate(todo):
+            rec = run_cell(*task)
+            records[index_of[id(task[0])]] = rec
+            report(k, rec)
+    else:
+        _WORKER["tasks"] = todo
+        ctx = multiprocessing.get_context("fork")   # methods and jobs are inherited, not pickled
+        with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(max(1, usable_cpus() // n),)) as pool:
+            futures = [pool.submit(_run, k) for k in range(len(todo))]
+            for fut in as_completed(futures):
+                k, rec = fut.result()
+                records[index_of[id(todo[k][0])]] = rec
+                report(k, rec)
+    if any(r is None for r in records):
+        raise AdmbenchError("a cell finished without a record")
+    return records   # type: ignore[return-value]
+
+
+def _brief(rec: dict[str, Any]) -> str:
+    p = rec["metrics"]["pooled"]
+    t = "n/a" if p["t_rel_percent"] is None else f"{p['t_rel_percent']:.2f} %"
+    a = "n/a" if p["ate_aligned_m"] is None else f"{p['ate_aligned_m']:.3f} m"
+    return f"t_rel {t}, ATE* {a}"

@@ -1,0 +1,65 @@
+"""`admbench benchmark robustness`: every method under every sensor degradation, one table (docs/benchmark.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
+
+
+def robustness_command(
+    store: Path = typer.Option(..., "--store", help="Store to benchmark (its LiDAR vertex images are what every "
+                               "LiDAR method registers)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder: robustness.md/.tex/.csv/.json, a heatmap, "
+                             "cells/ (one file per finished cell; a rerun keeps them)."),
+    runs: Optional[List[str]] = typer.Option(None, "--runs", help="Training runs or seed sets, comma list; runs "
+                                             "whose configs differ only in the seed are one method."),
+    raw: Optional[Path] = typer.Option(None, "--raw", help="Raw KITTI odometry 'dataset' folder of the store: adds "
+                                       "KISS-ICP's clean row on the raw scans."),
+    seeds: Optional[str] = typer.Option(None, "--seeds", help="Training seeds of the learned methods to use, e.g. "
+                                        "0,1,2 (default: every finished seed)."),
+    sequences: Optional[List[str]] = sequences_option("Sequences to score, comma list (default: all)."),
+    seq: Optional[List[str]] = seq_alias(),
+    sequence: Optional[List[str]] = sequence_alias(),
+    severities: str = typer.Option("moderate", "--severities", help="Comma list of light, moderate, heavy."),
+    condition_list: Optional[List[str]] = typer.Option(None, "--conditions", help="Conditions, comma list "
+                                                       "(default: all; clean is always included)."),
+    methods: Optional[List[str]] = typer.Option(None, "--methods", help="Methods, comma list of adm-fusion, "
+                                                "kiss-icp, kiss-icp-raw, constant-velocity, zero-motion "
+                                                "(default: all that the inputs allow)."),
+    reference: Optional[str] = typer.Option(None, "--reference", help="Method the corruption error is relative "
+                                            "to (default: kiss-icp)."),
+    prior_store: Optional[Path] = typer.Option(None, "--prior-store", help="Store whose training ground truth "
+                                               "gives the constant-velocity step (default: the benchmarked "
+                                               "store itself, marked as an oracle prior)."),
+    condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes."),
+    device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Empty OUT first (only an admbench benchmark "
+                                   "folder); without it a rerun resumes."),
+) -> None:
+    """Run every method under every degradation on the same frames: t_rel, ATE*, mRR, mCE, router weights."""
+    from admbench.benchmark.robustness import Options, run_robustness
+    from admbench.seed_sets import parse_seeds
+
+    opts = Options(store=store, out=out, runs=[Path(r) for r in comma_list(runs)], raw=raw,
+                   sequences=wanted_sequences(sequences, seq, sequence),
+                   seeds=parse_seeds(seeds) if seeds else None, condition_names=comma_list(condition_list) or None,
+                   severities=comma_list(severities) or ["moderate"], methods=comma_list(methods) or None,
+                   reference=reference, prior_store=prior_store, condition_seed=condition_seed, workers=workers,
+                   device=device, overwrite=overwrite)
+    if opts.runs == [] and opts.methods and "adm-fusion" in opts.methods:
+        from admbench.errors import ConfigError
+
+        raise ConfigError("--methods adm-fusion needs --runs")
+    run_robustness(opts, say=typer.echo)
+
+
+def register(app: typer.Typer) -> None:
+    bench = typer.Typer(help="Benchmarks over several methods: robustness to sensor degradations.",
+                        no_args_is_help=True)
+    bench.command("robustness")(robustness_command)
+    app.add_typer(bench, name="benchmark")
