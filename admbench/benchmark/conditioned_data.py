@@ -26,7 +26,7 @@ class ConditionedDataset(WindowDataset):
     condition_seed: int
 
     @classmethod
-    def wrap(cls, data: WindowDataset, condition: str, severity: str, seed: int) -> "ConditionedDataset":
+    def wrap(cls, data: WindowDataset, condition: str, severity: str, seed: int) -> ConditionedDataset:
         """``data`` (its stores, statistics, windows) under ``condition``; ``data`` itself is left as it is."""
         obj = cls.__new__(cls)
         obj.__dict__.update(data.__dict__)

@@ -10,9 +10,13 @@ from admbench.benchmark.methods import Job, Prediction
 
 
 def predict_learned(checkpoint: Path, job: Job) -> Prediction:
-    from admbench.train.device import resolve_device
     from admbench.train.predict import predict_sequence
-    from admbench.train.run import check_input_shapes, load_model, make_dataset
+    from admbench.train.run import (
+        check_input_shapes,
+        load_model,
+        make_dataset,
+        resolve_device,
+    )
 
     model, cfg, ckpt = load_model(checkpoint)
     data = make_dataset(cfg, [job.store], job.sequences, augment=False,

@@ -35,10 +35,10 @@ def image_points(lidar: np.ndarray) -> np.ndarray:
 
 
 def with_normals(vertex: np.ndarray, max_depth_jump: float = DEFAULT_MAX_DEPTH_JUMP) -> np.ndarray:
-    """(6, H, W) float32 frame: normals recomputed from ``vertex``, both rounded through float16 as stored."""
-    vertex = np.asarray(vertex, dtype=np.float32)
-    normals = vertex_normals(vertex, filled(vertex), max_depth_jump)
-    return np.concatenate([normals, vertex]).astype(np.float16).astype(np.float32)
+    """(6, H, W) float32 frame: ``vertex`` rounded to the store's float16, then its normals (also rounded)."""
+    vertex = np.asarray(vertex, dtype=np.float32).astype(np.float16).astype(np.float32)
+    normals = vertex_normals(vertex, filled(vertex), max_depth_jump).astype(np.float16).astype(np.float32)
+    return np.concatenate([normals, vertex])
 
 
 def degrade_lidar_frames(op: VertexOp, raw: np.ndarray, frames: np.ndarray, level: float,

@@ -10,7 +10,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Iterable
 
-from admbench.ownership import OwnershipError, check_replaceable, output_kind, remove_owned, write_marker
+from admbench.ownership import (
+    OwnershipError,
+    check_replaceable,
+    output_kind,
+    remove_owned,
+    write_marker,
+)
 
 KIND = "benchmark"
 TABLES = ("robustness.md", "robustness.tex", "robustness.csv", "robustness.json", "robustness_heatmap.png")

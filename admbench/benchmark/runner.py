@@ -10,7 +10,13 @@ from pathlib import Path
 from typing import Any, Callable
 
 from admbench.benchmark import conditions
-from admbench.benchmark.cells import Cell, fingerprint, read_cell, run_cell, store_identity
+from admbench.benchmark.cells import (
+    Cell,
+    fingerprint,
+    read_cell,
+    run_cell,
+    store_identity,
+)
 from admbench.benchmark.methods import Job, Method
 from admbench.errors import AdmbenchError, ConfigError
 

@@ -7,7 +7,13 @@ from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import (
+    comma_list,
+    seq_alias,
+    sequence_alias,
+    sequences_option,
+    wanted_sequences,
+)
 
 
 def robustness_command(

@@ -1,0 +1,142 @@
+"""`admbench benchmark robustness` end to end on tiny synthetic KITTI (the project's synth, preprocess and
+training): the table's structure, resuming without recomputing, and that a condition changes exactly the
+methods that read the degraded sensor."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from admbench.cli.main import main
+
+pytestmark = pytest.mark.slow
+
+FRAMES = 30
+CONDS = "lidar-dropout,imu-noise"
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    """A 30-frame synthetic KITTI store (LiDAR 16x128, IMU) and a 1-epoch LIO run on it."""
+    from admbench.config import load_config
+    from admbench.synth import generate_kitti
+    from admbench.train.run import run_training
+    from tests.train.test_trainer import SMALL
+
+    base = tmp_path_factory.mktemp("bench")
+    raw = base / "synth"
+    generate_kitti(raw, sequences=("00",), frames=FRAMES, seed=8, image_size=(160, 48), lidar_beams=16,
+                   lidar_columns=256, shadows=False, workers=1)
+    store = base / "kitti.zarr"
+    assert main(["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"),
+                 "--sensors", "lidar,imu", "-o", str(store), "--no-progress", "-j", "1",
+                 "--lidar-height", "16", "--lidar-width", "128"]) == 0
+    cfg = load_config("tiny", SMALL + ["train.epochs=1", "model.sensors=LIO", "train.logger=none",
+                                     "train.stride=4"])
+    run_training(cfg, base / "runs" / "lio", stores=[store], progress=False)
+    return base, store, base / "runs" / "lio"
+
+
+def _bench(store, run, out, *extra) -> int:
+    return main(["benchmark", "robustness", "--store", str(store), "--runs", str(run), "-o", str(out),
+                 "--methods", "adm-fusion,kiss-icp", "--conditions", CONDS, *extra])
+
+
+def _pooled(report, method, cell):
+    return report["cells"][method][cell]["ate"]["mean"]
+
+
+def test_table_resume_and_which_methods_a_condition_moves(setup, capsys):
+    base, store, run = setup
+    out = base / "bench"
+    assert _bench(store, run, out) == 0
+    first = capsys.readouterr().out
+    report = json.loads((out / "robustness.json").read_text())
+    adm, kiss = report["methods"]
+    assert kiss == "kiss-icp" and adm.startswith("adm-") and report["conditions"] == ["clean", *CONDS.split(",")]
+    assert set(report["cells"][adm]) == {"clean/-", "lidar-dropout/moderate", "imu-noise/moderate"}
+    assert set(report["cells"][kiss]) == {"clean/-", "lidar-dropout/moderate"}
+    assert report["status"][kiss] == {"imu-noise": "n/a (no IMU)"} and report["status"][adm] == {}
+    # the degraded sensor's user moves, and only it
+    assert _pooled(report, adm, "imu-noise/moderate") != _pooled(report, adm, "clean/-")
+    assert _pooled(report, adm, "lidar-dropout/moderate") != _pooled(report, adm, "clean/-")
+    assert _pooled(report, kiss, "lidar-dropout/moderate") != _pooled(report, kiss, "clean/-")
+    weights = report["cells"][adm]["clean/-"]["router_weights"]
+    assert set(weights) == {"translation", "rotation"} and set(weights["rotation"]) == {"lidar", "imu"}
+    assert report["summary"]["ate"][kiss]["mCE"] == pytest.approx(1.0)     # the reference against itself
+    assert report["summary"]["ate"][kiss]["rr"]["imu-noise"] == 1.0
+    md = (out / "robustness.md").read_text()
+    assert "| KISS-ICP |" in md and "n/a (no IMU)" in md and "Router weights of ADM-Fusion LIO" in md
+    rows = (out / "robustness.csv").read_text().strip().splitlines()
+    assert len(rows) == 3 and "ate[lidar-dropout]" in rows[0]
+    assert (out / "robustness.tex").read_text().count(r"\\") >= 3 and (out / "robustness_heatmap.png").stat().st_size
+    assert "[5/5]" in first
+    # a rerun recomputes nothing
+    cells = sorted((out / "cells").rglob("*.json"))
+    assert len(cells) == 5
+    stamps = [c.stat().st_mtime_ns for c in cells]
+    assert _bench(store, run, out) == 0
+    again = capsys.readouterr().out
+    assert again.count("finished earlier, kept") == 5
+    assert [c.stat().st_mtime_ns for c in cells] == stamps
+    assert json.loads((out / "robustness.json").read_text())["cells"] == report["cells"]
+
+
+def test_kiss_icp_really_ignores_a_condition_on_another_sensor(setup):
+    """The plan's "n/a (no IMU)" is true: KISS-ICP's trajectory under imu-noise is its clean one (not so under
+    LiDAR dropout)."""
+    from admbench.benchmark.methods import Job, KissIcpImages
+
+    _, store, _ = setup
+    clean = KissIcpImages().predict(Job(store, ["00"], "clean", "-", 0), "-").poses["00"]
+    noisy = KissIcpImages().predict(Job(store, ["00"], "imu-noise", "heavy", 0), "-").poses["00"]
+    dropped = KissIcpImages().predict(Job(store, ["00"], "lidar-dropout", "heavy", 0), "-").poses["00"]
+    np.testing.assert_allclose(clean, noisy, rtol=0, atol=1e-9)   # KISS-ICP's threads round alike to ~1e-15
+    assert np.abs(clean - dropped).max() > 1e-3
+
+
+def test_an_interrupted_run_leaves_no_table_and_no_partial_cell(setup, monkeypatch, capsys):
+    from admbench.benchmark import methods
+
+    base, store, run = setup
+    out = base / "interrupted"
+
+    def fail(self, job, replicate):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(methods.KissIcpImages, "predict", fail)
+    assert _bench(store, run, out) != 0
+    assert not (out / "robustness.json").exists() and not (out / "robustness.md").exists()
+    done = sorted(p.relative_to(out / "cells").as_posix() for p in (out / "cells").rglob("*"))
+    assert all(not p.startswith("kiss-icp") for p in done), done       # no half-written KISS-ICP cell
+    assert not [p for p in done if p.endswith(".tmp") or ".scratch-" in p], done
+    monkeypatch.undo()
+    assert _bench(store, run, out) == 0
+    assert "finished earlier, kept" in capsys.readouterr().out      # the model's cells done before the stop
+
+
+def test_bad_inputs_are_one_line_errors(setup, tmp_path, capsys):
+    _, store, run = setup
+    capsys.readouterr()
+
+    def error(*args) -> str:
+        assert main(["benchmark", "robustness", *args]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "Traceback" not in err
+        return err
+
+    assert "no-such.zarr: no such store" in error("--store", str(tmp_path / "no-such.zarr"), "-o", str(tmp_path / "o"))
+    assert "not an admbench training run" in error("--store", str(store), "--runs", str(tmp_path), "-o",
+                                                    str(tmp_path / "o"))
+    assert "unknown condition 'fog'" in error("--store", str(store), "-o", str(tmp_path / "o"), "--conditions", "fog")
+    assert "unknown severity 'worst'" in error("--store", str(store), "-o", str(tmp_path / "o"), "--severities",
+                                               "worst")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    assert "not an admbench" in error("--store", str(store), "-o", str(mine), "--methods", "zero-motion")
+    assert "not an admbench" in error("--store", str(store), "-o", str(mine), "--methods", "zero-motion",
+                                      "--overwrite")
+    assert (mine / "notes.txt").read_text() == "keep me"

@@ -1,0 +1,61 @@
+"""Resilience, corruption error and their means on a hand-made table (numbers worked out by hand)."""
+
+from __future__ import annotations
+
+import pytest
+
+from admbench.benchmark import summary
+from admbench.benchmark.conditions import CLEAN
+
+SEV = ["light", "heavy"]
+NAMES = [CLEAN, "fog", "dark"]
+#: method -> (condition, severity) -> error; "ref" is the reference, "cam" a camera-only method (fog n/a)
+VALUES = {
+    "ref": {(CLEAN, "-"): 2.0, ("fog", "light"): 4.0, ("fog", "heavy"): 8.0},
+    "fused": {(CLEAN, "-"): 1.0, ("fog", "light"): 2.0, ("fog", "heavy"): 4.0,
+              ("dark", "light"): 1.0, ("dark", "heavy"): 2.0},
+    "cam": {(CLEAN, "-"): 3.0, ("dark", "light"): 6.0, ("dark", "heavy"): 12.0},
+    "raw": {(CLEAN, "-"): 0.5},
+}
+UNAFFECTED = {("ref", "dark"), ("cam", "fog"), ("raw", "fog"), ("raw", "dark")}
+
+
+def test_resilience_and_corruption_error_by_hand():
+    assert summary.resilience(2.0, [4.0, 8.0]) == pytest.approx((0.5 + 0.25) / 2)
+    assert summary.resilience(2.0, [2.0]) == 1.0
+    assert summary.resilience(None, [1.0]) is None and summary.resilience(1.0, [None]) is None
+    assert summary.corruption_error([2.0, 4.0], [4.0, 8.0]) == pytest.approx(0.5)
+    assert summary.corruption_error([1.0], [None]) is None
+
+
+def test_summary_table_uses_clean_errors_where_a_method_is_unaffected():
+    out = summary.summarise(VALUES, NAMES, SEV, "ref", UNAFFECTED, clean_only={"raw"})
+    ref, fused, cam = out["ref"], out["fused"], out["cam"]
+    # the reference: fog (2/4 + 2/8)/2 = 0.375; dark leaves it unaffected: RR 1, CE 1
+    assert ref["rr"] == {"fog": pytest.approx(0.375), "dark": 1.0}
+    assert ref["ce"] == {"fog": 1.0, "dark": 1.0}
+    assert ref["mRR"] == pytest.approx((0.375 + 1) / 2) and ref["mCE"] == 1.0
+    # fused: fog RR (1/2 + 1/4)/2, CE (2+4)/(4+8); dark RR (1 + 1/2)/2, CE (1+2)/(2+2) (the ref's clean twice)
+    assert fused["rr"]["fog"] == pytest.approx(0.375) and fused["ce"]["fog"] == pytest.approx(0.5)
+    assert fused["rr"]["dark"] == pytest.approx(0.75) and fused["ce"]["dark"] == pytest.approx(0.75)
+    assert fused["mCE"] == pytest.approx(0.625) and fused["mRR"] == pytest.approx(0.5625)
+    # camera-only: fog unaffected -> its clean 3 against the ref's fog (3+3)/(4+8)
+    assert cam["rr"]["fog"] == 1.0 and cam["ce"]["fog"] == pytest.approx(0.5)
+    assert cam["ce"]["dark"] == pytest.approx((6 + 12) / (2 + 2))
+    # a clean-only row has neither
+    assert out["raw"]["mRR"] is None and out["raw"]["mCE"] is None
+
+
+def test_a_missing_cell_leaves_the_mean_undefined_not_optimistic():
+    values = {m: dict(v) for m, v in VALUES.items()}
+    del values["fused"][("dark", "heavy")]
+    out = summary.summarise(values, NAMES, SEV, "ref", UNAFFECTED)
+    assert out["fused"]["rr"]["dark"] is None and out["fused"]["mRR"] is None
+    assert out["fused"]["ce"]["fog"] == pytest.approx(0.5)
+
+
+def test_aggregate_over_seeds():
+    agg = summary.aggregate([1.0, 2.0, 3.0])
+    assert agg["mean"] == 2.0 and agg["std"] == pytest.approx(1.0) and agg["n"] == 3
+    assert summary.aggregate([4.0]) == {"mean": 4.0, "std": None, "n": 1}
+    assert summary.aggregate([None, float("nan")])["n"] == 0
