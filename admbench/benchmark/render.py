@@ -208,8 +208,10 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
     im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
     for i in range(len(methods)):
         for j in range(len(cols)):
-            text = "n/a" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2g}"
-            ax.text(j, i, text, ha="center", va="center", fontsize=7, color="black")
+            value = grid[i, j]
+            dark = not np.isnan(value) and im.norm(value) > 0.6          # viridis_r: high values are dark
+            ax.text(j, i, "n/a" if np.isnan(value) else f"{value:.3g}", ha="center", va="center", fontsize=7,
+                    color="white" if dark else "black")
     ax.set_xticks(range(len(cols)), [column_name(c, sev) for c in cols], rotation=60, ha="right", fontsize=7)
     ax.set_yticks(range(len(methods)), [report["labels"][m] for m in methods], fontsize=7)
     title, unit = UNITS[metric]

@@ -140,3 +140,16 @@ def test_bad_inputs_are_one_line_errors(setup, tmp_path, capsys):
     assert "not an admbench" in error("--store", str(store), "-o", str(mine), "--methods", "zero-motion",
                                       "--overwrite")
     assert (mine / "notes.txt").read_text() == "keep me"
+
+
+def test_workers_compute_the_same_cells(setup, capsys):
+    base, store, run = setup
+    one, two = base / "one", base / "two"
+    for out, workers in ((one, "1"), (two, "2")):
+        assert main(["benchmark", "robustness", "--store", str(store), "--runs", str(run), "-o", str(out),
+                     "--methods", "adm-fusion", "--conditions", "imu-bias", "--workers", workers]) == 0
+    a, b = (json.loads((o / "robustness.json").read_text()) for o in (one, two))
+    (m,) = a["methods"]
+    assert set(a["cells"][m]) == set(b["cells"][m]) == {"clean/-", "imu-bias/moderate"}
+    for cell in a["cells"][m]:
+        assert b["cells"][m][cell]["ate"]["mean"] == pytest.approx(a["cells"][m][cell]["ate"]["mean"], rel=1e-6)
