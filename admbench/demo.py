@@ -17,17 +17,21 @@ interrupted run of the same settings finished, so re-running resumes.
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
-import yaml
-
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.demo_analyses import (heldout_results, log_undefined_drift, routing_by_condition, split_sequences,
+                                     summarise_routing)
+from admbench.demo_spec import write_results_spec
 from admbench.errors import AdmbenchError
+
+#: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses`.
+__all__ = ["DemoSettings", "log_undefined_drift", "routing_by_condition", "run_demo", "split_sequences"]
 
 
 @dataclass(frozen=True)
@@ -264,7 +268,10 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                                         test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
                                         clean_run=fine_run, test_store=store_kitti_test, device=device,
                                         clean_predictions=pred_kitti, log=lambda line: None)
-    routing_headline = _routing_headline(out, s, experiment)
+    routing_plot = out / "plots" / "routing_fig5.png"
+    routing_plot.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(experiment["plot"], routing_plot)
+    routing_headline = summarise_routing(experiment, s, routing_plot, routing_dir / "routing.json")
 
     steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
     if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
@@ -275,7 +282,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     kiss_icp = run_demo_kiss_icp(out, raw_kitti_test / "odometry" / "dataset", raw_carla, s.kitti_test, s.carla_test)
 
     steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
-    spec_path = _write_spec(out, s, pred_kitti, pred_carla, carla_seqs)
+    spec_path = write_results_spec(out, s, pred_kitti, pred_carla, carla_seqs)
     kiss_icp.add_to_spec(spec_path)
     from admbench.eval.tables import render_tables
 
@@ -286,7 +293,10 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
             log(f"      {plot.describe()}")
 
     steps.start("summary", "summary")
-    results = _kitti_results(out, s, pred_kitti)
+    results = heldout_results({f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
+                               "zero motion": out / "predictions" / "zero_motion",
+                               "constant velocity": out / "predictions" / "constant_velocity"},
+                              pred_kitti / "ground_truth", s.kitti_test)
     camera_weights = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
     summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": camera_weights,
                "routing_headline": routing_headline,
@@ -323,41 +333,6 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     return summary
 
 
-def log_undefined_drift(results: dict[str, dict], log: Callable[[str], None]) -> None:
-    """Say why t_rel / r_rel are nan when no held-out drive has a 100 m segment (e.g. ``--quick``)."""
-    if results and not any(r.get("drift_segments") for r in results.values()):
-        log("      t_rel / r_rel are undefined (nan here, null in summary.json, -- in the tables): KITTI drift is "
-            "measured over 100-800 m segments and no held-out drive is 100 m long; ATE is measured")
-
-
-def split_sequences(store_path: Path, split: str) -> list[str]:
-    """The sequences of a store in split ``split`` ('train' / 'test')."""
-    from admbench.store import open_store
-
-    store = open_store(store_path)
-    return [q for q in store.sequences() if store[q].attrs.get("split") == split]
-
-
-def _routing_headline(out: Path, s: DemoSettings, experiment: dict) -> dict:
-    """The routing experiment's answer: the degraded sensor's weight on the degraded steps, clean vs degraded, for
-    the degradation-trained model (and the demo's clean-trained one), and the drift of every prediction."""
-    import shutil
-
-    models = experiment["models"]
-    plot = out / "plots" / "routing_fig5.png"
-    plot.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(experiment["plot"], plot)
-    return {"degradation": s.degrade, "sensor": experiment["headline"]["sensor"], "span_frames": s.degrade_span,
-            "trained_with": {"degrade": s.degrade, "degrade_prob": s.degrade_prob, "epochs": s.routing_epochs,
-                             "init_from": "the clean fine-tuned model"}, "plot": str(plot),
-            "weights": models["degradation-trained"]["weights"],
-            "weights_clean_trained": models["clean-trained"]["weights"],
-            "drift": models["degradation-trained"]["drift"],
-            "drift_clean_trained": models["clean-trained"]["drift"],
-            "t_rel_gap_percent": experiment["headline"]["t_rel_gap_percent"],
-            "experiment": str(out / "routing" / "routing.json")}
-
-
 def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],
                      test: tuple[str, ...]) -> None:
     from admbench.eval.trajectory_io import prediction_file, write_kitti
@@ -372,72 +347,3 @@ def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tupl
         write_kitti(prediction_file(out / "predictions" / "zero_motion", q), baselines.zero_motion(gt))
         write_kitti(prediction_file(out / "predictions" / "constant_velocity", q),
                     baselines.constant_velocity(gt, step))
-
-
-def _kitti_results(out: Path, s: DemoSettings, pred_kitti: Path) -> dict[str, dict[str, float]]:
-    """Pooled drift and mean ATE of the model and both baselines on the held-out KITTI-layout sequences."""
-    from admbench.eval.evaluate import evaluate
-    from admbench.eval.trajectory_io import load_ground_truth, load_predictions
-
-    gt = load_ground_truth(pred_kitti / "ground_truth")
-    folders = {f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
-               "zero motion": out / "predictions" / "zero_motion",
-               "constant velocity": out / "predictions" / "constant_velocity"}
-    results = {}
-    for method, folder in folders.items():
-        res = evaluate(load_predictions(folder, list(s.kitti_test)), gt)
-        results[method] = {"t_rel_percent": res.pooled_drift.t_rel_percent,
-                           "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
-                           "drift_segments": res.pooled_drift.count,
-                           "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"]),
-                           "ate_aligned_m": res.mean_over_sequences(lambda q: q.ate_aligned["rmse"])}
-    return results
-
-
-def routing_by_condition(folder: Path, sequences: list[str], sensor: str = "rgb") -> dict[str, dict[str, float]]:
-    """Mean router weight of ``sensor`` per weather over the given CARLA-Loc sequences, per branch.
-
-    Weather changes only the cameras (as in CARLA-Loc), so the camera is the sensor whose weight
-    fog and night should lower."""
-    import pyarrow.parquet as pq
-
-    out: dict[str, dict[str, float]] = {}
-    tables = {q: pq.read_table((folder / q).with_suffix(".parquet")) for q in sequences}
-    for branch in ("translation", "rotation"):
-        by_weather: dict[str, list[np.ndarray]] = {}
-        for q, table in tables.items():
-            column = f"{branch}/{sensor}"
-            if column not in table.column_names:
-                continue
-            weather = q.split("/")[1] if q.count("/") == 2 else q
-            by_weather.setdefault(weather, []).append(table.column(column).to_numpy()[1:])
-        out[branch] = {w: float(np.mean(np.concatenate(v))) for w, v in sorted(by_weather.items())}
-    return out
-
-
-def _write_spec(out: Path, s: DemoSettings, pred_kitti: Path, pred_carla: Path, carla_seqs: list[str]) -> Path:
-    """The results spec of the demo's tables (paths relative to the spec file)."""
-    rel = lambda p: str(Path(p).relative_to(out))  # noqa: E731
-    kitti_cols = {c: (c if c in s.kitti_test else s.kitti_test[0]) for c in ("05", "07", "10")}
-    town = s.carla_test[0]
-    carla_cols = {f"{a}({b})": f"{town}/{w}/{d}" for a, w in (("CN", "ClearNoon"), ("FN", "FoggyNoon"),
-                                                              ("RN", "RainyNight"))
-                  for b, d in (("S", "static"), ("D", "dynamic"))}
-    method = "ADM-Fusion tiny, synthetic"
-    rows = [
-        {"table": "kitti_drift", "method": method, "config": s.finetune_sensors,
-         "predictions": rel(pred_kitti / "trajectories"), "gt": rel(pred_kitti / "ground_truth"),
-         "sequences": kitti_cols},
-        {"table": "kitti_drift", "method": "constant velocity, synthetic", "group": "Baselines",
-         "predictions": rel(out / "predictions" / "constant_velocity"), "gt": rel(pred_kitti / "ground_truth"),
-         "sequences": kitti_cols},
-        {"table": "carla_ate", "method": method, "config": s.pretrain_sensors,
-         "predictions": rel(pred_carla / "trajectories"), "gt": rel(pred_carla / "ground_truth"),
-         "sequences": {k: v for k, v in carla_cols.items() if v in carla_seqs}},
-        {"table": "rpe", "method": method, "config": s.pretrain_sensors,
-         "predictions": rel(pred_carla / "trajectories"), "gt": rel(pred_carla / "ground_truth"),
-         "sequences": {k: v for k, v in carla_cols.items() if v in carla_seqs}},
-    ]
-    path = out / "results_spec.yaml"
-    path.write_text(yaml.safe_dump({"spec_version": 1, "rows": rows}, sort_keys=False))
-    return path

@@ -15,7 +15,8 @@ import json
 from pathlib import Path
 
 from admbench.config import load_config
-from admbench.demo import DemoSettings, routing_by_condition, split_sequences
+from admbench.demo import DemoSettings
+from admbench.demo_analyses import routing_by_condition, split_sequences
 from admbench.train.run import run_prediction, run_training
 
 

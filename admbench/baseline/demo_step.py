@@ -30,9 +30,11 @@ class KissIcpDemo:
 
         The CARLA-Loc tables need every condition; the demo runs KISS-ICP on DEMO_WEATHERS only, so its Town05
         numbers go to summary.json, not to a table."""
+        from admbench.demo_spec import kitti_columns
+
         spec = _read_yaml(spec_path)
         rel = lambda p: str(Path(p).relative_to(spec_path.parent))  # noqa: E731
-        kitti_cols = {c: (c if c in self.kitti_sequences else self.kitti_sequences[0]) for c in ("05", "07", "10")}
+        kitti_cols = kitti_columns(self.kitti_sequences)
         spec["rows"].append({"table": "kitti_drift", "method": f"{METHOD}, synthetic", "config": "LO",
                              "predictions": rel(self.kitti / "trajectories"), "gt": rel(self.kitti / "ground_truth"),
                              "sequences": kitti_cols})
@@ -50,13 +52,11 @@ def _read_yaml(path: Path) -> Any:
 
 def _scores(folder: Path, sequences: list[str]) -> dict[str, float]:
     from admbench.eval.evaluate import evaluate
+    from admbench.eval.metrics import HELDOUT_SUMMARY, summary
     from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
     res = evaluate(load_predictions(folder / "trajectories", sequences), load_ground_truth(folder / "ground_truth"))
-    return {"t_rel_percent": res.pooled_drift.t_rel_percent,
-            "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m, "drift_segments": res.pooled_drift.count,
-            "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"]),
-            "ate_aligned_m": res.mean_over_sequences(lambda q: q.ate_aligned["rmse"])}
+    return summary(res, HELDOUT_SUMMARY)
 
 
 def run_demo_kiss_icp(out: Path, kitti_root: Path, carla_root: Path, kitti_test: Sequence[str],

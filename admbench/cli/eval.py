@@ -21,15 +21,16 @@ def _print_results(result) -> None:
     from rich.console import Console
 
     from admbench.cli.result_table import print_table
+    from admbench.eval.metrics import METRICS, SEGMENTS
 
-    headers = ["sequence", "poses", "ATE raw (m)", f"ATE {result.params['align']} (m)", "RPE t (m)", "RPE r (deg)",
-               "t_rel (%)", "r_rel (deg/100 m)", "segments"]
-    rows = [[name, str(s.n_poses), _fmt(s.ate_raw["rmse"]), _fmt(s.ate_aligned["rmse"] if s.ate_aligned else None),
-             _fmt(s.rpe["translation"]["rmse"]), _fmt(s.rpe["rotation"]["rmse"]), _fmt(s.drift.t_rel_percent),
-             _fmt(s.drift.r_rel_deg_per_100m), str(s.drift.count)] for name, s in result.sequences.items()]
+    align = result.params["align"]
+    headers = ["sequence", "poses", *(m.terminal_header(align) for m in METRICS.values()), "segments"]
+    rows = [[name, str(s.n_poses), *(_fmt(m.value(s)) for m in METRICS.values()), str(s.drift.count)]
+            for name, s in result.sequences.items()]
     if len(result.sequences) > 1:
         d = result.pooled_drift
-        rows.append(["pooled", "", "", "", "", "", _fmt(d.t_rel_percent), _fmt(d.r_rel_deg_per_100m), str(d.count)])
+        rows.append(["pooled", "", *(_fmt(m.of_segments(d)) if m.over_sequences == SEGMENTS else ""
+                                     for m in METRICS.values()), str(d.count)])
     console = Console()
     print_table(console, "admbench eval", headers, rows)
     for name, s in result.sequences.items():
@@ -43,11 +44,10 @@ def _print_multi(results: dict, agg: dict, align: str) -> None:
     from rich.console import Console
 
     from admbench.cli.result_table import print_table
+    from admbench.eval.metrics import METRICS
     from admbench.eval.multi_run import format_aggregate, pooled_values
 
-    metrics = (("ATE raw (m)", "ate_raw_rmse_m"), (f"ATE {align} (m)", "ate_aligned_rmse_m"),
-               ("RPE t (m)", "rpe_translation_rmse_m"), ("RPE r (deg)", "rpe_rotation_rmse_deg"),
-               ("t_rel (%)", "t_rel_percent"), ("r_rel (deg/100 m)", "r_rel_deg_per_100m"))
+    metrics = [(m.terminal_header(align), m.key) for m in METRICS.values()]
     heads = [head for head, _ in metrics]
     rows = [[name, *(format_aggregate(per_metric[key]) for _, key in metrics)]
             for name, per_metric in agg["sequences"].items()]

@@ -7,15 +7,13 @@ when both sides have them (as `evo_ape tum`), else frame by frame with equal len
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from admbench.errors import InputError
 from admbench.eval import pose_errors
 from admbench.eval.association import DEFAULT_MAX_DIFF_S, match
 from admbench.eval.kitti_drift import DriftSegments, kitti_drift, pool, protocol_params
+from admbench.eval.metrics import METRICS, finite_mean, pooled_value
 from admbench.eval.trajectory_io import Trajectory
 from admbench.json_io import finite_json
 
@@ -46,37 +44,21 @@ class EvalResult:
     params: dict = field(default_factory=dict)
 
     def mean_over_sequences(self, getter) -> float:
-        """Plain mean of a per-sequence value (the paper's 'Avg.' columns)."""
-        vals = [getter(s) for s in self.sequences.values()]
-        vals = [v for v in vals if v is not None and not math.isnan(v)]
-        return float(np.mean(vals)) if vals else float("nan")
+        """Plain mean of a per-sequence value, NaN skipped (the paper's 'Avg.' columns)."""
+        return finite_mean(getter(s) for s in self.sequences.values())
 
     def to_dict(self) -> dict:
         """JSON-ready results with units; NaN (no segment) becomes null."""
         seqs = {name: {"n_poses": s.n_poses, "matched_by": s.matched_by, "unmatched_pred_poses": s.unmatched_pred,
                        "unmatched_gt_poses": s.unmatched_gt, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned, "rpe": s.rpe,
                        "kitti_drift": _drift_dict(s.drift)} for name, s in self.sequences.items()}
-        pooled_rmse = lambda key: _pooled_rmse([key(s) for s in self.sequences.values()])  # noqa: E731
-        pooled = {
-            "kitti_drift": _drift_dict(self.pooled_drift),
-            "ate_raw_rmse_m": pooled_rmse(lambda s: s.ate_raw),
-            "ate_aligned_rmse_m": (pooled_rmse(lambda s: s.ate_aligned)
-                                   if self.params.get("align") != "none" else None),
-            "rpe_translation_rmse_m": pooled_rmse(lambda s: s.rpe["translation"]),
-            "rpe_rotation_rmse_deg": pooled_rmse(lambda s: s.rpe["rotation"]),
-            "note": "drift pooled over all segments (devkit); RMSEs pooled over all frames / pairs",
-        }
+        pooled = {"kitti_drift": _drift_dict(self.pooled_drift),
+                  **{m.key: pooled_value(m, self) for m in METRICS.values() if m.stats is not None},
+                  "note": "drift pooled over all segments (devkit); RMSEs pooled over all frames / pairs"}
         return finite_json({"admbench_results": RESULTS_FORMAT, "params": self.params,
                              "units": {"ate": "m", "rpe_translation": "m", "rpe_rotation": "deg",
                                        "t_rel": "%", "r_rel": "deg/100m"},
                              "sequences": seqs, "pooled": pooled})
-
-
-def _pooled_rmse(stats: list[dict | None]) -> float:
-    stats = [s for s in stats if s is not None and s["count"] > 0]
-    if not stats:
-        return float("nan")
-    return float(math.sqrt(sum(s["rmse"] ** 2 * s["count"] for s in stats) / sum(s["count"] for s in stats)))
 
 
 def _drift_dict(d: DriftSegments) -> dict:

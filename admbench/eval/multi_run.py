@@ -1,27 +1,14 @@
 """Several runs of one method (the seeds of a seed set, or prediction folders given together): each run's
-metrics, and per metric their aggregate (mean, std, min, max, n; `admbench.seed_sets.aggregate`)."""
+metrics, and per metric their aggregate (mean, std, min, max, n; `admbench.eval.metrics.over_runs`)."""
 
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from typing import Any
 
 from admbench.eval.evaluate import RESULTS_FORMAT, EvalResult
+from admbench.eval.metrics import METRICS, SEGMENTS, over_runs, pooled_value
 from admbench.json_io import finite_json
-from admbench.seed_sets import aggregate
-
-#: Per-sequence metric -> how to read it from a `SequenceResult` (None where undefined).
-SEQUENCE_METRICS: dict[str, Callable[[Any], float | None]] = {
-    "ate_raw_rmse_m": lambda s: s.ate_raw["rmse"],
-    "ate_aligned_rmse_m": lambda s: s.ate_aligned["rmse"] if s.ate_aligned else None,
-    "rpe_translation_rmse_m": lambda s: s.rpe["translation"]["rmse"],
-    "rpe_rotation_rmse_deg": lambda s: s.rpe["rotation"]["rmse"],
-    "t_rel_percent": lambda s: s.drift.t_rel_percent,
-    "r_rel_deg_per_100m": lambda s: s.drift.r_rel_deg_per_100m,
-}
-#: Pooled metric -> its key in `EvalResult.to_dict()["pooled"]` (drift from the pooled segments).
-POOLED_METRICS = ("ate_raw_rmse_m", "ate_aligned_rmse_m", "rpe_translation_rmse_m", "rpe_rotation_rmse_deg",
-                  "t_rel_percent", "r_rel_deg_per_100m")
 
 
 def _num(v) -> float:
@@ -29,11 +16,12 @@ def _num(v) -> float:
 
 
 def pooled_values(result: EvalResult) -> dict[str, float]:
-    """One run's pooled metrics (NaN where undefined)."""
-    pooled = result.to_dict()["pooled"]
-    out = {k: _num(pooled.get(k)) for k in POOLED_METRICS if k in pooled}
-    out["t_rel_percent"] = _num(result.pooled_drift.t_rel_percent)
-    out["r_rel_deg_per_100m"] = _num(result.pooled_drift.r_rel_deg_per_100m)
+    """One run's pooled value of every metric (NaN where undefined), by `metrics.pooled_value`: as the eval
+    JSON's `pooled` block writes them (non-finite as null), the drift from the pooled segments."""
+    out = {}
+    for m in METRICS.values():
+        v = pooled_value(m, result)
+        out[m.key] = _num(v if m.over_sequences == SEGMENTS else finite_json(v))
     return out
 
 
@@ -41,10 +29,10 @@ def aggregate_results(results: dict[str, EvalResult]) -> dict[str, Any]:
     """Per sequence and pooled, each metric's aggregate over the runs (non-finite values counted apart)."""
     runs = list(results.values())
     names = list(runs[0].sequences) if runs else []
-    seqs = {name: {m: aggregate(_num(get(r.sequences[name])) for r in runs) for m, get in SEQUENCE_METRICS.items()}
+    seqs = {name: {k: over_runs(_num(m.value(r.sequences[name])) for r in runs) for k, m in METRICS.items()}
             for name in names}
     pooled_each = [pooled_values(r) for r in runs]
-    pooled = {m: aggregate(p.get(m, math.nan) for p in pooled_each) for m in pooled_each[0]} if runs else {}
+    pooled = {m: over_runs(p.get(m, math.nan) for p in pooled_each) for m in pooled_each[0]} if runs else {}
     return {"sequences": seqs, "pooled": pooled}
 
 

@@ -211,3 +211,33 @@ def plot_drift_by_length(gt: dict, methods: dict[str, dict], out_dir: str | Path
 
 def _poses(value) -> np.ndarray:
     return getattr(value, "poses", value)
+
+
+def plot_router_weights(path: str | Path, weights: dict[str, dict[str, np.ndarray]], title: str, *,
+                        reference: dict[str, dict[str, np.ndarray]] | None = None, spans=(), xlabel: str = "frame",
+                        height: float = 4.5, line_width: float = 1.2, title_size: float | None = None) -> Path:
+    """Router weights along a sequence, one panel per branch (``weights``: branch -> sensor -> weight per frame),
+    in the style of the paper's Fig. 5: frame ``spans`` (a, b) shaded, and each sensor's weight in ``reference``
+    (the same model on the clean sequence) dotted in its colour. The one router-weight figure of admbench."""
+    plt = _pyplot()
+    sensors = list(next(iter(weights.values())))
+    fig, axes = plt.subplots(len(weights), 1, figsize=(9, height), sharex=True)
+    for ax, (branch, by_sensor) in zip(axes, weights.items()):
+        for a, b in spans:
+            ax.axvspan(a, b, color="0.85", lw=0)
+        for sensor, w in by_sensor.items():
+            line, = ax.plot(w, lw=line_width, label=sensor)
+            if reference is not None:
+                ax.plot(reference[branch][sensor], lw=0.8, ls=":", color=line.get_color())
+        ax.set_ylabel(f"{branch}\nweight")
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=len(sensors), loc="upper right", fontsize=8)
+    axes[0].set_title(title, **({} if title_size is None else {"fontsize": title_size}))
+    axes[-1].set_xlabel(xlabel)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

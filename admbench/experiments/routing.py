@@ -69,12 +69,11 @@ def _weights(folder: Path, sequence: str, branch: str, sensor: str) -> np.ndarra
 
 def _drift(folder: Path, sequences: Sequence[str]) -> dict[str, float]:
     from admbench.eval.evaluate import evaluate
+    from admbench.eval.metrics import ROUTING_SUMMARY, summary
     from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
     res = evaluate(load_predictions(folder / "trajectories", list(sequences)), load_ground_truth(folder / "ground_truth"))
-    return {"t_rel_percent": res.pooled_drift.t_rel_percent,
-            "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
-            "ate_raw_m": res.mean_over_sequences(lambda q: q.ate_raw["rmse"])}
+    return summary(res, ROUTING_SUMMARY)
 
 
 def weight_summary(clean: Path, degraded: Path, sequences: Sequence[str], sensor: str) -> dict[str, dict]:
@@ -99,33 +98,19 @@ def weight_summary(clean: Path, degraded: Path, sequences: Sequence[str], sensor
 
 def plot_fig5(path: Path, clean: Path, degraded: Path, sequence: str, title: str) -> Path:
     """Router weights along one sequence, both branches, degraded spans shaded (the paper's Fig. 5 style)."""
-    import matplotlib
     import pyarrow.parquet as pq
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from admbench.eval.plots import plot_router_weights
 
     spans = json.loads((degraded / "predict_summary.json").read_text())["test_degradation"]["frames"][sequence]
     columns = pq.read_schema((degraded / "router_weights" / sequence).with_suffix(".parquet")).names
     sensors = [c.split("/", 1)[1] for c in columns if c.startswith("translation/")]
-    fig, axes = plt.subplots(2, 1, figsize=(9, 4.8), sharex=True)
-    for ax, branch in zip(axes, ("translation", "rotation")):
-        for a, b in spans:
-            ax.axvspan(a, b, color="0.85", lw=0)
-        for s in sensors:
-            line, = ax.plot(_weights(degraded, sequence, branch, s), lw=1.3, label=f"{s}")
-            ax.plot(_weights(clean, sequence, branch, s), lw=0.8, ls=":", color=line.get_color())
-        ax.set_ylabel(f"{branch}\nweight")
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
-    axes[0].legend(ncol=len(sensors), loc="upper right", fontsize=8)
-    axes[0].set_title(title, fontsize=9)
-    axes[-1].set_xlabel("frame (shaded: degraded; dotted: the same model on the clean sequence)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    branches = ("translation", "rotation")
+    weights = {b: {s: _weights(degraded, sequence, b, s) for s in sensors} for b in branches}
+    reference = {b: {s: _weights(clean, sequence, b, s) for s in sensors} for b in branches}
+    return plot_router_weights(path, weights, title, reference=reference, spans=spans, height=4.8, line_width=1.3,
+                               title_size=9, xlabel="frame (shaded: degraded; dotted: the same model on the clean "
+                                                    "sequence)")
 
 
 def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[str], test_sequences: Sequence[str],

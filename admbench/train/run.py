@@ -8,12 +8,10 @@ and writing predictions (KITTI trajectories, router weights, plots).
 from __future__ import annotations
 
 import logging
-import math
 import time
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-import numpy as np
 import torch
 
 from admbench.errors import AdmbenchError
@@ -91,21 +89,12 @@ def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
 
 
 def score(preds: list[SequencePrediction]) -> dict[str, float]:
-    """Validation metrics through the eval stage (pooled drift; mean of per-sequence ATE / RPE)."""
+    """Validation metrics through the eval stage: every registered metric (pooled drift; mean of per-sequence
+    ATE / RPE, a NaN kept so that a diverged model shows) and the drift segment count."""
     from admbench.eval.evaluate import evaluate
+    from admbench.eval.metrics import validation_summary
 
-    res = evaluate({p.name: p.poses for p in preds}, {p.name: p.gt for p in preds})
-    seqs = list(res.sequences.values())
-    mean = lambda vals: float(np.mean(vals)) if vals else math.nan  # noqa: E731
-    return {
-        "ate_raw_m": mean([s.ate_raw["rmse"] for s in seqs]),
-        "ate_aligned_m": mean([s.ate_aligned["rmse"] for s in seqs if s.ate_aligned]),
-        "rpe_translation_m": mean([s.rpe["translation"]["rmse"] for s in seqs]),
-        "rpe_rotation_deg": mean([s.rpe["rotation"]["rmse"] for s in seqs]),
-        "t_rel_percent": res.pooled_drift.t_rel_percent,
-        "r_rel_deg_per_100m": res.pooled_drift.r_rel_deg_per_100m,
-        "drift_segments": res.pooled_drift.count,
-    }
+    return validation_summary(evaluate({p.name: p.poses for p in preds}, {p.name: p.gt for p in preds}))
 
 
 def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
