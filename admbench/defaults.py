@@ -1,13 +1,14 @@
-"""Library defaults that the command line shows as its own (kept free of heavy imports so `--help` stays fast).
-
-The transforms (`preprocess.lidar`, `preprocess.camera`, `preprocess.normals`) and the store writer read their
-defaults from here, and the CLI options use the same values: one place to change a default.
+"""The preprocessing defaults as plain mappings, for code that reads them as such (`admbench.store.format`,
+the transforms, benchmarks). They are made from the typed sections of `admbench.config.preprocess`, where
+each default is declared once.
 """
 
+from admbench.config.fields import default_of, section_defaults
+from admbench.config.preprocess import LidarParams, RgbParams, StoreParams
+
 #: Spherical projection of the LiDAR (KITTI HDL-64E, DESIGN §3) and the normal-image depth-jump limit.
-LIDAR = {"height": 64, "width": 1024, "fov_up_deg": 3.0, "fov_down_deg": -25.0, "min_range": 0.5,
-         "max_range": 120.0, "max_depth_jump": 0.2}
+LIDAR = section_defaults(LidarParams)
 #: Stored camera size: KITTI's 1241x376 halved, rounded to multiples of 32 (CNN-friendly).
-RGB = {"height": 192, "width": 640}
+RGB = section_defaults(RgbParams)
 #: Frames per store shard (and per resumable write block).
-SHARD_FRAMES = 64
+SHARD_FRAMES = default_of(StoreParams, "shard_frames")

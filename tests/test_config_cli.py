@@ -12,8 +12,8 @@ from admbench.errors import ConfigError
 
 def test_config_version_is_checked(tmp_path):
     good = tmp_path / "good.yaml"
-    good.write_text(f"config_version: {CONFIG_VERSION}\nmodel:\n  d: 64\n")
-    assert load_config(good, ["model.d=128"])["model"]["d"] == 128
+    good.write_text(f"config_version: {CONFIG_VERSION}\nmodel:\n  d_model: 64\n")
+    assert load_config(good, ["model.d_model=128"])["model"]["d_model"] == 128
     bad = tmp_path / "bad.yaml"
     bad.write_text("config_version: 999\n")
     with pytest.raises(ConfigError, match="config_version"):
@@ -62,9 +62,9 @@ def test_config_values_are_type_and_range_checked(tmp_path):
 
 
 def test_unknown_top_level_sections_are_refused_by_name(tmp_path):
-    from admbench.config_types import KNOWN_SECTIONS, _example
+    from admbench.config import KNOWN_SECTIONS, load_config as load
 
-    assert set(KNOWN_SECTIONS) == set(_example())  # the bundled paper config names every section
+    assert set(KNOWN_SECTIONS) == set(load("paper"))  # a loaded config has every section
     bad = tmp_path / "typo.yaml"
     bad.write_text(f"config_version: {CONFIG_VERSION}\ntranin:\n  lr: 0.1\n")
     with pytest.raises(ConfigError, match=r"typo.yaml: unknown section\(s\) 'tranin' \(known: config_version, model, "
@@ -105,7 +105,7 @@ def test_epochs_bound_is_enforced_for_config_and_option(tmp_path, capsys):
 def test_bad_augment_config_is_a_config_error():
     from admbench.train.data import Augment
 
-    with pytest.raises(ConfigError, match=r"data.augment: unknown augmentation option\(s\): imu_nois"):
+    with pytest.raises(ConfigError, match=r"data.augment: unknown key\(s\) data.augment.imu_nois \(known: "):
         Augment.from_config({"imu_nois": 0.1})
     with pytest.raises(ConfigError, match=r"data.augment.mirror_prob: 2 must be a probability in \[0, 1\]"):
         Augment.from_config({"mirror_prob": 2})

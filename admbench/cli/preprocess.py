@@ -8,13 +8,14 @@ resume, LiDAR image, RGB size, shard size) are the module-level `Option` objects
 from __future__ import annotations
 
 from pathlib import Path
+from dataclasses import asdict
 from typing import Any, List, Optional
 
 import typer
 
 from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
-from admbench.defaults import LIDAR, RGB
-from admbench.defaults import SHARD_FRAMES as DEFAULT_SHARD_FRAMES
+from admbench.config.options import section_option
+from admbench.config.preprocess import DYNAMICS, WEATHERS, ImuParams, LidarParams, RadarGrid, RgbParams, StoreParams
 
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
 WORKERS = typer.Option(2, "--workers", "-j", min=1,
@@ -30,26 +31,32 @@ OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing admbench
                          "interrupted). Any other folder, one holding an input, or a symbolic link is refused.")
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
                         help="Mark frames with bad input invalid (reported) instead of stopping.")
-SHARD = typer.Option(DEFAULT_SHARD_FRAMES, "--shard-frames", min=1,
-                     help="Frames per shard file (and per resumable write block).")
+SHARD = section_option(StoreParams, "shard_frames", "--shard-frames", min=1)
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
-LIDAR_H = typer.Option(LIDAR["height"], "--lidar-height", help="Spherical image rows (HDL-64E: 64).")
-LIDAR_W = typer.Option(LIDAR["width"], "--lidar-width", help="Spherical image columns.")
-FOV_UP = typer.Option(LIDAR["fov_up_deg"], "--fov-up", help="Upper vertical field of view, degrees.")
-FOV_DOWN = typer.Option(LIDAR["fov_down_deg"], "--fov-down", help="Lower vertical field of view, degrees.")
-MIN_RANGE = typer.Option(LIDAR["min_range"], "--min-range", help="Drop points closer than this (m).")
-MAX_RANGE = typer.Option(LIDAR["max_range"], "--max-range", help="Drop points farther than this (m).")
-DEPTH_JUMP = typer.Option(LIDAR["max_depth_jump"], "--normal-depth-jump",
-                          help="Max relative range jump between normal neighbours.")
-RGB_H = typer.Option(RGB["height"], "--rgb-height", help="Stored image height (pixels).")
-RGB_W = typer.Option(RGB["width"], "--rgb-width", help="Stored image width (pixels).")
+LIDAR_H = section_option(LidarParams, "height", "--lidar-height")
+LIDAR_W = section_option(LidarParams, "width", "--lidar-width")
+FOV_UP = section_option(LidarParams, "fov_up_deg", "--fov-up")
+FOV_DOWN = section_option(LidarParams, "fov_down_deg", "--fov-down")
+MIN_RANGE = section_option(LidarParams, "min_range", "--min-range")
+MAX_RANGE = section_option(LidarParams, "max_range", "--max-range")
+DEPTH_JUMP = section_option(LidarParams, "max_depth_jump", "--normal-depth-jump")
+RGB_H = section_option(RgbParams, "height", "--rgb-height")
+RGB_W = section_option(RgbParams, "width", "--rgb-width")
+IMU_MAX_GAP = section_option(ImuParams, "max_gap", "--imu-max-gap")
 
 
 def lidar_params(height: int, width: int, fov_up: float, fov_down: float, min_range: float, max_range: float,
                  depth_jump: float) -> dict[str, Any]:
-    """The `lidar` transform parameters from the shared options."""
-    return {"height": height, "width": width, "fov_up_deg": fov_up, "fov_down_deg": fov_down,
-            "min_range": min_range, "max_range": max_range, "max_depth_jump": depth_jump}
+    """The `lidar` transform parameters from the shared options, checked before any input is read."""
+    params = LidarParams(height=height, width=width, fov_up_deg=fov_up, fov_down_deg=fov_down, min_range=min_range,
+                         max_range=max_range, max_depth_jump=depth_jump)
+    params.check()
+    return asdict(params)
+
+
+def rgb_params(height: int, width: int) -> dict[str, Any]:
+    """The `rgb` transform parameters from the shared options (`RgbParams`)."""
+    return asdict(RgbParams(height=height, width=width))
 
 
 def check_engine(engine: str, dask_address: Optional[str]) -> None:
@@ -80,7 +87,7 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
     check_engine(engine, dask_address)
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
-    params = {**params, "store": {"shard_frames": shard_frames}}
+    params = {**params, "store": asdict(StoreParams(shard_frames=shard_frames))}
     with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free space "
                              "and re-run the same command"):
         summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
@@ -100,10 +107,10 @@ def kitti(
     sensors: str = typer.Option("lidar,rgb,imu", "--sensors", help="Streams to build: lidar, rgb, imu."),
     mapping: Optional[Path] = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
                                            "mapping.txt beside the odometry root, else the devkit table."),
-    imu_source: str = typer.Option("extract", "--imu-source", help="extract (100 Hz) or sync (10 Hz fallback, recorded)."),
+    imu_source: str = section_option(ImuParams, "kitti_source", "--imu-source"),
     allow_missing_imu: bool = typer.Option(False, "--allow-missing-imu",
                                            help="Store all-invalid IMU windows for sequences without raw data."),
-    imu_max_gap: float = typer.Option(3.0, "--imu-max-gap", help="Largest IMU gap inside a valid window, in sample periods."),
+    imu_max_gap: float = IMU_MAX_GAP,
     workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
@@ -124,7 +131,7 @@ def kitti(
     if "lidar" in streams:
         params["lidar"] = lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range, max_range, depth_jump)
     if "rgb" in streams:
-        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+        params["rgb"] = rgb_params(rgb_height, rgb_width)
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
               shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=inputs)
 
@@ -133,8 +140,9 @@ def carla_loc(
     root: Path = typer.Argument(..., help="CARLA-Loc root holding <Town>/common_data.pkl folders."),
     out: Path = OUT,
     towns: Optional[str] = typer.Option(None, "--towns", help="Comma list (default: every town folder found)."),
-    weathers: Optional[str] = typer.Option(None, "--weathers", help="Comma list (default: ClearNoon,FoggyNoon,RainyNight found)."),
-    dynamics: Optional[str] = typer.Option(None, "--dynamics", help="Comma list of static,dynamic (default: both found)."),
+    weathers: Optional[str] = typer.Option(None, "--weathers", help=f"Comma list (default: {','.join(WEATHERS)} found)."),
+    dynamics: Optional[str] = typer.Option(None, "--dynamics", help=f"Comma list of {','.join(DYNAMICS)} (default: "
+                                           "both found)."),
     sensors: str = typer.Option("lidar,rgb,imu,radar", "--sensors", help="Streams to build: lidar, rgb, imu, radar."),
     test_towns: str = typer.Option("Town05", "--test-towns", help="Towns of the test split; every other town is train."),
     gt_key: Optional[str] = typer.Option(None, "--gt-key", help="common_data.pkl key of the ground truth (default gt)."),
@@ -155,12 +163,12 @@ def carla_loc(
     lidar_width: Optional[int] = typer.Option(None, "--lidar-width", help="Range-image columns (default: estimated)."),
     fov_up: Optional[float] = typer.Option(None, "--fov-up", help="Range-image upper FOV, degrees (default: estimated)."),
     fov_down: Optional[float] = typer.Option(None, "--fov-down", help="Range-image lower FOV, degrees (default: estimated)."),
-    radar_x_min: float = typer.Option(0.0, "--radar-x-min", help="Radar BEV grid start ahead of the radar (m)."),
-    radar_x_max: float = typer.Option(100.0, "--radar-x-max", help="Radar BEV grid end ahead (m)."),
-    radar_y_min: float = typer.Option(-32.0, "--radar-y-min", help="Radar BEV grid right edge (m, y left)."),
-    radar_y_max: float = typer.Option(32.0, "--radar-y-max", help="Radar BEV grid left edge (m)."),
-    radar_resolution: float = typer.Option(1.0, "--radar-resolution", help="Radar BEV cell size (m)."),
-    radar_density: str = typer.Option("log1p", "--radar-density", help="Density channel: log1p or count."),
+    radar_x_min: float = section_option(RadarGrid, "x_min", "--radar-x-min"),
+    radar_x_max: float = section_option(RadarGrid, "x_max", "--radar-x-max"),
+    radar_y_min: float = section_option(RadarGrid, "y_min", "--radar-y-min"),
+    radar_y_max: float = section_option(RadarGrid, "y_max", "--radar-y-max"),
+    radar_resolution: float = section_option(RadarGrid, "resolution", "--radar-resolution"),
+    radar_density: str = section_option(RadarGrid, "density", "--radar-density"),
     workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
@@ -196,10 +204,10 @@ def carla_loc(
         params["lidar"] = lidar_params(g["height"], g["width"], g["fov_up_deg"], g["fov_down_deg"], min_range,
                                        max_range, depth_jump)
     if "rgb" in streams:
-        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+        params["rgb"] = rgb_params(rgb_height, rgb_width)
     if "radar" in streams:
-        params["radar"] = {"x_min": radar_x_min, "x_max": radar_x_max, "y_min": radar_y_min, "y_max": radar_y_max,
-                           "resolution": radar_resolution, "density": radar_density}
+        params["radar"] = asdict(RadarGrid(x_min=radar_x_min, x_max=radar_x_max, y_min=radar_y_min,
+                                           y_max=radar_y_max, resolution=radar_resolution, density=radar_density))
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
               shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=[root])
 
@@ -219,7 +227,7 @@ def rosbag(
                                               "T_body_camera (4x4 each)."),
     names: Optional[str] = typer.Option(None, "--names", help="Comma list of sequence names, one per bag "
                                         "(default: the bag names)."),
-    imu_max_gap: float = typer.Option(3.0, "--imu-max-gap", help="Largest IMU gap inside a valid window, in sample periods."),
+    imu_max_gap: float = IMU_MAX_GAP,
     workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
@@ -238,7 +246,7 @@ def rosbag(
     params: dict[str, Any] = {"lidar": lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range,
                                                     max_range, depth_jump)}
     if "rgb" in streams:
-        params["rgb"] = {"height": rgb_height, "width": rgb_width}
+        params["rgb"] = rgb_params(rgb_height, rgb_width)
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
               shard_frames=shard_frames, progress=progress, inputs=inputs)
 

@@ -10,6 +10,8 @@ from typing import List, Optional
 import typer
 
 from admbench.cli.vocabulary import split_sequences
+from admbench.config.options import section_option
+from admbench.config.train import TrainConfig
 
 
 def train_command(
@@ -18,7 +20,7 @@ def train_command(
     val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s) (default: the training stores)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
     set_: List[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),
-    epochs: Optional[int] = typer.Option(None, help="Number of epochs (overrides train.epochs)."),
+    epochs: Optional[int] = section_option(TrainConfig, "epochs", "--epochs", override=True),
     train_sequences: Optional[str] = typer.Option(None, help="Comma-separated training sequences "
                                                   "(default: split=train, or all)."),
     val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences "
@@ -33,17 +35,16 @@ def train_command(
                                         "(e.g. 0,1,2 or 0-4), indexed by --out/seeds.json with the aggregate."),
     init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise from a checkpoint of another "
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
-    device: Optional[str] = typer.Option(None, "--device", help="auto, cpu, cuda, cuda:N (overrides train.device; "
-                                         "also moves a resumed run). Under torchrun: cuda:LOCAL_RANK."),
+    device: Optional[str] = section_option(TrainConfig, "device", "--device", override=True,
+                                           help="auto, cpu, cuda, cuda:N; also moves a resumed run. Under "
+                                           "torchrun: cuda:LOCAL_RANK."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,
     TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
-    from admbench.config import load_config
-    from admbench.config_types import require_sections
+    from admbench.config import Sections, load_config
+    from admbench.device import resolve_device
     from admbench.errors import AdmbenchError
-    from admbench.train.config import TrainConfig
-    from admbench.train.device import resolve_device
     from admbench.train.distributed import distributed_from_env
     from admbench.train.run import run_training
 
@@ -61,11 +62,11 @@ def train_command(
         given = [s for s in set_ if s.split("=", 1)[0].strip() == "train.seed"]
         if given:
             raise AdmbenchError(f"--seeds sets train.seed for each run; drop --set {given[0]}")
-    cfg = load_config(config, set_)
-    require_sections(cfg, ("train",), config)
+    cfg = load_config(config, set_)   # complete: every section, the file's values over the typed defaults
+    sections = Sections.from_config(cfg)
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
-    spec = device or TrainConfig.from_dict(cfg.get("train")).device
+    spec = device or sections.train.device
     from admbench.train.resume_changes import explicit_changes
 
     common = dict(stores=store, val_stores=val_store, train_sequences=split_sequences(train_sequences),

@@ -14,7 +14,7 @@ import torch
 
 from admbench.errors import InputError
 from admbench.models.model import ADMFusion, lookup_valid
-from admbench.train.device import batch_to_device, model_device
+from admbench.device import batch_to_device, model_device
 
 
 class StreamingADMFusion:

@@ -7,13 +7,13 @@ from typing import Any
 import cv2
 import numpy as np
 
-from admbench import defaults as LIBRARY_DEFAULTS
-from admbench.errors import ConfigError
+from admbench.config.fields import section_defaults
+from admbench.config.preprocess import RgbParams
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
 
-#: Default stored size: KITTI's 1241x376 halved, rounded to multiples of 32 (CNN-friendly).
-DEFAULTS: dict[str, Any] = dict(LIBRARY_DEFAULTS.RGB)
+#: Default stored size (`RgbParams`): KITTI's 1241x376 halved, rounded to multiples of 32 (CNN-friendly).
+DEFAULTS: dict[str, Any] = section_defaults(RgbParams)
 
 
 def resize_rgb(image: np.ndarray, height: int, width: int) -> np.ndarray:
@@ -30,8 +30,7 @@ def _apply(image: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, np.ndar
 
 
 def _validate(params: dict[str, Any]) -> None:
-    if params["height"] < 1 or params["width"] < 1:
-        raise ConfigError(f"rgb size must be positive, got {params['height']}x{params['width']}")
+    RgbParams(height=params["height"], width=params["width"]).check()
 
 
 register_transform(SensorTransform(

@@ -23,6 +23,7 @@ from typing import Any, Sequence
 import cv2
 import numpy as np
 
+from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.errors import AdmbenchError, ConfigError, InputError
 from admbench.preprocess.base import SENSORS, DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.carla_conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
@@ -37,8 +38,6 @@ from admbench.time_match import match_nearest
 from admbench.yaml_io import load_yaml
 
 TOWNS = ("Town01", "Town02", "Town03", "Town04", "Town05", "Town06", "Town07", "Town10HD")
-WEATHERS = ("ClearNoon", "FoggyNoon", "RainyNight")
-DYNAMICS = ("static", "dynamic")
 TEST_TOWNS = ("Town05",)
 
 

@@ -12,7 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from admbench.config.preprocess import ImuParams
 from admbench.errors import InputError
+
+#: Default of `max_gap_periods` (`imu.max_gap`, `--imu-max-gap`).
+MAX_GAP_PERIODS = ImuParams().max_gap
 
 N_SAMPLES = 16
 
@@ -44,7 +48,7 @@ def parse_timestamps(path: str | Path) -> np.ndarray:
 
 
 def imu_windows(sample_times: np.ndarray, samples: np.ndarray, frame_times: np.ndarray, n: int = N_SAMPLES,
-                max_gap_periods: float = 3.0) -> tuple[np.ndarray, np.ndarray, list[str | None]]:
+                max_gap_periods: float = MAX_GAP_PERIODS) -> tuple[np.ndarray, np.ndarray, list[str | None]]:
     """(K, n, C) float32 windows, (K,) bool validity and the reason for each invalid window.
 
     `sample_times` (M,) s increasing, `samples` (M, C), `frame_times` (K,) s increasing.

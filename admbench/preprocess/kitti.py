@@ -21,6 +21,7 @@ from typing import Any, Sequence
 import cv2
 import numpy as np
 
+from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
@@ -39,7 +40,9 @@ DEVKIT_MAPPING: dict[str, tuple[str, int, int]] = {
 #: Sequences whose raw drive KITTI does not distribute.
 NO_RAW = {"03": "2011_09_26_drive_0067 was removed from KITTI raw"}
 CALIB_KEYS = ("P0", "P1", "P2", "P3", "Tr")
-IMU_SOURCES = ("extract", "sync")
+IMU_SOURCES = KITTI_IMU_SOURCES
+#: The `imu` parameters a caller leaves out.
+IMU_DEFAULTS = ImuParams()
 DRIVE_NAME = re.compile(r"\d{4}_\d{2}_\d{2}_drive_\d{4}")
 SEQUENCE_NAME = re.compile(r"\d{2}")
 
@@ -310,7 +313,8 @@ class KittiSequence:
 @register_reader("kitti")
 def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None, *, raw_root: str | Path | None = None,
                sensors: Sequence[str] = ("lidar", "rgb", "imu"), mapping: str | Path | None = None,
-               imu_source: str = "extract", allow_missing_imu: bool = False, imu_max_gap: float = 3.0) -> DatasetSpec:
+               imu_source: str = IMU_DEFAULTS.kitti_source, allow_missing_imu: bool = False,
+               imu_max_gap: float = IMU_DEFAULTS.max_gap) -> DatasetSpec:
     """Open KITTI odometry (`.../dataset` holding sequences/ and poses/) and, for IMU, KITTI raw."""
     root = Path(odometry_root)
     if not (root / "sequences").is_dir():

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from admbench import defaults as LIBRARY_DEFAULTS
+from admbench.config.fields import default_of
+from admbench.config.preprocess import LidarParams
 
 #: Default largest allowed |r_neighbour - r| / r for a neighbour to count as the same surface.
-DEFAULT_MAX_DEPTH_JUMP = LIBRARY_DEFAULTS.LIDAR["max_depth_jump"]
+DEFAULT_MAX_DEPTH_JUMP = default_of(LidarParams, "max_depth_jump")
 
 _TINY = np.float32(1e-30)
 

@@ -13,49 +13,24 @@ channel:
 Empty cells are 0 in every channel. Row i covers x in [x_min + i·res, x_min + (i+1)·res), column j
 covers y in [y_min + j·res, ...); detections outside the grid are dropped.
 
-Defaults fit CARLA's default radar (30°×30° field of view, 100 m range): x 0..100 m forward,
-y −32..32 m (100 m·tan 15° = 26.8 m plus margin), 1 m cells -> a (3, 100, 64) grid.
+The grid's extent and cell size are `RadarGrid` (`admbench.config.preprocess`, with the defaults and why).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
+from admbench.config.preprocess import RadarGrid
 from admbench.errors import ConfigError
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
 
 
-@dataclass(frozen=True)
-class RadarBEVParams:
-    """Grid extent (m) and cell size (m) of the radar BEV; recorded in the store."""
-
-    x_min: float = 0.0
-    x_max: float = 100.0
-    y_min: float = -32.0
-    y_max: float = 32.0
-    resolution: float = 1.0
-    density: str = "log1p"  #: "log1p" or "count"
-
-    def __post_init__(self) -> None:
-        if not (self.x_max > self.x_min and self.y_max > self.y_min and self.resolution > 0):
-            raise ValueError(f"empty radar BEV grid: {self}")
-        if self.density not in ("log1p", "count"):
-            raise ValueError(f"radar BEV density must be 'log1p' or 'count', not {self.density!r}")
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """(Hb, Wb): rows along x, columns along y."""
-        return (int(round((self.x_max - self.x_min) / self.resolution)),
-                int(round((self.y_max - self.y_min) / self.resolution)))
-
-    def as_attrs(self) -> dict[str, Any]:
-        return {**asdict(self), "shape": list(self.shape),
-                "channels": ["density", "mean_height_m", "mean_doppler_mps"],
-                "axes": "row = x forward from x_min, column = y left from y_min"}
+#: The grid's parameters (store `params.radar`), declared in `admbench.config.preprocess`.
+RadarBEVParams = RadarGrid
 
 
 def radar_to_xyz(detections: np.ndarray) -> np.ndarray:
@@ -108,7 +83,7 @@ def _validate(params: dict[str, Any]) -> None:
         raise ConfigError(f"unknown radar BEV parameter(s) {', '.join(unknown)}; known: {', '.join(DEFAULTS)}")
     try:
         RadarBEVParams(**params)
-    except (TypeError, ValueError) as exc:
+    except TypeError as exc:
         raise ConfigError(str(exc)) from None
 
 

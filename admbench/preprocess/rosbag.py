@@ -18,6 +18,7 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from admbench.config.preprocess import ImuParams
 from admbench.errors import ConfigError, InputError
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows
@@ -26,6 +27,8 @@ from admbench.yaml_io import load_yaml
 
 POINTCLOUD = "sensor_msgs/msg/PointCloud2"
 IMU = "sensor_msgs/msg/Imu"
+#: The `imu` parameters a caller leaves out.
+IMU_DEFAULTS = ImuParams()
 IMAGE = "sensor_msgs/msg/Image"
 GT_TYPES = ("nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/PoseWithCovarianceStamped")
 #: PointCloud2 datatype codes -> numpy types.
@@ -424,7 +427,7 @@ class BagSequence:
 def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = "/velodyne", imu_topic: str | None = None,
                 camera_topic: str | None = None, gt_path: str | Path | None = None, gt_topic: str | None = None,
                 extrinsics: str | Path | None = None, sensors: Sequence[str] | None = None,
-                names: Sequence[str] | None = None, imu_max_gap: float = 3.0) -> DatasetSpec:
+                names: Sequence[str] | None = None, imu_max_gap: float = IMU_DEFAULTS.max_gap) -> DatasetSpec:
     """Open ROS1 / ROS2 bags, one sequence each; ``sensors`` default: lidar plus what has a topic."""
     paths = [Path(b) for b in ([bags] if isinstance(bags, (str, Path)) else bags)]
     if not paths:

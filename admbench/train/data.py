@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, DistributedSampler, Sampler
 
+from admbench.config.data import Augment  # noqa: F401 - re-exported: the data.augment section
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
@@ -31,57 +32,6 @@ class WindowRef:
     store: int
     sequence: str
     start: int
-
-
-@dataclass
-class Augment:
-    """Seeded augmentation and degradation injection (all off by default)."""
-
-    imu_noise: float = 0.0  #: std of white noise added to normalised IMU samples
-    sensor_dropout: float = 0.0  #: per sensor, independently: probability it is masked out for a whole window
-    lidar_max_range: float | None = None  #: metres; pixels beyond are emptied (fog-like attenuation)
-    lidar_attenuation_prob: float = 0.0  #: probability a window gets the range limit
-    image_darken: float = 1.0  #: multiply RGB intensities (night-like), applied with image_darken_prob
-    image_darken_prob: float = 0.0
-    degrade: tuple[str, ...] = ()  #: SENSOR=KIND[:LEVEL] specs (admbench.train.degrade); one drawn per window ...
-    degrade_prob: float = 0.0  #: ... with this probability (the sensor is still fed: degraded, not masked)
-    mirror_prob: float = 0.0  #: probability a window is reflected left-right (admbench.train.mirror): turns reversed
-
-    def __post_init__(self) -> None:
-        def number(key: str) -> float:
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
-                raise ConfigError(f"data.augment.{key}: {value!r} must be a number")
-            return value
-
-        for key in ("sensor_dropout", "lidar_attenuation_prob", "image_darken_prob", "degrade_prob", "mirror_prob"):
-            if not 0 <= number(key) <= 1:
-                raise ConfigError(f"data.augment.{key}: {getattr(self, key)!r} must be a probability in [0, 1]")
-        for key in ("imu_noise", "image_darken"):
-            if number(key) < 0:
-                raise ConfigError(f"data.augment.{key}: {getattr(self, key)!r} must be >= 0")
-        if self.lidar_max_range is not None and not number("lidar_max_range") > 0:
-            raise ConfigError(f"data.augment.lidar_max_range: {self.lidar_max_range!r} must be > 0 metres or null")
-
-    @classmethod
-    def from_config(cls, cfg: dict[str, Any] | None) -> "Augment":
-        if cfg is not None and not isinstance(cfg, dict):
-            raise ConfigError(f"data.augment: must be a section (mapping), got {type(cfg).__name__}")
-        cfg = dict(cfg or {})
-        unknown = set(cfg) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f"data.augment: unknown augmentation option(s): {', '.join(sorted(map(str, unknown)))} "
-                              f"(known: {', '.join(cls.__dataclass_fields__)})")
-        if "degrade" in cfg:
-            from admbench.train.degrade import parse_all
-
-            cfg["degrade"] = tuple(str(d) for d in parse_all(cfg["degrade"]))  # a bad spec fails here, named
-        return cls(**cfg)
-
-    @property
-    def active(self) -> bool:
-        return bool(self.imu_noise or self.sensor_dropout or self.lidar_attenuation_prob or self.image_darken_prob
-                    or (self.degrade and self.degrade_prob) or self.mirror_prob)
 
 
 def channel_stats(store, array: str) -> tuple[np.ndarray, np.ndarray] | None:
@@ -114,8 +64,8 @@ class WindowDataset(Dataset):
         if self.augment.mirror_prob and "radar" in self.sensors:
             for path, store in zip(self.paths, self._stores):
                 if not symmetric_radar_grid(dict(store.attrs)):
-                    raise AdmbenchError(f"{path}: data.augment.mirror_prob needs a radar BEV grid symmetric in y "
-                                        f"(y_min = -y_max), this store's is {store.attrs.get('params', {}).get('radar')}")
+                    raise ConfigError(f"{path}: data.augment.mirror_prob needs a radar BEV grid symmetric in y "
+                                      f"(y_min = -y_max), this store's is {store.attrs.get('params', {}).get('radar')}")
         for sensor in self.sensors:
             if sensor not in SENSOR_ARRAYS:
                 raise AdmbenchError(f"unknown sensor {sensor!r}; known: {', '.join(SENSOR_ARRAYS)}")

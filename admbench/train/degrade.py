@@ -22,15 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from admbench.config.degradations import KINDS  # noqa: F401 - re-exported: the kinds per sensor
+from admbench.config.degradations import format_degradation, parse_degradation, refuse_repeated_sensors
 from admbench.errors import ConfigError
-
-#: sensor -> kind -> default level (None: the kind takes no level)
-KINDS: dict[str, dict[str, float | None]] = {
-    "rgb": {"dark": 0.15, "noise": 60.0, "freeze": None, "black": None},
-    "lidar": {"range": 10.0, "dropout": 0.5, "noise": 0.3},
-    "imu": {"noise": 0.5, "bias": 0.3},
-    "radar": {"clutter": 0.2},
-}
 
 
 @dataclass(frozen=True)
@@ -44,31 +38,10 @@ class Degradation:
     @classmethod
     def parse(cls, text: str) -> "Degradation":
         """``rgb=noise:60`` -> Degradation('rgb', 'noise', 60.0); a bad spec is a ConfigError saying why."""
-        sensor, sep, rest = str(text).partition("=")
-        sensor, rest = sensor.strip(), rest.strip()
-        if not sep or not rest:
-            raise ConfigError(f"degradation {text!r}: expected SENSOR=KIND[:LEVEL], e.g. rgb=noise:60")
-        if sensor not in KINDS:
-            raise ConfigError(f"degradation {text!r}: unknown sensor {sensor!r}; known: {', '.join(KINDS)}")
-        kind, _, level_text = rest.partition(":")
-        if kind not in KINDS[sensor]:
-            raise ConfigError(f"degradation {text!r}: unknown kind {kind!r} for {sensor}; "
-                              f"known: {', '.join(KINDS[sensor])}")
-        default = KINDS[sensor][kind]
-        if not level_text:
-            return cls(sensor, kind, default)
-        if default is None:
-            raise ConfigError(f"degradation {text!r}: {sensor}={kind} takes no level")
-        try:
-            level = float(level_text)
-        except ValueError:
-            raise ConfigError(f"degradation {text!r}: level {level_text!r} is not a number") from None
-        if not np.isfinite(level) or level < 0:
-            raise ConfigError(f"degradation {text!r}: level must be a finite number >= 0")
-        return cls(sensor, kind, level)
+        return cls(*parse_degradation(text))
 
     def __str__(self) -> str:
-        return f"{self.sensor}={self.kind}" + ("" if self.level is None else f":{self.level:g}")
+        return format_degradation(self.sensor, self.kind, self.level)
 
     def apply(self, raw: np.ndarray, rng: np.random.Generator, frames: np.ndarray | None = None) -> np.ndarray:
         """The sensor's raw window (frames or steps first) degraded; ``frames`` (bool per entry) limits it."""
@@ -85,10 +58,7 @@ def parse_all(specs) -> list[Degradation]:
         return []
     items = [specs] if isinstance(specs, str) else list(specs)
     out = [d if isinstance(d, Degradation) else Degradation.parse(d) for d in items]
-    seen = [d.sensor for d in out]
-    dup = sorted({s for s in seen if seen.count(s) > 1})
-    if dup:
-        raise ConfigError(f"degradations: sensor(s) {', '.join(dup)} given more than once")
+    refuse_repeated_sensors(d.sensor for d in out)
     return out
 
 

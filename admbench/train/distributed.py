@@ -15,6 +15,8 @@ from typing import Iterator
 import torch
 import torch.distributed as dist
 
+from admbench.device import auto_device
+
 log = logging.getLogger(__name__)
 
 
@@ -31,7 +33,7 @@ def distributed_from_env(device: torch.device | str | None = None,
         yield (dist.get_rank(), dist.get_world_size()) if dist.is_initialized() else (0, 1)
         return
     if device is None:
-        device = "cuda" if torch.cuda.is_available() else "cpu"
+        device = auto_device()
     backend = backend or ("nccl" if torch.device(device).type == "cuda" else "gloo")
     dist.init_process_group(backend=backend)
     if backend == "nccl":

@@ -11,7 +11,10 @@ from typing import Any
 
 import torch
 
-DTYPES = {"bf16": torch.bfloat16, "fp16": torch.float16}
+from admbench.config.train import PRECISION_DTYPES
+
+#: The autocast dtype of each reduced precision `train.precision` allows (fp32 runs without autocast).
+DTYPES = {name: getattr(torch, dtype) for name, dtype in PRECISION_DTYPES.items() if dtype is not None}
 
 
 def autocast(device: torch.device, precision: str):

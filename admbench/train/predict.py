@@ -16,7 +16,7 @@ import torch
 
 from admbench.geometry.se3 import accumulate, translation_euler_to_pose
 from admbench.train.data import WindowDataset
-from admbench.train.device import model_device, to_model_batch
+from admbench.device import model_device, to_model_batch
 from admbench.train.motion_frame import from_body
 
 

@@ -30,7 +30,7 @@ from admbench.errors import AdmbenchError, ConfigError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
 from admbench.train.config import TrainConfig
 from admbench.train.data import EpochIndexSampler
-from admbench.train.device import resolve_device, to_model_batch
+from admbench.device import resolve_device, to_model_batch
 from admbench.train.keeping import BestTracker, prune_checkpoints
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0

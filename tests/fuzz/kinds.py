@@ -104,7 +104,7 @@ def build_base(name: str, root: Path) -> Path:
         make_fake_store(ws / "store.zarr", sequences={"a": "train", "c": "test"}, frames=20)
         cfg = yaml.safe_load((Path(__file__).parents[2] / "admbench/configs/tiny.yaml").read_text())
         cfg["model"].update(SMALL_MODEL)
-        cfg["train"].update({"window": 4, "stride": 2, "epochs": 1})
+        cfg.setdefault("train", {}).update({"window": 4, "stride": 2, "epochs": 1})  # the file holds overrides only
         (ws / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
         (ws / "overrides.txt").write_text("train.lr=0.002\nmodel.heads=2\ntrain.batch_size=2\n")
         assert main(["train", str(ws / "config.yaml"), "--store", str(ws / "store.zarr"), "--out", str(ws / "run"),

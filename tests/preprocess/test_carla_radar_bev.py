@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from admbench.errors import ConfigError
 from admbench.preprocess.radar import RadarBEVParams, radar_bev, radar_to_xyz
 
 
@@ -72,5 +73,5 @@ def test_options_change_the_grid_and_bad_shapes_are_refused():
     assert radar_bev(_static_scene(5.0), p).shape == (3, 100, 40)
     with pytest.raises(ValueError, match=r"\(M, 4\)"):
         radar_bev(np.zeros((3, 5)))
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError, match="empty radar BEV grid"):
         RadarBEVParams(resolution=0)

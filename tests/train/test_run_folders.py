@@ -229,7 +229,7 @@ def test_run_files_are_written_atomically(store, tmp_path, monkeypatch):
 
     monkeypatch.setattr(trainer_module, "write_text_atomic", spy)
     monkeypatch.setattr(ckpt_module, "write_text_atomic", spy)
-    import admbench.config as config_module
+    import admbench.config.loader as config_module
 
     monkeypatch.setattr(config_module, "write_text_atomic", spy)
     train(store, tmp_path / "run")

@@ -1,8 +1,9 @@
 """Versioned configuration files: YAML, bundled under `admbench/configs/`, with dotted overrides.
 
 Every config file carries ``config_version``; a file written for another version is refused
-rather than half-understood, and so is a top-level section admbench does not know (a typo such
-as ``tranin:`` would otherwise leave the whole section at its defaults). Overrides use
+rather than half-understood, and so is a top-level section or a key admbench does not know (a typo
+such as ``tranin:`` would otherwise leave the whole section at its defaults). A file holds only what
+differs from the typed sections' defaults (`admbench.config.sections`); the loaded config has every key. Overrides use
 ``key.sub=value`` with YAML-typed values, so the command line and the file speak the same
 language. Files and values are read by `admbench.yaml_io.load_yaml` (anchors/aliases bounded).
 """
@@ -17,7 +18,7 @@ from typing import Any, Iterable
 import yaml
 
 from admbench.atomic import write_text_atomic
-from admbench.config_types import KNOWN_SECTIONS, check_config_types, check_override_type
+from admbench.config.sections import KNOWN_SECTIONS, check_config_types, check_override_type, resolve_defaults
 from admbench.errors import ConfigError
 from admbench.yaml_io import load_yaml
 
@@ -58,11 +59,7 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
         raise ConfigError(f"{source}: unknown section(s) {', '.join(repr(k) for k in unknown)} "
                           f"(known: {', '.join(KNOWN_SECTIONS)})")
     check_config_types(cfg, source)
-    if isinstance(cfg.get("train"), dict):  # keys a file leaves out take the typed section's defaults
-        from admbench.train.config import train_defaults
-
-        cfg["train"] = {**train_defaults(), **cfg["train"]}
-    return apply_overrides(cfg, overrides)
+    return apply_overrides(resolve_defaults(cfg), overrides)  # keys a file leaves out: the typed defaults
 
 
 def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:

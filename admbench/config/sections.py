@@ -1,0 +1,98 @@
+"""The sections of a config file and their typed forms; the one place that lists them.
+
+A config file names at most these sections; each is checked against its dataclass (unknown keys,
+types, ranges) where the file is read, and every key a file leaves out takes the dataclass default,
+so the bundled YAML files hold only what differs from the defaults.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from admbench.config.data import DataConfig
+from admbench.config.fields import coerce_floats, fields_of, kind_of, lookup, problem, refuse_unknown, section_defaults
+from admbench.config.model import LossConfig, ModelConfig
+from admbench.config.train import TrainConfig
+from admbench.errors import ConfigError
+
+#: Section name -> its typed form, in the order a resolved config lists them.
+SECTIONS: dict[str, type] = {"model": ModelConfig, "loss": LossConfig, "train": TrainConfig, "data": DataConfig}
+#: Top-level keys of a config file; any other is refused by name.
+KNOWN_SECTIONS = ("config_version", *SECTIONS)
+
+
+@dataclass
+class Sections:
+    """A config parsed into its typed sections (once per command)."""
+
+    model: ModelConfig
+    loss: LossConfig
+    train: TrainConfig
+    data: DataConfig
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any]) -> "Sections":
+        return cls(model=ModelConfig.from_dict(cfg.get("model") or {}), loss=LossConfig.from_dict(cfg.get("loss") or {}),
+                   train=TrainConfig.from_dict(cfg.get("train")), data=DataConfig.from_dict(cfg.get("data")))
+
+
+def _message(key: str, found: str) -> str:
+    return found if found.startswith(key) else f"{key} {found}"
+
+
+def check_config_types(cfg: dict[str, Any], source: str) -> None:
+    """Raise `ConfigError` naming ``source`` and the key for an unknown key or a value of a wrong type or range.
+
+    Float-valued keys given as ``1e-3`` (a string to PyYAML) are converted in place.
+    """
+    for section, cls in SECTIONS.items():
+        if section not in cfg:
+            continue
+        value = cfg[section]
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{source}: '{section}' must be a section (mapping), got {type(value).__name__}")
+        refuse_unknown(cls, section, value, source=source)
+        cfg[section] = coerce_floats(cls, value)
+        for name, item in cfg[section].items():
+            found = problem(cls, name, f"{section}.{name}", item)
+            if found:
+                raise ConfigError(f"{source}: {_message(f'{section}.{name}', found)}")
+
+
+def check_override_type(item: str, key: str, value: Any) -> Any:
+    """The same check for one ``--set key=value``; returns the value (``1e-3`` text as a float)."""
+    section, _, rest = key.partition(".")
+    found_field = lookup(SECTIONS[section], rest) if section in SECTIONS and rest else None
+    if found_field is None:
+        return value
+    cls, name = found_field
+    value = coerce_floats(cls, {name: value})[name]
+    found = problem(cls, name, key, value)
+    if found:
+        raise ConfigError(f"override {item!r}: {_message(key, found)}")
+    return value
+
+
+def resolve_defaults(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The config with every section complete: the file's values over the typed defaults, nested ones too."""
+    out: dict[str, Any] = {k: v for k, v in cfg.items() if k not in SECTIONS}
+    for section, cls in SECTIONS.items():
+        out[section] = _merge(section_defaults(cls), cfg.get(section) or {}, cls)
+    return out
+
+
+def _merge(defaults: dict[str, Any], given: Mapping[str, Any], cls: type) -> dict[str, Any]:
+    merged = {**defaults, **given}
+    for name in fields_of(cls):
+        sub = defaults.get(name)
+        if isinstance(sub, dict) and isinstance(given.get(name), Mapping):
+            merged[name] = _merge(sub, given[name], kind_of(cls, name).section)
+    return merged
+
+
+def require_sections(cfg: dict[str, Any], sections: tuple[str, ...], source: str) -> None:
+    """A config used for training must have these sections (complete, as `load_config` makes them)."""
+    missing = [name for name in sections if not isinstance(cfg.get(name), dict)]
+    if missing:
+        raise ConfigError(f"{source}: no {', '.join(missing)} section; start from a bundled config (tiny, paper)")
