@@ -36,8 +36,7 @@ def train_command(
     init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise from a checkpoint of another "
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
     device: Optional[str] = section_option(TrainConfig, "device", "--device", override=True,
-                                           help="auto, cpu, cuda, cuda:N; also moves a resumed run. Under "
-                                           "torchrun: cuda:LOCAL_RANK."),
+                                           more="Also moves a resumed run. Under torchrun: cuda:LOCAL_RANK."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,

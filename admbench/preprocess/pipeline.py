@@ -19,6 +19,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from admbench import __version__
+from admbench.config.fields import refuse_unknown
+from admbench.config.preprocess import StoreParams
 from admbench.preprocess.base import DatasetSpec, SequenceSource
 from admbench.preprocess.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
 from admbench.preprocess.engines import ENGINES, cap_workers, run_dask, run_local
@@ -82,7 +84,8 @@ def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, A
     t0 = _time.perf_counter()
     streams = sorted({s for src in spec.sources for s in src.sensors})
     params = resolve_params(streams, params)
-    params.setdefault("store", {}).setdefault("shard_frames", DEFAULT_SHARD_FRAMES)
+    refuse_unknown(StoreParams, "store", params.setdefault("store", {}))
+    params["store"].setdefault("shard_frames", DEFAULT_SHARD_FRAMES)
     recorded = {**params, "reader": spec.attrs.get("params", {}), "on_error": on_error}
     plans = [_plan(src, params) for src in spec.sources]
     names = [src.name for src in spec.sources]

@@ -78,9 +78,6 @@ def _apply(detections: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, np
 
 
 def _validate(params: dict[str, Any]) -> None:
-    unknown = sorted(set(params) - set(DEFAULTS))
-    if unknown:
-        raise ConfigError(f"unknown radar BEV parameter(s) {', '.join(unknown)}; known: {', '.join(DEFAULTS)}")
     try:
         RadarBEVParams(**params)
     except TypeError as exc:

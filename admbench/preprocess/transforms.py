@@ -14,6 +14,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from admbench.errors import ConfigError
+
 #: (stored arrays of one frame, additive counters such as points kept) from a transform.
 TransformResult = tuple[dict[str, np.ndarray], dict[str, float]]
 
@@ -69,13 +71,20 @@ def get_transform(stream: str) -> SensorTransform | None:
 
 
 def resolve_params(streams: list[str], params: dict[str, Any] | None) -> dict[str, Any]:
-    """Fill every requested stream's parameters with the transform's defaults, then validate."""
+    """Fill every requested stream's parameters with the transform's defaults, then validate.
+
+    A key the transform does not know is refused by name (a typo would otherwise be recorded and ignored)."""
     params = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (params or {}).items()}
     for stream in streams:
         tr = get_transform(stream)
         if tr is None:
             continue
-        merged = {**tr.defaults, **(params.get(stream) or {})}
+        given = params.get(stream) or {}
+        unknown = sorted(str(k) for k in set(given) - set(tr.defaults))
+        if unknown:
+            raise ConfigError(f"{stream}: unknown key(s) {', '.join(f'{stream}.{k}' for k in unknown)} "
+                              f"(known: {', '.join(sorted(tr.defaults))})")
+        merged = {**tr.defaults, **given}
         if tr.validate is not None:
             tr.validate(merged)
         params[stream] = merged

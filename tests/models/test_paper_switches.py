@@ -160,6 +160,27 @@ def test_tiny_defaults_equal_todays_forms_set_explicitly(sensors, make_batch):
         assert torch.equal(out_a[key], out_b[key])
 
 
+def test_paper_yaml_itself_sets_each_paper_form_and_tiny_keeps_the_defaults():
+    """The bundled files hold overrides only: each paper-faithful switch differs from its default, so it is
+    paper.yaml's own line that sets it; tiny.yaml sets none (it trains admbench's forms, the defaults)."""
+    from importlib import resources
+
+    from admbench.config.fields import default_of
+    from admbench.yaml_io import load_yaml
+
+    def bundled(name):
+        return load_yaml((resources.files("admbench") / "configs" / f"{name}.yaml").read_text(), name)
+
+    paper, tiny = bundled("paper"), bundled("tiny")
+    for key, value in PAPER_FORMS.items():
+        assert default_of(ModelConfig, key) == TODAY[key] != value, key
+        assert paper["model"][key] == value, key
+        assert key not in tiny["model"], key
+    train = load_config("paper")["train"]   # the paper's training: AdamW, lr 1e-3, batch 4, T = 10, 50 epochs
+    assert (train["optimizer"], train["lr"], train["batch_size"], train["window"], train["epochs"]) == \
+        ("adamw", 1e-3, 4, 10, 50)
+
+
 def test_paper_with_admbench_forms_has_the_former_paper_count():
     model, _, _ = build_model("paper", [f"model.{k}={str(v).lower()}" for k, v in TODAY.items()])
     assert parameter_table(model)[-1][1] == 34_776_486
