@@ -14,13 +14,15 @@ import torch
 
 from admbench.errors import InputError
 from admbench.models.model import ADMFusion, lookup_valid
+from admbench.config.fields import default_of
+from admbench.config.train import TrainConfig
 from admbench.device import batch_to_device, model_device
 
 
 class StreamingADMFusion:
     """Feed frames one at a time with `push`; get the outputs of the latest window of <= T steps."""
 
-    def __init__(self, model: ADMFusion, window: int = 10):
+    def __init__(self, model: ADMFusion, window: int = default_of(TrainConfig, "window")):
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
         self.model, self.window = model, window

@@ -17,7 +17,8 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, DistributedSampler, Sampler
 
-from admbench.config.data import Augment  # noqa: F401 - re-exported: the data.augment section
+from admbench.config.data import Augment, DataConfig
+from admbench.config.train import TrainConfig
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
@@ -25,6 +26,10 @@ from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # n
 from admbench.train.finite_inputs import require_finite
 from admbench.train.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
 from admbench.train.motion_frame import pose_frame_rotation, to_body
+
+
+#: The sections' defaults, for datasets made without a config (tests, tools).
+TRAIN, DATA = TrainConfig(), DataConfig()
 
 
 @dataclass(frozen=True)
@@ -47,10 +52,11 @@ def channel_stats(store, array: str) -> tuple[np.ndarray, np.ndarray] | None:
 class WindowDataset(Dataset):
     """Windows of T steps over one or more stores, for the chosen sensors only."""
 
-    def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = 10, stride: int = 1,
+    def __init__(self, stores: Sequence[str | Path], sensors: Sequence[str], window: int = TRAIN.window,
+                 stride: int = TRAIN.stride,
                  sequences: Sequence[str] | None = None, split: str | None = None,
-                 augment: Augment | None = None, seed: int = 0, allow_incomplete: bool = False,
-                 motion_frame: str = "body", statistics: dict[str, Any] | None = None, cache_mb: int = 0):
+                 augment: Augment | None = None, seed: int = TRAIN.seed, allow_incomplete: bool = False,
+                 motion_frame: str = DATA.motion_frame, statistics: dict[str, Any] | None = None, cache_mb: int = 0):
         self.paths = [Path(p) for p in stores]
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from admbench.config.data import MOTION_FRAMES, DataConfig
+from admbench.config.fields import default_of
 from admbench.errors import ConfigError
 
 #: columns = the body's x (forward), y (left), z (up) axes in the dataset's pose frame
@@ -20,10 +22,10 @@ POSE_FRAME_ROTATION = {
     "kitti": np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]]),   # cam0: x right, y down, z fwd
     "carla-loc": np.eye(3),                                                       # already x fwd, y left, z up
 }
-MODES = ("body", "native")
+MODES = MOTION_FRAMES
 
 
-def pose_frame_rotation(dataset: str | None, mode: str = "body") -> np.ndarray:
+def pose_frame_rotation(dataset: str | None, mode: str = default_of(DataConfig, "motion_frame")) -> np.ndarray:
     """C for a store's dataset (identity for ``native`` or a dataset whose poses are already body-frame)."""
     if mode not in MODES:
         raise ConfigError(f"data.motion_frame must be one of {', '.join(MODES)}, got {mode!r}")

@@ -26,6 +26,8 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.config import dump_config
+from admbench.config.data import DataConfig
+from admbench.config.fields import default_of
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
 from admbench.train.config import TrainConfig
@@ -100,7 +102,7 @@ def _units(cfg: dict[str, Any] | None) -> dict[str, float]:
 
 
 def _motion_frame(cfg: dict[str, Any] | None) -> str:
-    return str(((cfg or {}).get("data") or {}).get("motion_frame", "body"))
+    return str(((cfg or {}).get("data") or {}).get("motion_frame", default_of(DataConfig, "motion_frame")))
 
 
 def check_init_compatible(cfg: dict[str, Any], ckpt: dict[str, Any]) -> None:
