@@ -7,7 +7,7 @@ import inspect
 import typer
 
 from admbench.config.fields import default_of, help_of
-from admbench.config.options import SETTING
+from admbench.config.options import SETTING, option_default
 
 
 def _commands():
@@ -42,15 +42,19 @@ def test_every_section_option_defaults_to_its_section():
         by_name = {p.name: p for p in cmd.params}
         for name, (cls, field, override) in declared.items():
             param = by_name[name]
-            want = None if override else default_of(cls, field)
+            want = option_default(cls, field, override)
             assert param.default == want, f"admbench {path} {param.opts[0]}: default {param.default!r}, " \
                                           f"{cls.__name__}.{field} says {want!r}"
+            if not override:   # a comma list reads back as the field's value
+                assert want == default_of(cls, field) or want.split(",") == default_of(cls, field)
             assert help_of(cls, field).rstrip(".") in (param.help or ""), f"admbench {path} {param.opts[0]}"
     assert {"epochs", "device"} <= set(seen["train"])
     for fmt in ("kitti", "carla-loc", "rosbag"):
         assert {"min_range", "max_range", "depth_jump", "rgb_height", "shard_frames"} <= set(seen[f"preprocess {fmt}"])
     assert {"imu_max_gap", "lidar_height", "fov_up"} <= set(seen["preprocess kitti"])
-    assert {"radar_x_min", "radar_resolution", "radar_density"} <= set(seen["preprocess carla-loc"])
+    assert {"radar_x_min", "radar_resolution", "radar_density", "test_towns", "imu_warmup"} <= \
+        set(seen["preprocess carla-loc"])
+    assert "lidar_topic" in seen["preprocess rosbag"] and "sensors" in seen["preprocess kitti"]
 
 
 def test_an_option_spelled_like_a_section_option_is_one_or_takes_its_value_elsewhere():

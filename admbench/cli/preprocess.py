@@ -15,7 +15,8 @@ import typer
 
 from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
 from admbench.config.options import section_option
-from admbench.config.preprocess import DYNAMICS, WEATHERS, ImuParams, LidarParams, RadarGrid, RgbParams, StoreParams
+from admbench.config.preprocess import (DYNAMICS, WEATHERS, CarlaLocReader, ImuParams, KittiReader, LidarParams,
+                                        RadarGrid, RgbParams, RosbagReader, StoreParams)
 
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
 WORKERS = typer.Option(2, "--workers", "-j", min=1,
@@ -104,7 +105,7 @@ def kitti(
     sequences: Optional[List[str]] = sequences_option("Comma list, e.g. 00,05 (default: all with poses)."),
     seq: Optional[List[str]] = seq_alias(),
     sequence: Optional[List[str]] = sequence_alias(),
-    sensors: str = typer.Option("lidar,rgb,imu", "--sensors", help="Streams to build: lidar, rgb, imu."),
+    sensors: str = section_option(KittiReader, "sensors", "--sensors"),
     mapping: Optional[Path] = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
                                            "mapping.txt beside the odometry root, else the devkit table."),
     imu_source: str = section_option(ImuParams, "kitti_source", "--imu-source"),
@@ -143,8 +144,8 @@ def carla_loc(
     weathers: Optional[str] = typer.Option(None, "--weathers", help=f"Comma list (default: {','.join(WEATHERS)} found)."),
     dynamics: Optional[str] = typer.Option(None, "--dynamics", help=f"Comma list of {','.join(DYNAMICS)} (default: "
                                            "both found)."),
-    sensors: str = typer.Option("lidar,rgb,imu,radar", "--sensors", help="Streams to build: lidar, rgb, imu, radar."),
-    test_towns: str = typer.Option("Town05", "--test-towns", help="Towns of the test split; every other town is train."),
+    sensors: str = section_option(CarlaLocReader, "sensors", "--sensors"),
+    test_towns: str = section_option(CarlaLocReader, "test_towns", "--test-towns"),
     gt_key: Optional[str] = typer.Option(None, "--gt-key", help="common_data.pkl key of the ground truth (default gt)."),
     imu_key: Optional[str] = typer.Option(None, "--imu-key", help="common_data.pkl key of the IMU (default imu)."),
     lidar_key: Optional[str] = typer.Option(None, "--lidar-key", help="common_data.pkl key of the LiDAR stamps (default lidar)."),
@@ -154,11 +155,11 @@ def carla_loc(
     radar_dir: Optional[str] = typer.Option(None, "--radar-dir", help="Radar folder name (default radar)."),
     camera_dir: Optional[str] = typer.Option(None, "--camera-dir", help="Left camera folder name (default stereo_l)."),
     key: Optional[list[str]] = typer.Option(None, "--key", help="Any key as FIELD=NAME, e.g. gt_location=loc (repeatable)."),
-    input_handedness: str = typer.Option("left", "--input-handedness", help="left: raw CARLA, converted; right: already converted."),
+    input_handedness: str = section_option(CarlaLocReader, "input_handedness", "--input-handedness"),
     flip_gyro: bool = typer.Option(False, "--flip-gyro", help="Flip the gyro (x, z) when it alone is in the other handedness."),
-    handedness_check: str = typer.Option("error", "--handedness-check", help="Gyro vs ground-truth yaw-rate sign: error, warn, off."),
-    imu_warmup: int = typer.Option(2, "--imu-warmup", min=0, help="Leading IMU samples dropped (CARLA warm-up artefacts)."),
-    count_mismatch: str = typer.Option("error", "--count-mismatch", help="Files vs timestamps count differ: error or trim."),
+    handedness_check: str = section_option(CarlaLocReader, "handedness_check", "--handedness-check"),
+    imu_warmup: int = section_option(CarlaLocReader, "imu_warmup", "--imu-warmup", min=0),
+    count_mismatch: str = section_option(CarlaLocReader, "count_mismatch", "--count-mismatch"),
     lidar_height: Optional[int] = typer.Option(None, "--lidar-height", help="Range-image rows = channels (default: estimated)."),
     lidar_width: Optional[int] = typer.Option(None, "--lidar-width", help="Range-image columns (default: estimated)."),
     fov_up: Optional[float] = typer.Option(None, "--fov-up", help="Range-image upper FOV, degrees (default: estimated)."),
@@ -216,7 +217,7 @@ def rosbag(
     bags: list[Path] = typer.Argument(..., help="ROS1 .bag file(s) or ROS2 bag folder(s) (sqlite3 or mcap); one "
                                       "sequence each, named after the bag."),
     out: Path = OUT,
-    lidar_topic: str = typer.Option("/velodyne", "--lidar-topic", help="sensor_msgs/PointCloud2 topic (the frame clock)."),
+    lidar_topic: str = section_option(RosbagReader, "lidar_topic", "--lidar-topic"),
     imu_topic: Optional[str] = typer.Option(None, "--imu-topic", help="sensor_msgs/Imu topic."),
     camera_topic: Optional[str] = typer.Option(None, "--camera-topic", help="sensor_msgs/Image topic (mono8, rgb8, bgr8)."),
     gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: TUM file (matched by stamp) or KITTI file "

@@ -11,18 +11,30 @@ from __future__ import annotations
 from typing import Any
 
 from admbench.config.fields import default_of, help_of
-from admbench.config.preprocess import ImuParams, LidarParams, RadarGrid, RgbParams, StoreParams
+from admbench.config.preprocess import (CarlaLocReader, ImuParams, KittiReader, LidarParams, RadarGrid, RgbParams,
+                                        RosbagReader, StoreParams)
 from admbench.config.sections import SECTIONS
 
 #: The option attribute naming (section class, field name, override) of a made option.
 SETTING = "admbench_setting"
 #: Dotted prefix of each section's keys in messages and help.
 SECTION_NAMES: dict[type, str] = {**{cls: name for name, cls in SECTIONS.items()}, LidarParams: "lidar",
-                                  RgbParams: "rgb", RadarGrid: "radar", ImuParams: "imu", StoreParams: "store"}
+                                  RgbParams: "rgb", RadarGrid: "radar", ImuParams: "imu", StoreParams: "store",
+                                  KittiReader: "reader", CarlaLocReader: "reader", RosbagReader: "reader"}
+
+
+def option_default(cls: type, name: str, override: bool = False) -> Any:
+    """The default an option made by `section_option` has: the field's (a list as comma text), None to override."""
+    if override:
+        return None
+    value = default_of(cls, name)
+    return ",".join(map(str, value)) if isinstance(value, list) else value
 
 
 def section_option(cls: type, name: str, *flags: str, override: bool = False, more: str = "", **extra: Any):
-    """A Typer option declaring ``cls.name`` on the command line; ``more``: what the command adds to its help."""
+    """A Typer option declaring ``cls.name`` on the command line; ``more``: what the command adds to its help.
+
+    A list field is a comma-list option (``--sensors lidar,imu``)."""
     import typer
 
     text = help_of(cls, name).rstrip(".")
@@ -30,6 +42,6 @@ def section_option(cls: type, name: str, *flags: str, override: bool = False, mo
         text += f" (overrides {SECTION_NAMES[cls]}.{name})"
     text = f"{text}. {more}" if more else f"{text}."
     meta = {k: extra.pop(k) for k in ("min", "max") if k in extra}
-    info = typer.Option(None if override else default_of(cls, name), *flags, help=text, **meta, **extra)
+    info = typer.Option(option_default(cls, name, override), *flags, help=text, **meta, **extra)
     setattr(info, SETTING, (cls, name, override))
     return info

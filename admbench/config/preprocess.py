@@ -102,3 +102,32 @@ class StoreParams:
     """Layout of the store's files."""
 
     shard_frames: int = setting(64, "Frames per shard file (and per resumable write block).", low=1)
+
+
+@dataclass(frozen=True)
+class KittiReader:
+    """Options of the KITTI odometry reader (`admbench preprocess kitti`)."""
+
+    sensors: tuple[str, ...] = setting(("lidar", "rgb", "imu"), "Streams to build: lidar, rgb, imu.")
+
+
+@dataclass(frozen=True)
+class CarlaLocReader:
+    """Options of the CARLA-Loc reader (`admbench preprocess carla-loc`)."""
+
+    sensors: tuple[str, ...] = setting(("lidar", "rgb", "imu", "radar"), "Streams to build: lidar, rgb, imu, radar.")
+    test_towns: tuple[str, ...] = setting(("Town05",), "Towns of the test split; every other town is train.")
+    input_handedness: str = setting("left", "left: raw CARLA, converted; right: already converted.",
+                                    choices=("left", "right"))
+    handedness_check: str = setting("error", "Gyro vs ground-truth yaw-rate sign: error, warn, off.",
+                                    choices=("error", "warn", "off"))
+    imu_warmup: int = setting(2, "Leading IMU samples dropped (CARLA warm-up artefacts).", low=0)
+    count_mismatch: str = setting("error", "Files vs timestamps count differ: error or trim.",
+                                  choices=("error", "trim"))
+
+
+@dataclass(frozen=True)
+class RosbagReader:
+    """Options of the ROS bag reader (`admbench preprocess rosbag`)."""
+
+    lidar_topic: str = setting("/velodyne", "sensor_msgs/PointCloud2 topic (the frame clock).")

@@ -23,7 +23,7 @@ from typing import Any, Sequence
 import cv2
 import numpy as np
 
-from admbench.config.preprocess import DYNAMICS, WEATHERS
+from admbench.config.preprocess import DYNAMICS, WEATHERS, CarlaLocReader
 from admbench.errors import AdmbenchError, ConfigError, InputError
 from admbench.preprocess.base import SENSORS, DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.carla_conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
@@ -38,7 +38,9 @@ from admbench.time_match import match_nearest
 from admbench.yaml_io import load_yaml
 
 TOWNS = ("Town01", "Town02", "Town03", "Town04", "Town05", "Town06", "Town07", "Town10HD")
-TEST_TOWNS = ("Town05",)
+#: The reader's options a caller leaves out (`admbench.config.preprocess.CarlaLocReader`).
+READER = CarlaLocReader()
+TEST_TOWNS = READER.test_towns
 
 
 @dataclass(frozen=True)
@@ -162,8 +164,9 @@ def _timestamps(d: Any, stream: str, keys: CarlaLocKeys, path: Path) -> np.ndarr
     return t
 
 
-def load_town(root: Path, town: str, keys: CarlaLocKeys, streams: Sequence[str], *, imu_warmup: int = 2,
-              input_handedness: str = "left", flip_gyro: bool = False, handedness_check: str = "error",
+def load_town(root: Path, town: str, keys: CarlaLocKeys, streams: Sequence[str], *,
+              imu_warmup: int = READER.imu_warmup, input_handedness: str = READER.input_handedness,
+              flip_gyro: bool = False, handedness_check: str = READER.handedness_check,
               warnings: list[str] | None = None) -> TownData:
     """Read, validate and convert one town's common_data.pkl."""
     path = root / town / "common_data.pkl"
@@ -449,10 +452,11 @@ def check_split_leakage(splits: dict[str, list[str]]) -> list[str]:
 
 @register_reader("carla-loc")
 def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weathers: Sequence[str] | None = None,
-                   dynamics: Sequence[str] | None = None, sensors: Sequence[str] = SENSORS,
+                   dynamics: Sequence[str] | None = None, sensors: Sequence[str] = READER.sensors,
                    keys: CarlaLocKeys | dict[str, str] | None = None, test_towns: Sequence[str] = TEST_TOWNS,
-                   input_handedness: str = "left", flip_gyro: bool = False, handedness_check: str = "error",
-                   imu_warmup: int = 2, count_mismatch: str = "error", lidar_channels: int | None = None,
+                   input_handedness: str = READER.input_handedness, flip_gyro: bool = False,
+                   handedness_check: str = READER.handedness_check, imu_warmup: int = READER.imu_warmup,
+                   count_mismatch: str = READER.count_mismatch, lidar_channels: int | None = None,
                    lidar_fov_up: float | None = None, lidar_fov_down: float | None = None,
                    lidar_width: int | None = None, **_ignored: Any) -> DatasetSpec:
     """Find the CARLA-Loc sequences under ``root`` and validate every town's common data."""

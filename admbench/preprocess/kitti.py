@@ -21,7 +21,7 @@ from typing import Any, Sequence
 import cv2
 import numpy as np
 
-from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams
+from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams, KittiReader
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
@@ -312,7 +312,7 @@ class KittiSequence:
 
 @register_reader("kitti")
 def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None, *, raw_root: str | Path | None = None,
-               sensors: Sequence[str] = ("lidar", "rgb", "imu"), mapping: str | Path | None = None,
+               sensors: Sequence[str] = KittiReader().sensors, mapping: str | Path | None = None,
                imu_source: str = IMU_DEFAULTS.kitti_source, allow_missing_imu: bool = False,
                imu_max_gap: float = IMU_DEFAULTS.max_gap) -> DatasetSpec:
     """Open KITTI odometry (`.../dataset` holding sequences/ and poses/) and, for IMU, KITTI raw."""

@@ -18,7 +18,7 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from admbench.config.preprocess import ImuParams
+from admbench.config.preprocess import ImuParams, RosbagReader
 from admbench.errors import ConfigError, InputError
 from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
 from admbench.preprocess.imu import imu_windows
@@ -424,7 +424,7 @@ class BagSequence:
 
 
 @register_reader("rosbag")
-def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = "/velodyne", imu_topic: str | None = None,
+def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = RosbagReader().lidar_topic, imu_topic: str | None = None,
                 camera_topic: str | None = None, gt_path: str | Path | None = None, gt_topic: str | None = None,
                 extrinsics: str | Path | None = None, sensors: Sequence[str] | None = None,
                 names: Sequence[str] | None = None, imu_max_gap: float = IMU_DEFAULTS.max_gap) -> DatasetSpec:
