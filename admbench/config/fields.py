@@ -15,8 +15,9 @@ from typing import Any
 
 from admbench.errors import ConfigError
 
-#: Integer bounds where a setting declares none: a model size is at most this (the paper's widest layer is 1024).
+#: A model size is at most this (the paper's widest layer is 1024).
 MODEL_INT_MAX = 8192
+#: Integer bounds where a setting declares none.
 DEFAULT_INT_RANGE = (0, 2**31 - 1)
 #: Every float setting is finite and at most this in size (a typo such as 1e30 is refused, not trained).
 FLOAT_ABS_MAX = 1e6
@@ -121,11 +122,11 @@ def lookup(cls: type, key: str) -> tuple[type, str] | None:
     return (cls, parts[-1]) if parts[-1] in fields_of(cls) else None
 
 
-def int_range(cls: type, name: str, key: str) -> tuple[int, int]:
+def int_range(cls: type, name: str) -> tuple[int, int]:
+    """The inclusive bounds of an integer field (of each entry of an integer list)."""
     meta = fields_of(cls)[name].metadata
-    default_low, default_high = (1, MODEL_INT_MAX) if key.startswith("model.") else DEFAULT_INT_RANGE
     low, high = meta.get("low"), meta.get("high")
-    return (default_low if low is None else low, default_high if high is None else high)
+    return (DEFAULT_INT_RANGE[0] if low is None else low, DEFAULT_INT_RANGE[1] if high is None else high)
 
 
 def coerce_floats(cls: type, data: Any) -> Any:
@@ -188,7 +189,7 @@ def _scalar_problem(scalar: type, cls: type, name: str, key: str, value: Any) ->
     if scalar is int:
         if isinstance(value, bool) or not isinstance(value, int):
             return f"must be an integer, got {value!r:.60}"
-        low, high = int_range(cls, name, key)
+        low, high = int_range(cls, name)
         return None if low <= value <= high else f"must be between {low} and {high}, got {value!r:.60}"
     if scalar is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):

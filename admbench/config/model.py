@@ -10,7 +10,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from admbench.config.fields import check_choices, section_from_mapping, setting
+from admbench.config.fields import MODEL_INT_MAX, check_choices, section_from_mapping, setting
 from admbench.errors import ConfigError
 from admbench.sensor_sets import SENSOR_SETS
 from admbench.sensor_sets import SENSORS as ALL_SENSORS
@@ -20,6 +20,13 @@ TEMPORALS = ("mamba", "gru")
 TEMPORAL_BLOCKS = ("transformer", "attention")
 MAMBA_FUSED = ("auto", "off")
 RESNET_DEPTHS = (18, 34)
+
+
+def size(default, help: str):
+    """A layer size or count: an integer from 1 to MODEL_INT_MAX (a list setting: each entry)."""
+    return setting(default, help, low=1, high=MODEL_INT_MAX)
+
+
 #: Switches where admbench departs from the paper's equations, with their paper-faithful values
 #: (docs/model.md, "The paper vs admbench"); `paper.yaml` sets these, the defaults keep admbench's forms.
 PAPER_FORMS = {"router_residual": False, "temporal_block": "attention", "cross_task_residual": False,
@@ -32,33 +39,33 @@ class ModelConfig:
 
     sensors: list[str] = setting(list(SENSOR_SETS["RLVIO"]), "A sensor set (LO, VO, LIO, VIO, LVIO, RLVIO) or a "
                                  "list of radar, lidar, rgb, imu.", string_ok=True)
-    d_model: int = setting(256, "Feature width of every stage.")
-    heads: int = setting(4, "Attention heads (d_model must be divisible by it).")
+    d_model: int = size(256, "Feature width of every stage.")
+    heads: int = size(4, "Attention heads (d_model must be divisible by it).")
     dropout: float = setting(0.0, "Dropout of attention and MLP layers.")
     # encoders
-    imu_hidden: int = setting(128, "IMU encoder width.")
-    resnet_depth: int = setting(18, "Image encoder: ResNet-18 or -34.")
+    imu_hidden: int = size(128, "IMU encoder width.")
+    resnet_depth: int = size(18, "Image encoder: ResNet-18 or -34.")
     resnet_weights: str | None = setting(None, "A torchvision ImageNet .pth; null = random init (logged).")
-    resnet_width: int = setting(64, "Channels of the ResNet's first stage; 64 = torchvision's (weight files need it).")
-    lidar_channels: list[int] = setting([16, 32, 64], "LiDAR encoder stage widths.")
-    lidar_motion_channels: list[int] = setting([128, 128], "LiDAR frame-pair motion encoder widths.")
-    radar_channels: list[int] = setting([64, 96, 128], "Radar encoder widths (three stages).")
-    radar_blocks: int = setting(2, "Residual blocks per radar stage.")
+    resnet_width: int = size(64, "Channels of the ResNet's first stage; 64 = torchvision's (weight files need it).")
+    lidar_channels: list[int] = size([16, 32, 64], "LiDAR encoder stage widths.")
+    lidar_motion_channels: list[int] = size([128, 128], "LiDAR frame-pair motion encoder widths.")
+    radar_channels: list[int] = size([64, 96, 128], "Radar encoder widths (three stages).")
+    radar_blocks: int = size(2, "Residual blocks per radar stage.")
     # temporal module (before fusion)
     temporal: str = setting("mamba", "mamba | gru (Table V: pre-Mamba vs pre-GRU)", choices=TEMPORALS)
-    temporal_layers: int = setting(1, "Temporal layers per sensor.")
-    mamba_d_state: int = setting(16, "Mamba state size.")
-    mamba_expand: int = setting(2, "Mamba expansion factor.")
+    temporal_layers: int = size(1, "Temporal layers per sensor.")
+    mamba_d_state: int = size(16, "Mamba state size.")
+    mamba_expand: int = size(2, "Mamba expansion factor.")
     mamba_fused: str = setting("auto", "auto: the fused CUDA kernel when importable and on CUDA; off: pure PyTorch",
                                choices=MAMBA_FUSED)
     # fusion branches
     router_translation: str = setting("attention", "Translation branch router.", choices=ROUTERS)
     router_rotation: str = setting("attention", "Rotation branch router.", choices=ROUTERS)
-    expert_hidden: int = setting(512, "ASMoE expert MLP width.")
-    router_hidden: int = setting(128, "Router MLP width.")
+    expert_hidden: int = size(512, "ASMoE expert MLP width.")
+    router_hidden: int = size(128, "Router MLP width.")
     post_gru: bool = setting(False, "Table V: post-fusion GRU.")
-    ffn_hidden: int = setting(512, "Temporal block FFN width.")
-    head_hidden: int = setting(128, "Output head MLP width.")
+    ffn_hidden: int = size(512, "Temporal block FFN width.")
+    head_hidden: int = size(128, "Output head MLP width.")
     # departures from the paper's equations (PAPER_FORMS holds the paper-faithful values)
     router_residual: bool = setting(True, "True: logits MLP(x + MHA(X)); False: MLP(MHA(X)), paper Eq. 2-4.")
     temporal_block: str = setting("transformer", "transformer: pre-norm encoder layer with FFN; attention: MHA(z), "
