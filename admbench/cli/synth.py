@@ -61,6 +61,15 @@ class _Bar:
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
 
 
+def _world(scene: str, moving_per_km: float):
+    """The world options of a named scene (admbench.synth.world.SCENES), refused by name if unknown."""
+    from admbench.synth.world import SCENES, WorldOptions
+
+    if scene not in SCENES:
+        raise InputError(f"--scene must be one of {', '.join(SCENES)}; got {scene!r}")
+    return WorldOptions(scene=scene, moving_per_km=moving_per_km)
+
+
 def register(app: typer.Typer) -> None:
     synth = typer.Typer(help="Generate seeded synthetic raw datasets in the real KITTI / CARLA-Loc layouts.",
                         no_args_is_help=True)
@@ -84,6 +93,9 @@ def register(app: typer.Typer) -> None:
         first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images (one extra ray per lit pixel)."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
+        scene: str = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, "
+                                  "parked and moving cars: scan matching is well posed) or tunnel (smooth walls and a "
+                                  "ceiling: degenerate along the road, on purpose)."),
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
@@ -96,7 +108,6 @@ def register(app: typer.Typer) -> None:
         """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
         from admbench.synth.kitti import generate_kitti
         from admbench.synth.rosbag_writer import FORMATS
-        from admbench.synth.world import WorldOptions
 
         from admbench.cli.vocabulary import wanted_sequences
 
@@ -108,7 +119,7 @@ def register(app: typer.Typer) -> None:
                                      image_size=_size(image_size), lidar_beams=lidar_beams, lidar_columns=lidar_columns,
                                      trajectory=trajectory, frame_period=frame_period, date=date,
                                      first_drive=first_drive, shadows=shadows, workers=workers, overwrite=overwrite,
-                                     world=WorldOptions(moving_per_km=moving_per_km), progress=bar)
+                                     world=_world(scene, moving_per_km), progress=bar)
         _report(summary)
         if fmt != "native":
             from admbench.synth.rosbag_writer import write_kitti_bags
@@ -133,6 +144,9 @@ def register(app: typer.Typer) -> None:
         lidar_lower_fov: float = typer.Option(-24.8, help="LiDAR lower FOV, degrees."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
+        scene: str = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, "
+                                  "parked and moving cars: scan matching is well posed) or tunnel (smooth walls and a "
+                                  "ceiling: degenerate along the road, on purpose)."),
         workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
                                               "are at least 40 frames each); the output is the same for any number."),
         overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
@@ -142,7 +156,6 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
         from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc
-        from admbench.synth.world import WorldOptions
 
         w, h = _size(camera_size)
         sensors = CarlaSensors(camera_width=w, camera_height=h, camera_fov=camera_fov, lidar_channels=lidar_channels,
@@ -151,6 +164,6 @@ def register(app: typer.Typer) -> None:
         with _Bar(progress, out) as bar:
             summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
                                          dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
-                                         world=WorldOptions(moving_per_km=moving_per_km), workers=workers,
+                                         world=_world(scene, moving_per_km), workers=workers,
                                          overwrite=overwrite, progress=bar)
         _report(summary)

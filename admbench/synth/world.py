@@ -8,14 +8,16 @@ constant speed in the lanes beside the ego lane and are meshed per instant.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 from scipy.spatial import cKDTree
 
 from admbench.synth.raycast import CastScene, build_scene
 from admbench.synth.trajectory import Trajectory
+from admbench.synth.tunnel import tunnel_shell
+from admbench.synth.street_detail import Buildings, facade_relief, kerb_objects
+from admbench.synth.world_meshes import BOX, PRISM, SPHERE, MeshParts, instances
 
 # CARLA semantic tags, pre-0.9.14 table (what CARLA-Loc's seg_lidar uses).
 TAG_UNLABELED, TAG_BUILDING, TAG_OTHER, TAG_POLE, TAG_ROAD, TAG_SIDEWALK, TAG_VEGETATION, TAG_CAR = 0, 1, 3, 5, 7, 8, 9, 10
@@ -24,104 +26,46 @@ ROAD_HALF_WIDTH = 7.5   # m: ego lane at 0, oncoming lane at +3.5 m, overtaking 
 SIDEWALK_EDGE = 9.5     # m from the path
 
 
+SCENES = ("street", "tunnel")
+"""street: buildings, trees, poles, parked and moving cars; tunnel: walls and a ceiling only (degenerate)."""
+
+
 @dataclass(frozen=True)
 class WorldOptions:
-    """Density and size knobs of the scene; the defaults give KITTI-like LiDAR hit rates."""
+    """Density and size knobs of the scene.
 
+    The defaults make scan matching well posed everywhere, as on real streets: KISS-ICP drifts
+    0.4-0.7 % t_rel on them (docs/benchmark.md has the table). The street before these knobs existed
+    (a valley-shaped terrain, flat facades, sparse kerbs) is ``WorldOptions.plain()``: there KISS-ICP
+    stalled on the ground rings and facades that look the same from every position along the road
+    (26-44 % t_rel on 200 frames).
+    """
+
+    scene: str = "street"
     building_spacing: float = 12.0     # m between building slots along each side
-    building_probability: float = 0.85
-    tree_spacing: float = 8.0
-    tree_probability: float = 0.6
-    pole_spacing: float = 30.0
-    parked_spacing: float = 10.0
-    parked_probability: float = 0.35
+    building_probability: float = 0.6  # gaps between buildings show their side walls
+    tree_spacing: float = 5.0
+    tree_probability: float = 0.8
+    pole_spacing: float = 15.0
+    parked_spacing: float = 7.0
+    parked_probability: float = 0.7
     moving_per_km: float = 25.0        # moving vehicles per km of road
     corridor: float = 110.0            # m of ground modelled either side of the path
     ground_cell: float = 2.0           # m
+    terrain_slope: float = 0.0         # rise of the ground per m beyond the sidewalk (> 0: a valley around the road)
+    ground_roughness: float = 0.15     # m, std of the ground's height beyond the sidewalk (grass, verges)
+    road_roughness: float = 0.04       # m, std of the road's and sidewalk's height (wear, patches, camber)
+    facade_spacing: float = 3.0        # m between pilasters/bays on road-facing facades (0: flat facades)
+    kerb_object_spacing: float = 4.0   # m between kerb-side slots for signs, bollards, boxes (0: none)
+    kerb_object_probability: float = 0.8
 
-
-def _template_box() -> tuple[np.ndarray, np.ndarray]:
-    v = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
-    return v, f
-
-
-def _template_prism(sides: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """Unit-radius, unit-height vertical prism with its base at z = 0."""
-    a = np.arange(sides) * 2 * np.pi / sides
-    ring = np.stack([np.cos(a), np.sin(a)], axis=1)
-    v = np.vstack([np.c_[ring, np.zeros(sides)], np.c_[ring, np.ones(sides)], [[0, 0, 0], [0, 0, 1]]])
-    f = []
-    for i in range(sides):
-        j = (i + 1) % sides
-        f += [[i, j, sides + j], [i, sides + j, sides + i], [2 * sides, j, i], [2 * sides + 1, sides + i, sides + j]]
-    return v, np.array(f)
-
-
-def _template_sphere() -> tuple[np.ndarray, np.ndarray]:
-    m = o3d.geometry.TriangleMesh.create_icosahedron(radius=1.0).subdivide_midpoint(1)
-    v = np.asarray(m.vertices)
-    return v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(m.triangles)
-
-
-BOX, PRISM, SPHERE = _template_box(), _template_prism(), _template_sphere()
-
-
-def instances(template, scale: np.ndarray, yaw: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Place N scaled, yawed copies of a template mesh: (N*V, 3) vertices and (N*F, 3) triangles."""
-    v, f = template
-    n = len(centre)
-    c, s = np.cos(yaw), np.sin(yaw)
-    local = v[None] * scale[:, None, :]
-    world = np.empty_like(local)
-    world[..., 0] = c[:, None] * local[..., 0] - s[:, None] * local[..., 1]
-    world[..., 1] = s[:, None] * local[..., 0] + c[:, None] * local[..., 1]
-    world[..., 2] = local[..., 2]
-    world += centre[:, None, :]
-    tris = f[None] + (np.arange(n) * len(v))[:, None, None]
-    return world.reshape(-1, 3), tris.reshape(-1, 3)
-
-
-@dataclass
-class MeshParts:
-    """Accumulates triangles with per-triangle albedo, reflectivity, tag and texture kind."""
-
-    vertices: list = field(default_factory=list)
-    triangles: list = field(default_factory=list)
-    albedo: list = field(default_factory=list)
-    reflectivity: list = field(default_factory=list)
-    tag: list = field(default_factory=list)
-    texture: list = field(default_factory=list)
-    _count: int = 0
-
-    def add(self, verts, tris, albedo, reflectivity, tag, texture=0, per_instance: int | None = None):
-        """Add triangles; albedo/reflectivity may be per instance when ``per_instance`` triangles each."""
-        nt = len(tris)
-        self.vertices.append(np.asarray(verts, dtype=np.float32))
-        self.triangles.append(np.asarray(tris, dtype=np.int64) + self._count)
-        self._count += len(verts)
-        alb = np.asarray(albedo, dtype=np.float32)
-        self.albedo.append(np.repeat(alb, per_instance, axis=0) if per_instance else np.broadcast_to(alb, (nt, 3)))
-        ref = np.asarray(reflectivity, dtype=np.float32)
-        self.reflectivity.append(np.repeat(ref, per_instance) if per_instance else np.broadcast_to(ref, (nt,)))
-        self.tag.append(np.full(nt, tag, dtype=np.uint32) if np.ndim(tag) == 0 else np.asarray(tag, np.uint32))
-        self.texture.append(np.full(nt, texture, dtype=np.uint8))
-
-    def mesh(self) -> "SceneMesh":
-        return SceneMesh(np.concatenate(self.vertices), np.concatenate(self.triangles).astype(np.uint32),
-                         np.ascontiguousarray(np.concatenate(self.albedo)), np.concatenate(self.reflectivity),
-                         np.concatenate(self.tag), np.concatenate(self.texture))
-
-
-@dataclass(frozen=True)
-class SceneMesh:
-    vertices: np.ndarray      # (V, 3) float32
-    triangles: np.ndarray     # (F, 3) uint32
-    albedo: np.ndarray        # (F, 3) float32 RGB in 0..1
-    reflectivity: np.ndarray  # (F,) float32 LiDAR reflectance 0..1
-    tag: np.ndarray           # (F,) uint32 CARLA semantic tag
-    texture: np.ndarray       # (F,) uint8: 0 plain noise, 1 facade with windows
+    @classmethod
+    def plain(cls, **overrides) -> "WorldOptions":
+        """The street without its detail: flat facades, a valley terrain, sparse kerbs (degenerate for LiDAR)."""
+        base = dict(building_probability=0.85, tree_spacing=8.0, tree_probability=0.6, pole_spacing=30.0,
+                    parked_spacing=10.0, parked_probability=0.35, terrain_slope=0.04, ground_roughness=0.0,
+                    road_roughness=0.0, facade_spacing=0.0, kerb_object_spacing=0.0, kerb_object_probability=0.6)
+        return cls(**{**base, **overrides})
 
 
 class Path:
@@ -179,18 +123,26 @@ class World:
 
     def __init__(self, traj: Trajectory, rng: np.random.Generator, body_height: float,
                  options: WorldOptions = WorldOptions(), dynamic: bool = True):
+        if options.scene not in SCENES:
+            raise ValueError(f"unknown scene {options.scene!r}; known: {', '.join(SCENES)}")
         self.path = Path(traj, body_height)
         self.options = options
         parts = MeshParts()
-        self._ground(parts, rng)
-        self._buildings(parts, rng)
-        self._street_furniture(parts, rng)
+        detail = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])
+        self._ground(parts, rng, detail)
+        if options.scene == "tunnel":
+            self.buildings = Buildings(*(np.zeros((0, 3)),) + (np.zeros(0),) * 5)
+            tunnel_shell(parts, self.path.xyz, self.path.heading, rng)
+        else:
+            self._buildings(parts, rng)
+            self._street_furniture(parts, rng)
+            self._street_detail(parts, detail)
         self.static = parts.mesh()
         self.static_scene = build_scene([self.static], [None])
         self.moving = self._moving(rng) if dynamic else None
 
     # -- static content ------------------------------------------------------------------------
-    def _ground(self, parts: MeshParts, rng: np.random.Generator) -> None:
+    def _ground(self, parts: MeshParts, rng: np.random.Generator, detail: np.random.Generator) -> None:
         o, c = self.options, self.options.ground_cell
         lo = self.path.xyz[:, :2].min(0) - o.corridor
         hi = self.path.xyz[:, :2].max(0) + o.corridor
@@ -202,8 +154,12 @@ class World:
         dist, idx = self.path.tree.query(xy, distance_upper_bound=o.corridor + 2 * c)
         near = np.isfinite(dist)
         z = np.zeros(len(xy))
-        z[near] = self.path.xyz[idx[near], 2] + 0.04 * np.maximum(dist[near] - SIDEWALK_EDGE, 0.0)
+        z[near] = self.path.xyz[idx[near], 2] + o.terrain_slope * np.maximum(dist[near] - SIDEWALK_EDGE, 0.0)
         z[near & (dist > ROAD_HALF_WIDTH)] += 0.12  # kerb
+        if o.ground_roughness > 0 or o.road_roughness > 0:   # from the detail stream: nothing else moves
+            verge = near & (dist > SIDEWALK_EDGE + c)
+            z[near] += detail.normal(0.0, 1.0, int(near.sum())) * np.where(verge[near], o.ground_roughness,
+                                                                            o.road_roughness)
         verts = np.c_[xy, z]
         nx = len(gx)
         i, j = np.meshgrid(np.arange(len(gy) - 1), np.arange(nx - 1), indexing="ij")
@@ -250,6 +206,7 @@ class World:
         centre, heading, width, depth, height = centre[keep], heading[keep], width[keep], depth[keep], height[keep]
         base = self.path.road_height(centre[:, :2]) - 1.0
         centre = np.c_[centre[:, :2], base + (height + 1.0) / 2]
+        self.buildings = Buildings(centre, heading, width, depth, height, np.sign(lateral[keep]))
         verts, tris = instances(BOX, np.c_[width, depth, height + 1.0], heading, centre)
         palette = np.array([[0.62, 0.55, 0.47], [0.75, 0.72, 0.66], [0.55, 0.35, 0.28], [0.45, 0.47, 0.50],
                             [0.80, 0.76, 0.60], [0.36, 0.33, 0.30]])
@@ -283,6 +240,14 @@ class World:
         c, h, lat = self._slots(rng, o.parked_spacing, o.parked_probability, 6.2, 6.4, 5.5)
         if len(c):
             self._cars(parts, rng, c, h)
+
+    def _street_detail(self, parts: MeshParts, rng) -> None:
+        """Facade relief and kerb-side objects (``admbench.synth.street_detail``), from their own stream."""
+        o = self.options
+        facade_relief(parts, rng, self.buildings, o.facade_spacing)
+        if o.kerb_object_spacing > 0:
+            c, h, _ = self._slots(rng, o.kerb_object_spacing, o.kerb_object_probability, 8.3, 9.3, 8.0)
+            kerb_objects(parts, rng, c, h, self.path.road_height(c[:, :2]) + 0.12)
 
     def _cars(self, parts: MeshParts, rng, centre_xy: np.ndarray, heading: np.ndarray,
               size: np.ndarray | None = None, colour: np.ndarray | None = None) -> None:
