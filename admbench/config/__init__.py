@@ -6,7 +6,13 @@ are `admbench.config.preprocess`; command-line options are made from the section
 Kept free of heavy imports, so that `--help` stays fast.
 """
 
-from admbench.config.loader import CONFIG_VERSION, apply_overrides, bundled_configs, dump_config, load_config
+from admbench.config.loader import (
+           CONFIG_VERSION,
+           apply_overrides,
+           bundled_configs,
+           dump_config,
+           load_config,
+)
 from admbench.config.sections import KNOWN_SECTIONS, SECTIONS, Sections
 
 __all__ = ["CONFIG_VERSION", "KNOWN_SECTIONS", "SECTIONS", "Sections", "apply_overrides", "bundled_configs",

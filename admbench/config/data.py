@@ -10,8 +10,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from admbench.config.checks import check_choices, refuse_unknown
 from admbench.config.degradations import normalise_degradations
-from admbench.config.fields import check_choices, refuse_unknown, setting
+from admbench.config.fields import setting
 from admbench.errors import ConfigError
 
 #: `data.motion_frame`: body = one x-fwd/y-left/z-up convention for every dataset; native = as stored.

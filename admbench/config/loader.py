@@ -18,7 +18,12 @@ from typing import Any, Iterable
 import yaml
 
 from admbench.atomic import write_text_atomic
-from admbench.config.sections import KNOWN_SECTIONS, check_config_types, check_override_type, resolve_defaults
+from admbench.config.sections import (
+    KNOWN_SECTIONS,
+    check_config_types,
+    check_override_type,
+    resolve_defaults,
+)
 from admbench.errors import ConfigError
 from admbench.yaml_io import load_yaml
 

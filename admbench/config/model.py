@@ -10,7 +10,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from admbench.config.fields import MODEL_INT_MAX, check_choices, section_from_mapping, setting
+from admbench.config.checks import check_choices, section_from_mapping
+from admbench.config.fields import setting
 from admbench.errors import ConfigError
 from admbench.sensor_sets import SENSOR_SETS
 from admbench.sensor_sets import SENSORS as ALL_SENSORS
@@ -20,6 +21,8 @@ TEMPORALS = ("mamba", "gru")
 TEMPORAL_BLOCKS = ("transformer", "attention")
 MAMBA_FUSED = ("auto", "off")
 RESNET_DEPTHS = (18, 34)
+#: A model size is at most this (the paper's widest layer is 1024).
+MODEL_INT_MAX = 8192
 
 
 def size(default, help: str):

@@ -11,8 +11,16 @@ from __future__ import annotations
 from typing import Any
 
 from admbench.config.fields import default_of, help_of
-from admbench.config.preprocess import (CarlaLocReader, ImuParams, KittiReader, LidarParams, RadarGrid, RgbParams,
-                                        RosbagReader, StoreParams)
+from admbench.config.preprocess import (
+    CarlaLocReader,
+    ImuParams,
+    KittiReader,
+    LidarParams,
+    RadarGrid,
+    RgbParams,
+    RosbagReader,
+    StoreParams,
+)
 from admbench.config.sections import SECTIONS
 
 #: The option attribute naming (section class, field name, override) of a made option.

@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from admbench.config.fields import check_choices, setting
+from admbench.config.checks import check_choices
+from admbench.config.fields import setting
 from admbench.errors import ConfigError
 
 #: CARLA-Loc's recorded weathers and dynamics (folder names below each town).

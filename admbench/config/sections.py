@@ -10,8 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from admbench.config.checks import coerce_floats, problem, refuse_unknown
 from admbench.config.data import DataConfig
-from admbench.config.fields import coerce_floats, fields_of, kind_of, lookup, problem, refuse_unknown, section_defaults
+from admbench.config.fields import fields_of, kind_of, lookup, section_defaults
 from admbench.config.model import LossConfig, ModelConfig
 from admbench.config.train import TrainConfig
 from admbench.errors import ConfigError

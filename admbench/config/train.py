@@ -9,7 +9,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from admbench.config.fields import check_choices, fields_of, section_defaults, section_from_mapping, setting
+from admbench.config.checks import check_choices, section_from_mapping
+from admbench.config.fields import fields_of, section_defaults, setting
 from admbench.errors import ConfigError
 
 OPTIMIZERS = ("adamw", "sgd")

@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from admbench import __version__
-from admbench.config.fields import refuse_unknown
+from admbench.config.checks import refuse_unknown
 from admbench.config.preprocess import StoreParams
 from admbench.preprocess.base import DatasetSpec, SequenceSource
 from admbench.preprocess.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
