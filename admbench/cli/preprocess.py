@@ -2,13 +2,15 @@
 
 Each format is one command function; the options every format shares (output, workers,
 resume, LiDAR image, RGB size, shard size) are the module-level `Option` objects below and
-`run_store`, so adding a format is one small function in `register`.
+`run_store`, so adding a format is one small function in `register`. Every option that sets a
+preprocessing parameter is made from its typed field (`admbench.config.preprocess`), which holds its
+default and help.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from dataclasses import asdict
+from pathlib import Path
 from typing import Any, List, Optional
 
 import typer
@@ -48,7 +50,7 @@ IMU_MAX_GAP = section_option(ImuParams, "max_gap", "--imu-max-gap")
 
 def lidar_params(height: int, width: int, fov_up: float, fov_down: float, min_range: float, max_range: float,
                  depth_jump: float) -> dict[str, Any]:
-    """The `lidar` transform parameters from the shared options, checked before any input is read."""
+    """The `lidar` transform parameters from the shared options, typed and checked once (`LidarParams`)."""
     params = LidarParams(height=height, width=width, fov_up_deg=fov_up, fov_down_deg=fov_down, min_range=min_range,
                          max_range=max_range, max_depth_jump=depth_jump)
     params.check()
