@@ -125,11 +125,14 @@ class World:
                  options: WorldOptions = WorldOptions(), dynamic: bool = True):
         if options.scene not in SCENES:
             raise ValueError(f"unknown scene {options.scene!r}; known: {', '.join(SCENES)}")
+        self.trajectory = traj
         self.path = Path(traj, body_height)
         self.options = options
         parts = MeshParts()
-        detail = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])
-        self._ground(parts, rng, detail)
+        # Roughness and detail from streams of their own, spawned without drawing from rng: each can be
+        # turned off without moving anything else of the world.
+        relief, detail = (np.random.default_rng(s) for s in rng.bit_generator.seed_seq.spawn(2))
+        self._ground(parts, rng, relief)
         if options.scene == "tunnel":
             self.buildings = Buildings(*(np.zeros((0, 3)),) + (np.zeros(0),) * 5)
             tunnel_shell(parts, self.path.xyz, self.path.heading, rng)
@@ -142,7 +145,7 @@ class World:
         self.moving = self._moving(rng) if dynamic else None
 
     # -- static content ------------------------------------------------------------------------
-    def _ground(self, parts: MeshParts, rng: np.random.Generator, detail: np.random.Generator) -> None:
+    def _ground(self, parts: MeshParts, rng: np.random.Generator, relief: np.random.Generator) -> None:
         o, c = self.options, self.options.ground_cell
         lo = self.path.xyz[:, :2].min(0) - o.corridor
         hi = self.path.xyz[:, :2].max(0) + o.corridor
@@ -156,9 +159,9 @@ class World:
         z = np.zeros(len(xy))
         z[near] = self.path.xyz[idx[near], 2] + o.terrain_slope * np.maximum(dist[near] - SIDEWALK_EDGE, 0.0)
         z[near & (dist > ROAD_HALF_WIDTH)] += 0.12  # kerb
-        if o.ground_roughness > 0 or o.road_roughness > 0:   # from the detail stream: nothing else moves
+        if o.ground_roughness > 0 or o.road_roughness > 0:
             verge = near & (dist > SIDEWALK_EDGE + c)
-            z[near] += detail.normal(0.0, 1.0, int(near.sum())) * np.where(verge[near], o.ground_roughness,
+            z[near] += relief.normal(0.0, 1.0, int(near.sum())) * np.where(verge[near], o.ground_roughness,
                                                                             o.road_roughness)
         verts = np.c_[xy, z]
         nx = len(gx)
