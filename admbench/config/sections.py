@@ -90,10 +90,3 @@ def _merge(defaults: dict[str, Any], given: Mapping[str, Any], cls: type) -> dic
         if isinstance(sub, dict) and isinstance(given.get(name), Mapping):
             merged[name] = _merge(sub, given[name], kind_of(cls, name).section)
     return merged
-
-
-def require_sections(cfg: dict[str, Any], sections: tuple[str, ...], source: str) -> None:
-    """A config used for training must have these sections (complete, as `load_config` makes them)."""
-    missing = [name for name in sections if not isinstance(cfg.get(name), dict)]
-    if missing:
-        raise ConfigError(f"{source}: no {', '.join(missing)} section; start from a bundled config (tiny, paper)")

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from admbench.config.checks import check_choices, section_from_mapping
-from admbench.config.fields import fields_of, section_defaults, setting
+from admbench.config.fields import fields_of, setting
 from admbench.errors import ConfigError
 
 OPTIMIZERS = ("adamw", "sgd")
@@ -19,8 +19,6 @@ PRECISION_DTYPES = {"fp32": None, "bf16": "bfloat16", "fp16": "float16"}
 PRECISIONS = tuple(PRECISION_DTYPES)
 SCHEDULES = ("constant", "cosine", "step")
 LOGGERS = ("tensorboard", "none")
-#: `train.device` values besides `cuda:N` (auto: `admbench.device.auto_device`).
-DEVICE_HELP = "auto (cuda when available, else cpu), cpu, cuda, cuda:N"
 
 
 @dataclass
@@ -41,7 +39,8 @@ class TrainConfig:
     prefetch_factor: int = setting(2, "Batches each loader worker keeps ready (with num_workers > 0).")
     cache_mb: int = setting(2048, "Store arrays kept in memory after their first read, per dataset and loader "
                             "process (0: read from disk).", low=0, high=10**7)
-    device: str = setting("auto", DEVICE_HELP)
+    device: str = setting("auto", "auto (cuda when available, else cpu; admbench.device.auto_device), cpu, cuda, "
+                          "cuda:N")
     precision: str = setting("fp32", "fp32 | bf16 | fp16 (autocast; fp16 with a gradient scaler)",
                              choices=PRECISIONS)
     compile: bool = setting(False, "torch.compile the model for training.")
@@ -89,8 +88,3 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
-
-
-def train_defaults() -> dict[str, Any]:
-    """Every `train:` key with its default, for config files that leave some out."""
-    return section_defaults(TrainConfig)

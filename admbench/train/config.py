@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from admbench.config.train import (LOGGERS, OPTIMIZERS, PRECISIONS, SCHEDULES, TrainConfig,  # noqa: F401
-                                   train_defaults)
+from admbench.config.train import LOGGERS, OPTIMIZERS, PRECISIONS, SCHEDULES, TrainConfig  # noqa: F401
 
 
 def config_differences(given: Mapping[str, Any], used: Mapping[str, Any], prefix: str = "") -> list[str]:
