@@ -53,10 +53,11 @@ def store_identity(store: Path, sequences: list[str]) -> dict[str, Any]:
 def fingerprint(cell: Cell, job: Job, store_id: dict[str, Any]) -> str:
     cond = conditions.get(cell.condition)
     level = cond.level(cell.severity) if cell.severity != "-" else None
+    version = {} if cond.version == 1 else {"condition_version": cond.version}   # version 1 is left implicit
     return fingerprint_text({"format": CELL_FORMAT, "method": cell.method.key, "replicate": cell.replicate,
                              "method_inputs": cell.method.fingerprint(cell.replicate), "condition": cell.condition,
                              "severity": cell.severity, "level": level, "seed": job.condition_seed,
-                             "sequences": job.sequences, "store": store_id})
+                             "sequences": job.sequences, "store": store_id, **version})
 
 
 def read_cell(path: Path, want: str) -> dict[str, Any] | None:

@@ -42,6 +42,7 @@ class Condition:
     operations: dict[str, Operation] = field(default_factory=dict)
     masked: dict[str, MaskRule] = field(default_factory=dict)
     acts_on: str = ""                           #: "points", "image", "samples" (for the docs and table)
+    version: int = 1                            #: bump when the operation changes: finished cells are redone
 
     @property
     def sensors(self) -> tuple[str, ...]:
@@ -103,9 +104,9 @@ register(Condition("imu-bias", "IMU constant bias, random direction per sequence
                    {"light": (0.005, 0.05), "moderate": (0.02, 0.2), "heavy": (0.05, 0.5)}, "norm (rad/s, m/s²)",
                    {"imu": imu_ops.bias}, acts_on="samples"))
 register(Condition("spatial-misalign", "extrinsic error: LiDAR and IMU each rotated off the camera/body frame "
-                   "about a random axis (LiDAR points re-projected)", {"light": 1.0, "moderate": 2.0, "heavy": 3.0},
-                   "deg", {"lidar": _lidar(lidar_ops.misaligned), "imu": imu_ops.misaligned},
-                   acts_on="points, samples"))
+                   "about a random axis (each LiDAR point in its own pixel)", {"light": 1.0, "moderate": 2.0,
+                   "heavy": 3.0}, "deg", {"lidar": _lidar(lidar_ops.misaligned), "imu": imu_ops.misaligned},
+                   acts_on="points, samples", version=2))
 register(Condition("temporal-misalign", "IMU clock offset: each window holds the samples taken this much later",
                    {"light": 0.010, "moderate": 0.025, "heavy": 0.050}, "s", {"imu": imu_ops.clock_offset},
                    acts_on="samples"))

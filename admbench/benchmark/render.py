@@ -57,7 +57,8 @@ def markdown(report: dict[str, Any]) -> str:
              f"t_rel: KITTI devkit, pooled over sequences (%); ATE*: SE(3)-aligned, pooled RMSE (m). "
              f"Values are mean ± std over training seeds (n in the methods list). mRR: mean over conditions of "
              f"clean ÷ corrupted error (1 = unaffected); mCE: mean over conditions of error ÷ the reference's. "
-             f"Wall time {report['wall_seconds']:.0f} s.", ""]
+             f"Wall time of this run {report['wall_seconds']:.0f} s; all cells' own times (cells kept from an "
+             f"earlier run included) {report.get('cell_seconds', 0):.0f} s.", ""]
     corrupted = [c for c in names if c != conditions.CLEAN]
     for metric, (title, unit) in UNITS.items():
         head = [f"{title} ({unit})"] + [column_name(c, sev) for c in cols] + ["mRR", "mCE"]

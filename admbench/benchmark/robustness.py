@@ -71,6 +71,7 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     records = execute(plan, job, out, opts.workers, say)
     report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
     report["wall_seconds"] = time.perf_counter() - t0
+    report["cell_seconds"] = float(sum(r["seconds"] for r in records))   # every cell's own time, kept ones too
     paths = render.write_all(report, out)
     say(f"tables: {paths['md']}, {paths['tex']}, {paths['csv']}, {paths['json']}; heatmap {paths['png']} "
         f"({report['wall_seconds']:.0f} s)")

@@ -10,7 +10,6 @@ import torch
 
 from admbench.benchmark.conditioned_data import ConditionedDataset
 from admbench.train.data import WindowDataset
-
 from tests.train.fake_store import make_fake_store
 
 
