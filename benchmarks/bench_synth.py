@@ -21,6 +21,7 @@ from pathlib import Path
 
 from admbench.synth import generate_carla_loc, generate_kitti
 from admbench.synth.carla_loc import CarlaSensors
+from admbench.synth.world import WorldOptions
 
 CONFIGS = {
     "defaults, 1 process (64x2083 LiDAR, 1241x376 cam)": {"workers": 1},
@@ -30,6 +31,8 @@ CONFIGS = {
     "CPU demo (32x512 LiDAR, 310x94 camera), 1 process": {"lidar_beams": 32, "lidar_columns": 512,
                                                           "image_size": (310, 94), "workers": 1},
     "CPU demo, one process per core": {"lidar_beams": 32, "lidar_columns": 512, "image_size": (310, 94)},
+    "CPU demo in the plain street (WorldOptions.plain()), 1 process": {
+        "lidar_beams": 32, "lidar_columns": 512, "image_size": (310, 94), "workers": 1, "plain": True},
 }
 
 
@@ -87,20 +90,28 @@ def main() -> None:
     if args.casts_only:
         return
     base = None
+    times: dict[str, float] = {}
     for name, kw in CONFIGS.items():
         if args.only and args.only not in name and base is not None:
             continue
         tmp = Path(tempfile.mkdtemp(prefix="bench_synth_"))
         try:
+            kw = dict(kw)
+            if kw.pop("plain", False):
+                kw["world"] = WorldOptions.plain()
             t0 = time.perf_counter()
             s = generate_kitti(tmp / "out", frames=args.frames, seed=0, **kw)
             dt = time.perf_counter() - t0
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         base = base or dt
+        times[name] = dt
         pts = s["sequences"]["00"]["mean_points_per_scan"]
         print(f"{name:52s} {args.frames} frames {dt:7.1f} s  {args.frames / dt:6.2f} frames/s  "
               f"{pts:9.0f} pts/scan  speed x{base / dt:.2f} vs defaults", flush=True)
+        street = times.get("CPU demo (32x512 LiDAR, 310x94 camera), 1 process")
+        if kw.get("world") is not None and street:
+            print(f"    the street costs x{street / dt:.2f} the plain street's time", flush=True)
 
     demo_sensors = CarlaSensors(lidar_channels=32, lidar_points_per_second=32 * 512 * 10, camera_width=320,
                                 camera_height=240)
