@@ -25,6 +25,7 @@ from typing import Any, Callable
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.demo_analyses import (heldout_results, log_undefined_drift, routing_by_condition, split_sequences,
                                      summarise_routing)
 from admbench.demo_spec import write_results_spec
@@ -39,6 +40,10 @@ class DemoSettings:
     """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
     seed: int = 0        #: the synthetic worlds and drives
+    #: The synthetic street: "plain" (flat facades, a valley terrain: the street every learned number and threshold
+    #: of the demo was measured on, and where KISS-ICP stalls) or "street" (the generators' default, where scan
+    #: matching is well posed; the demo moves to it once its spread over seeds and kernels is measured there).
+    world: str = "plain"
     train_seed: int = 0  #: initial weights, window order, augmentation (the seed a learned result varies with)
     kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08", "09")  #: every drive with GT and raw IMU
     kitti_test: tuple[str, ...] = ("05", "07", "10")                           #: but the held-out ones (03 has none)
@@ -159,6 +164,17 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
     return False
 
 
+def _world(name: str):
+    """The generators' world options for a DemoSettings.world name."""
+    from admbench.synth.world import WorldOptions
+
+    if name == "plain":
+        return WorldOptions.plain()
+    if name == "street":
+        return WorldOptions()
+    raise ValueError(f"demo world must be plain or street, got {name!r}")
+
+
 def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print,
              device: str | None = None) -> dict[str, Any]:
     """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
@@ -184,14 +200,15 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     store_carla = out / "stores" / "carla_loc.zarr"
     store_kitti, store_kitti_test = out / "stores" / "kitti.zarr", out / "stores" / "kitti_test.zarr"
     towns = s.carla_train + s.carla_test
-    steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x ClearNoon/FoggyNoon/"
-                f"RainyNight x static/dynamic, {s.carla_frames} frames")
+    steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x {'/'.join(WEATHERS)} x "
+                f"{'/'.join(DYNAMICS)}, {s.carla_frames} frames")
     if not _done(out, "synth_carla"):
         w, h = s.carla_image_size
         sensors = CarlaSensors(lidar_channels=s.lidar_beams, camera_width=w, camera_height=h,
                                lidar_points_per_second=s.lidar_beams * s.lidar_columns * 10)
         _mark(out, "synth_carla", generate_carla_loc(raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed,
-                                                     sensors=sensors, motion=motion, overwrite=True))
+                                                     sensors=sensors, motion=motion, world=_world(s.world),
+                                                     overwrite=True))
     else:
         steps.reused()
 
@@ -200,7 +217,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"each); odometry tree + raw drives with 100 Hz OXTS")
     if not _done(out, "synth_kitti"):
         common = dict(seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams, lidar_columns=s.lidar_columns,
-                      motion=motion, overwrite=True)
+                      motion=motion, world=_world(s.world), overwrite=True)
         summary = {"train": generate_kitti(raw_kitti, sequences=s.kitti_train, frames=s.kitti_train_frames, **common),
                    "test": generate_kitti(raw_kitti_test, sequences=s.kitti_test, frames=s.kitti_frames,
                                           first_drive=1 + len(s.kitti_train), **common)}
