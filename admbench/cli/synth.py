@@ -7,6 +7,7 @@ from typing import List, Optional
 
 import typer
 
+from admbench.config.preprocess import WEATHERS
 from admbench.errors import InputError
 
 
@@ -132,8 +133,8 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets one folder per town."),
         towns: List[str] = typer.Option(["Town01"], "--town", "-t", help="Town folder name(s) like Town01; repeat for more."),
         frames: int = typer.Option(300, help="Frames per town (10 Hz LiDAR / cameras / radar; IMU and GT at 100 Hz)."),
-        weathers: List[str] = typer.Option(["ClearNoon", "FoggyNoon", "RainyNight"], "--weather", "-w",
-                                           help="Weathers to write (ClearNoon, FoggyNoon, RainyNight); repeat."),
+        weathers: List[str] = typer.Option(list(WEATHERS), "--weather", "-w",
+                                           help=f"Weathers to write ({', '.join(WEATHERS)}); repeat."),
         dynamics: List[str] = typer.Option(["static", "dynamic"], "--dynamics", "-d", help="static and/or dynamic; repeat."),
         seed: int = typer.Option(0, help="Seed of worlds, drives, noise and degradations; same seed -> byte-identical output."),
         camera_size: str = typer.Option("800x600", help="Stereo camera size WIDTHxHEIGHT (CARLA default 800x600)."),

@@ -21,22 +21,25 @@ from typing import Any
 import cv2
 import numpy as np
 
-from admbench.errors import ConfigError
-from admbench import defaults as LIBRARY_DEFAULTS
+from admbench.config.fields import section_defaults
+from admbench.config.preprocess import LidarParams
 from admbench.preprocess.normals import vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
 
 #: KITTI HDL-64E defaults; every one is a CLI option and recorded in the store.
-DEFAULTS: dict[str, Any] = dict(LIBRARY_DEFAULTS.LIDAR)
+DEFAULTS: dict[str, Any] = section_defaults(LidarParams)
+#: The projection a caller leaves out: the section's defaults.
+_DEFAULT = LidarParams()
 
 _LOW32 = np.int64(0xFFFFFFFF)
 #: High half of the key of an empty pixel: above any real range in mm (< 2^31 mm, i.e. 2147 km).
 _EMPTY_HIGH = np.int64(0x7FFFFFFF)
 
 
-def spherical_projection(points: np.ndarray, height: int = 64, width: int = 1024, fov_up_deg: float = 3.0,
-                         fov_down_deg: float = -25.0, min_range: float = 0.5, max_range: float = 120.0,
+def spherical_projection(points: np.ndarray, *, height: int = _DEFAULT.height, width: int = _DEFAULT.width,
+                         fov_up_deg: float = _DEFAULT.fov_up_deg, fov_down_deg: float = _DEFAULT.fov_down_deg,
+                         min_range: float = _DEFAULT.min_range, max_range: float = _DEFAULT.max_range,
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Project points (N, ≥3) into a (3, H, W) float32 vertex image.
 
@@ -136,13 +139,8 @@ def _opencv_float16_exact() -> bool:
 
 
 def _validate(params: dict[str, Any]) -> None:
-    if params["height"] < 2 or params["width"] < 2:
-        raise ConfigError(f"lidar image size must be at least 2x2, got {params['height']}x{params['width']}")
-    if params["fov_up_deg"] <= params["fov_down_deg"]:
-        raise ConfigError(f"lidar fov_up ({params['fov_up_deg']}°) must exceed fov_down ({params['fov_down_deg']}°)")
-    if not 0 <= params["min_range"] < params["max_range"]:
-        raise ConfigError(f"lidar ranges need 0 <= min_range < max_range, got {params['min_range']}, "
-                          f"{params['max_range']}")
+    """The section's own check (one set of rules and messages for the CLI, the store and library callers)."""
+    LidarParams(**{key: params[key] for key in DEFAULTS}).check()
 
 
 def _filled(image: np.ndarray) -> np.ndarray:

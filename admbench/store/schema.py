@@ -11,15 +11,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from admbench.config.preprocess import RadarGrid
+
 #: IMU window per frame: 16 instants x [wx, wy, wz, ax, ay, az] spanning [t_{k-1}, t_k].
 IMU_SAMPLES = 16
 IMU_SHAPE = (IMU_SAMPLES, 6)
+#: The radar parameters that fix the grid's shape.
+_RADAR_EXTENT = ("x_min", "x_max", "y_min", "y_max", "resolution")
 
 
 def _radar_shape(p: dict[str, Any]) -> tuple[int, ...]:
-    rows = int(round((p["x_max"] - p["x_min"]) / p["resolution"]))
-    cols = int(round((p["y_max"] - p["y_min"]) / p["resolution"]))
-    return (3, rows, cols)
+    """(3, rows, cols) of the grid the store's radar parameters describe (the grid's own formula)."""
+    return (3, *RadarGrid(**{key: p[key] for key in _RADAR_EXTENT}).shape)
 
 
 @dataclass(frozen=True)

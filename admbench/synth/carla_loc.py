@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 import yaml
 
+from admbench.config.preprocess import DYNAMICS
 from admbench.errors import InputError
 from admbench.synth.camera import pixel_rays, render, to_bgr8
 from admbench.synth.common import frame_markers, staged_output, stream, write_text
@@ -39,7 +40,6 @@ from admbench.synth.world import World, WorldOptions
 
 KIND = "synth-carla-loc"
 """Ownership marker kind of a `synth carla-loc` output folder (what its --overwrite may replace)."""
-DYNAMICS = ("static", "dynamic")
 TICK = 0.01            # s, CARLA fixed_delta_seconds: IMU and GT every tick
 SENSOR_EVERY = 10      # LiDAR, cameras and radar every 10 ticks (10 Hz)
 FIRST_SENSOR_TICK = 10 # sensors start one period after the IMU, so frame 0 has IMU history

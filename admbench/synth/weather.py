@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-WEATHERS = ("ClearNoon", "FoggyNoon", "RainyNight")
+from admbench.config.preprocess import WEATHERS
 AIR_LIGHT = np.array([0.80, 0.81, 0.83])
 
 

@@ -11,6 +11,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.errors import ConfigError
 from admbench.eval.metrics import METRICS, SEGMENTS, Metric, metric, tex_header
 
@@ -64,8 +65,9 @@ class Layout:
         return [c for c in self.columns if c not in DERIVED]
 
 
-_CONDITIONS = {"CN": "ClearNoon", "FN": "FoggyNoon", "RN": "RainyNight"}
-_DYN = {"S": "static", "D": "dynamic"}
+#: Column abbreviation -> CARLA-Loc name: a weather's capitals (CN = ClearNoon), a dynamics' initial (S = static).
+_CONDITIONS = {"".join(c for c in w if c.isupper()): w for w in WEATHERS}
+_DYN = {d[0].upper(): d for d in DYNAMICS}
 #: Town05 columns of the CARLA-Loc tables (Tables III and IV), in one order: per weather, static then dynamic.
 TOWN_COLUMNS = ("CN(S)", "CN(D)", "FN(S)", "FN(D)", "RN(S)", "RN(D)")
 
