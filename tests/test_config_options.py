@@ -49,6 +49,7 @@ def test_every_section_option_defaults_to_its_section():
                 assert want == default_of(cls, field) or want.split(",") == default_of(cls, field)
             assert help_of(cls, field).rstrip(".") in (param.help or ""), f"admbench {path} {param.opts[0]}"
     assert {"epochs", "device"} <= set(seen["train"])
+    assert "device" in seen["predict"]
     for fmt in ("kitti", "carla-loc", "rosbag"):
         assert {"min_range", "max_range", "depth_jump", "rgb_height", "shard_frames"} <= set(seen[f"preprocess {fmt}"])
     assert {"imu_max_gap", "lidar_height", "fov_up"} <= set(seen["preprocess kitti"])

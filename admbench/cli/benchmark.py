@@ -43,7 +43,9 @@ def robustness_command(
                                                "store itself, marked as an oracle prior)."),
     condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
     workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes."),
-    device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N."),
+    device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N "
+                               "(cpu by default: a kept cell's fingerprint leaves the device out, so the cells "
+                               "of a resumed benchmark are all computed on one device)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Empty OUT first (only an admbench benchmark "
                                    "folder); without it a rerun resumes."),
 ) -> None:

@@ -8,6 +8,8 @@ from typing import List, Optional
 import typer
 
 from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option
+from admbench.config.options import section_option
+from admbench.config.train import TrainConfig
 
 CHECKPOINT_CHOICES = "latest, best, an epoch number (2: epoch_0002.pt) or a checkpoint file"
 
@@ -26,7 +28,7 @@ def predict_command(
     checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest, best (lowest "
                                         "validation metric, see train.best_metric), an epoch number (2 is "
                                         "checkpoints/epoch_0002.pt), or a checkpoint file."),
-    device: str = typer.Option("auto", "--device", help="auto (cuda when available), cpu, cuda, cuda:N."),
+    device: str = section_option(TrainConfig, "device", "--device", more="Where the model predicts."),
     degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
                                       "rgb=noise:60, lidar=range:10 (repeatable; see admbench.train.degrade)."),
     degrade_span: Optional[int] = typer.Option(None, "--degrade-span", help="Degrade every other span of this "

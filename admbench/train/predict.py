@@ -100,27 +100,11 @@ def write_router_weights(path: Path, pred: SequencePrediction) -> Path:
 
 
 def plot_router_weights(path: Path, pred: SequencePrediction) -> Path:
-    """Router weights along the sequence, one panel per branch (like the paper's Fig. 5)."""
-    import matplotlib
+    """Router weights along the sequence, one panel per branch (like the paper's Fig. 5): the eval stage's figure."""
+    from admbench.eval.plots import plot_router_weights as plot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, figsize=(9, 4.5), sharex=True)
-    for ax, (branch, w) in zip(axes, pred.weights.items()):
-        for s, sensor in enumerate(pred.sensors):
-            ax.plot(w[:, s], label=sensor, lw=1.2)
-        ax.set_ylabel(f"{branch}\nweight")
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
-    axes[0].legend(ncol=len(pred.sensors), loc="upper right", fontsize=8)
-    axes[0].set_title(f"ASMoE router weights, sequence {pred.name}")
-    axes[-1].set_xlabel("frame")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    weights = {b: {s: w[:, i] for i, s in enumerate(pred.sensors)} for b, w in pred.weights.items()}
+    return plot(path, weights, f"ASMoE router weights, sequence {pred.name}")
 
 
 def trajectory_image(pred: SequencePrediction, plane: str | None = None) -> np.ndarray:
