@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Iterable
 
 from admbench.ownership import (
-    OwnershipError,
     check_replaceable,
     output_kind,
     remove_owned,
@@ -27,8 +26,8 @@ def prepare(out: Path, inputs: Iterable[Path | None], overwrite: bool = False) -
     inputs = [p for p in inputs if p is not None]
     if overwrite:
         remove_owned(out, KIND, inputs)
-    elif check_replaceable(out, KIND, inputs) and output_kind(out) != KIND:   # check raises for others' folders
-        raise OwnershipError(f"{out}: not an admbench benchmark folder")
+    else:
+        check_replaceable(out, KIND, inputs)   # raises for a folder that is not an (empty or) benchmark folder
     out.mkdir(parents=True, exist_ok=True)
     if output_kind(out) != KIND:
         write_marker(out, KIND)
