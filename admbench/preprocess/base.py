@@ -1,6 +1,6 @@
 """The contract between raw-format readers and the shared store writer.
 
-A reader (one module per raw format, e.g. `kitti.py`, `carla_loc.py`) turns a raw dataset into
+A reader (one module or package per raw format, e.g. `kitti.py`, `carla_loc/`) turns a raw dataset into
 `SequenceSource` objects. Each source yields `RawFrame`s that are already in admbench's conventions
 (DESIGN §2: right-handed frames, metres, seconds, radians; LiDAR points in the LiDAR frame, IMU in
 the IMU frame, pose = ground-truth ``T_world_body``). The shared transforms (spherical projection,

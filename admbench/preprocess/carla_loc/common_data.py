@@ -1,0 +1,155 @@
+"""One town's common_data.pkl: read, validated and converted to admbench conventions, shared by its sequences.
+
+Every stream's timestamps must increase and every array be finite and plausible; the IMU's warm-up samples
+are dropped, vectors and poses turned right-handed (`conventions`), rates measured from the timestamps
+(`timing`), and the gyro checked against the ground truth's yaw rate (a handedness mix-up shows there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from admbench.errors import ConfigError, InputError
+from admbench.preprocess.carla_loc.conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
+                                                       poses_passthrough, vectors_to_right_handed,
+                                                       yaw_rate_agreement)
+from admbench.preprocess.carla_loc.keys import CarlaLocKeys, describe_keys
+from admbench.preprocess.carla_loc.options import READER
+from admbench.preprocess.carla_loc.timing import estimate_rate, first_non_increasing
+from admbench.preprocess.safe_pickle import safe_load
+
+
+@dataclass
+class TownData:
+    """One town's common_data.pkl, validated and converted (shared by its six sequences)."""
+
+    town: str
+    path: Path
+    imu_time: np.ndarray
+    imu: np.ndarray  #: (N, 6) [wx, wy, wz, ax, ay, az] right-handed
+    stream_time: dict[str, np.ndarray]
+    gt_time: np.ndarray
+    gt_poses: np.ndarray  #: (N, 4, 4) right-handed T_world_body in the UE world frame (not rebased)
+    rates: dict[str, float]
+    layout: str  #: nested keys, reported in the summary
+    handedness: dict[str, Any] = field(default_factory=dict)
+
+
+def _get(d: Any, key: str, where: str, field_name: str, keys: CarlaLocKeys, path: Path) -> Any:
+    if not isinstance(d, dict) or key not in d:
+        present = describe_keys(d) if isinstance(d, dict) else f"a {type(d).__name__}, not a dict"
+        raise InputError(f"no key {key!r} in {where} (needed for {field_name}); present: {present}; "
+                         f"map it with {keys.option(field_name)}", path=path)
+    return d[key]
+
+
+def _array(v: Any, name: str, path: Path, cols: int | None) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} is not numeric ({type(v).__name__})", path=path) from None
+    want = (cols is None and a.ndim == 1) or (cols is not None and a.ndim == 2 and a.shape[1] == cols)
+    if not want:
+        raise InputError(f"{name} has shape {a.shape}, expected {'(N,)' if cols is None else f'(N, {cols})'}",
+                         path=path)
+    bad = np.nonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0]
+    if bad.size:
+        raise InputError(f"{name} has a non-finite value (NaN/inf) at sample {int(bad[0])} "
+                         f"({bad.size} bad samples)", path=path)
+    huge = np.nonzero((np.abs(a) > 1e9).reshape(len(a), -1).any(axis=1))[0]
+    if huge.size:  # no CARLA stamp, coordinate or IMU reading is this large; float32 storage would overflow
+        raise InputError(f"{name} has an implausibly large value (> 1e9) at sample {int(huge[0])}", path=path)
+    return a
+
+
+def _timestamps(d: Any, stream: str, keys: CarlaLocKeys, path: Path) -> np.ndarray:
+    key = getattr(keys, stream)
+    t = _array(_get(_get(d, key, "common_data.pkl", stream, keys, path), keys.timestamp, f"common_data[{key!r}]",
+                    "timestamp", keys, path), f"{key}.{keys.timestamp}", path, None)
+    i = first_non_increasing(t)
+    if i is not None:
+        raise InputError(f"{key}.{keys.timestamp} does not increase at sample {i} ({t[i - 1]} -> {t[i]})", path=path)
+    return t
+
+
+def load_town(root: Path, town: str, keys: CarlaLocKeys, streams: Sequence[str], *,
+              imu_warmup: int = READER.imu_warmup, input_handedness: str = READER.input_handedness,
+              flip_gyro: bool = False, handedness_check: str = READER.handedness_check,
+              warnings: list[str] | None = None) -> TownData:
+    """Read, validate and convert one town's common_data.pkl."""
+    path = root / town / "common_data.pkl"
+    if not path.is_file():
+        raise InputError("missing common_data.pkl (every CARLA-Loc town folder has one)", path=path)
+    d = safe_load(path)
+    if not isinstance(d, dict):
+        raise InputError(f"common_data.pkl holds a {type(d).__name__}, expected a dict of streams", path=path)
+    imu_d = _get(d, keys.imu, "common_data.pkl", "imu", keys, path)
+    acc = _array(_get(imu_d, keys.imu_acc, f"common_data[{keys.imu!r}]", "imu_acc", keys, path),
+                 f"{keys.imu}.{keys.imu_acc}", path, 3)
+    gyro = _array(_get(imu_d, keys.imu_gyro, f"common_data[{keys.imu!r}]", "imu_gyro", keys, path),
+                  f"{keys.imu}.{keys.imu_gyro}", path, 3)
+    imu_t = _timestamps(d, "imu", keys, path)
+    if not (len(acc) == len(gyro) == len(imu_t)):
+        raise InputError(f"IMU lengths differ: {keys.imu_acc} {len(acc)}, {keys.imu_gyro} {len(gyro)}, "
+                         f"{keys.timestamp} {len(imu_t)}", path=path)
+    if len(imu_t) <= imu_warmup + 1:
+        raise InputError(f"only {len(imu_t)} IMU samples; {imu_warmup} warm-up samples are dropped", path=path)
+    acc, gyro, imu_t = acc[imu_warmup:], gyro[imu_warmup:], imu_t[imu_warmup:]
+    gt_d = _get(d, keys.gt, "common_data.pkl", "gt", keys, path)
+    loc = _array(_get(gt_d, keys.gt_location, f"common_data[{keys.gt!r}]", "gt_location", keys, path),
+                 f"{keys.gt}.{keys.gt_location}", path, 3)
+    rot = _array(_get(gt_d, keys.gt_rotation, f"common_data[{keys.gt!r}]", "gt_rotation", keys, path),
+                 f"{keys.gt}.{keys.gt_rotation}", path, 3)
+    gt_t = _timestamps(d, "gt", keys, path)
+    if not (len(loc) == len(rot) == len(gt_t)):
+        raise InputError(f"ground-truth lengths differ: {keys.gt_location} {len(loc)}, {keys.gt_rotation} "
+                         f"{len(rot)}, {keys.timestamp} {len(gt_t)}", path=path)
+    if input_handedness == "left":
+        acc, gyro = vectors_to_right_handed(acc), gyro_to_right_handed(gyro)
+        poses = carla_poses_to_right_handed(loc, rot)
+    elif input_handedness == "right":
+        poses = poses_passthrough(loc, rot)
+    else:
+        raise ConfigError(f"--input-handedness must be 'left' or 'right', not {input_handedness!r}")
+    if flip_gyro:
+        gyro = gyro * np.array([-1.0, 1.0, -1.0])
+    stream_time = {"lidar": _timestamps(d, "lidar", keys, path)}
+    if "rgb" in streams:
+        stream_time["rgb"] = _timestamps(d, "cam_left", keys, path)
+    if "radar" in streams:
+        stream_time["radar"] = _timestamps(d, "radar", keys, path)
+    rates = {"imu": estimate_rate(imu_t), "gt": estimate_rate(gt_t),
+             **{s: estimate_rate(t) for s, t in stream_time.items()}}
+    town_data = TownData(town=town, path=path, imu_time=imu_t, imu=np.concatenate([gyro, acc], axis=1),
+                         stream_time=stream_time, gt_time=gt_t, gt_poses=poses, rates=rates, layout=describe_keys(d))
+    town_data.handedness = _check_handedness(town_data, handedness_check, input_handedness, flip_gyro, warnings)
+    return town_data
+
+
+def _check_handedness(td: TownData, mode: str, input_handedness: str, flip_gyro: bool,
+                      warnings: list[str] | None) -> dict[str, Any]:
+    if mode not in ("error", "warn", "off"):
+        raise ConfigError(f"--handedness-check must be error, warn or off, not {mode!r}")
+    info: dict[str, Any] = {"input_handedness": input_handedness, "flip_gyro": flip_gyro, "check": mode}
+    if mode == "off":
+        return info
+    res = yaw_rate_agreement(td.imu_time, td.imu[:, :3], td.gt_time, td.gt_poses)
+    info.update(correlation=res.correlation, max_gt_yaw_rate=res.max_gt_yaw_rate, conclusive=res.conclusive)
+    if not res.conclusive:
+        msg = (f"{td.town}: handedness self-check inconclusive: the ground truth never turns faster than "
+               f"{res.max_gt_yaw_rate:.3f} rad/s")
+        if warnings is not None:
+            warnings.append(msg)
+    elif not res.agrees:
+        msg = (f"gyro yaw rate and ground-truth yaw rate disagree in sign (correlation {res.correlation:+.2f}): "
+               "one of the two streams is stored in another handedness. Pass --flip-gyro if the gyro is the odd "
+               "one out, or --handedness-check warn to continue anyway")
+        if mode == "error":
+            raise InputError(msg, path=td.path)
+        if warnings is not None:
+            warnings.append(f"{td.town}: {msg}")
+    return info
