@@ -28,7 +28,7 @@ HIDDEN = {"--seq", "--sequence"}
 OLD_SPLITS = {"admbench experiment routing": {"--train", "--test"}}
 #: The commands that choose among a dataset's sequences (each takes -s/--sequences).
 SELECTING = {"admbench eval", "admbench predict", "admbench synth kitti", "admbench preprocess kitti",
-             "admbench baseline kiss-icp", "admbench view"}
+             "admbench baseline kiss-icp", "admbench view", "admbench benchmark robustness"}
 #: The commands that split sequences into training and held-out ones, and their option names.
 SPLITTING = {"admbench train": {"--train-sequences", "--val-sequences"},
              "admbench experiment routing": {"--train-sequences", "--test-sequences"}}
