@@ -65,20 +65,21 @@ def train_command(
     sections = Sections.from_config(cfg)
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
-    spec = device or sections.train.device
+    on_device = resolve_device(device if device is not None else sections.train.device)
     from admbench.train.resume_changes import explicit_changes
 
     common = dict(stores=store, val_stores=val_store, train_sequences=split_sequences(train_sequences),
                   val_sequences=split_sequences(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
-                  device=device, changes=explicit_changes(cfg, set_) if resume else None)
-    with distributed_from_env(resolve_device(spec)) as (rank, world):
-        if seed_list is not None:
+                  device=device, resolved_device=on_device, changes=explicit_changes(cfg, set_) if resume else None)
+    with distributed_from_env(on_device) as (rank, world):
+        if seed_list is not None:   # each seed's config differs in train.seed: parsed per seed
             from admbench.train.seeds import train_seeds
 
             record = train_seeds(cfg, run_dir, seed_list, resume=resume, overwrite=overwrite, config_name=name,
                                  on_seed=lambda seed, res: typer.echo(f"seed {seed}: {_seed_line(res)}"), **common)
         else:
-            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, config_name=name, **common)
+            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, config_name=name,
+                                  sections=sections, **common)
     if rank == 0 and seed_list is not None:
         _print_seed_set(run_dir, record)
         return

@@ -33,7 +33,10 @@ class Sections:
     data: DataConfig
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any]) -> "Sections":
+    def from_config(cls, cfg: "Mapping[str, Any] | Sections") -> "Sections":
+        """The typed sections of a config mapping (sections already parsed are returned as they are)."""
+        if isinstance(cfg, Sections):
+            return cfg
         return cls(model=ModelConfig.from_dict(cfg.get("model") or {}), loss=LossConfig.from_dict(cfg.get("loss") or {}),
                    train=TrainConfig.from_dict(cfg.get("train")), data=DataConfig.from_dict(cfg.get("data")))
 

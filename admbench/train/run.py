@@ -7,6 +7,7 @@ and writing predictions (KITTI trajectories, router weights, plots).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -14,12 +15,12 @@ from typing import Any, Callable, Mapping, Sequence
 
 import torch
 
+from admbench.config.sections import Sections
+from admbench.device import resolve_device
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.train.checkpoint import LATEST, load_checkpoint, resolve_checkpoint
-from admbench.train.config import TrainConfig
-from admbench.train.data import Augment, WindowDataset
-from admbench.train.device import resolve_device
+from admbench.train.data import WindowDataset
 from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
                                     write_router_weights)
 from admbench.train.trainer import TrainResult, train
@@ -61,17 +62,21 @@ def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
     return names if any_split else None
 
 
-def make_dataset(cfg: dict[str, Any], stores: Sequence[Path], sequences: Sequence[str] | None,
+def with_run_overrides(sections: Sections, epochs: int | None, device: str | None) -> Sections:
+    """The sections with ``--epochs`` / ``--device`` applied (checked as the section checks a config value)."""
+    changes = {**({"epochs": int(epochs)} if epochs is not None else {}),
+               **({"device": str(device)} if device is not None else {})}
+    return dataclasses.replace(sections, train=dataclasses.replace(sections.train, **changes)) if changes else sections
+
+
+def make_dataset(cfg: Mapping[str, Any] | Sections, stores: Sequence[Path], sequences: Sequence[str] | None,
                  augment: bool, statistics: dict[str, Any] | None = None) -> WindowDataset:
     """Windows of the config's length/stride over ``stores`` for the model's sensors."""
-    from admbench.models.config import ModelConfig
-
-    sensors = ModelConfig.from_dict(cfg["model"]).sensors
-    tcfg, dcfg = cfg["train"], cfg.get("data") or {}
-    return WindowDataset(stores, sensors, window=int(tcfg["window"]), stride=int(tcfg.get("stride", 1)),
-                         sequences=sequences, augment=Augment.from_config(dcfg.get("augment")) if augment else None,
-                         seed=int(tcfg.get("seed", 0)), motion_frame=str(dcfg.get("motion_frame", "body")),
-                         statistics=statistics, cache_mb=int(tcfg.get("cache_mb", 2048)))
+    sections = Sections.from_config(cfg)
+    train_cfg, data_cfg = sections.train, sections.data
+    return WindowDataset(stores, list(sections.model.sensors), window=train_cfg.window, stride=train_cfg.stride,
+                         sequences=sequences, augment=data_cfg.augment if augment else None, seed=train_cfg.seed,
+                         motion_frame=data_cfg.motion_frame, statistics=statistics, cache_mb=train_cfg.cache_mb)
 
 
 def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
@@ -102,8 +107,13 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
                  resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
                  progress: bool = True, on_epoch=None, device: str | None = None,
                  overwrite: bool = False, changes: Mapping[str, Any] | None = None,
-                 config_name: str | None = None) -> TrainResult:
+                 config_name: str | None = None, sections: Sections | None = None,
+                 resolved_device: torch.device | None = None) -> TrainResult:
     """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
+
+    ``sections`` is ``cfg`` already parsed and ``resolved_device`` where ``device`` (else ``train.device``)
+    runs, as the command line has them; a library caller may leave both out (parsed and resolved here, once).
+    A resume without ``device`` trains where its own checkpointed config says.
 
     With ``resume`` the run's own checkpointed config is used (``cfg`` is only checked): ``device`` may move
     it, and ``changes`` (dotted key -> value, what the user named; ``epochs`` counts as ``train.epochs``) may
@@ -121,12 +131,11 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
 
     stores = [Path(s) for s in stores]
     val_stores = [Path(s) for s in val_stores] or stores
-    given_train = dict(cfg.get("train") or {}) if isinstance(cfg.get("train"), dict) else cfg.get("train")
-    if epochs is not None and isinstance(given_train, dict):
-        given_train["epochs"] = epochs
-    TrainConfig.from_dict(given_train)  # a typo (or --epochs out of range) is an error even on resume
-    if device is not None:
-        resolve_device(device)
+    # a typo (or --epochs out of range) is an error even on resume
+    sections = with_run_overrides(Sections.from_config(cfg if sections is None else sections), epochs,
+                                  device)
+    if resolved_device is None and (device is not None or not resume):
+        resolved_device = resolve_device(sections.train.device)
     init_ckpt = None
     if init_from is not None and not resume:
         init_ckpt = load_checkpoint(init_from)
@@ -141,7 +150,8 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
         return _run_training_in(folder, cfg, run_dir, stores=stores, val_stores=val_stores,
                                 train_sequences=train_sequences, val_sequences=val_sequences, resume=resume,
                                 init_ckpt=init_ckpt, epochs=epochs, progress=progress,
-                                on_epoch=on_epoch, device=device, changes=changes)
+                                on_epoch=on_epoch, device=device, changes=changes, sections=sections,
+                                resolved_device=resolved_device)
     finally:
         folder.release()
 
@@ -149,7 +159,8 @@ def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], 
 def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list[Path], val_stores: list[Path],
                      train_sequences: Sequence[str] | None, val_sequences: Sequence[str] | None, resume: bool,
                      init_ckpt: dict[str, Any] | None, epochs: int | None, progress: bool,
-                     on_epoch, device: str | None, changes: Mapping[str, Any] | None = None) -> TrainResult:
+                     on_epoch, device: str | None, changes: Mapping[str, Any] | None = None,
+                     sections: Sections, resolved_device: torch.device | None) -> TrainResult:
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
     if val_sequences is None:
@@ -170,18 +181,22 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
             dump_config(cfg, run_dir / "config.yaml")   # config.yaml stays the config the run trains with
             for change in made:
                 log.info("--resume: %s (recorded in %s)", resume_changes.describe(change), resume_changes.RECORD)
-    if epochs is not None:
+    if epochs is not None:   # the config the run records (config.yaml, checkpoints)
         cfg = {**cfg, "train": {**cfg["train"], "epochs": int(epochs)}}
     if device is not None:
         cfg = {**cfg, "train": {**cfg["train"], "device": str(device)}}
-    tcfg = TrainConfig.from_dict(cfg.get("train"))
-    train_set = make_dataset(cfg, stores, train_sequences, augment=True)
-    val_set = (make_dataset(cfg, val_stores, val_sequences, augment=False, statistics=train_set.statistics())
+    if resume:   # the run's own config (with what the resume changed) is what trains, where it says
+        sections = Sections.from_config(cfg)
+        if device is None:
+            resolved_device = resolve_device(sections.train.device)
+    tcfg = sections.train
+    train_set = make_dataset(sections, stores, train_sequences, augment=True)
+    val_set = (make_dataset(sections, val_stores, val_sequences, augment=False, statistics=train_set.statistics())
                if val_sequences != [] else None)
-    torch.manual_seed(int(cfg["train"].get("seed", 0)))
+    torch.manual_seed(tcfg.seed)
     model, loss = model_from_config(cfg)
     if not resume and init_ckpt is None:
-        say_image_init(cfg, model)
+        say_image_init(sections, model)
     window = tcfg.window
     validate = None
     if val_set is not None and len(val_set.sequence_names):
@@ -191,7 +206,7 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
 
     result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
                    init_from=init_ckpt, progress=progress, on_epoch=on_epoch,
-                   run_folder=folder)
+                   run_folder=folder, sections=sections, device=resolved_device)
     result.resume_changes = made
     return result
 
@@ -260,14 +275,15 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     refuse_seed_set(checkpoint)
     checkpoint = resolve_checkpoint(checkpoint, which)
     model, cfg, ckpt = load_model(checkpoint)
-    data = make_dataset(cfg, [Path(s) for s in stores], sequences, augment=False,
+    sections = Sections.from_config(cfg)
+    data = make_dataset(sections, [Path(s) for s in stores], sequences, augment=False,
                         statistics=(ckpt.get("inputs") or {}).get("statistics"))
     check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
     model.to(resolve_device(device, option="--device"))
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
     out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
-    preds = predict_all(model, data, int(cfg["train"]["window"]), say=say or log.info)
+    preds = predict_all(model, data, sections.train.window, say=say or log.info)
     for p in preds:
         write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
         write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)
@@ -287,9 +303,9 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     return preds
 
 
-def say_image_init(cfg: dict[str, Any], model: Any) -> None:
+def say_image_init(sections: Sections, model: Any) -> None:
     """Say, once, that a camera model trained from scratch starts from random image weights (no weights are
     downloaded). Only training from scratch says it: predict, resume and --init-from load theirs."""
-    if "rgb" in getattr(model, "sensors", ()) and not cfg["model"].get("resnet_weights"):
+    if "rgb" in getattr(model, "sensors", ()) and not sections.model.resnet_weights:
         log.info("image encoder: ResNet-%s randomly initialised (no weight file given; pretrained ImageNet "
-                 "weights are not downloaded)", cfg["model"].get("resnet_depth", "?"))
+                 "weights are not downloaded)", sections.model.resnet_depth)

@@ -28,6 +28,7 @@ from admbench.atomic import write_text_atomic
 from admbench.config import dump_config
 from admbench.config.data import DataConfig
 from admbench.config.fields import default_of
+from admbench.config.sections import Sections
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
 from admbench.train.config import TrainConfig
@@ -207,17 +208,21 @@ def train(
     overwrite: bool = False,
     inputs: Sequence[Path] = (),
     run_folder: RunFolder | None = None,
+    sections: Sections | None = None,
+    device: torch.device | None = None,
 ) -> TrainResult:
     """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest, best).
 
     ``validate(model, epoch)`` returns metrics; entries under ``figure/`` are (H, W, 3) images for TensorBoard.
     The run folder is prepared by `RunFolder` (marker, writer lock held until the end; an existing non-empty
     folder needs ``resume`` or ``overwrite``, which refuses a folder holding one of ``inputs`` or
-    ``init_from``), unless the caller passes the ``run_folder`` it already holds.
+    ``init_from``), unless the caller passes the ``run_folder`` it already holds. ``sections`` (``cfg`` parsed)
+    and ``device`` (its ``train.device`` resolved) are the caller's where it has them, else made here once.
     """
-    tcfg = TrainConfig.from_dict(cfg["train"])
+    tcfg = Sections.from_config(cfg if sections is None else sections).train
     rank, world = _dist_info()
-    device = resolve_device(tcfg.device)  # a device that is not there is refused before the folder is touched
+    if device is None:
+        device = resolve_device(tcfg.device)  # a device that is not there is refused before the folder is touched
     run_dir = Path(run_dir)
     init_ckpt = None
     if init_from is not None and not resume:

@@ -88,6 +88,25 @@ def test_training_validation_and_prediction_feed_the_model_on_its_device(store, 
     assert model.seen and set(model.seen) == {("meta",)}
 
 
+def test_training_runs_where_the_caller_resolved_the_device_and_resolves_none_itself(store, tmp_path, monkeypatch):
+    """The command line parses the config and resolves the device once; training takes both as given."""
+    from admbench.config import Sections
+    from admbench.train import trainer
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the device was resolved a second time")
+
+    model = DeviceRecorder()
+    loss = RecordingLoss(model)
+    monkeypatch.setattr(run_module, "model_from_config", lambda cfg: (model, loss))
+    monkeypatch.setattr(run_module, "resolve_device", refuse)
+    monkeypatch.setattr(trainer, "resolve_device", refuse)
+    cfg = load_config("tiny", SMALL + ["train.epochs=1"])
+    run_training(cfg, tmp_path / "run", stores=[store], val_sequences=[], progress=False,
+                 sections=Sections.from_config(cfg), resolved_device=torch.device("meta"))
+    assert loss.targets and set(loss.targets) == {"meta"}
+
+
 def test_streaming_inference_moves_frames_to_the_model(store):
     from admbench.models.build import model_from_config
     from admbench.models.streaming import StreamingADMFusion
