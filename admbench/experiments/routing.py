@@ -23,6 +23,8 @@ import numpy as np
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.config.fields import default_of
+from admbench.config.train import TrainConfig
 from admbench.errors import ConfigError
 
 
@@ -162,7 +164,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
                 folder = Path(clean_predictions)
             if not (folder / "predict_summary.json").is_file():
                 run_prediction(run_dir, [test_store], folder, sequences=list(test_sequences), plots=False,
-                               device=device or "auto", degrade=spec, degrade_span=setup.span if spec else None)
+                               device=device or default_of(TrainConfig, "device"), degrade=spec, degrade_span=setup.span if spec else None)
             folders[condition] = folder
         result["models"][name] = {
             "run": str(run_dir),

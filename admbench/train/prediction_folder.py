@@ -12,6 +12,8 @@ import json
 from pathlib import Path
 from typing import Any, Sequence
 
+from admbench.config.fields import default_of
+from admbench.config.train import TrainConfig
 from admbench.errors import AdmbenchError
 from admbench.eval.prediction_folder import file_sha256
 from admbench.seed_sets import read_seed_set, seed_folder, seed_folders, write_seed_set
@@ -67,7 +69,8 @@ def refuse_seed_set(path: Path) -> None:
 
 
 def predict_seed_set(run_set: Path, stores: Sequence[Path], out: Path, *, sequences: Sequence[str] | None = None,
-                     plots: bool = True, device: str | None = "auto", which: str = "latest",
+                     plots: bool = True, device: str | None = default_of(TrainConfig, "device"),
+                     which: str = "latest",
                      degrade: Sequence[str] = (), degrade_span: int | None = None, overwrite: bool = False,
                      on_seed=None) -> dict[int, list]:
     """Predict every seed of the training seed set ``run_set`` into ``out/seed-N`` (ordinary prediction folders).

@@ -15,7 +15,9 @@ from typing import Any, Callable, Mapping, Sequence
 
 import torch
 
+from admbench.config.fields import default_of
 from admbench.config.sections import Sections
+from admbench.config.train import TrainConfig
 from admbench.device import resolve_device
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
@@ -250,7 +252,8 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
 
 
 def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
-                   sequences: Sequence[str] | None = None, plots: bool = True, device: str | None = "auto",
+                   sequences: Sequence[str] | None = None, plots: bool = True,
+                   device: str | None = default_of(TrainConfig, "device"),
                    which: str = LATEST, degrade: Sequence[str] = (),
                    degrade_span: int | None = None, overwrite: bool = False,
                    say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
