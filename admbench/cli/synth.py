@@ -60,6 +60,14 @@ class _Bar:
 
 
 PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
+SCENE = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, parked and moving "
+                     "cars: scan matching is well posed) or tunnel (smooth walls and a ceiling: degenerate along the "
+                     "road, on purpose).")
+WORKERS = typer.Option(None, help="Processes rendering frames (default: one per core when there are at least 40 "
+                       "frames each); the output is the same for any number.")
+OVERWRITE = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it (its "
+                         "admbench_output.json marker); any other folder, one holding an input or a symbolic link "
+                         "is refused.")
 
 
 def _world(scene: str, moving_per_km: float):
@@ -94,14 +102,9 @@ def register(app: typer.Typer) -> None:
         first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images (one extra ray per lit pixel)."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
-        scene: str = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, "
-                                  "parked and moving cars: scan matching is well posed) or tunnel (smooth walls and a "
-                                  "ceiling: degenerate along the road, on purpose)."),
-        workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
-                                              "are at least 40 frames each); the output is the same for any number."),
-        overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
-                                       "(its admbench_output.json marker); any other folder, one holding an input "
-                                       "or a symbolic link is refused."),
+        scene: str = SCENE,
+        workers: Optional[int] = WORKERS,
+        overwrite: bool = OVERWRITE,
         progress: bool = PROGRESS,
         fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
                                 "rosbag2 (sqlite3) or rosbag2-mcap."),
@@ -145,14 +148,9 @@ def register(app: typer.Typer) -> None:
         lidar_lower_fov: float = typer.Option(-24.8, help="LiDAR lower FOV, degrees."),
         shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images."),
         moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
-        scene: str = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, "
-                                  "parked and moving cars: scan matching is well posed) or tunnel (smooth walls and a "
-                                  "ceiling: degenerate along the road, on purpose)."),
-        workers: Optional[int] = typer.Option(None, help="Processes rendering frames (default: one per core when there "
-                                              "are at least 40 frames each); the output is the same for any number."),
-        overwrite: bool = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it "
-                                       "(its admbench_output.json marker); any other folder, one holding an input "
-                                       "or a symbolic link is refused."),
+        scene: str = SCENE,
+        workers: Optional[int] = WORKERS,
+        overwrite: bool = OVERWRITE,
         progress: bool = PROGRESS,
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""

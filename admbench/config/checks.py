@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 from admbench.config.fields import Kind, fields_of, kind_of
 from admbench.errors import ConfigError
@@ -41,6 +41,25 @@ def section_from_mapping(cls: type, section: str, data: Any) -> Any:
     """A typed section from its mapping; unknown keys are refused by name, values checked by the section."""
     refuse_unknown(cls, section, data)
     return cls(**dict(data))
+
+
+class MappingSection:
+    """``from_dict`` / ``to_dict`` of a section stored under the config key ``SECTION`` (set by each section).
+
+    Building from a mapping refuses unknown keys by name (a typo would otherwise change an ablation
+    silently); an instance passes through; None is the section's defaults.
+    """
+
+    SECTION: ClassVar[str]
+
+    @classmethod
+    def from_dict(cls, data: Any):
+        if isinstance(data, cls):
+            return data
+        return section_from_mapping(cls, cls.SECTION, {} if data is None else data)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
 
 
 def int_range(cls: type, name: str) -> tuple[int, int]:

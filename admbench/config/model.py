@@ -6,11 +6,10 @@ ignored setting that changes which ablation is trained.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import ClassVar
 
-from admbench.config.checks import check_choices, section_from_mapping
+from admbench.config.checks import MappingSection, check_choices
 from admbench.config.fields import setting
 from admbench.errors import ConfigError
 from admbench.sensor_sets import SENSOR_SETS
@@ -37,8 +36,10 @@ PAPER_FORMS = {"router_residual": False, "temporal_block": "attention", "cross_t
 
 
 @dataclass
-class ModelConfig:
+class ModelConfig(MappingSection):
     """Architecture and ablation switches of ADM-Fusion (paper §III, Table V)."""
+
+    SECTION: ClassVar[str] = "model"
 
     sensors: list[str] = setting(list(SENSOR_SETS["RLVIO"]), "A sensor set (LO, VO, LIO, VIO, LVIO, RLVIO) or a "
                                  "list of radar, lidar, rgb, imu.", string_ok=True)
@@ -108,20 +109,13 @@ class ModelConfig:
         if len(self.lidar_channels) < 1 or len(self.radar_channels) != 3:
             raise ConfigError("model.lidar_channels needs >= 1 entry and model.radar_channels exactly 3 (three stages)")
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | "ModelConfig") -> "ModelConfig":
-        """Build from a config's `model:` mapping; unknown keys are refused (typos change ablations)."""
-        if isinstance(data, ModelConfig):
-            return data
-        return section_from_mapping(cls, "model", data)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
 
 
 @dataclass
-class LossConfig:
+class LossConfig(MappingSection):
     """Loss weights (paper §III-F): Huber delta, initial log-variances, balance coefficient."""
+
+    SECTION: ClassVar[str] = "loss"
 
     lambda_bal: float = setting(0.1, "Weight of the balance loss.")
     balance: bool = setting(True, "Table V: balance loss on/off.")
@@ -129,11 +123,3 @@ class LossConfig:
     s_t_init: float = setting(0.0, "Initial log-variance of the translation task.")
     s_r_init: float = setting(0.0, "Initial log-variance of the rotation task.")
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | "LossConfig") -> "LossConfig":
-        if isinstance(data, LossConfig):
-            return data
-        return section_from_mapping(cls, "loss", data)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)

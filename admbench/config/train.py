@@ -5,11 +5,10 @@ Every field is read by the trainer; a run's resolved section is saved with its c
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import ClassVar
 
-from admbench.config.checks import check_choices, section_from_mapping
+from admbench.config.checks import MappingSection, check_choices
 from admbench.config.fields import fields_of, setting
 from admbench.errors import ConfigError
 
@@ -22,8 +21,10 @@ LOGGERS = ("tensorboard", "none")
 
 
 @dataclass
-class TrainConfig:
+class TrainConfig(MappingSection):
     """Optimisation, data loading, device and bookkeeping of a training run."""
+
+    SECTION: ClassVar[str] = "train"
 
     optimizer: str = setting("adamw", "adamw (the paper's) or sgd (with momentum)", choices=OPTIMIZERS)
     lr: float = setting(1e-3, "Learning rate (the paper's 1e-3).")
@@ -79,12 +80,3 @@ class TrainConfig:
             raise ConfigError("train.step_epochs must be > 0 and train.step_gamma in (0, 1]")
         self.device = str(self.device)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | "TrainConfig" | None) -> "TrainConfig":
-        """From a config's `train:` mapping; unknown keys are refused by name."""
-        if isinstance(data, TrainConfig):
-            return data
-        return section_from_mapping(cls, "train", {} if data is None else data)
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
