@@ -16,14 +16,17 @@ import pytest
 from admbench.cli.main import main
 from admbench.synth import generate_kitti
 from admbench.synth.trajectory import MotionLimits
+from admbench.synth.world import WorldOptions
 
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("routing")
     raw = tmp / "raw"
+    # The plain street: the learned thresholds below were measured over seeds on it (module docstring).
     generate_kitti(raw, sequences=("00", "01", "02", "05"), frames=70, seed=3, image_size=(160, 48), lidar_beams=32,
-                   lidar_columns=384, shadows=False, motion=MotionLimits(stop_probability=0.0))
+                   lidar_columns=384, shadows=False, motion=MotionLimits(stop_probability=0.0),
+                   world=WorldOptions.plain())
     out = tmp / "kitti.zarr"
     assert main(["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"), "-o", str(out),
                  "--no-progress", "-j", "2", "--lidar-height", "32", "--lidar-width", "128",

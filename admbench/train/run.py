@@ -306,9 +306,11 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     return preds
 
 
-def say_image_init(sections: Sections, model: Any) -> None:
+def say_image_init(sections: Sections | dict, model: Any) -> None:
     """Say, once, that a camera model trained from scratch starts from random image weights (no weights are
-    downloaded). Only training from scratch says it: predict, resume and --init-from load theirs."""
+    downloaded). Only training from scratch says it: predict, resume and --init-from load theirs.
+    ``sections``: the parsed sections, or a config mapping (parsed here)."""
+    sections = Sections.from_config(sections)
     if "rgb" in getattr(model, "sensors", ()) and not sections.model.resnet_weights:
         log.info("image encoder: ResNet-%s randomly initialised (no weight file given; pretrained ImageNet "
                  "weights are not downloaded)", sections.model.resnet_depth)
