@@ -35,10 +35,10 @@ class WorldOptions:
     """Density and size knobs of the scene.
 
     The defaults make scan matching well posed everywhere, as on real streets: KISS-ICP drifts
-    0.4-0.7 % t_rel on them (docs/benchmark.md has the table). The street before these knobs existed
-    (a valley-shaped terrain, flat facades, sparse kerbs) is ``WorldOptions.plain()``: there KISS-ICP
-    stalled on the ground rings and facades that look the same from every position along the road
-    (26-44 % t_rel on 200 frames).
+    0.2-1.3 % t_rel on the demo's ten drives (docs/benchmark.md has the table). The street before these
+    knobs existed (a valley-shaped terrain, flat facades, sparse kerbs) is ``WorldOptions.plain()``: there
+    KISS-ICP stalled where every position along the road looks the same (1-58 % on the same drives,
+    26-44 % on 200-frame ones).
     """
 
     scene: str = "street"
