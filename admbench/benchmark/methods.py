@@ -8,6 +8,7 @@ class and add its factory to `FACTORIES` (one line); `--methods` names factories
 
 from __future__ import annotations
 
+import abc
 import hashlib
 import json
 from dataclasses import dataclass, field
@@ -55,8 +56,8 @@ class Inputs:
     say: Callable[[str], None] = print
 
 
-class Method:
-    """One row of the table; subclasses set the attributes and implement `predict`."""
+class Method(abc.ABC):
+    """One row of the table; subclasses set the attributes and implement `predict` (abstract: the base has none)."""
 
     key: str = ""                 #: file-safe identity (cell folder name)
     label: str = ""               #: row name in the tables
@@ -70,8 +71,9 @@ class Method:
         """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
         return {}
 
+    @abc.abstractmethod
     def predict(self, job: Job, replicate: str) -> Prediction:
-        raise NotImplementedError
+        """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
 
 
 def file_digest(path: Path) -> str:
