@@ -40,10 +40,10 @@ class DemoSettings:
     """Sizes of the embedded default (small enough for 2 CPU cores)."""
 
     seed: int = 0        #: the synthetic worlds and drives
-    #: The synthetic street: "plain" (flat facades, a valley terrain: the street every learned number and threshold
-    #: of the demo was measured on, and where KISS-ICP stalls) or "street" (the generators' default, where scan
-    #: matching is well posed; the demo moves to it once its spread over seeds and kernels is measured there).
-    world: str = "plain"
+    #: The synthetic street: "street" (the generators' default, where scan matching is well posed: KISS-ICP's t_rel
+    #: on every demo drive is <= 1.5 %) or "plain" (flat facades in a valley, where KISS-ICP stalls; the street of
+    #: the demo's figures before, kept for comparison).
+    world: str = "street"
     train_seed: int = 0  #: initial weights, window order, augmentation (the seed a learned result varies with)
     kitti_train: tuple[str, ...] = ("00", "01", "02", "04", "06", "08", "09")  #: every drive with GT and raw IMU
     kitti_test: tuple[str, ...] = ("05", "07", "10")                           #: but the held-out ones (03 has none)

@@ -202,10 +202,8 @@ def carla_loc(
     for town, layout in spec.attrs["common_data_layout"].items():
         typer.echo(f"{town}/common_data.pkl: {layout}", err=True)
     params: dict[str, Any] = {}
-    if "lidar" in streams:
-        g = spec.attrs["lidar_projection"]
-        params["lidar"] = lidar_params(g["height"], g["width"], g["fov_up_deg"], g["fov_down_deg"], min_range,
-                                       max_range, depth_jump)
+    if "lidar" in streams:   # the range image's H, W and FOV: the reader's (the options above, else estimated)
+        params["lidar"] = {"min_range": min_range, "max_range": max_range, "max_depth_jump": depth_jump}
     if "rgb" in streams:
         params["rgb"] = rgb_params(rgb_height, rgb_width)
     if "radar" in streams:

@@ -64,6 +64,9 @@ class DatasetSpec:
     warnings: list[str] = field(default_factory=list)  #: reported in the summary (e.g. sync-OXTS fallback)
     #: Every path the reader reads (roots, bags, side files): `--overwrite` never deletes a folder holding one.
     inputs: list[Path] = field(default_factory=list)
+    #: Transform parameters the reader measured or read for this dataset (e.g. the CARLA LiDAR's range-image
+    #: geometry): `run_preprocess` applies them under the caller's own parameters, so every caller gets them.
+    suggested_params: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __iter__(self) -> Iterator[SequenceSource]:
         return iter(self.sources)

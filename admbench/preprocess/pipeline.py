@@ -59,6 +59,14 @@ def _stats(sums: list[list[float]]) -> dict[str, list[float]]:
     return {"mean": mean.tolist(), "std": std.tolist(), "count": count.astype(int).tolist()}
 
 
+def with_suggestions(spec: DatasetSpec, params: dict[str, Any] | None) -> dict[str, Any]:
+    """The caller's parameters over the reader's suggested ones (`DatasetSpec.suggested_params`)."""
+    merged = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (params or {}).items()}
+    for stream, suggested in spec.suggested_params.items():
+        merged[stream] = {**suggested, **(merged.get(stream) or {})}
+    return merged
+
+
 def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, Any] | None = None, *,
                    workers: int = 1, resume: bool = True, overwrite: bool = False, progress: bool = True,
                    on_error: str = "raise", engine: str = "local", dask_address: str | None = None,
@@ -83,7 +91,7 @@ def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, A
     echo = echo or (lambda line: print(line, file=sys.stderr))
     t0 = _time.perf_counter()
     streams = sorted({s for src in spec.sources for s in src.sensors})
-    params = resolve_params(streams, params)
+    params = resolve_params(streams, with_suggestions(spec, params))
     refuse_unknown(StoreParams, "store", params.setdefault("store", {}))
     params["store"].setdefault("shard_frames", DEFAULT_SHARD_FRAMES)
     recorded = {**params, "reader": spec.attrs.get("params", {}), "on_error": on_error}

@@ -91,3 +91,18 @@ def test_resumed_run_gives_the_same_store(built, tmp_path):
     name = "Town01/ClearNoon/static"
     assert a[name].attrs["content_hash"] == b[name].attrs["content_hash"]
     assert full.frames_this_run == 20
+
+
+def test_the_pipeline_applies_the_readers_lidar_geometry_under_the_callers_params(tmp_path):
+    """A library caller that names no range-image geometry gets the CARLA LiDAR's own, not KITTI's defaults."""
+    raw = make_fake_carla(tmp_path / "raw", towns=("Town01",), speed=SPEED)
+    spec = open_dataset("carla-loc", raw, sensors=("lidar", "imu"))
+    geometry = spec.suggested_params["lidar"]
+    assert geometry == spec.attrs["lidar_projection"] and geometry["height"] == 16
+    run_preprocess(spec, tmp_path / "a.zarr", {"store": {"shard_frames": 8}}, progress=False)
+    stored = open_store(tmp_path / "a.zarr").attrs["params"]["lidar"]
+    assert {k: stored[k] for k in geometry} == geometry
+    assert stored["fov_up_deg"] != 3.0 and stored["fov_down_deg"] != -25.0   # KITTI's HDL-64E defaults
+    run_preprocess(spec, tmp_path / "b.zarr", {"lidar": {"width": 90}, "store": {"shard_frames": 8}}, progress=False)
+    stored = open_store(tmp_path / "b.zarr").attrs["params"]["lidar"]
+    assert stored["width"] == 90 and stored["fov_up_deg"] == geometry["fov_up_deg"]   # the caller's value wins

@@ -87,7 +87,8 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
              "keys": {k: v for k, v in asdict(keys).items()}, "common_data_layout": layouts,
              "input_handedness": input_handedness, "imu_warmup_dropped": imu_warmup,
              "lidar_geometry": lidar, "sensor_config": configs}
-    return DatasetSpec(dataset="carla-loc", sources=list(sources), attrs=attrs, warnings=warnings, inputs=[root])
+    return DatasetSpec(dataset="carla-loc", sources=list(sources), attrs=attrs, warnings=warnings, inputs=[root],
+                       suggested_params={"lidar": attrs["lidar_projection"]} if "lidar" in sensors else {})
 
 
 def _input_digest(root: Path, sources: list[CarlaLocSequence]) -> dict[str, Any]:
