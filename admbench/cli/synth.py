@@ -9,6 +9,8 @@ import typer
 
 from admbench.config.preprocess import WEATHERS
 from admbench.errors import InputError
+from admbench.synth import sensor_defaults as d
+from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -65,6 +67,8 @@ SCENE = typer.Option("street", help="street (buildings with facade relief, kerb-
                      "road, on purpose).")
 WORKERS = typer.Option(None, help="Processes rendering frames (default: one per core when there are at least 40 "
                        "frames each); the output is the same for any number.")
+SHADOWS = typer.Option(d.SHADOWS, help="Cast sun shadows in the camera images (one extra ray per lit pixel).")
+MOVING = typer.Option(d.MOVING_PER_KM, help="Moving vehicles per km of road (CARLA-Loc: in the dynamic sequences).")
 OVERWRITE = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it (its "
                          "admbench_output.json marker); any other folder, one holding an input or a symbolic link "
                          "is refused.")
@@ -93,19 +97,18 @@ def register(app: typer.Typer) -> None:
         sequence: List[str] = typer.Option([], "--sequence", hidden=True, help="Older spelling of --sequences."),
         frames: int = typer.Option(300, help="Frames per sequence (10 Hz LiDAR sweeps)."),
         seed: int = typer.Option(0, help="Seed of world, trajectory and noise; same seed -> byte-identical output."),
-        image_size: str = typer.Option("1241x376", help="image_2 size WIDTHxHEIGHT; intrinsics scale with it (KITTI 00-02: 1241x376)."),
-        lidar_beams: int = typer.Option(64, help="LiDAR beams, HDL-64E elevation profile +2.0..-24.8 deg resampled."),
-        lidar_columns: int = typer.Option(2083, help="Firings per beam per revolution (HDL-64E at 10 Hz: 2083)."),
+        image_size: str = typer.Option("x".join(map(str, KITTI_IMAGE_SIZE)), help="image_2 size WIDTHxHEIGHT; "
+                                       "intrinsics scale with it (KITTI 00-02: 1241x376)."),
+        lidar_beams: int = typer.Option(d.KITTI_LIDAR_BEAMS, help="LiDAR beams, HDL-64E elevation profile +2.0..-24.8 "
+                                        "deg resampled."),
+        lidar_columns: int = typer.Option(d.HDL64E_COLUMNS, help="Firings per beam per revolution (HDL-64E at 10 Hz: "
+                                          "2083)."),
         trajectory: Optional[Path] = typer.Option(None, help="KITTI poses file to follow (e.g. real GT 05.txt) instead of a procedural drive."),
-        frame_period: float = typer.Option(0.1036, help="Seconds between frames (KITTI times.txt spacing)."),
-        date: str = typer.Option("2011_10_03", help="Raw drive date folder YYYY_MM_DD."),
+        frame_period: float = typer.Option(d.KITTI_FRAME_PERIOD, help="Seconds between frames (KITTI times.txt spacing)."),
+        date: str = typer.Option(d.KITTI_RAW_DATE, help="Raw drive date folder YYYY_MM_DD."),
         first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
-        shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images (one extra ray per lit pixel)."),
-        moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road."),
-        scene: str = SCENE,
-        workers: Optional[int] = WORKERS,
-        overwrite: bool = OVERWRITE,
-        progress: bool = PROGRESS,
+        shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
+        workers: Optional[int] = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
         fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
                                 "rosbag2 (sqlite3) or rosbag2-mcap."),
     ) -> None:
@@ -140,18 +143,16 @@ def register(app: typer.Typer) -> None:
                                            help=f"Weathers to write ({', '.join(WEATHERS)}); repeat."),
         dynamics: List[str] = typer.Option(["static", "dynamic"], "--dynamics", "-d", help="static and/or dynamic; repeat."),
         seed: int = typer.Option(0, help="Seed of worlds, drives, noise and degradations; same seed -> byte-identical output."),
-        camera_size: str = typer.Option("800x600", help="Stereo camera size WIDTHxHEIGHT (CARLA default 800x600)."),
-        camera_fov: float = typer.Option(90.0, help="Horizontal camera FOV in degrees (CARLA default 90)."),
-        lidar_channels: int = typer.Option(64, help="LiDAR channels (uniform from upper to lower FOV)."),
-        lidar_points_per_second: int = typer.Option(1_310_720, help="LiDAR points per second (2048 per channel at 64 ch, 10 Hz)."),
-        lidar_upper_fov: float = typer.Option(2.0, help="LiDAR upper FOV, degrees."),
-        lidar_lower_fov: float = typer.Option(-24.8, help="LiDAR lower FOV, degrees."),
-        shadows: bool = typer.Option(True, help="Cast sun shadows in the camera images."),
-        moving_per_km: float = typer.Option(25.0, help="Moving vehicles per km of road in the dynamic sequences."),
-        scene: str = SCENE,
-        workers: Optional[int] = WORKERS,
-        overwrite: bool = OVERWRITE,
-        progress: bool = PROGRESS,
+        camera_size: str = typer.Option("x".join(map(str, d.CARLA_CAMERA_SIZE)),
+                                        help="Stereo camera size WIDTHxHEIGHT (CARLA default 800x600)."),
+        camera_fov: float = typer.Option(d.CARLA_CAMERA_FOV, help="Horizontal camera FOV in degrees (CARLA default 90)."),
+        lidar_channels: int = typer.Option(d.CARLA_LIDAR_CHANNELS, help="LiDAR channels (uniform from upper to lower FOV)."),
+        lidar_points_per_second: int = typer.Option(d.CARLA_LIDAR_POINTS_PER_SECOND,
+                                                    help="LiDAR points per second (2048 per channel at 64 ch, 10 Hz)."),
+        lidar_upper_fov: float = typer.Option(d.CARLA_LIDAR_UPPER_FOV, help="LiDAR upper FOV, degrees."),
+        lidar_lower_fov: float = typer.Option(d.CARLA_LIDAR_LOWER_FOV, help="LiDAR lower FOV, degrees."),
+        shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
+        workers: Optional[int] = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
     ) -> None:
         """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
         from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc

@@ -34,6 +34,9 @@ from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
 from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
 from admbench.synth.radar import RadarModel, detect
+from admbench.synth.sensor_defaults import (CARLA_CAMERA_FOV, CARLA_CAMERA_SIZE, CARLA_LIDAR_CHANNELS,
+                                           CARLA_LIDAR_LOWER_FOV, CARLA_LIDAR_POINTS_PER_SECOND,
+                                           CARLA_LIDAR_UPPER_FOV, SHADOWS)
 from admbench.synth.trajectory import MotionLimits, procedural_trajectory
 from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image
 from admbench.synth.world import World, WorldOptions
@@ -52,16 +55,16 @@ FLIP = np.diag([1.0, -1.0, 1.0])
 class CarlaSensors:
     """Sensor blueprint attributes (CARLA names and units) and mountings in the vehicle frame (CARLA convention)."""
 
-    lidar_channels: int = 64
-    lidar_upper_fov: float = 2.0
-    lidar_lower_fov: float = -24.8
-    lidar_points_per_second: int = 1_310_720   # 2048 points per channel per sweep at 10 Hz
+    lidar_channels: int = CARLA_LIDAR_CHANNELS
+    lidar_upper_fov: float = CARLA_LIDAR_UPPER_FOV
+    lidar_lower_fov: float = CARLA_LIDAR_LOWER_FOV
+    lidar_points_per_second: int = CARLA_LIDAR_POINTS_PER_SECOND
     lidar_rotation_frequency: float = 10.0
     lidar_range: float = 100.0
     lidar_atmosphere_attenuation_rate: float = 0.004
-    camera_width: int = 800
-    camera_height: int = 600
-    camera_fov: float = 90.0
+    camera_width: int = CARLA_CAMERA_SIZE[0]
+    camera_height: int = CARLA_CAMERA_SIZE[1]
+    camera_fov: float = CARLA_CAMERA_FOV
     stereo_baseline: float = 0.5
     radar: RadarModel = field(default_factory=RadarModel)
     lidar_xyz: tuple[float, float, float] = (0.0, 0.0, 2.4)
@@ -104,7 +107,7 @@ def _validate(towns, weathers, dynamics, frames: int, sensors: CarlaSensors) -> 
 
 
 def generate_carla_loc(out_dir, *, towns=("Town01",), frames: int = 300, weathers=WEATHERS, dynamics=DYNAMICS,
-                       seed: int = 0, sensors: CarlaSensors | None = None, shadows: bool = True,
+                       seed: int = 0, sensors: CarlaSensors | None = None, shadows: bool = SHADOWS,
                        imu_noise: ImuNoise | None = None, world: WorldOptions | None = None,
                        motion: MotionLimits | None = None, overwrite: bool = False,
                        progress: Callable[[str, int, int], None] | None = None, workers: int | None = None) -> dict:

@@ -30,15 +30,12 @@ from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
 from admbench.synth.oxts import DATAFORMAT, format_packet, oxts_packets
 from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
+from admbench.synth.sensor_defaults import HDL64E_COLUMNS, KITTI_FRAME_PERIOD, KITTI_LIDAR_BEAMS, KITTI_RAW_DATE, SHADOWS
 from admbench.synth.trajectory import MotionLimits, Trajectory, procedural_trajectory, read_kitti_poses, trajectory_from_poses
 from admbench.synth.world import World, WorldOptions
 
-HDL64E_COLUMNS = 2083
-"""Firings per laser per revolution of an HDL-64E at 10 Hz (0.1728 deg azimuth step)."""
 KIND = "synth-kitti"
 """Ownership marker kind of a `synth kitti` output folder (what its --overwrite may replace)."""
-KITTI_FRAME_PERIOD = 0.1036
-"""s between KITTI odometry frames (times.txt spacing)."""
 OXTS_RATE = 100.0
 
 
@@ -99,9 +96,9 @@ def _trajectory(opts: KittiSynthOptions, seq: str, calib: KittiCalib, trajectory
 
 
 def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int = 0,
-                   image_size: tuple[int, int] = KITTI_IMAGE_SIZE, lidar_beams: int = 64,
+                   image_size: tuple[int, int] = KITTI_IMAGE_SIZE, lidar_beams: int = KITTI_LIDAR_BEAMS,
                    lidar_columns: int = HDL64E_COLUMNS, trajectory=None, frame_period: float = KITTI_FRAME_PERIOD,
-                   date: str = "2011_10_03", first_drive: int = 1, shadows: bool = True, overwrite: bool = False,
+                   date: str = KITTI_RAW_DATE, first_drive: int = 1, shadows: bool = SHADOWS, overwrite: bool = False,
                    progress: Callable[[str, int, int], None] | None = None, workers: int | None = None,
                    **extra) -> dict:
     """Generate synthetic KITTI odometry sequences and their raw drives under ``out_dir``.

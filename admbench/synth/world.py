@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from admbench.synth.raycast import CastScene, build_scene
+from admbench.synth.sensor_defaults import MOVING_PER_KM
 from admbench.synth.trajectory import Trajectory
 from admbench.synth.tunnel import tunnel_shell
 from admbench.synth.street_detail import Buildings, facade_relief, kerb_objects
@@ -49,7 +50,7 @@ class WorldOptions:
     pole_spacing: float = 15.0
     parked_spacing: float = 7.0
     parked_probability: float = 0.7
-    moving_per_km: float = 25.0        # moving vehicles per km of road
+    moving_per_km: float = MOVING_PER_KM       # moving vehicles per km of road
     corridor: float = 110.0            # m of ground modelled either side of the path
     ground_cell: float = 2.0           # m
     terrain_slope: float = 0.0         # rise of the ground per m beyond the sidewalk (> 0: a valley around the road)

@@ -76,6 +76,20 @@ def _timestamps(d: Any, stream: str, keys: CarlaLocKeys, path: Path) -> np.ndarr
     return t
 
 
+def _vector_stream(d: dict, stream: str, fields: tuple[str, str], label: str, keys: CarlaLocKeys,
+                   path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Two (N, 3) arrays of one stream (IMU acc/gyro, GT location/rotation) and its timestamps, of one length."""
+    key = getattr(keys, stream)
+    block = _get(d, key, "common_data.pkl", stream, keys, path)
+    a, b = (_array(_get(block, getattr(keys, f), f"common_data[{key!r}]", f, keys, path),
+                   f"{key}.{getattr(keys, f)}", path, 3) for f in fields)
+    t = _timestamps(d, stream, keys, path)
+    if not (len(a) == len(b) == len(t)):
+        raise InputError(f"{label} lengths differ: {getattr(keys, fields[0])} {len(a)}, {getattr(keys, fields[1])} "
+                         f"{len(b)}, {keys.timestamp} {len(t)}", path=path)
+    return a, b, t
+
+
 def load_town(root: Path, town: str, keys: CarlaLocKeys, streams: Sequence[str], *,
               imu_warmup: int = READER.imu_warmup, input_handedness: str = READER.input_handedness,
               flip_gyro: bool = False, handedness_check: str = READER.handedness_check,
@@ -87,27 +101,11 @@ def load_town(root: Path, town: str, keys: CarlaLocKeys, streams: Sequence[str],
     d = safe_load(path)
     if not isinstance(d, dict):
         raise InputError(f"common_data.pkl holds a {type(d).__name__}, expected a dict of streams", path=path)
-    imu_d = _get(d, keys.imu, "common_data.pkl", "imu", keys, path)
-    acc = _array(_get(imu_d, keys.imu_acc, f"common_data[{keys.imu!r}]", "imu_acc", keys, path),
-                 f"{keys.imu}.{keys.imu_acc}", path, 3)
-    gyro = _array(_get(imu_d, keys.imu_gyro, f"common_data[{keys.imu!r}]", "imu_gyro", keys, path),
-                  f"{keys.imu}.{keys.imu_gyro}", path, 3)
-    imu_t = _timestamps(d, "imu", keys, path)
-    if not (len(acc) == len(gyro) == len(imu_t)):
-        raise InputError(f"IMU lengths differ: {keys.imu_acc} {len(acc)}, {keys.imu_gyro} {len(gyro)}, "
-                         f"{keys.timestamp} {len(imu_t)}", path=path)
+    acc, gyro, imu_t = _vector_stream(d, "imu", ("imu_acc", "imu_gyro"), "IMU", keys, path)
     if len(imu_t) <= imu_warmup + 1:
         raise InputError(f"only {len(imu_t)} IMU samples; {imu_warmup} warm-up samples are dropped", path=path)
     acc, gyro, imu_t = acc[imu_warmup:], gyro[imu_warmup:], imu_t[imu_warmup:]
-    gt_d = _get(d, keys.gt, "common_data.pkl", "gt", keys, path)
-    loc = _array(_get(gt_d, keys.gt_location, f"common_data[{keys.gt!r}]", "gt_location", keys, path),
-                 f"{keys.gt}.{keys.gt_location}", path, 3)
-    rot = _array(_get(gt_d, keys.gt_rotation, f"common_data[{keys.gt!r}]", "gt_rotation", keys, path),
-                 f"{keys.gt}.{keys.gt_rotation}", path, 3)
-    gt_t = _timestamps(d, "gt", keys, path)
-    if not (len(loc) == len(rot) == len(gt_t)):
-        raise InputError(f"ground-truth lengths differ: {keys.gt_location} {len(loc)}, {keys.gt_rotation} "
-                         f"{len(rot)}, {keys.timestamp} {len(gt_t)}", path=path)
+    loc, rot, gt_t = _vector_stream(d, "gt", ("gt_location", "gt_rotation"), "ground-truth", keys, path)
     if input_handedness == "left":
         acc, gyro = vectors_to_right_handed(acc), gyro_to_right_handed(gyro)
         poses = carla_poses_to_right_handed(loc, rot)

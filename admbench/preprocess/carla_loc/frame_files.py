@@ -38,15 +38,20 @@ def child_dirs(folder: Path) -> str:
     return ", ".join(names) or "none"
 
 
-def lidar_points(path: Path, input_handedness: str, frame: int) -> np.ndarray:
+def _frame_array(path: Path, frame: int, what: str, cols: tuple[int, ...], expected: str) -> np.ndarray:
+    """One pickled (N, cols) float frame, checked: shape and finiteness, with the file and frame on error."""
     a = safe_load(path)
-    if not isinstance(a, np.ndarray) or a.ndim != 2 or a.shape[1] not in (3, 4):
+    if not isinstance(a, np.ndarray) or a.ndim != 2 or a.shape[1] not in cols:
         shape = a.shape if isinstance(a, np.ndarray) else type(a).__name__
-        raise InputError(f"LiDAR scan has shape {shape}, expected (N, 4) x, y, z, intensity (or (N, 3))",
-                         path=path, frame=frame)
+        raise InputError(f"{what} has shape {shape}, expected {expected}", path=path, frame=frame)
     a = a.astype(np.float32)
     if not np.isfinite(a).all():
-        raise InputError("LiDAR scan has non-finite values", path=path, frame=frame)
+        raise InputError(f"{what} has non-finite values", path=path, frame=frame)
+    return a
+
+
+def lidar_points(path: Path, input_handedness: str, frame: int) -> np.ndarray:
+    a = _frame_array(path, frame, "LiDAR scan", (3, 4), "(N, 4) x, y, z, intensity (or (N, 3))")
     return vectors_to_right_handed(a) if input_handedness == "left" else a
 
 
@@ -54,13 +59,7 @@ def radar_detections(path: Path, input_handedness: str, frame: int) -> np.ndarra
     a = safe_load(path)
     if isinstance(a, np.ndarray) and a.size == 0:
         return np.zeros((0, 4), np.float32)
-    if not isinstance(a, np.ndarray) or a.ndim != 2 or a.shape[1] != 4:
-        shape = a.shape if isinstance(a, np.ndarray) else type(a).__name__
-        raise InputError(f"radar frame has shape {shape}, expected (M, 4) velocity, azimuth, altitude, depth",
-                         path=path, frame=frame)
-    a = a.astype(np.float32)
-    if not np.isfinite(a).all():
-        raise InputError("radar frame has non-finite values", path=path, frame=frame)
+    a = _frame_array(path, frame, "radar frame", (4,), "(M, 4) velocity, azimuth, altitude, depth")
     return radar_to_right_handed(a) if input_handedness == "left" else a
 
 
