@@ -3,19 +3,21 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 from admbench.config import load_config
+from admbench.config.sections import Sections
 from admbench.errors import ConfigError
 from admbench.models.losses import ADMFusionLoss
 from admbench.models.model import ADMFusion
 
 
-def model_from_config(cfg: dict[str, Any]) -> tuple[ADMFusion, ADMFusionLoss]:
-    """(model, loss) from a loaded config dict with `model:` and `loss:` sections."""
-    if "model" not in cfg:
+def model_from_config(cfg: Mapping[str, Any] | Sections) -> tuple[ADMFusion, ADMFusionLoss]:
+    """(model, loss) from the typed sections, or from a loaded config mapping with `model:` and `loss:`."""
+    if not isinstance(cfg, Sections) and "model" not in cfg:
         raise ConfigError("config has no 'model:' section")
-    return ADMFusion(cfg["model"] or {}), ADMFusionLoss.from_config(cfg.get("loss") or {})
+    sections = Sections.from_config(cfg)
+    return ADMFusion(sections.model), ADMFusionLoss.from_config(sections.loss)
 
 
 def build_model(name_or_path: str | Path, overrides: Iterable[str] = ()) -> tuple[ADMFusion, ADMFusionLoss, dict]:

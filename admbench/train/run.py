@@ -196,7 +196,7 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
     val_set = (make_dataset(sections, val_stores, val_sequences, augment=False, statistics=train_set.statistics())
                if val_sequences != [] else None)
     torch.manual_seed(tcfg.seed)
-    model, loss = model_from_config(cfg)
+    model, loss = model_from_config(sections)
     if not resume and init_ckpt is None:
         say_image_init(sections, model)
     window = tcfg.window

@@ -63,12 +63,11 @@ def _dist_info() -> tuple[int, int]:
     return 0, 1
 
 
-def _sensor_order(cfg: dict[str, Any] | None) -> list[str] | None:
-    if not cfg or "model" not in cfg:
-        return None
+def _model_section(cfg: dict[str, Any] | None):
+    """The typed model section of a checkpoint's recorded config (its defaults where it records none)."""
     from admbench.models.config import ModelConfig
 
-    return list(ModelConfig.from_dict(cfg["model"]).sensors)
+    return ModelConfig.from_dict((cfg or {}).get("model") or {})
 
 
 def remap_sensors(state: dict[str, torch.Tensor], src: list[str], dst: list[str]) -> dict[str, torch.Tensor]:
@@ -93,13 +92,6 @@ def remap_sensors(state: dict[str, torch.Tensor], src: list[str], dst: list[str]
             continue
         out[key] = value
     return out
-
-
-def _units(cfg: dict[str, Any] | None) -> dict[str, float]:
-    from admbench.models.config import ModelConfig
-
-    mc = ModelConfig.from_dict((cfg or {}).get("model") or {})
-    return {"translation": mc.translation_unit, "rotation": mc.rotation_unit}
 
 
 def _motion_frame(cfg: dict[str, Any] | None) -> str:
@@ -153,12 +145,15 @@ def init_from_checkpoint(model: torch.nn.Module, path: Path | dict[str, Any],
         check_init_compatible(config, ckpt)
     state = dict(ckpt["model"])
     model_cfg = getattr(model, "config", None)
+    recorded = _model_section(ckpt["config"])
     if model_cfg is not None and hasattr(model_cfg, "rotation_unit"):
         target = {"translation": float(model_cfg.translation_unit), "rotation": float(model_cfg.rotation_unit)}
-        converted = convert_head_units(state, _units(ckpt["config"]), target)
+        source = {"translation": recorded.translation_unit, "rotation": recorded.rotation_unit}
+        converted = convert_head_units(state, source, target)
     else:
         converted = {}
-    src, dst = _sensor_order(ckpt["config"]), list(getattr(model, "sensors", []) or [])
+    src = list(recorded.sensors) if (ckpt["config"] or {}).get("model") else None   # no record: no remap
+    dst = list(getattr(model, "sensors", []) or [])
     if src and dst and src != dst:
         state = remap_sensors(state, src, dst)
     own = model.state_dict()
