@@ -180,7 +180,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
     returns the summary also written to ``out/summary.json``."""
     from admbench.config import load_config
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
     from admbench.preprocess.pipeline import run_preprocess
     from admbench.synth import generate_carla_loc, generate_kitti
     from admbench.synth.carla_loc import CarlaSensors

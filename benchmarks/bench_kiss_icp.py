@@ -28,7 +28,7 @@ def main() -> None:
 
     from admbench.baseline import run_kiss_icp
     from admbench.baseline.kiss import kiss_config
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     with tempfile.TemporaryDirectory() as tmp:
         root = args.root

@@ -41,10 +41,10 @@ def _best(fn, repeat: int) -> float:
 def bench_scan(repeat: int) -> None:
     import open3d as o3d
 
-    from admbench.preprocess.lidar import DEFAULTS, lidar_image, spherical_projection
-    from admbench.preprocess.normals import vertex_normals
+    from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image, spherical_projection
+    from admbench.preprocess.transforms.normals import vertex_normals
 
-    from admbench.preprocess.worker_setup import keep_large_blocks
+    from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
     pts = np.fromfile(FIXTURE / "sequences/00/velodyne/000000.bin", dtype=np.float32).reshape(-1, 4)
     plain_best, plain_med = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
@@ -77,8 +77,8 @@ def _scan_cpu_ms(path: str, reps: int, keep: bool) -> float:
 
     import numpy as np
 
-    from admbench.preprocess.lidar import DEFAULTS, lidar_image
-    from admbench.preprocess.worker_setup import keep_large_blocks
+    from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image
+    from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
     if keep:
         keep_large_blocks()
@@ -126,7 +126,7 @@ class Scans:
         return {}
 
     def frame(self, k):
-        from admbench.preprocess.base import RawFrame
+        from admbench.preprocess.readers.base import RawFrame
 
         points = np.fromfile(_FILES[k % len(_FILES)], dtype=np.float32).reshape(-1, 4)
         return RawFrame(index=k, time=0.1 * k, pose=np.eye(4), points=points, rgb=_IMAGE,
@@ -134,7 +134,7 @@ class Scans:
 
 
 def bench_one(frames: int, engine: str, workers: int) -> None:
-    from admbench.preprocess.base import DatasetSpec
+    from admbench.preprocess.readers.base import DatasetSpec
     from engine_bench import compare_engines
 
     compare_engines(lambda: DatasetSpec("bench", [Scans(frames)]), {},

@@ -50,7 +50,7 @@ def _naive_bev(det: np.ndarray, p) -> np.ndarray:
 
 
 def bench_radar(n_det: int, reps: int) -> None:
-    from admbench.preprocess.radar import RadarBEVParams, radar_bev
+    from admbench.preprocess.transforms.radar import RadarBEVParams, radar_bev
 
     rng = np.random.default_rng(0)
     det = np.stack([rng.normal(-5, 1, n_det), rng.uniform(-0.26, 0.26, n_det), rng.uniform(-0.26, 0.26, n_det),
@@ -71,7 +71,7 @@ def bench_radar(n_det: int, reps: int) -> None:
 
 
 def bench_one(raw: Path, engine: str, workers: int) -> None:
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
     from engine_bench import compare_engines
 
     spec = open_dataset("carla-loc", raw)

@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 
 
 def build_store(root: Path) -> Path:
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
     from admbench.preprocess.pipeline import run_preprocess
     from admbench.synth import generate_kitti
 

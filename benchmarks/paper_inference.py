@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 
 from admbench.defaults import LIDAR, RGB
-from admbench.preprocess.radar import RadarBEVParams
+from admbench.preprocess.transforms.radar import RadarBEVParams
 
 SIZES = {"lidar": (6, LIDAR["height"], LIDAR["width"]), "rgb": (3, RGB["height"], RGB["width"]),
          "radar": (3, *RadarBEVParams().shape)}

@@ -154,7 +154,7 @@ def test_synth_takes_a_comma_list_and_the_old_sequence_with_a_notice(tmp_path, c
 
 def test_preprocess_option_defaults_are_the_library_defaults():
     from admbench.cli import preprocess as cli
-    from admbench.preprocess import camera, lidar
+    from admbench.preprocess.transforms import camera, lidar
     from admbench.store.format import DEFAULT_SHARD_FRAMES
 
     assert lidar.DEFAULTS == defaults.LIDAR and camera.DEFAULTS == defaults.RGB

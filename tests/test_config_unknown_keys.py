@@ -65,7 +65,7 @@ def test_an_unknown_preprocessing_parameter_is_refused_by_name(stream, key):
 
 
 def test_an_unknown_store_parameter_is_refused_by_name(tmp_path):
-    from admbench.preprocess.base import DatasetSpec
+    from admbench.preprocess.readers.base import DatasetSpec
     from admbench.preprocess.pipeline import run_preprocess
 
     with pytest.raises(ConfigError, match=r"^store: unknown key\(s\) store.shard_frame "):

@@ -12,7 +12,7 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
 5. `train`: training, prediction, run folders
 6. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
    `synth`. `synth` sits here because its ROS-bag writer reuses the preprocessing IMU and reader code
-   (`preprocess.imu`, `preprocess.base`) to write bags the readers accept; `view` reads stores, predictions and
+   (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores, predictions and
    run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a user runs.
 7. `cli`: the command line, over everything
 

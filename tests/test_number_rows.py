@@ -6,7 +6,7 @@ import pytest
 
 from admbench.errors import InputError
 from admbench.eval.frame_times import read_times as eval_times
-from admbench.preprocess.kitti_text import check_times
+from admbench.preprocess.readers.kitti_text import check_times
 
 
 @pytest.mark.parametrize("text, problem", [

@@ -63,7 +63,7 @@ def run_demo_kiss_icp(out: Path, kitti_root: Path, carla_root: Path, kitti_test:
                       carla_test: Sequence[str]) -> KissIcpDemo:
     """Run (or reuse, where config.yaml is there) KISS-ICP into out/predictions/kiss_icp_{kitti,carla}."""
     from admbench.baseline.kiss import run_kiss_icp
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     kitti, carla = out / "predictions" / "kiss_icp_kitti", out / "predictions" / "kiss_icp_carla"
     t0 = time.perf_counter()

@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from admbench.benchmark.context import SequenceContext
-from admbench.preprocess.normals import DEFAULT_MAX_DEPTH_JUMP, vertex_normals
+from admbench.preprocess.transforms.normals import DEFAULT_MAX_DEPTH_JUMP, vertex_normals
 
 #: (vertex (3,H,W), level, frame index, context, condition name) -> vertex
 VertexOp = Callable[[np.ndarray, float, int, SequenceContext, str], np.ndarray]

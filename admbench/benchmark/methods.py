@@ -170,7 +170,7 @@ class KissIcpRaw(Method):
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.kiss import run_kiss_icp
         from admbench.eval.trajectory_io import prediction_file, read_kitti
-        from admbench.preprocess.base import open_dataset
+        from admbench.preprocess.readers.base import open_dataset
 
         if self.dataset != "kitti":
             raise ConfigError(f"--raw: KISS-ICP on raw scans is wired for KITTI stores, this store is {self.dataset}")

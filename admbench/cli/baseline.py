@@ -15,7 +15,7 @@ DATASETS = ("kitti", "carla-loc", "rosbag")
 
 def open_lidar_dataset(dataset: str, data: list[Path], sequences: list[str] | None, **bag_options):
     """The reader's `DatasetSpec` with the LiDAR stream only (no IMU or images are read)."""
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     if dataset not in DATASETS:
         raise ConfigError(f"--dataset must be one of {', '.join(DATASETS)}, got {dataset!r}")

@@ -65,7 +65,7 @@ def rgb_params(height: int, width: int) -> dict[str, Any]:
 def check_engine(engine: str, dask_address: Optional[str]) -> None:
     """Refuse engine options that cannot work, before any data is read."""
     from admbench.errors import ConfigError
-    from admbench.preprocess.engines import ENGINES
+    from admbench.preprocess.engine import ENGINES
 
     if engine not in ENGINES:
         raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
@@ -121,7 +121,7 @@ def kitti(
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
     """KITTI odometry (+ raw OXTS for IMU) -> store."""
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     check_engine(engine, dask_address)
     inputs = [odometry_root, raw, mapping]
@@ -179,7 +179,7 @@ def carla_loc(
 ) -> None:
     """CARLA-Loc (towns x weathers x dynamics, radar BEV with Doppler) -> store."""
     from admbench.errors import ConfigError
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     check_engine(engine, dask_address)
     check_out(out, overwrite, [root])
@@ -236,7 +236,7 @@ def rosbag(
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
     """ROS bags (LiDAR clock; IMU, camera and ground truth matched by stamp) -> store."""
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     inputs = [*bags, gt, extrinsics]
     check_out(out, overwrite, inputs)

@@ -1,7 +1,7 @@
 """The dataset-independent preprocessing run: RawFrames from any reader -> a complete store.
 
 The parent plans the sequences, creates the store's arrays (it alone writes metadata, holding
-the store's lock), and hands out shard-aligned blocks to an engine (`engines.py`: local
+the store's lock), and hands out shard-aligned blocks to an engine (`engine`: local
 processes or Dask). Each block is read, transformed and written where it is computed
 (`blocks.run_block`) and comes back as a small record that the parent journals; at the end the
 parent sums statistics and counters and marks the store complete. An interrupted run redoes only
@@ -21,9 +21,9 @@ import numpy as np
 from admbench import __version__
 from admbench.config.checks import refuse_unknown
 from admbench.config.preprocess import StoreParams
-from admbench.preprocess.base import DatasetSpec, SequenceSource
-from admbench.preprocess.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
-from admbench.preprocess.engines import ENGINES, cap_workers, run_dask, run_local
+from admbench.preprocess.readers.base import DatasetSpec, SequenceSource
+from admbench.preprocess.engine.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
+from admbench.preprocess.engine import ENGINES, cap_workers, run_dask, run_local
 from admbench.preprocess.summary import PreprocessSummary
 from admbench.preprocess.transforms import get_transform, resolve_params
 from admbench.store.format import DEFAULT_SHARD_FRAMES, ArraySpec

@@ -136,7 +136,7 @@ def _raw_imu(seq, raw_root: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Extract-OXTS stamps (ns), samples (M, 6) and T_velo_imu of a KITTI sequence's raw drive."""
     import pykitti
 
-    from admbench.preprocess.imu import parse_timestamps
+    from admbench.preprocess.transforms.imu import parse_timestamps
 
     r = seq.raw
     stamps = parse_timestamps(raw_root / r["extract"] / "oxts" / "timestamps.txt")
@@ -153,8 +153,8 @@ STAGE_KIND = "bag-staging"
 def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: str,
                      sequences: Sequence[str] | None = None) -> list[Path]:
     """One bag per sequence in ``out_dir`` (``NN.bag`` for ROS1, folder ``NN`` for ROS2) + extrinsics.yaml."""
-    from admbench.preprocess.base import open_dataset
-    from admbench.preprocess.imu import parse_timestamps
+    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.transforms.imu import parse_timestamps
 
     if fmt not in FORMATS:
         raise ConfigError(f"bag format must be one of {', '.join(FORMATS)}, got {fmt!r}")

@@ -100,7 +100,7 @@ def _scene_bag(path, n=5, step=0.5):
 
 def test_bag_with_per_point_times_is_deskewed(tmp_path):
     bag = _scene_bag(tmp_path / "room.bag", n=6)
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     frame = open_dataset("rosbag", [bag], lidar_topic="/points", gt_topic="/gt").sources[0].frame(1)
     assert frame.point_times is not None and 0.0 <= frame.point_times.min() < frame.point_times.max() <= 0.1

@@ -8,7 +8,7 @@ import numpy as np
 
 from admbench.benchmark.context import SequenceContext
 from admbench.benchmark.lidar_ops import with_normals
-from admbench.preprocess.lidar import spherical_projection
+from admbench.preprocess.transforms.lidar import spherical_projection
 
 PARAMS = {"height": 16, "width": 128, "fov_up_deg": 3.0, "fov_down_deg": -25.0, "min_range": 0.5,
           "max_range": 120.0, "max_depth_jump": 0.2}

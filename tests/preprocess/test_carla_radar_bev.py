@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from admbench.errors import ConfigError
-from admbench.preprocess.radar import RadarBEVParams, radar_bev, radar_to_xyz
+from admbench.preprocess.transforms.radar import RadarBEVParams, radar_bev, radar_to_xyz
 
 
 def _static_scene(v, n=3000, seed=0):

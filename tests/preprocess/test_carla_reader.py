@@ -14,10 +14,10 @@ from carla_fake_town import lidar_scan, make_fake_carla  # noqa: E402
 
 from admbench.errors import AdmbenchError, InputError  # noqa: E402
 from admbench.geometry.se3 import matrix_to_euler  # noqa: E402
-from admbench.preprocess.base import open_dataset  # noqa: E402
-from admbench.preprocess.carla_conventions import carla_poses_to_right_handed, carla_rotation_matrix, MIRROR_Y  # noqa: E402
-from admbench.preprocess.carla_lidar import estimate_lidar_geometry  # noqa: E402
-from admbench.preprocess.carla_loc import check_split_leakage  # noqa: E402
+from admbench.preprocess.readers.base import open_dataset  # noqa: E402
+from admbench.preprocess.readers.carla_loc.conventions import carla_poses_to_right_handed, carla_rotation_matrix, MIRROR_Y  # noqa: E402
+from admbench.preprocess.readers.carla_loc.geometry import estimate_lidar_geometry  # noqa: E402
+from admbench.preprocess.readers.carla_loc import check_split_leakage  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from admbench.errors import InputError
-from admbench.preprocess.safe_pickle import safe_load, safe_loads
+from admbench.preprocess.readers.safe_pickle import safe_load, safe_loads
 
 
 class _RunsACommand:

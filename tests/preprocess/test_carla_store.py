@@ -11,9 +11,9 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from carla_fake_town import make_fake_carla  # noqa: E402
 
-from admbench.preprocess.base import open_dataset  # noqa: E402
+from admbench.preprocess.readers.base import open_dataset  # noqa: E402
 from admbench.preprocess.pipeline import run_preprocess  # noqa: E402
-from admbench.preprocess.radar import RadarBEVParams  # noqa: E402
+from admbench.preprocess.transforms.radar import RadarBEVParams  # noqa: E402
 from admbench.store import check_store, open_store  # noqa: E402
 
 SPEED = 6.0

@@ -9,9 +9,9 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.geometry.se3 import matrix_to_euler
-from admbench.preprocess.base import open_dataset
+from admbench.preprocess.readers.base import open_dataset
 from admbench.preprocess.pipeline import run_preprocess
-from admbench.preprocess.radar import RadarBEVParams
+from admbench.preprocess.transforms.radar import RadarBEVParams
 from admbench.store import check_store, open_store
 
 SMALL = ["--camera-size", "32x24", "--lidar-channels", "16", "--lidar-points-per-second", str(16 * 360 * 10),

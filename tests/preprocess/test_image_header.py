@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from admbench.cli.main import main
-from admbench.preprocess.image_header import image_size
+from admbench.preprocess.readers.image_header import image_size
 from admbench.store import open_store
 
 KITTI = ["--frames", "3", "--seed", "7", "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "64",

@@ -88,7 +88,7 @@ def test_non_monotonic_times(tree, tmp_path, capsys):
 
 def test_non_monotonic_raw_timestamps(tmp_path):
     from admbench.errors import InputError
-    from admbench.preprocess.imu import parse_timestamps
+    from admbench.preprocess.transforms.imu import parse_timestamps
 
     path = tmp_path / "timestamps.txt"
     path.write_text("2011-10-03 12:00:00.100000001\n2011-10-03 12:00:00.200000000\n2011-10-03 12:00:00.150000000\n")

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from admbench.preprocess.camera import resize_rgb
-from admbench.preprocess.lidar import DEFAULTS, lidar_image, spherical_projection
-from admbench.preprocess.normals import vertex_normals
+from admbench.preprocess.transforms.camera import resize_rgb
+from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image, spherical_projection
+from admbench.preprocess.transforms.normals import vertex_normals
 
 H, W, UP, DOWN = 64, 1024, 3.0, -25.0
 FOV = math.radians(UP - DOWN)

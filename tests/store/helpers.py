@@ -10,7 +10,7 @@ import numpy as np
 
 from admbench.errors import InputError
 from admbench.geometry.se3 import make_pose
-from admbench.preprocess.base import DatasetSpec, RawFrame
+from admbench.preprocess.readers.base import DatasetSpec, RawFrame
 
 
 class ToySource:

@@ -142,7 +142,7 @@ def test_blocks_run_locally_while_a_slow_local_cluster_starts_and_the_bytes_are_
                                                                                           monkeypatch):
     import time as time_module
 
-    from admbench.preprocess import dask_engine
+    from admbench.preprocess.engine import dask_cluster as dask_engine
 
     start_cluster = dask_engine._dask_client
 

@@ -105,7 +105,7 @@ def test_library_overwrite_true_into_fresh_and_earlier_folders(tmp_path):
 
 
 def test_readers_ignore_the_marker_at_the_raw_root(tmp_path):
-    from admbench.preprocess.base import open_dataset
+    from admbench.preprocess.readers.base import open_dataset
 
     k, c = tmp_path / "k", tmp_path / "c"
     assert main(["synth", "kitti", str(k), *KITTI]) == 0

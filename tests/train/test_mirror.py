@@ -6,7 +6,7 @@ import zarr
 from scipy.spatial.transform import Rotation
 
 from admbench.errors import AdmbenchError
-from admbench.preprocess.lidar import lidar_image
+from admbench.preprocess.transforms.lidar import lidar_image
 from admbench.train.data import Augment, WindowDataset
 from admbench.train.mirror import mirror_motions, mirror_sensor
 from admbench.train.motion_frame import POSE_FRAME_ROTATION, from_body, to_body

@@ -14,8 +14,8 @@ from typing import Sequence
 import numpy as np
 
 from admbench.errors import InputError
-from admbench.preprocess.carla_loc.common_data import TownData
-from admbench.preprocess.carla_loc.keys import CarlaLocKeys
+from admbench.preprocess.readers.carla_loc.common_data import TownData
+from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys
 from admbench.time_match import match_nearest
 
 #: the common_data.pkl key field of each stream's timestamps

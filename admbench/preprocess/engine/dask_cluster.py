@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from admbench.errors import AdmbenchError
-from admbench.preprocess.blocks import Plan, run_block
-from admbench.preprocess.forked_blocks import Task, forked_pool, run_task
+from admbench.preprocess.engine.blocks import Plan, run_block
+from admbench.preprocess.engine.forked_blocks import Task, forked_pool, run_task
 
 RESUBMITS = 3   #: times a block lost with its workers is submitted again
 

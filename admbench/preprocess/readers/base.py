@@ -106,5 +106,5 @@ def _load_builtin_readers() -> None:
     import importlib.util
 
     for mod in ("kitti", "carla_loc", "rosbag"):
-        if importlib.util.find_spec(f"admbench.preprocess.{mod}") is not None:
-            importlib.import_module(f"admbench.preprocess.{mod}")
+        if importlib.util.find_spec(f"admbench.preprocess.readers.{mod}") is not None:
+            importlib.import_module(f"admbench.preprocess.readers.{mod}")

@@ -14,13 +14,13 @@ from typing import Any, Sequence
 import numpy as np
 
 from admbench.errors import ConfigError, InputError
-from admbench.preprocess.carla_loc.conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
+from admbench.preprocess.readers.carla_loc.conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
                                                        poses_passthrough, vectors_to_right_handed,
                                                        yaw_rate_agreement)
-from admbench.preprocess.carla_loc.keys import CarlaLocKeys, describe_keys
-from admbench.preprocess.carla_loc.options import READER
-from admbench.preprocess.carla_loc.timing import estimate_rate, first_non_increasing
-from admbench.preprocess.safe_pickle import safe_load
+from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys, describe_keys
+from admbench.preprocess.readers.carla_loc.options import READER
+from admbench.preprocess.readers.carla_loc.timing import estimate_rate, first_non_increasing
+from admbench.preprocess.readers.safe_pickle import safe_load
 
 
 @dataclass

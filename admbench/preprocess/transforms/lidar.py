@@ -23,7 +23,7 @@ import numpy as np
 
 from admbench.config.fields import section_defaults
 from admbench.config.preprocess import LidarParams
-from admbench.preprocess.normals import vertex_normals
+from admbench.preprocess.transforms.normals import vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
 

@@ -14,14 +14,14 @@ converted), `discovery` (towns, sequences, their folders), `frame_files` (per-fr
 reader). Importing this package registers the reader as "carla-loc".
 """
 
-from admbench.preprocess.carla_loc.common_data import TownData, load_town
-from admbench.preprocess.carla_loc.frame_files import sorted_frame_files
-from admbench.preprocess.carla_loc.geometry import estimate_lidar_geometry, lidar_projection_params
-from admbench.preprocess.carla_loc.keys import CarlaLocKeys, describe_keys
-from admbench.preprocess.carla_loc.options import READER, TEST_TOWNS, TOWNS
-from admbench.preprocess.carla_loc.reader import open_carla_loc
-from admbench.preprocess.carla_loc.sequence import CarlaLocSequence
-from admbench.preprocess.carla_loc.splits import check_split_leakage, split_of
+from admbench.preprocess.readers.carla_loc.common_data import TownData, load_town
+from admbench.preprocess.readers.carla_loc.frame_files import sorted_frame_files
+from admbench.preprocess.readers.carla_loc.geometry import estimate_lidar_geometry, lidar_projection_params
+from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys, describe_keys
+from admbench.preprocess.readers.carla_loc.options import READER, TEST_TOWNS, TOWNS
+from admbench.preprocess.readers.carla_loc.reader import open_carla_loc
+from admbench.preprocess.readers.carla_loc.sequence import CarlaLocSequence
+from admbench.preprocess.readers.carla_loc.splits import check_split_leakage, split_of
 
 __all__ = ["CarlaLocKeys", "CarlaLocSequence", "READER", "TEST_TOWNS", "TOWNS", "TownData", "check_split_leakage",
            "describe_keys", "estimate_lidar_geometry", "lidar_projection_params", "load_town", "open_carla_loc",

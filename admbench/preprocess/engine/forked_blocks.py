@@ -14,8 +14,8 @@ import signal
 from pathlib import Path
 from typing import Any, Iterator
 
-from admbench.preprocess.blocks import Plan, run_block
-from admbench.preprocess.worker_setup import keep_large_blocks
+from admbench.preprocess.engine.blocks import Plan, run_block
+from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
 Task = tuple[int, int, int]
 _STATE: dict[str, Any] = {}

@@ -13,10 +13,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from admbench.errors import ConfigError, InputError
-from admbench.preprocess.base import RawFrame
-from admbench.preprocess.imu import imu_windows
-from admbench.preprocess.rosbag.bag_file import open_bag, read_messages, topic_connections
-from admbench.preprocess.rosbag.messages import (GT_TYPES, IMAGE, IMU, POINTCLOUD, gt_pose, image_to_rgb,
+from admbench.preprocess.readers.base import RawFrame
+from admbench.preprocess.transforms.imu import imu_windows
+from admbench.preprocess.readers.rosbag.bag_file import open_bag, read_messages, topic_connections
+from admbench.preprocess.readers.rosbag.messages import (GT_TYPES, IMAGE, IMU, POINTCLOUD, gt_pose, image_to_rgb,
                                                  imu_sample, pointcloud_to_points, stamp_ns)
 from admbench.time_match import match_nearest
 

@@ -13,15 +13,15 @@ from typing import Any, Sequence
 import cv2
 
 from admbench.errors import InputError
-from admbench.preprocess.base import RawFrame
-from admbench.preprocess.carla_loc.common_data import TownData
-from admbench.preprocess.carla_loc.conventions import rebase
-from admbench.preprocess.carla_loc.discovery import sequence_files
-from admbench.preprocess.carla_loc.frame_files import lidar_points, radar_detections, typical_image_size
-from admbench.preprocess.carla_loc.keys import CarlaLocKeys
-from admbench.preprocess.carla_loc.streams import files_with_timestamps, match_to_lidar
-from admbench.preprocess.image_header import check_image_size
-from admbench.preprocess.imu import N_SAMPLES, imu_windows
+from admbench.preprocess.readers.base import RawFrame
+from admbench.preprocess.readers.carla_loc.common_data import TownData
+from admbench.preprocess.readers.carla_loc.conventions import rebase
+from admbench.preprocess.readers.carla_loc.discovery import sequence_files
+from admbench.preprocess.readers.carla_loc.frame_files import lidar_points, radar_detections, typical_image_size
+from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys
+from admbench.preprocess.readers.carla_loc.streams import files_with_timestamps, match_to_lidar
+from admbench.preprocess.readers.image_header import check_image_size
+from admbench.preprocess.transforms.imu import N_SAMPLES, imu_windows
 
 
 class CarlaLocSequence:

@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any, Iterable
 import numpy as np
 
 from admbench.errors import InputError
-from admbench.preprocess.carla_loc.frame_files import lidar_points
+from admbench.preprocess.readers.carla_loc.frame_files import lidar_points
 
 if TYPE_CHECKING:
-    from admbench.preprocess.carla_loc.sequence import CarlaLocSequence
+    from admbench.preprocess.readers.carla_loc.sequence import CarlaLocSequence
 
 
 def _beam_centres(elev_deg: np.ndarray, bin_deg: float) -> np.ndarray:

@@ -14,8 +14,8 @@ from typing import Sequence
 
 from admbench.config.preprocess import WEATHERS
 from admbench.errors import InputError
-from admbench.preprocess.carla_loc.frame_files import child_dirs, sorted_frame_files
-from admbench.preprocess.carla_loc.keys import CarlaLocKeys
+from admbench.preprocess.readers.carla_loc.frame_files import child_dirs, sorted_frame_files
+from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys
 
 
 def find_towns(root: Path, towns: Sequence[str] | None) -> list[str]:

@@ -8,9 +8,9 @@ from typing import Sequence
 
 from admbench.config.preprocess import ImuParams, RosbagReader
 from admbench.errors import ConfigError, InputError
-from admbench.preprocess.base import DatasetSpec, register_reader
-from admbench.preprocess.rosbag.extrinsics import read_extrinsics
-from admbench.preprocess.rosbag.sequence import BagSequence
+from admbench.preprocess.readers.base import DatasetSpec, register_reader
+from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics
+from admbench.preprocess.readers.rosbag.sequence import BagSequence
 
 #: The `imu` parameters a caller leaves out.
 IMU_DEFAULTS = ImuParams()

@@ -12,11 +12,11 @@ damage), `extrinsics` (the extrinsics file), `sequence` (one bag's frames) and `
 reader). Importing this package registers the reader as "rosbag".
 """
 
-from admbench.preprocess.rosbag.extrinsics import read_extrinsics
-from admbench.preprocess.rosbag.messages import (ABSURD_NEAR, ABSURD_RANGE, GT_TYPES, IMAGE, IMU, POINTCLOUD,
+from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics
+from admbench.preprocess.readers.rosbag.messages import (ABSURD_NEAR, ABSURD_RANGE, GT_TYPES, IMAGE, IMU, POINTCLOUD,
                                                  image_to_rgb, pointcloud_to_points)
-from admbench.preprocess.rosbag.reader import IMU_DEFAULTS, open_rosbag
-from admbench.preprocess.rosbag.sequence import BagSequence
+from admbench.preprocess.readers.rosbag.reader import IMU_DEFAULTS, open_rosbag
+from admbench.preprocess.readers.rosbag.sequence import BagSequence
 
 __all__ = ["ABSURD_NEAR", "ABSURD_RANGE", "BagSequence", "GT_TYPES", "IMAGE", "IMU", "IMU_DEFAULTS", "POINTCLOUD",
            "image_to_rgb", "open_rosbag", "pointcloud_to_points", "read_extrinsics"]

@@ -60,8 +60,8 @@ def register_transform(transform: SensorTransform) -> SensorTransform:
 
 def _load_builtins() -> None:
     for mod in _BUILTIN:
-        if importlib.util.find_spec(f"admbench.preprocess.{mod}") is not None:
-            importlib.import_module(f"admbench.preprocess.{mod}")
+        if importlib.util.find_spec(f"admbench.preprocess.transforms.{mod}") is not None:
+            importlib.import_module(f"admbench.preprocess.transforms.{mod}")
 
 
 def get_transform(stream: str) -> SensorTransform | None:

@@ -4,7 +4,7 @@ Both take the same tasks — (plan index, start, stop) of one shard-aligned bloc
 `blocks.run_block` on them and yield the records as blocks finish, in any order. The store
 bytes do not depend on the engine or the number of workers. Dask reruns the task of a worker
 that dies; the parent journals only finished blocks, so nothing is counted twice. The Dask side
-lives in `dask_engine.py`.
+lives in `dask_cluster.py`.
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ import os
 from pathlib import Path
 from typing import Any, Iterator
 
-from admbench.preprocess.blocks import Plan, run_block
-from admbench.preprocess.dask_engine import run_dask  # noqa: F401 - both engines importable from here
-from admbench.preprocess.forked_blocks import Task, forked_pool, run_task
-from admbench.preprocess.worker_setup import keep_large_blocks
+from admbench.preprocess.engine.blocks import Plan, run_block
+from admbench.preprocess.engine.dask_cluster import run_dask  # noqa: F401 - both engines importable from here
+from admbench.preprocess.engine.forked_blocks import Task, forked_pool, run_task
+from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
 ENGINES = ("local", "dask")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from admbench.preprocess.carla_loc.options import TEST_TOWNS
+from admbench.preprocess.readers.carla_loc.options import TEST_TOWNS
 
 
 def split_of(town: str, test_towns: Sequence[str] = TEST_TOWNS) -> str:

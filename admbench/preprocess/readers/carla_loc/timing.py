@@ -2,7 +2,7 @@
 
 CARLA in synchronous mode stamps every sensor with the same simulation clock, so streams are matched
 by nearest timestamp within half a sample period (`admbench.time_match`); nothing is interpolated across
-sensors except the IMU, which the shared `admbench.preprocess.imu.imu_windows` resamples over each frame
+sensors except the IMU, which the shared `admbench.preprocess.transforms.imu.imu_windows` resamples over each frame
 interval.
 """
 

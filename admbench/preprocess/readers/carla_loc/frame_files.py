@@ -13,9 +13,9 @@ from typing import Sequence
 import numpy as np
 
 from admbench.errors import InputError
-from admbench.preprocess.carla_loc.conventions import radar_to_right_handed, vectors_to_right_handed
-from admbench.preprocess.image_header import image_size
-from admbench.preprocess.safe_pickle import safe_load
+from admbench.preprocess.readers.carla_loc.conventions import radar_to_right_handed, vectors_to_right_handed
+from admbench.preprocess.readers.image_header import image_size
+from admbench.preprocess.readers.safe_pickle import safe_load
 
 
 def sorted_frame_files(folder: Path, suffixes: Sequence[str]) -> list[Path]:

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from admbench.errors import InputError
-from admbench.preprocess.carla_loc.conventions import carla_poses_to_right_handed
+from admbench.preprocess.readers.carla_loc.conventions import carla_poses_to_right_handed
 from admbench.yaml_io import load_yaml
 
 

@@ -24,9 +24,9 @@ import numpy as np
 from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams, KittiReader
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
-from admbench.preprocess.base import DatasetSpec, RawFrame, register_reader
-from admbench.preprocess.imu import imu_windows, parse_timestamps
-from admbench.preprocess.kitti_text import check_oxts_folder, check_poses, check_times
+from admbench.preprocess.readers.base import DatasetSpec, RawFrame, register_reader
+from admbench.preprocess.transforms.imu import imu_windows, parse_timestamps
+from admbench.preprocess.readers.kitti_text import check_oxts_folder, check_poses, check_times
 
 #: The devkit readme's "Mapping to Raw Data" table: sequence -> (raw drive, first, last sync frame).
 DEVKIT_MAPPING: dict[str, tuple[str, int, int]] = {
@@ -146,7 +146,7 @@ def expected_image_size(p2: np.ndarray) -> tuple[int, int] | None:
 
 def load_image(path: Path, k: int, expected: tuple[int, int] | None = None) -> np.ndarray:
     """image_2 PNG as (H, W, 3) uint8 RGB; refused before decoding when its header is far beyond ``expected``."""
-    from admbench.preprocess.image_header import check_image_size
+    from admbench.preprocess.readers.image_header import check_image_size
 
     if not path.is_file():
         raise InputError("missing image", path=path, frame=k)
