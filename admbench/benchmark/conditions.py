@@ -6,9 +6,9 @@ on the store's raw arrays (frames first; ``frames`` are the sequence's frame or 
 ``masked`` function that marks frames invalid (masked by the model, skipped by KISS-ICP). Nothing else needs
 to change: the runner, KISS-ICP and the learned model all apply conditions through `apply` / `masked_frames`.
 
-Scene conditions (a different world, e.g. a degenerate tunnel) are not sensor operations on stored frames: they
-need another store of the same sequences. `SCENE_CONDITIONS` is where such an entry (a name -> store path
-rule) goes; it is empty because no such store is generated yet.
+A scene condition (``scene=True``, e.g. ``tunnel``) is another world, not an operation on stored frames: the
+same sequences driven through it, in a second store the user names (``--scene tunnel=STORE``); every sensor
+sees it, it has one level (severity ``-``, like clean), and it is run only when its store is given.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from admbench.errors import ConfigError
 
 SEVERITIES = ("light", "moderate", "heavy")
 CLEAN = "clean"
+ALL_SENSORS = ("lidar", "rgb", "imu", "radar")
 
 #: (raw, frames, level, context, condition name) -> raw; frames first, in the store's units
 Operation = Callable[[np.ndarray, np.ndarray, Any, SequenceContext, str], np.ndarray]
@@ -43,14 +44,15 @@ class Condition:
     masked: dict[str, MaskRule] = field(default_factory=dict)
     acts_on: str = ""                           #: "points", "image", "samples" (for the docs and table)
     version: int = 1                            #: bump when the operation changes: finished cells are redone
+    scene: bool = False                         #: another world: read from the store given for it, one level
 
     @property
     def sensors(self) -> tuple[str, ...]:
-        """Sensors whose data this condition changes."""
-        return tuple(dict.fromkeys([*self.operations, *self.masked]))
+        """Sensors whose data this condition changes (a scene: all of them)."""
+        return ALL_SENSORS if self.scene else tuple(dict.fromkeys([*self.operations, *self.masked]))
 
     def level(self, severity: str) -> Any:
-        return None if self.name == CLEAN else self.levels[severity]
+        return None if self.name == CLEAN or self.scene else self.levels[severity]
 
 
 CONDITIONS: dict[str, Condition] = {}
@@ -60,7 +62,7 @@ def register(condition: Condition) -> Condition:
     """Add a condition to the registry (names are unique; every severity needs a level)."""
     if condition.name in CONDITIONS:
         raise ValueError(f"condition {condition.name!r} registered twice")
-    if condition.name != CLEAN and set(condition.levels) != set(SEVERITIES):
+    if condition.name != CLEAN and not condition.scene and set(condition.levels) != set(SEVERITIES):
         raise ValueError(f"condition {condition.name!r}: levels for {', '.join(SEVERITIES)} needed")
     CONDITIONS[condition.name] = condition
     return condition
@@ -111,9 +113,32 @@ register(Condition("temporal-misalign", "IMU clock offset: each window holds the
                    {"light": 0.010, "moderate": 0.025, "heavy": 0.050}, "s", {"imu": imu_ops.clock_offset},
                    acts_on="samples"))
 
-#: Scene conditions (another world for the same sequences, e.g. a degenerate tunnel): name -> rule giving the
-#: store to read instead. None is defined: such stores are not generated yet (see the module docstring).
-SCENE_CONDITIONS: dict[str, Callable[[str], str]] = {}
+register(Condition("tunnel", "the same drives through a tunnel: smooth walls and a ceiling only, degenerate along "
+                   "the road for scan matching (`admbench synth kitti --scene tunnel`; its store via --scene "
+                   "tunnel=STORE)", {}, "", acts_on="world", scene=True))
+
+
+def severities_of(name: str, severities: list[str]) -> list[str]:
+    """The severities a condition is run at: clean and scenes have one level ("-"), the others those asked for."""
+    cond = CONDITIONS.get(name)
+    return ["-"] if name == CLEAN or (cond is not None and cond.scene) else list(severities)
+
+
+def parse_scenes(items: list[str] | None) -> dict[str, str]:
+    """``--scene NAME=STORE`` (repeatable) -> {scene condition: store path}; names must be scene conditions."""
+    scenes: dict[str, str] = {}
+    for item in items or []:
+        name, sep, path = item.partition("=")
+        name = name.strip()
+        known = [c.name for c in CONDITIONS.values() if c.scene]
+        if not sep or not path.strip():
+            raise ConfigError(f"--scene expects NAME=STORE, e.g. tunnel=tunnel_test.zarr; got {item!r}")
+        if name not in known:
+            raise ConfigError(f"--scene {name!r}: not a scene condition; known: {', '.join(known)}")
+        if name in scenes:
+            raise ConfigError(f"--scene {name}: given twice")
+        scenes[name] = path.strip()
+    return scenes
 
 
 def get(name: str) -> Condition:
@@ -122,11 +147,16 @@ def get(name: str) -> Condition:
     return CONDITIONS[name]
 
 
-def parse_conditions(text: str | None) -> list[str]:
-    """``--conditions`` (comma list; default all) -> names, clean always first (every ratio needs it)."""
-    names = [n.strip() for n in (text or "").split(",") if n.strip()] or list(CONDITIONS)
+def parse_conditions(text: str | None, scenes: dict[str, Any] | None = None) -> list[str]:
+    """``--conditions`` (comma list; default all) -> names, clean always first (every ratio needs it), then every
+    scene whose store is given (``scenes``) if not listed. A scene named without its store is refused."""
+    scenes = scenes or {}
+    names = [n.strip() for n in (text or "").split(",") if n.strip()] or \
+        [n for n, c in CONDITIONS.items() if not c.scene]
+    names += [n for n in scenes if n not in names]
     for n in names:
-        get(n)
+        if get(n).scene and n not in scenes:
+            raise ConfigError(f"--conditions {n}: a scene condition reads its own store; give --scene {n}=STORE")
     if len(set(names)) != len(names):
         raise ConfigError(f"--conditions {text!r}: a condition is given twice")
     return [CLEAN] + [n for n in names if n != CLEAN]

@@ -23,7 +23,7 @@ def columns(names: list[str], severities: list[str]) -> list[tuple[str, str]]:
     cols = [CLEAN_KEY]
     for c in names:
         if c != conditions.CLEAN:
-            cols += [(c, s) for s in severities]
+            cols += [(c, s) for s in conditions.severities_of(c, severities)]
     return cols
 
 
@@ -58,7 +58,8 @@ def markdown(report: dict[str, Any]) -> str:
              f"Values are mean ± std over training seeds (n in the methods list). mRR: mean over conditions of "
              f"clean ÷ corrupted error (1 = unaffected); mCE: mean over conditions of error ÷ the reference's. "
              f"Wall time of this run {report['wall_seconds']:.0f} s; all cells' own times (cells kept from an "
-             f"earlier run included) {report.get('cell_seconds', 0):.0f} s.", ""]
+             f"earlier run included) {report.get('cell_seconds', 0):.0f} s."
+             + "".join(f" Scene {n}: store `{p}`." for n, p in (report.get("scenes") or {}).items()), ""]
     corrupted = [c for c in names if c != conditions.CLEAN]
     for metric, (title, unit) in UNITS.items():
         head = [f"{title} ({unit})"] + [column_name(c, sev) for c in cols] + ["mRR", "mCE"]

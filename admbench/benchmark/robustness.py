@@ -32,6 +32,7 @@ class Options:
     workers: int = 1
     device: str = "cpu"
     overwrite: bool = False
+    scenes: dict[str, Path] = field(default_factory=dict)   #: scene condition -> its store (same sequences)
 
 
 def _sequences(store: Path, wanted: list[str] | None) -> list[str]:
@@ -48,12 +49,31 @@ def _sequences(store: Path, wanted: list[str] | None) -> list[str]:
     return list(wanted)
 
 
+def _check_scenes(scenes: dict[str, Path], store: Path, sequences: list[str]) -> None:
+    """A scene's store must be another world of the same drives: the evaluated sequences, the same dataset."""
+    from admbench.store import open_store
+
+    dataset = open_store(store, verify=False).attrs.get("dataset")
+    for name, path in scenes.items():
+        if not Path(path).exists():
+            raise AdmbenchError(f"--scene {name}={path}: no such store")
+        scene = open_store(path, verify=False)
+        missing = [q for q in sequences if q not in scene.sequences()]
+        if missing:
+            raise AdmbenchError(f"--scene {name}={path}: lacks sequence(s) {', '.join(missing)} of --store {store}")
+        if scene.attrs.get("dataset") != dataset:
+            raise AdmbenchError(f"--scene {name}={path}: a {scene.attrs.get('dataset')} store, --store is {dataset}")
+
+
 def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Run (or resume) the benchmark into ``opts.out``; returns the report written to robustness.json."""
     t0 = time.perf_counter()
-    names = conditions.parse_conditions(",".join(opts.condition_names or []))
+    scenes = {name: Path(path) for name, path in opts.scenes.items()}
+    names = conditions.parse_conditions(",".join(opts.condition_names or []), scenes)
     severities = conditions.parse_severities(",".join(opts.severities))
     sequences = _sequences(opts.store, opts.sequences)
+    scenes = {n: p for n, p in scenes.items() if n in names}
+    _check_scenes(scenes, opts.store, sequences)
     if opts.prior_store is not None and not Path(opts.prior_store).exists():
         raise AdmbenchError(f"--prior-store {opts.prior_store}: no such store")
     inputs = Inputs(Path(opts.store), sequences, [Path(r) for r in opts.runs], opts.raw, opts.seeds,
@@ -63,13 +83,15 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     reference = opts.reference or ("kiss-icp" if "kiss-icp" in keys else None)
     if reference is not None and reference not in keys:
         raise ConfigError(f"--reference {reference!r}: not one of the methods ({', '.join(keys)})")
-    out = output.prepare(opts.out, [opts.store, opts.raw, opts.prior_store, *opts.runs], overwrite=opts.overwrite)
+    out = output.prepare(opts.out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values()],
+                         overwrite=opts.overwrite)
     plan = plan_cells(methods, names, severities)
     say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
         f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
     job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
-    records = execute(plan, job, out, opts.workers, say)
+    records = execute(plan, job, out, opts.workers, say, scenes=scenes)
     report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
+    report["scenes"] = {n: str(p) for n, p in scenes.items()}
     report["wall_seconds"] = time.perf_counter() - t0
     report["cell_seconds"] = float(sum(r["seconds"] for r in records))   # every cell's own time, kept ones too
     paths = render.write_all(report, out)

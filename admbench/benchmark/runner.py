@@ -44,7 +44,7 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -
                     plan.unaffected[(m.key, name)] = "n/a (no " + "/".join(SENSOR_NAMES.get(s, s) for s in cond.sensors) + ")"
                     continue
             for rep in m.replicates:
-                for sev in (["-"] if name == conditions.CLEAN else severities):
+                for sev in conditions.severities_of(name, severities):
                     plan.cells.append(Cell(m, rep, name, sev))
     return plan
 
@@ -70,18 +70,24 @@ def usable_cpus() -> int:
         return os.cpu_count() or 1
 
 
-def execute(plan: Plan, job: Job, out: Path, workers: int = 1,
-            say: Callable[[str], None] = print) -> list[dict[str, Any]]:
-    """The records of every planned cell: read where finished with the same fingerprint, computed otherwise."""
+def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
+            scenes: dict[str, Path] | None = None) -> list[dict[str, Any]]:
+    """The records of every planned cell: read where finished with the same fingerprint, computed otherwise.
+
+    A scene condition's cells read the store ``scenes`` gives for it (same sequences, another world)."""
     if workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {workers}")
-    store_id = store_identity(job.store, job.sequences)
+    scenes = {name: Path(path) for name, path in (scenes or {}).items()}
+    identities = {Path(job.store): store_identity(job.store, job.sequences)}
     records: list[dict[str, Any] | None] = [None] * len(plan.cells)
     todo = []
     total, kept = len(plan.cells), 0
     for i, cell in enumerate(plan.cells):
-        cjob = Job(**{**job.__dict__, "condition": cell.condition, "severity": cell.severity})
-        want = fingerprint(cell, cjob, store_id)
+        store = scenes.get(cell.condition, Path(job.store))
+        if store not in identities:
+            identities[store] = store_identity(store, job.sequences)
+        cjob = Job(**{**job.__dict__, "condition": cell.condition, "severity": cell.severity, "store": store})
+        want = fingerprint(cell, cjob, identities[store])
         done = read_cell(cell.path(out), want)
         if done is not None:
             records[i] = done

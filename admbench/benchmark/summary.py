@@ -83,9 +83,10 @@ def _mean_weights(items: list[dict | None]) -> dict | None:
 def effective(values: dict[tuple[str, str], float | None], unaffected: bool, condition: str,
               severities: list[str]) -> list[float | None]:
     """A method's error per severity under ``condition``; an unaffected method's is its clean error."""
+    levels = conditions.severities_of(condition, severities)
     if unaffected:
-        return [values.get(CLEAN_KEY)] * len(severities)
-    return [values.get((condition, s)) for s in severities]
+        return [values.get(CLEAN_KEY)] * len(levels)
+    return [values.get((condition, s)) for s in levels]
 
 
 def summarise(values: dict[str, dict[tuple[str, str], float | None]], names: list[str], severities: list[str],

@@ -41,6 +41,9 @@ def robustness_command(
     prior_store: Optional[Path] = typer.Option(None, "--prior-store", help="Store whose training ground truth "
                                                "gives the constant-velocity step (default: the benchmarked "
                                                "store itself, marked as an oracle prior)."),
+    scene: Optional[List[str]] = typer.Option(None, "--scene", help="A scene condition's store, NAME=STORE "
+                                              "(repeatable), e.g. tunnel=tunnel_test.zarr: the same sequences "
+                                              "driven through another world (admbench synth kitti --scene tunnel)."),
     condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
     workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes."),
     device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N "
@@ -50,6 +53,7 @@ def robustness_command(
                                    "folder); without it a rerun resumes."),
 ) -> None:
     """Run every method under every degradation on the same frames: t_rel, ATE*, mRR, mCE, router weights."""
+    from admbench.benchmark.conditions import parse_scenes
     from admbench.benchmark.robustness import Options, run_robustness
     from admbench.seed_sets import parse_seeds
 
@@ -58,7 +62,8 @@ def robustness_command(
                    seeds=parse_seeds(seeds) if seeds else None, condition_names=comma_list(condition_list) or None,
                    severities=comma_list(severities) or ["moderate"], methods=comma_list(methods) or None,
                    reference=reference, prior_store=prior_store, condition_seed=condition_seed, workers=workers,
-                   device=device, overwrite=overwrite)
+                   device=device, overwrite=overwrite,
+                   scenes={n: Path(p) for n, p in parse_scenes(scene).items()})
     if opts.runs == [] and opts.methods and "adm-fusion" in opts.methods:
         from admbench.errors import ConfigError
 

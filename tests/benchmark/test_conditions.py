@@ -13,7 +13,7 @@ from admbench.errors import ConfigError
 from tests.benchmark.helpers import N_FRAMES, context, window
 
 FRAMES = np.arange(1, 12)
-DEGRADING = [c for c in conditions.CONDITIONS if c != conditions.CLEAN]
+DEGRADING = [c for c, cond in conditions.CONDITIONS.items() if c != conditions.CLEAN and not cond.scene]
 
 
 def _apply(name, severity, seed=0, frames=FRAMES):
@@ -124,3 +124,19 @@ def test_unknown_names_are_config_errors():
         conditions.parse_severities("light,extreme")
     assert conditions.parse_conditions("imu-noise")[0] == conditions.CLEAN
     assert conditions.parse_severities("heavy,light") == ["light", "heavy"]
+
+
+def test_a_scene_condition_runs_only_with_its_store_and_at_one_level():
+    assert conditions.get("tunnel").scene and set(conditions.get("tunnel").sensors) >= {"lidar", "rgb", "imu"}
+    assert "tunnel" not in conditions.parse_conditions(None)                   # no store given: not run
+    assert "tunnel" in conditions.parse_conditions(None, {"tunnel": "t.zarr"})
+    with pytest.raises(ConfigError, match="give --scene tunnel=STORE"):
+        conditions.parse_conditions("tunnel")
+    assert conditions.severities_of("tunnel", ["light", "heavy"]) == ["-"]
+    assert conditions.severities_of("imu-bias", ["light", "heavy"]) == ["light", "heavy"]
+    assert conditions.parse_scenes(["tunnel=a/b.zarr"]) == {"tunnel": "a/b.zarr"}
+    for bad, message in ((["tunnel"], "expects NAME=STORE"), (["fog=x.zarr"], "not a scene condition"),
+                         (["lidar-range=x.zarr"], "not a scene condition"),
+                         (["tunnel=a", "tunnel=b"], "given twice")):
+        with pytest.raises(ConfigError, match=message):
+            conditions.parse_scenes(bad)

@@ -142,6 +142,39 @@ def test_bad_inputs_are_one_line_errors(setup, tmp_path, capsys):
     assert (mine / "notes.txt").read_text() == "keep me"
 
 
+def test_a_scene_condition_reads_its_own_store_once_for_every_method(setup, tmp_path, capsys):
+    """`--scene tunnel=STORE`: the same drive through the tunnel, one cell per method (no severities), scored
+    against the scene store's own ground truth; a scene store without the sequence is refused."""
+    from admbench.synth import generate_kitti
+    from admbench.synth.world import WorldOptions
+
+    base, store, run = setup
+    raw = tmp_path / "tunnel"
+    generate_kitti(raw, sequences=("00",), frames=FRAMES, seed=8, image_size=(160, 48), lidar_beams=16,
+                   lidar_columns=256, shadows=False, workers=1, world=WorldOptions(scene="tunnel"))
+    tunnel = tmp_path / "tunnel.zarr"
+    assert main(["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"),
+                 "--sensors", "lidar,imu", "-o", str(tunnel), "--no-progress", "-j", "1",
+                 "--lidar-height", "16", "--lidar-width", "128"]) == 0
+    out = tmp_path / "bench"
+    assert _bench(store, run, out, "--scene", f"tunnel={tunnel}", "--severities", "light,moderate") == 0
+    report = json.loads((out / "robustness.json").read_text())
+    adm, kiss = report["methods"]
+    assert report["conditions"] == ["clean", "lidar-dropout", "imu-noise", "tunnel"]
+    assert report["scenes"] == {"tunnel": str(tunnel)}
+    for m in (adm, kiss):
+        assert "tunnel/-" in report["cells"][m] and not any(k.startswith("tunnel/l") for k in report["cells"][m])
+        assert _pooled(report, m, "tunnel/-") != _pooled(report, m, "clean/-")
+        assert report["summary"]["ate"][m]["rr"]["tunnel"] is not None
+    cell = json.loads(next((out / "cells" / kiss / "tunnel").rglob("*.json")).read_text())
+    assert cell["frames"] == FRAMES
+    assert "tunnel" in (out / "robustness.md").read_text().split("## ATE*")[1].splitlines()[2]
+    capsys.readouterr()
+    assert main(["benchmark", "robustness", "--store", str(store), "-o", str(tmp_path / "o"), "--methods",
+                 "zero-motion", "--scene", f"tunnel={tmp_path / 'none.zarr'}"]) == 2
+    assert "no such store" in capsys.readouterr().err
+
+
 def test_workers_compute_the_same_cells(setup, capsys):
     base, store, run = setup
     one, two = base / "one", base / "two"
