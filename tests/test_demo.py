@@ -1,13 +1,13 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
 Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
-package data `admbench/eval/data/demo_spread.json`): training seeds 0, 1, 2 on this CPU (AVX2, where
+package data `admbench/eval/data/demo_spread.json`) on the demo as it is (the detailed street, the CARLA-Loc
+store at its LiDAR's own field of view): training seeds 0, 1, 2 on this CPU (AVX2, where
 `ATEN_CPU_CAPABILITY=avx2` is the native path) natively and with no vector kernels (`ATEN_CPU_CAPABILITY=default`,
-`ONEDNN_MAX_CPU_ISA=SSE41`), seed 0 with oneDNN limited to SSE4.1, plus the AVX-512/AMX machine of the same kind
-a fresh clone ran on (seed 0): 8 runs. Over those, held-out t_rel 6.61-14.14 % (asserted <= 16), the
-degradation-trained twin's t_rel gap (degraded - clean) 0.19-0.50x the clean-trained model's (asserted < 1x), and
-its IMU rotation-weight ratio x0.44-x0.97: the weight fell in every run, but at native seed 1 only by 3 %, so
-that assert (< 1) has the thinnest margin of all and is the first to revisit with more seeds.
+`ONEDNN_MAX_CPU_ISA=SSE41`): 6 runs. Over those, held-out t_rel 7.73-13.02 % (asserted <= 16) and the
+degradation-trained twin's IMU rotation-weight ratio x0.48-x0.88 (asserted < 1). Degrading the IMU moved the
+twin's drift less than the clean-trained model's in 5 of the 6 runs (gap 2.4-26.5 points against 19.1-64.9;
+native seed 0: 26.5 against 19.1), so that is not asserted: the test checks that the summary words it as not held.
 
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
@@ -73,7 +73,7 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 6.61-14.14 % (module docstring)
+    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 7.73-13.02 % (module docstring)
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
@@ -113,14 +113,17 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
     # the paper's claim: in the rotation branch (the one that relies on the gyro) the degradation-trained model
-    # lowers the IMU's weight on degraded steps: measured x0.44-x0.97 over seeds and CPUs (module docstring)
+    # lowers the IMU's weight on degraded steps: measured x0.48-x0.88 over seeds and CPUs (module docstring)
     assert head["weights"]["rotation"]["ratio"] < 1.0, head["weights"]
-    # ... and degradation moves its drift less than it moves the clean-trained model's (measured 0.19-0.50x)
-    gap = head["t_rel_gap_percent"]
-    assert gap["degradation-trained"] < gap["clean-trained"], gap
     claims = summary["claims"]   # the summary states the measured ranges, and words only what held in all runs
     assert claims["measured"] and claims["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
     assert "in every measured run" in claims["statements"][1]
+    # the smaller drift gap of the twin held in 5 of 6 runs: a claim the summary must not word as held
+    from admbench.demo_claims import held_in_every_run, measured_spread
+
+    assert claims["held_in_every_run"] == held_in_every_run(list(measured_spread()["runs"].values()))
+    assert not claims["held_in_every_run"]["degradation_moves_degradation_trained_twin_less"]
+    assert "not in every run the smaller" in claims["statements"][2]
     # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
     assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
         summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])
