@@ -68,11 +68,10 @@ def _check_scenes(scenes: dict[str, Path], store: Path, sequences: list[str]) ->
 def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Run (or resume) the benchmark into ``opts.out``; returns the report written to robustness.json."""
     t0 = time.perf_counter()
-    scenes = {name: Path(path) for name, path in opts.scenes.items()}
-    names = conditions.parse_conditions(",".join(opts.condition_names or []), scenes)
+    names = conditions.parse_conditions(",".join(opts.condition_names or []), opts.scenes)
     severities = conditions.parse_severities(",".join(opts.severities))
     sequences = _sequences(opts.store, opts.sequences)
-    scenes = {n: p for n, p in scenes.items() if n in names}
+    scenes = {n: Path(p) for n, p in opts.scenes.items()}
     _check_scenes(scenes, opts.store, sequences)
     if opts.prior_store is not None and not Path(opts.prior_store).exists():
         raise AdmbenchError(f"--prior-store {opts.prior_store}: no such store")

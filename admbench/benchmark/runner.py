@@ -77,7 +77,7 @@ def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[st
     A scene condition's cells read the store ``scenes`` gives for it (same sequences, another world)."""
     if workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {workers}")
-    scenes = {name: Path(path) for name, path in (scenes or {}).items()}
+    scenes = scenes or {}
     identities = {Path(job.store): store_identity(job.store, job.sequences)}
     records: list[dict[str, Any] | None] = [None] * len(plan.cells)
     todo = []
