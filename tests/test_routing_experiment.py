@@ -66,7 +66,7 @@ def _fake_result(ratio_rot: float, gap_trained: float, gap_clean: float) -> dict
     drift = {"clean": {"t_rel_percent": 10.0}, "degraded": {"t_rel_percent": 12.0}}
     return {"models": {m: {"weights": {"rotation": w(ratio_rot), "translation": w(0.9)}, "drift": drift}
                        for m in ("degradation-trained", "clean-trained")},
-            "headline": {"t_rel_gap_percent": {"degradation-trained": gap_trained, "clean-trained": gap_clean}}}
+            "headline": {"sensor": "rgb", "t_rel_gap_percent": {"degradation-trained": gap_trained, "clean-trained": gap_clean}}}
 
 
 def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():
@@ -78,8 +78,9 @@ def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():
     agg = res["headline"]["weight_ratio"]["rotation"]
     assert agg["n"] == 3 and agg["mean"] == pytest.approx(0.7) and agg["min"] == 0.4 and agg["max"] == 1.1
     assert agg["std"] == pytest.approx(0.360555, rel=1e-5)            # sample std over the seeds
+    assert res["headline"]["sensor"] == "rgb"                           # the degraded sensor, named
     held = res["headline"]["in_every_seed"]
-    assert held["imu_weight_falls_translation"] and not held["imu_weight_falls_rotation"]   # seed 2: x1.1
+    assert held["weight_falls_translation"] and not held["weight_falls_rotation"]   # seed 2: x1.1
     assert not held["degradation_trained_gap_smaller"]                                       # seed 2: 4 > 3
     assert summarise({0: _fake_result(0.4, 1.0, 5.0)})["headline"]["in_every_seed"]["degradation_trained_gap_smaller"]
 

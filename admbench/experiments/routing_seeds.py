@@ -2,9 +2,9 @@
 
 One seed's weight ratio is one draw: it moves with the seed and with the CPU's kernels. Run over a
 seed set, each seed is a complete routing experiment in ``OUT/seed-N/`` and ``OUT/routing_seeds.json``
-holds, per model and branch, every seed's IMU weight (clean, degraded, ratio) and drift, their
-aggregate (mean, std, min, max, n), and what held in every seed (the ratio below 1, the
-degradation-trained twin's drift gap below the clean-trained one's).
+holds, per model and branch, every seed's router weight of the degraded sensor (clean, degraded, ratio)
+and drift, their aggregate (mean, std, min, max, n), and what held in every seed (the ratio below 1,
+the degradation-trained twin's drift gap below the clean-trained one's).
 """
 
 from __future__ import annotations
@@ -51,11 +51,15 @@ def summarise(per_seed: dict[int, dict]) -> dict:
     gaps = {model: {s: r["headline"]["t_rel_gap_percent"][model] for s, r in per_seed.items()} for model in MODELS}
     ratios = {b: out["models"]["degradation-trained"]["weights"][b]["ratio"]["per_seed"] for b in BRANCHES}
     finite = lambda v: isinstance(v, (int, float)) and math.isfinite(v)  # noqa: E731
+    sensors = {r["headline"].get("sensor", "imu") for r in per_seed.values()}
+    if len(sensors) > 1:
+        raise ValueError(f"routing seeds degrade different sensors: {sorted(sensors)}")
     out["headline"] = {
+        "sensor": sensors.pop() if sensors else None,
         "weight_ratio": {b: aggregate(v.values()) for b, v in ratios.items()},
         "t_rel_gap_percent": {m: aggregate(v.values()) for m, v in gaps.items()},
         "in_every_seed": {
-            **{f"imu_weight_falls_{b}": all(finite(r) and r < 1.0 for r in v.values()) for b, v in ratios.items()},
+            **{f"weight_falls_{b}": all(finite(r) and r < 1.0 for r in v.values()) for b, v in ratios.items()},
             # a gap read back as null (no 100 m segment: no t_rel) holds no claim, as NaN did
             "degradation_trained_gap_smaller": all(finite(gaps["degradation-trained"][s]) and finite(
                 gaps["clean-trained"][s]) and gaps["degradation-trained"][s] < gaps["clean-trained"][s]
@@ -118,7 +122,8 @@ def report_lines(result: dict) -> list[str]:
                      if a["n"] else "no finite value")
     h = result["headline"]
     lines = [f"seeds {', '.join(map(str, result['seeds']))}:"]
-    lines += [f"  IMU weight ratio degraded/clean, degradation-trained, {b}: {fmt(a)}"
+    sensor = {"imu": "IMU", "rgb": "camera", "lidar": "LiDAR", "radar": "radar"}.get(h.get("sensor"), h.get("sensor"))
+    lines += [f"  {sensor} router weight ratio degraded/clean, degradation-trained, {b}: {fmt(a)}"
               for b, a in h["weight_ratio"].items()]
     lines += [f"  t_rel gap degraded - clean (points), {m}: {fmt(a)}" for m, a in h["t_rel_gap_percent"].items()]
     lines += [f"  in every seed: {k.replace('_', ' ')}: {'yes' if v else 'no'}" for k, v in h["in_every_seed"].items()]

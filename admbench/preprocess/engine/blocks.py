@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from admbench.errors import InputError
+from admbench.preprocess.float16 import to_float32
 from admbench.preprocess.readers.base import SequenceSource
 from admbench.preprocess.transforms import SensorTransform
 from admbench.preprocess.engine.worker_setup import frame_worker
@@ -39,7 +40,7 @@ def _channel_sums(values: np.ndarray, mask: np.ndarray | None) -> list[list[floa
 
     The mask multiplies instead of selecting: no gather of the masked cells, half the time per frame.
     """
-    flat = values.reshape(values.shape[0], -1).astype(np.float32)
+    flat = to_float32(values.reshape(values.shape[0], -1))
     if mask is None:
         count, weighted = float(flat.shape[1]), flat
     else:

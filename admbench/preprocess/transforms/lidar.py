@@ -8,21 +8,20 @@ Speed: every point goes through the same arithmetic without being compacted firs
 outside the field of view or the range limits are sent to one spare pixel that is thrown
 away), pixel ids are formed in float32 (exact below 2^24 pixels) and the vertex image is one
 gather from a coordinate array whose extra zero column serves the empty pixels. The float16
-image is written by OpenCV's vectorised conversion (numpy's cast is scalar, ~2 ns a value);
-both round to nearest even, bit for bit.
+image is written by OpenCV's vectorised conversion (`admbench.preprocess.float16`; numpy's cast is
+scalar, ~2 ns a value); both round to nearest even, bit for bit.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any
 
-import cv2
 import numpy as np
 
 from admbench.config.fields import section_defaults
 from admbench.config.preprocess import LidarParams
+from admbench.preprocess.float16 import nonzero_float16, to_float16
 from admbench.preprocess.transforms.normals import vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
@@ -110,41 +109,13 @@ def lidar_image(points: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, n
     return {"lidar": image}, {"points": len(points), "filled": n_filled, "pixels": filled.size}
 
 
-def to_float16(src: np.ndarray, out: np.ndarray) -> None:
-    """out[...] = src (float32) rounded to float16, as ``src.astype(np.float16)`` but vectorised."""
-    if _opencv_float16_exact() and src.ndim >= 2 and src.flags.c_contiguous and out.flags.c_contiguous:
-        width = src.shape[-1]
-        flat_out = out.reshape(-1, width)
-        got = cv2.multiply(np.asarray(src, dtype=np.float32).reshape(-1, width), 1.0, dtype=cv2.CV_16F,
-                           dst=flat_out)
-        if not np.shares_memory(got, out):
-            flat_out[...] = got
-        return
-    out[...] = src
-
-
-@functools.cache
-def _opencv_float16_exact() -> bool:
-    """Whether this OpenCV converts float32 -> float16 exactly as numpy (ties to even, subnormals, overflow)."""
-    probe = np.array([0.0, -0.0, 1.0, 1 / 3, -2.5e-3, 1.0 + 2.0 ** -11, 1.0 + 3 * 2.0 ** -11, 6.0e-8, 2.0 ** -25,
-                      3.0e-5, 65504.0, 65519.0, 65520.0, 1e9, -1e9, 119.99, -79.5001], dtype=np.float32)
-    try:
-        got = cv2.multiply(probe.reshape(1, -1), 1.0, dtype=cv2.CV_16F)
-    except cv2.error:
-        return False
-    with np.errstate(over="ignore"):
-        want = probe.astype(np.float16)
-    return got.dtype == np.float16 and got.shape == (1, probe.size) and \
-        np.array_equal(got.ravel().view(np.uint16), want.view(np.uint16))
-
-
 def _validate(params: dict[str, Any]) -> None:
     """The section's own check (one set of rules and messages for the CLI, the store and library callers)."""
     LidarParams(**{key: params[key] for key in DEFAULTS}).check()
 
 
 def _filled(image: np.ndarray) -> np.ndarray:
-    return np.any(image[3:] != 0, axis=0)
+    return nonzero_float16(image[3:]).any(axis=0) if image.dtype == np.float16 else np.any(image[3:] != 0, axis=0)
 
 
 register_transform(SensorTransform(
