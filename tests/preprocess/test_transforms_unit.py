@@ -239,3 +239,21 @@ def test_resize_constant_image_and_upscale():
 def test_resize_rejects_non_rgb8(bad):
     with pytest.raises(ValueError, match="uint8"):
         resize_rgb(bad, 5, 5)
+
+
+@pytest.mark.parametrize("width", [256, 1024, 2048])
+def test_fast_columns_equal_the_exact_float32_definition(width):
+    """Points on and beside every column boundary, on the axes, near the sensor, far, signed zeros, NaN, inf."""
+    from admbench.preprocess.transforms.lidar import _exact_columns, image_columns
+
+    rng = np.random.default_rng(width)
+    k = np.repeat(np.arange(width + 1), 40)
+    theta = np.pi * (1 - 2 * k / width) + rng.normal(0.0, 1e-6, k.size) * (rng.random(k.size) < 0.5)
+    radius = rng.choice([2e-3, 0.5, 20.0, 120.0], k.size)
+    x = np.concatenate([np.cos(theta) * radius, rng.normal(0, 30, 20_000), [0, -0.0, 1, -1, -5, np.nan, np.inf, 0, -3]])
+    y = np.concatenate([np.sin(theta) * radius, rng.normal(0, 30, 20_000), [0, 0, -0.0, -0.0, 0, 1, 1, np.nan, -0.0]])
+    x, y = x.astype(np.float32), y.astype(np.float32)
+    with np.errstate(invalid="ignore"):
+        fast, exact = image_columns(x, y, width), _exact_columns(x, y, width)
+    assert fast.dtype == exact.dtype == np.float32
+    assert np.array_equal(fast, exact, equal_nan=True)

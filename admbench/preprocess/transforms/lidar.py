@@ -14,9 +14,11 @@ scalar, ~2 ns a value); both round to nearest even, bit for bit.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
+import cv2
 import numpy as np
 
 from admbench.config.fields import section_defaults
@@ -57,12 +59,7 @@ def spherical_projection(points: np.ndarray, *, height: int = _DEFAULT.height, w
     r = np.sqrt(cx * cx + cy * cy + cz * cz)
     fov_up, fov_down = math.radians(fov_up_deg), math.radians(fov_down_deg)
     with np.errstate(invalid="ignore", divide="ignore"):  # non-finite points are dropped below
-        u = np.arctan2(cy, cx)
-        u /= np.pi
-        np.subtract(1.0, u, out=u)
-        u *= 0.5
-        u *= width
-        np.floor(u, out=u)
+        u = image_columns(cx, cy, width)
         v = np.divide(cz, r)
         np.clip(v, -1.0, 1.0, out=v)
         np.arcsin(v, out=v)
@@ -94,6 +91,68 @@ def spherical_projection(points: np.ndarray, *, height: int = _DEFAULT.height, w
     vertex = np.take(coords, index, axis=1)
     index[~filled] = -1
     return vertex.reshape(3, height, width), filled.reshape(height, width), index.reshape(height, width)
+
+
+def _exact_columns(cx: np.ndarray, cy: np.ndarray, width: int) -> np.ndarray:
+    """floor(½(1 − atan2(y, x)/π)·W) in float32, operation by operation: the definition of a point's column."""
+    u = np.arctan2(cy, cx)
+    u /= np.pi
+    np.subtract(1.0, u, out=u)
+    u *= 0.5
+    u *= width
+    np.floor(u, out=u)
+    return u
+
+
+def image_columns(cx: np.ndarray, cy: np.ndarray, width: int) -> np.ndarray:
+    """`_exact_columns`, fast: numpy's float32 atan2 is scalar (~15 ns a point, a third of the projection).
+
+    OpenCV's vectorised ``cv2.phase`` gives the angle to about 1e-4 rad, so each point's column is found
+    from it, and only points within a safety margin of a column boundary (a few percent of them), within
+    1 mm of the sensor's axis or not finite are computed again exactly. The margin comes from the accuracy
+    ``cv2.phase`` shows in a probe over every direction; without a usable accuracy every point takes the
+    exact path. Either way the columns are identical.
+    """
+    margin = _phase_margin_columns(width)
+    if margin is None or cx.ndim != 1 or cx.size < 64:
+        return _exact_columns(cx, cy, width)
+    u = cv2.phase(cx, cy).reshape(-1).astype(np.float64)              # [0, 2π)
+    np.subtract(u, 2.0 * math.pi, out=u, where=u > math.pi)             # atan2's (−π, π]
+    u *= -0.5 * width / math.pi
+    u += 0.5 * width                                                     # ½(1 − angle/π)·W
+    col = np.floor(u)
+    frac = np.subtract(u, col, out=u)
+    sure = (frac > margin) & (frac < 1.0 - margin) & (cx * cx + cy * cy >= _AXIS_M ** 2)
+    unsure = np.flatnonzero(~sure)
+    out = col.astype(np.float32)
+    out[unsure] = _exact_columns(cx[unsure], cy[unsure], width)
+    return out
+
+
+#: Points nearer than this to the sensor's vertical axis take the exact path (the probe starts there).
+_AXIS_M = 1e-3
+
+
+@functools.cache
+def _phase_margin_columns(width: int) -> float | None:
+    """Twice the largest angle error of ``cv2.phase`` over a dense ring of directions and distances from
+    1 mm to 1 km, in columns, plus the float32 path's own rounding; None when OpenCV cannot be used here or
+    its margin would exceed a quarter of a column."""
+    theta = np.linspace(-math.pi, math.pi, 200_003)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for scale in (_AXIS_M, 1e-1, 1.0, 80.0, 1e3):
+        radius = scale * rng.uniform(1.0, 2.0, theta.size)
+        x, y = (np.cos(theta) * radius).astype(np.float32), (np.sin(theta) * radius).astype(np.float32)
+        try:
+            got = cv2.phase(x, y).reshape(-1).astype(np.float64)
+        except cv2.error:
+            return None
+        got[got > math.pi] -= 2.0 * math.pi
+        err = np.abs(got - np.arctan2(y.astype(np.float64), x.astype(np.float64)))
+        worst = max(worst, float(np.minimum(err, 2.0 * math.pi - err).max()))   # ±π are one direction
+    margin = 2.0 * worst * width / (2.0 * math.pi) + 1e-3 + width * 2.0 ** -18
+    return margin if np.isfinite(margin) and margin < 0.25 else None
 
 
 def lidar_image(points: np.ndarray, params: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float]]:
