@@ -61,6 +61,18 @@ def bench_scan(repeat: int) -> None:
     print(f"  of which projection: best {pb * 1e3:.1f} ms, median {pm * 1e3:.1f} ms; normals: best {nb * 1e3:.1f} ms, "
           f"median {nm * 1e3:.1f} ms (the rest: float16 image)")
 
+    import admbench.preprocess.transforms.lidar as lidar_module
+
+    fast_columns = lidar_module.image_columns
+    lidar_module.image_columns = lidar_module._exact_columns     # the definition: numpy's float32 atan2 per point
+    try:
+        eb, em = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
+    finally:
+        lidar_module.image_columns = fast_columns
+    print(f"  columns from numpy's atan2 for every point (the definition, before): best {eb * 1e3:.1f} ms, median "
+          f"{em * 1e3:.1f} ms; from cv2.phase, exact near boundaries (now): x{em / med:.2f} (same image, tested)")
+    bench_statistics(lidar_image(pts, DEFAULTS)[0]["lidar"], repeat)
+
     def o3d_normals():
         pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[:, :3].astype(np.float64)))
         pc.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn=20))
@@ -69,6 +81,29 @@ def bench_scan(repeat: int) -> None:
     ob, om = _best(o3d_normals, max(3, repeat // 5))
     print(f"open3d KD-tree normals (knn=20) on the same points: best {ob * 1e3:.1f} ms, median {om * 1e3:.1f} ms; "
           f"ratio open3d / admbench (median) = {om / med:.1f}x")
+
+
+def bench_statistics(image: np.ndarray, repeat: int) -> None:
+    """The per-frame statistics sums of a stored LiDAR image: numpy's float16 widening and compare vs now."""
+    from admbench.preprocess.engine.blocks import _channel_sums
+    from admbench.preprocess.transforms.lidar import _filled
+
+    def before():
+        flat = image.reshape(image.shape[0], -1).astype(np.float32)
+        m = np.any(image[3:] != 0, axis=0).reshape(-1).astype(np.float32)
+        weighted = flat * m
+        return [[float(m.sum(dtype=np.float64))] * flat.shape[0], weighted.sum(axis=1, dtype=np.float64).tolist(),
+                np.einsum("ij,ij->i", weighted, flat, dtype=np.float64).tolist()]
+
+    def now():
+        return _channel_sums(image, _filled(image))
+
+    if before() != now():
+        raise SystemExit("statistics differ between the two paths")
+    _, bm = _best(before, repeat)
+    _, nm = _best(now, repeat)
+    print(f"  LiDAR image statistics per frame: numpy float16 casts {bm * 1e3:.2f} ms, vectorised {nm * 1e3:.2f} ms "
+          f"(x{bm / nm:.2f}, equal sums)")
 
 
 def _scan_cpu_ms(path: str, reps: int, keep: bool) -> float:
