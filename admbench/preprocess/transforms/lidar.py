@@ -108,7 +108,7 @@ def image_columns(cx: np.ndarray, cy: np.ndarray, width: int) -> np.ndarray:
     """`_exact_columns`, fast: numpy's float32 atan2 is scalar (~15 ns a point, a third of the projection).
 
     OpenCV's vectorised ``cv2.phase`` gives the angle to about 1e-4 rad, so each point's column is found
-    from it, and only points within a safety margin of a column boundary (a few percent of them), within
+    from it, and only points within a safety margin of a column boundary (about a tenth of them), within
     1 mm of the sensor's axis or not finite are computed again exactly. The margin comes from the accuracy
     ``cv2.phase`` shows in a probe over every direction; without a usable accuracy every point takes the
     exact path. Either way the columns are identical.
