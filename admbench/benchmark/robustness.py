@@ -30,6 +30,8 @@ class Options:
     prior_store: Path | None = None
     condition_seed: int = 0
     workers: int = 1
+    engine: str = "local"                           #: "local" (forked processes) or "dask"
+    dask_address: str | None = None                 #: a running Dask scheduler (else a LocalCluster)
     device: str = "cpu"
     overwrite: bool = False
     scenes: dict[str, Path] = field(default_factory=dict)   #: scene condition -> its store (same sequences)
@@ -67,7 +69,10 @@ def _check_scenes(scenes: dict[str, Path], store: Path, sequences: list[str]) ->
 
 def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Run (or resume) the benchmark into ``opts.out``; returns the report written to robustness.json."""
+    from admbench.preprocess.engine import check_engine
+
     t0 = time.perf_counter()
+    check_engine(opts.engine, opts.dask_address)
     names = conditions.parse_conditions(",".join(opts.condition_names or []), opts.scenes)
     severities = conditions.parse_severities(",".join(opts.severities))
     sequences = _sequences(opts.store, opts.sequences)
@@ -88,7 +93,8 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
         f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
     job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
-    records = execute(plan, job, out, opts.workers, say, scenes=scenes)
+    records = execute(plan, job, out, opts.workers, say, scenes=scenes, engine=opts.engine,
+                      dask_address=opts.dask_address)
     report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
     report["scenes"] = {n: str(p) for n, p in scenes.items()}
     report["wall_seconds"] = time.perf_counter() - t0

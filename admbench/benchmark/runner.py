@@ -1,9 +1,9 @@
-"""Plan the cells, keep the finished ones, compute the rest (in worker processes with ``workers`` > 1)."""
+"""Plan the cells, keep the finished ones, compute the rest: here, in forked worker processes (``workers`` > 1)
+or as tasks of a Dask cluster (``engine="dask"``, `dask_cells`)."""
 
 from __future__ import annotations
 
 import multiprocessing
-import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +19,7 @@ from admbench.benchmark.cells import (
 )
 from admbench.benchmark.methods import Job, Method
 from admbench.errors import AdmbenchError, ConfigError
+from admbench.preprocess.engine import check_engine, usable_cpus
 
 SENSOR_NAMES = {"lidar": "LiDAR", "rgb": "camera", "imu": "IMU", "radar": "radar"}
 
@@ -63,20 +64,17 @@ def _run(index: int) -> tuple[int, dict[str, Any]]:
     return index, run_cell(cell, job, want, out)
 
 
-def usable_cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
-
-
 def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
-            scenes: dict[str, Path] | None = None) -> list[dict[str, Any]]:
+            scenes: dict[str, Path] | None = None, engine: str = "local",
+            dask_address: str | None = None) -> list[dict[str, Any]]:
     """The records of every planned cell: read where finished with the same fingerprint, computed otherwise.
 
-    A scene condition's cells read the store ``scenes`` gives for it (same sequences, another world)."""
+    A scene condition's cells read the store ``scenes`` gives for it (same sequences, another world).
+    ``engine="dask"`` computes them on the Dask cluster at ``dask_address``, else on a LocalCluster of
+    ``workers`` processes."""
     if workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {workers}")
+    check_engine(engine, dask_address)
     scenes = scenes or {}
     identities = {Path(job.store): store_identity(job.store, job.sequences)}
     records: list[dict[str, Any] | None] = [None] * len(plan.cells)
@@ -104,7 +102,14 @@ def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[st
 
     n = min(workers, usable_cpus(), len(todo))
     index_of = {id(c): i for i, c in enumerate(plan.cells)}
-    if n <= 1:
+    if engine == "dask" and todo:
+        from admbench.benchmark.dask_cells import run_cells_dask
+
+        threads = None if dask_address else max(1, usable_cpus() // max(n, 1))
+        for k, rec in run_cells_dask(todo, max(n, 1), dask_address, threads, say):
+            records[index_of[id(todo[k][0])]] = rec
+            report(k, rec)
+    elif n <= 1:
         for k, task in enumerate(todo):
             rec = run_cell(*task)
             records[index_of[id(task[0])]] = rec

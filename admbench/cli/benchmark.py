@@ -45,7 +45,13 @@ def robustness_command(
                                               "(repeatable), e.g. tunnel=tunnel_test.zarr: the same sequences "
                                               "driven through another world (admbench synth kitti --scene tunnel)."),
     condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
-    workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes."),
+    workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes (local engine; "
+                                "Dask: size of the local cluster started)."),
+    engine: str = typer.Option("local", "--engine", help="local: forked processes on this machine; dask: tasks of "
+                               "a Dask cluster (--dask-address, else a LocalCluster of --workers processes)."),
+    dask_address: Optional[str] = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, "
+                                               "tcp://HOST:PORT (workers need the stores, runs and OUT at the same "
+                                               "paths)."),
     device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N "
                                "(cpu by default: a kept cell's fingerprint leaves the device out, so the cells "
                                "of a resumed benchmark are all computed on one device)."),
@@ -62,7 +68,7 @@ def robustness_command(
                    seeds=parse_seeds(seeds) if seeds else None, condition_names=comma_list(condition_list) or None,
                    severities=comma_list(severities) or ["moderate"], methods=comma_list(methods) or None,
                    reference=reference, prior_store=prior_store, condition_seed=condition_seed, workers=workers,
-                   device=device, overwrite=overwrite,
+                   engine=engine, dask_address=dask_address, device=device, overwrite=overwrite,
                    scenes={n: Path(p) for n, p in parse_scenes(scene).items()})
     if opts.runs == [] and opts.methods and "adm-fusion" in opts.methods:
         from admbench.errors import ConfigError

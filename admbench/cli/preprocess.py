@@ -64,13 +64,9 @@ def rgb_params(height: int, width: int) -> dict[str, Any]:
 
 def check_engine(engine: str, dask_address: Optional[str]) -> None:
     """Refuse engine options that cannot work, before any data is read."""
-    from admbench.errors import ConfigError
-    from admbench.preprocess.engine import ENGINES
+    from admbench.preprocess.engine import check_engine as check
 
-    if engine not in ENGINES:
-        raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if dask_address and engine != "dask":
-        raise ConfigError("--dask-address needs --engine dask")
+    check(engine, dask_address)
 
 
 def check_out(out: Path, overwrite: bool, inputs: list[Optional[Path]]) -> None:

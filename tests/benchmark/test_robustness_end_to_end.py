@@ -186,3 +186,33 @@ def test_workers_compute_the_same_cells(setup, capsys):
     assert set(a["cells"][m]) == set(b["cells"][m]) == {"clean/-", "imu-bias/moderate"}
     for cell in a["cells"][m]:
         assert b["cells"][m][cell]["ate"]["mean"] == pytest.approx(a["cells"][m][cell]["ate"]["mean"], rel=1e-6)
+
+
+def test_the_dask_engine_computes_the_same_cells(setup, capsys):
+    """Cells as tasks of a Dask LocalCluster (the preprocessing's cluster): the records equal the local engine's."""
+    pytest.importorskip("distributed")
+    base, store, run = setup
+    here, dask = base / "here", base / "dask"
+    common = ["--store", str(store), "--runs", str(run), "--methods", "adm-fusion,kiss-icp", "--conditions",
+              "lidar-dropout"]
+    assert main(["benchmark", "robustness", *common, "-o", str(here)]) == 0
+    assert main(["benchmark", "robustness", *common, "-o", str(dask), "--engine", "dask", "--workers", "1"]) == 0
+    assert "dask: local cluster of 1 worker process(es)" in capsys.readouterr().out
+    a, b = (json.loads((o / "robustness.json").read_text()) for o in (here, dask))
+    assert a["methods"] == b["methods"] and len(a["methods"]) == 2
+    for m in a["methods"]:
+        assert set(a["cells"][m]) == set(b["cells"][m]) == {"clean/-", "lidar-dropout/moderate"}
+        for cell in a["cells"][m]:
+            mine, theirs = a["cells"][m][cell]["ate"]["mean"], b["cells"][m][cell]["ate"]["mean"]
+            assert theirs == pytest.approx(mine, rel=1e-9)   # another process's torch threads: equal to rounding
+            assert b["cells"][m][cell]["t_rel"]["mean"] == a["cells"][m][cell]["t_rel"]["mean"] is None  # 30 frames
+    assert sorted(p.relative_to(dask) for p in (dask / "cells").rglob("*.json")) == \
+        sorted(p.relative_to(here) for p in (here / "cells").rglob("*.json"))
+
+
+def test_dask_address_without_the_dask_engine_is_refused(setup, tmp_path, capsys):
+    base, store, run = setup
+    assert main(["benchmark", "robustness", "--store", str(store), "--runs", str(run), "-o", str(tmp_path / "o"),
+                 "--methods", "kiss-icp", "--dask-address", "tcp://127.0.0.1:1"]) == 2
+    assert "--dask-address needs --engine dask" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -24,6 +24,16 @@ ENGINES = ("local", "dask")
 _STATE: dict[str, Any] = {}
 
 
+def check_engine(engine: str, dask_address: str | None) -> None:
+    """Refuse engine options that cannot work (preprocessing and the benchmark), before any data is read."""
+    from admbench.errors import ConfigError
+
+    if engine not in ENGINES:
+        raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if dask_address and engine != "dask":
+        raise ConfigError("--dask-address needs --engine dask")
+
+
 def usable_cpus() -> int:
     """The CPU cores this process may run on (its affinity mask where the OS has one)."""
     try:

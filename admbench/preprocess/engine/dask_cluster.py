@@ -20,7 +20,9 @@ from admbench.preprocess.engine.forked_blocks import Task, forked_pool, run_task
 RESUBMITS = 3   #: times a block lost with its workers is submitted again
 
 
-def _dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
+def dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
+    """(client, cluster): a client of the scheduler at ``address`` (cluster None), else of a new LocalCluster of
+    ``workers`` single-threaded processes. Used by preprocessing and by the benchmark's cells."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -44,7 +46,8 @@ def _dask_client(address: str | None, workers: int, echo: Callable[[str], None])
     return client, cluster
 
 
-def _close(client, cluster) -> None:
+def close_dask(client, cluster) -> None:
+    """Close what `dask_client` opened (a cluster it started, too)."""
     client.close()
     if cluster is not None:
         cluster.close()
@@ -62,7 +65,7 @@ def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str
     if not address:
         yield from _local_cluster(plans, store, list(tasks), params, on_error, workers, echo)
         return
-    client, cluster = _dask_client(address, workers, echo)
+    client, cluster = dask_client(address, workers, echo)
     run = None
     try:
         run = _ClusterRun(client, plans, store, tasks, params, on_error, echo)
@@ -70,7 +73,7 @@ def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str
     finally:
         if run is not None:
             run.cancel()
-        _close(client, cluster)
+        close_dask(client, cluster)
 
 
 def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params: dict[str, Any], on_error: str,
@@ -92,7 +95,7 @@ def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params
     # The pool is forked before the starter thread exists (items enter left to right).
     with forked_pool(plans, store, params, on_error, workers) as pool, \
             ThreadPoolExecutor(1, thread_name_prefix="dask-start") as starter:
-        starting = starter.submit(_dask_client, None, workers, echo)
+        starting = starter.submit(dask_client, None, workers, echo)
         taken = False
         try:
             while remaining and not starting.done():
@@ -117,11 +120,11 @@ def _local_cluster(plans: list[Plan], store: Path, remaining: list[Task], params
             finally:
                 if run is not None:
                     run.cancel()
-                _close(client, cluster)
+                close_dask(client, cluster)
         finally:
             if not taken:   # a local block failed (or Ctrl-C) while the cluster was starting
                 try:
-                    _close(*starting.result())
+                    close_dask(*starting.result())
                 except Exception:  # noqa: BLE001 - the cluster failed to start too; the first error is raised
                     pass
 
