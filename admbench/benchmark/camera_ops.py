@@ -23,6 +23,12 @@ def black_frames(raw: np.ndarray, frames: np.ndarray, fraction: float, ctx: Sequ
     return out
 
 
+def missing_frames(n_frames: int, fraction: float, ctx: SequenceContext, name: str) -> np.ndarray:
+    """Bool per frame: no image at all (the driver reports none) with probability ``fraction``, drawn per frame;
+    the model gets the camera masked (invalid) there, as for a frame the store marks invalid."""
+    return np.array([ctx.rng(name, f).random() < fraction for f in range(n_frames)], dtype=bool)
+
+
 def blur_length(width: int, fraction: float) -> int:
     """Kernel length in pixels of a blur spanning ``fraction`` of the image width (at least 2)."""
     return max(2, int(round(fraction * width)))

@@ -96,6 +96,9 @@ register(Condition("camera-dark", "camera under-exposed: intensities scaled down
 register(Condition("camera-black", "camera frames delivered black at random (fed as black, not masked)",
                    {"light": 0.25, "moderate": 0.5, "heavy": 1.0}, "fraction of frames",
                    {"rgb": camera_ops.black_frames}, acts_on="image"))
+register(Condition("camera-missing", "camera frames missing at random (no image: invalid, masked)",
+                   {"light": 0.25, "moderate": 0.5, "heavy": 1.0}, "fraction of frames",
+                   masked={"rgb": camera_ops.missing_frames}, acts_on="frames"))
 register(Condition("camera-blur", "horizontal motion blur (box kernel along rows)",
                    {"light": 0.02, "moderate": 0.05, "heavy": 0.1}, "kernel / image width",
                    {"rgb": camera_ops.motion_blur}, acts_on="image"))

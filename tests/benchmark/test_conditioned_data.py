@@ -53,3 +53,19 @@ def test_an_outage_masks_the_steps_that_touch_it(data):
     assert item["inputs"]["lidar"][torch.from_numpy(~frames)].any()
     assert torch.equal(item["inputs"]["imu"], data.load(0, "c", start, 4)["inputs"]["imu"])
     assert item["valid"]["imu"].tolist() == data.load(0, "c", start, 4)["valid"]["imu"].tolist()
+
+
+def test_missing_camera_frames_are_drawn_per_frame_and_leave_a_model_without_a_camera_alone(data):
+    from admbench.benchmark import conditions
+    from tests.benchmark.helpers import context
+
+    masks = {sev: conditions.masked_frames("camera-missing", sev, "rgb", context()) for sev in conditions.SEVERITIES}
+    assert masks["heavy"].all()                                               # heavy: no image at all
+    assert 0 < masks["light"].sum() < masks["moderate"].sum() < masks["heavy"].sum()
+    assert not (masks["light"] & ~masks["moderate"]).any()                   # the same draw per frame, thresholded
+    assert conditions.masked_frames("camera-missing", "moderate", "lidar", context()) is None
+    d = ConditionedDataset.wrap(data, "camera-missing", "heavy", 0)       # a LiDAR-IMU model: nothing masked
+    assert d.masks(0, "c") == {}
+    item, plain = _load(d), _load(data)
+    for s in ("lidar", "imu"):
+        assert torch.equal(item["inputs"][s], plain["inputs"][s]) and torch.equal(item["valid"][s], plain["valid"][s])

@@ -58,7 +58,9 @@ def test_changes_only_its_own_sensors_and_is_seeded(name):
             mask = conditions.masked_frames(name, "moderate", sensor, context())
             assert (mask is not None) == (sensor in cond.masked)
             if mask is not None:
-                assert 0 < mask.sum() < N_FRAMES and not mask[0] and not mask[-1]
+                assert 0 < mask.sum() < N_FRAMES
+                if name == "lidar-outage":                     # one span; the scans of frames 0 and last stay
+                    assert not mask[0] and not mask[-1]
 
 
 @pytest.mark.parametrize("name", DEGRADING)
