@@ -205,7 +205,7 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
                 continue
             v = (report["cells"][m].get("/".join(c), {}).get(metric) or {}).get("mean")
             grid[i, j] = np.nan if v is None else v
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 1.2 + 0.45 * len(methods)))
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 2.4 + 0.45 * len(methods)))   # room for the slanted labels
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="#d0d0d0")
     im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
     for i in range(len(methods)):
