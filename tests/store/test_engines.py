@@ -144,13 +144,13 @@ def test_blocks_run_locally_while_a_slow_local_cluster_starts_and_the_bytes_are_
 
     from admbench.preprocess.engine import dask_cluster as dask_engine
 
-    start_cluster = dask_engine._dask_client
+    start_cluster = dask_engine.dask_client
 
     def slow_start(*args, **kwargs):
         time_module.sleep(3.0)   # a loaded machine: the cluster takes a while
         return start_cluster(*args, **kwargs)
 
-    monkeypatch.setattr(dask_engine, "_dask_client", slow_start)
+    monkeypatch.setattr(dask_engine, "dask_client", slow_start)
     lines = []
     out = tmp_path / "overlap.zarr"
     run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
