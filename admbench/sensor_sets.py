@@ -5,6 +5,9 @@ from __future__ import annotations
 
 SENSORS = ("radar", "lidar", "rgb", "imu")
 
+#: sensor -> its name in tables and reports.
+SENSOR_NAMES: dict[str, str] = {"lidar": "LiDAR", "rgb": "camera", "imu": "IMU", "radar": "radar"}
+
 #: name -> sensors, in the model's order (the paper's LIO / VIO / LVIO / RLVIO; LO and VO, one sensor alone).
 SENSOR_SETS: dict[str, list[str]] = {
     "LO": ["lidar"],

@@ -20,8 +20,8 @@ from admbench.benchmark.cells import (
 from admbench.benchmark.methods import Job, Method
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.preprocess.engine import check_engine, usable_cpus
+from admbench.sensor_sets import SENSOR_NAMES
 
-SENSOR_NAMES = {"lidar": "LiDAR", "rgb": "camera", "imu": "IMU", "radar": "radar"}
 
 
 @dataclass

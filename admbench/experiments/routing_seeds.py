@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.seed_sets import aggregate, read_seed_set, seed_folder, write_seed_set
+from admbench.sensor_sets import SENSOR_NAMES
 
 #: The per-seed aggregate file of a routing seed set.
 RESULT_FILE = "routing_seeds.json"
@@ -122,7 +123,7 @@ def report_lines(result: dict) -> list[str]:
                      if a["n"] else "no finite value")
     h = result["headline"]
     lines = [f"seeds {', '.join(map(str, result['seeds']))}:"]
-    sensor = {"imu": "IMU", "rgb": "camera", "lidar": "LiDAR", "radar": "radar"}.get(h.get("sensor"), h.get("sensor"))
+    sensor = SENSOR_NAMES.get(h.get("sensor"), h.get("sensor"))
     lines += [f"  {sensor} router weight ratio degraded/clean, degradation-trained, {b}: {fmt(a)}"
               for b, a in h["weight_ratio"].items()]
     lines += [f"  t_rel gap degraded - clean (points), {m}: {fmt(a)}" for m, a in h["t_rel_gap_percent"].items()]
