@@ -65,6 +65,12 @@ class DemoSettings:
     finetune_epochs: int = 3
     stride: int = 2
     finetune_schedule: str = "cosine"  #: lr annealed to 0 over the fine-tuning
+    #: the fine-tuning's windows mirrored left-right with this probability (`data.augment.mirror_prob`): the
+    #: seven short drives turn unevenly, and a model fits the turns it saw (held-out t_rel 7.6 -> 4.6 % at seed 0)
+    finetune_mirror: float = 0.5
+    #: the fine-tuning validates on the last 10 % of each training drive (held in, never a test drive) and the
+    #: held-out drives are predicted with the checkpoint that validation chose
+    finetune_checkpoint: str = "best"
     pretrain_degrade: str = "imu=noise:0.5"  #: pretraining sees the IMU degraded (still fed, but noisy) ...
     pretrain_degrade_prob: float = 0.25      #: ... on this fraction of its windows
     degrade: str = "imu=noise:2"    #: routing experiment: the sensor the model relies on (a noisy camera costs it
@@ -249,10 +255,11 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
     steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
-    finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}"]
+    finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}",
+                f"data.augment.mirror_prob={s.finetune_mirror}"]
     if not _train(load_config(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
-                  val_sequences=[], init_from=pre_run, device=device, config_name=s.config):  # the predict step scores the held-out once
+                  init_from=pre_run, device=device, config_name=s.config):  # validation: held in (train.val_fraction)
         steps.reused()
 
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
@@ -266,7 +273,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if not todo:
         steps.reused()
     for run, store, folder, seqs in todo:
-        run_prediction(run, [store], folder, sequences=seqs, device=device)
+        run_prediction(run, [store], folder, sequences=seqs, device=device,
+                       which=s.finetune_checkpoint if run == fine_run else "latest")
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
     predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
@@ -281,10 +289,14 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
                          epochs=s.routing_epochs, span=s.degrade_span, seed=s.train_seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
+    from admbench.train.checkpoint import resolve_checkpoint
+
     experiment = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
-                                        test_sequences=list(s.kitti_test), setup=setup, init_from=fine_run,
+                                        test_sequences=list(s.kitti_test), setup=setup,
+                                        init_from=resolve_checkpoint(fine_run, s.finetune_checkpoint),
                                         clean_run=fine_run, test_store=store_kitti_test, device=device,
-                                        clean_predictions=pred_kitti, log=lambda line: None)
+                                        clean_predictions=pred_kitti, clean_checkpoint=s.finetune_checkpoint,
+                                        log=lambda line: None)
     routing_plot = out / "plots" / "routing_fig5.png"
     routing_plot.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(experiment["plot"], routing_plot)

@@ -20,6 +20,9 @@ TEMPORALS = ("mamba", "gru")
 TEMPORAL_BLOCKS = ("transformer", "attention")
 MAMBA_FUSED = ("auto", "off")
 RESNET_DEPTHS = (18, 34)
+#: `model.imu_prior`: none = the heads predict the whole motion (the paper); gyro = the rotation head predicts a
+#: correction to the step's integrated gyro rotation (`admbench.train.gyro_prior`), a physics prior.
+IMU_PRIORS = ("none", "gyro")
 #: A model size is at most this (the paper's widest layer is 1024).
 MODEL_INT_MAX = 8192
 
@@ -80,6 +83,10 @@ class ModelConfig(MappingSection):
     # learning rate whatever the gradient's size, so a head whose targets are ~0.01 rad (a car's rotation
     # per 10 Hz frame) takes steps 100x coarser, relative to what it predicts, than one predicting metres;
     # rotation_unit 0.01 puts both at the same scale. 1.0 = the heads predict metres and radians directly.
+    imu_prior: str = setting("none", "none: the rotation head predicts the whole rotation (the paper); gyro: a "
+                             "correction to the step's integrated gyro rotation (a physics prior; where the IMU is "
+                             "among the sensors)",
+                             choices=IMU_PRIORS)
     translation_unit: float = setting(1.0, "The translation head predicts motion / this (metres).")
     rotation_unit: float = setting(1.0, "The rotation head predicts motion / this (radians).")
 

@@ -50,6 +50,8 @@ class TrainConfig(MappingSection):
     min_lr: float = setting(0.0, "cosine: the lr reached at the last step.")
     step_epochs: float = setting(10.0, "step: multiply the lr by step_gamma every step_epochs epochs.")
     step_gamma: float = setting(0.1, "step: the lr factor.")
+    val_fraction: float = setting(0.1, "Held-in validation (no --val-sequences, no --val-store): the last fraction "
+                                  "of the frames of every training sequence, never trained on.")
     best_metric: str = setting("auto", "auto (val/t_rel_percent, else val/ate_raw_m) or a metrics.jsonl key; "
                                "lower is better")
     keep_last: int | None = setting(None, "Newest epoch checkpoints kept (plus best and latest); null = all.")
@@ -76,6 +78,9 @@ class TrainConfig(MappingSection):
             value = getattr(self, key)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
                 raise ConfigError(f"train.{key}: {value!r} must be a number >= 0")
+        if isinstance(self.val_fraction, bool) or not isinstance(self.val_fraction, (int, float)) \
+                or not 0 < self.val_fraction < 1:
+            raise ConfigError(f"train.val_fraction: {self.val_fraction!r} must be a number in (0, 1)")
         if self.step_epochs <= 0 or not 0 < self.step_gamma <= 1:
             raise ConfigError("train.step_epochs must be > 0 and train.step_gamma in (0, 1]")
         self.device = str(self.device)

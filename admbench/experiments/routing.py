@@ -119,13 +119,14 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
                            setup: RoutingSetup = RoutingSetup(), init_from: Path | None = None,
                            clean_run: Path | None = None, test_store: Path | None = None,
                            device: str | None = None, clean_predictions: Path | None = None,
-                           log: Callable[[str], None] = print) -> dict:
+                           clean_checkpoint: str = "latest", log: Callable[[str], None] = print) -> dict:
     """Train (or reuse) both models, predict clean and degraded, write ``out/routing.json`` and the plot.
 
     ``clean_run``: an already trained run to use as the clean-trained model (e.g. the demo's fine-tune);
     ``init_from``: initialise the trained model(s) from this run (pretraining); ``test_store``: the store
     of the held-out sequences when they are not in ``store`` (a separately built test split);
-    ``clean_predictions``: ``clean_run``'s own clean prediction of the test sequences, used instead of predicting again.
+    ``clean_predictions``: ``clean_run``'s own clean prediction of the test sequences, used instead of predicting again;
+    ``clean_checkpoint``: which of ``clean_run``'s checkpoints predicts (latest, best; the twin predicts its latest).
     """
     from admbench.config import load_config
     from admbench.train.checkpoint import load_checkpoint
@@ -164,6 +165,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
                 folder = Path(clean_predictions)
             if not (folder / "predict_summary.json").is_file():
                 run_prediction(run_dir, [test_store], folder, sequences=list(test_sequences), plots=False,
+                               which=clean_checkpoint if name == "clean-trained" and clean_run else "latest",
                                device=device or default_of(TrainConfig, "device"), degrade=spec, degrade_span=setup.span if spec else None)
             folders[condition] = folder
         result["models"][name] = {

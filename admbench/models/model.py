@@ -12,6 +12,7 @@ import torch
 from torch import nn
 
 from admbench.errors import InputError
+from admbench.geometry import torch_se3
 from admbench.models.config import ModelConfig
 from admbench.models.encoders import IMUEncoder, ImageEncoder, LidarEncoder, RadarEncoder
 from admbench.models.fusion import Branch, CrossTaskAttention, Head
@@ -132,21 +133,40 @@ class ADMFusion(nn.Module):
         return bt
 
     # ---- temporal + fusion ----------------------------------------------------------------------
-    def forward_features(self, feats: torch.Tensor, valid: torch.Tensor) -> dict[str, Any]:
-        """Step features (B, T, S, d) and validity (B, T, S) -> the model's outputs."""
+    def forward_features(self, feats: torch.Tensor, valid: torch.Tensor,
+                         gyro_rotation: torch.Tensor | None = None) -> dict[str, Any]:
+        """Step features (B, T, S, d) and validity (B, T, S) -> the model's outputs; with `model.imu_prior: gyro`
+        also the steps' integrated gyro rotations (B, T, 3, 3), which the rotation head corrects."""
         feats = torch.where(valid.unsqueeze(-1), feats, self.missing.to(feats.dtype))
         feats = torch.stack([self.temporal[name](feats[:, :, s]) for s, name in enumerate(self.sensors)], dim=2)
         z_t, w_t = self.branch_translation(feats, valid)
         z_r, w_r = self.branch_rotation(feats, valid)
         h_t = self.cross_translation(z_t, z_r)
         h_r = self.cross_rotation(z_r, z_t)
+        euler = self.head_rotation(h_r) * self.config.rotation_unit
+        if self.config.imu_prior == "gyro" and "imu" in self.sensors:
+            euler = self.apply_gyro_prior(euler, gyro_rotation, valid[..., self.sensors.index("imu")])
         return {
             "translation": self.head_translation(h_t) * self.config.translation_unit,
-            "euler": self.head_rotation(h_r) * self.config.rotation_unit,
+            "euler": euler,
             "weights": {"translation": w_t, "rotation": w_r},
             "sensors": list(self.sensors),
         }
 
+    @staticmethod
+    def apply_gyro_prior(correction: torch.Tensor, gyro_rotation: torch.Tensor | None,
+                         imu_valid: torch.Tensor) -> torch.Tensor:
+        """Euler (B, T, 3) of R_gyro @ R(correction); an invalid IMU step's prior is the identity."""
+        if gyro_rotation is None:
+            raise InputError("model.imu_prior is gyro, but the batch has no 'gyro_rotation' (B, T, 3, 3) "
+                             "(admbench.train.gyro_prior; the store needs the IMU's calibration)")
+        b, t = correction.shape[:2]
+        if tuple(gyro_rotation.shape) != (b, t, 3, 3):
+            raise InputError(f"gyro_rotation has shape {tuple(gyro_rotation.shape)}, expected {(b, t, 3, 3)}")
+        eye = torch.eye(3, dtype=correction.dtype, device=correction.device)
+        prior = torch.where(imu_valid[..., None, None], gyro_rotation.to(correction.dtype), eye)
+        return torch_se3.matrix_to_euler(prior @ torch_se3.euler_to_matrix(correction))
+
     def forward(self, batch: Mapping[str, Any]) -> dict[str, Any]:
         feats, valid = self.encode_window(batch)
-        return self.forward_features(feats, valid)
+        return self.forward_features(feats, valid, batch.get("gyro_rotation"))

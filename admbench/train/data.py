@@ -24,12 +24,32 @@ from admbench.geometry.se3 import relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
 from admbench.train.finite_inputs import require_finite
+from admbench.train.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
 from admbench.train.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
 from admbench.train.motion_frame import pose_frame_rotation, to_body
 
 
 #: The sections' defaults, for datasets made without a config (tests, tools).
 TRAIN, DATA = TrainConfig(), DataConfig()
+
+
+@dataclass(frozen=True)
+class HeldInSplit:
+    """Held-in validation: the last ``fraction`` of each sequence's frames (at least one window's T+1) is the
+    validation part, the frames before it the training part; no window crosses the split. ``part`` picks one."""
+
+    part: str               #: "train" (the head) or "val" (the tail)
+    fraction: float = 0.1
+
+    def frame_range(self, n: int, window: int) -> tuple[int, int]:
+        """[lo, hi) of this part in a sequence of ``n`` frames; one too short for both parts trains whole."""
+        tail = max(window + 1, int(np.ceil(self.fraction * n)))
+        if n - tail < window + 1:
+            return (0, n) if self.part == "train" else (n, n)
+        return (0, n - tail) if self.part == "train" else (n - tail, n)
+
+    def describe(self) -> str:
+        return f"held-in: the last {self.fraction:.0%} of the frames of every training sequence"
 
 
 @dataclass(frozen=True)
@@ -56,7 +76,8 @@ class WindowDataset(Dataset):
                  stride: int = TRAIN.stride,
                  sequences: Sequence[str] | None = None, split: str | None = None,
                  augment: Augment | None = None, seed: int = TRAIN.seed, allow_incomplete: bool = False,
-                 motion_frame: str = DATA.motion_frame, statistics: dict[str, Any] | None = None, cache_mb: int = 0):
+                 motion_frame: str = DATA.motion_frame, statistics: dict[str, Any] | None = None, cache_mb: int = 0,
+                 held_in: HeldInSplit | None = None):
         self.paths = [Path(p) for p in stores]
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)
@@ -77,6 +98,8 @@ class WindowDataset(Dataset):
                 raise AdmbenchError(f"unknown sensor {sensor!r}; known: {', '.join(SENSOR_ARRAYS)}")
         self.windows: list[WindowRef] = []
         self.sequence_names: list[tuple[int, str]] = []
+        self.held_in = held_in
+        self._ranges: dict[tuple[int, str], tuple[int, int]] = {}  #: [lo, hi) frames used of each sequence
         for si, store in enumerate(self._stores):
             for name in store.sequences():
                 view = store[name]
@@ -90,14 +113,18 @@ class WindowDataset(Dataset):
                             f"{self.paths[si]}: sequence {name!r} has no {SENSOR_ARRAYS[sensor]!r} array for sensor "
                             f"{sensor!r} (it has {', '.join(sorted(view.arrays))}); build the store with that sensor "
                             f"or train without it")
-                self.sequence_names.append((si, name))
                 n = len(view)
+                lo, hi = (0, n) if held_in is None else held_in.frame_range(n, self.window)
+                if hi - lo < 2:
+                    continue   # held-in validation of a sequence too short to split: it trains whole
+                self.sequence_names.append((si, name))
+                self._ranges[(si, name)] = (lo, hi)
                 ok = view.read("frame_valid").astype(bool) if "frame_valid" in view else np.ones(n, bool)
                 bad = np.concatenate([[0], np.cumsum(~ok)])  # windows holding an invalid frame are skipped
-                for start in range(0, n - self.window, self.stride):
+                for start in range(lo, hi - self.window, self.stride):
                     if bad[start + self.window + 1] == bad[start]:
                         self.windows.append(WindowRef(si, name, start))
-        if sequences is not None:
+        if sequences is not None and held_in is None:
             found = {name for _, name in self.sequence_names}
             missing = [s for s in sequences if s not in found]
             if missing:
@@ -115,6 +142,25 @@ class WindowDataset(Dataset):
         #: per store: body axes -> the axes targets are in (identity for body targets, C for native ones)
         self._target_axes = [pose_frame_rotation(store.attrs.get("dataset")) @ p.T
                              for store, p in zip(self._stores, self.pose_frames)]
+        self._gyro_axes: dict[tuple[int, str], np.ndarray | None] = {}
+
+    def gyro_axes(self, store_index: int, sequence: str) -> np.ndarray | None:
+        """A = C^T R_pose_imu: IMU axes -> the targets' axes (`admbench.train.gyro_prior`); None where the store
+        does not say how its IMU is mounted."""
+        key = (store_index, sequence)
+        if key not in self._gyro_axes:
+            store = self._stores[store_index]
+            try:
+                r = imu_orientation_in_pose_frame(store.attrs.get("dataset"), dict(store[sequence].attrs))
+            except AdmbenchError:
+                self._gyro_axes[key] = None
+            else:
+                self._gyro_axes[key] = self.pose_frames[store_index].T @ r
+        return self._gyro_axes[key]
+
+    def frame_range(self, store_index: int, sequence: str) -> tuple[int, int]:
+        """[lo, hi): the frames of a sequence this dataset uses (all of them, unless it is a held-in part)."""
+        return self._ranges.get((store_index, sequence)) or (0, len(self._stores[store_index][sequence]))
 
     def statistics(self) -> dict[str, Any]:
         """The first store's normalisation statistics and dataset, recorded in checkpoints so that prediction
@@ -190,6 +236,15 @@ class WindowDataset(Dataset):
             x, flag = self._degrade_normalised(sensor, x, flag, rng)
             inputs[sensor] = torch.from_numpy(np.ascontiguousarray(x))
             valid[sensor] = torch.from_numpy(flag)
+            if sensor == "imu" and (axes := self.gyro_axes(store_index, sequence)) is not None:
+                # the gyro's rotation per step from the samples as fed (degraded included): `model.imu_prior`.
+                # A mirrored window's is integrated unmirrored, then mirrored as the targets are (exact, where
+                # mirroring the samples in the IMU's own axes is not: its calibration is not the body's axes)
+                times = view.read("time", start, stop)
+                rot = gyro_rotations(mirror_sensor("imu", raw) if mirrored else raw, times, flag, axes)
+                if mirrored:
+                    rot = mirror_motions(_rotation_poses(rot), self._target_axes[store_index])[:, :3, :3]
+                inputs["gyro_rotation"] = torch.from_numpy(np.ascontiguousarray(rot, dtype=np.float32))
         poses = view.read("pose", start, stop)
         target = to_body(relative_motions(poses), self.pose_frames[store_index]).astype(np.float32)
         if mirrored:  # targets are in the body axes unless motion_frame is native (then: the dataset's axes)
@@ -260,6 +315,13 @@ class WindowDataset(Dataset):
         if sensor == "imu" and aug.imu_noise:
             x = x + rng.normal(0.0, aug.imu_noise, size=x.shape).astype(np.float32)
         return x, flag
+
+
+def _rotation_poses(rot: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) rotations as (T, 4, 4) motions without translation."""
+    out = np.broadcast_to(np.eye(4, dtype=rot.dtype), rot.shape[:-2] + (4, 4)).copy()
+    out[..., :3, :3] = rot
+    return out
 
 
 class EpochIndexSampler(Sampler):

@@ -56,8 +56,9 @@ def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: i
     model.eval()
     device = model_device(model) if device is None else device
     view = data.store(store_index)[sequence]
-    n = len(view)
-    gt = view.read("pose")
+    lo, hi = data.frame_range(store_index, sequence)   # a held-in validation part: its frames only
+    n = hi - lo
+    gt = view.read("pose", lo, hi)
     plan = window_starts(n, window)
     rel = np.zeros((n - 1, 4, 4))
     sensors = list(model.sensors)
@@ -65,7 +66,7 @@ def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: i
     t0 = time.perf_counter()
     for i in range(0, len(plan), batch_size):
         chunk = plan[i:i + batch_size]
-        items = [data.load(store_index, sequence, s, steps) for s, steps, _ in chunk]
+        items = [data.load(store_index, sequence, lo + s, steps) for s, steps, _ in chunk]
         batch = {"inputs": {k: torch.stack([it["inputs"][k] for it in items]) for k in items[0]["inputs"]},
                  "valid": {k: torch.stack([it["valid"][k] for it in items]) for k in items[0]["valid"]}}
         inputs, _ = to_model_batch(batch, device)

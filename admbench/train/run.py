@@ -21,8 +21,8 @@ from admbench.config.train import TrainConfig
 from admbench.device import resolve_device
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import LATEST, load_checkpoint, resolve_checkpoint
-from admbench.train.data import WindowDataset
+from admbench.train.checkpoint import BEST, LATEST, load_checkpoint, resolve_checkpoint
+from admbench.train.data import HeldInSplit, WindowDataset
 from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
                                     write_router_weights)
 from admbench.train.trainer import TrainResult, train
@@ -72,13 +72,16 @@ def with_run_overrides(sections: Sections, epochs: int | None, device: str | Non
 
 
 def make_dataset(cfg: Mapping[str, Any] | Sections, stores: Sequence[Path], sequences: Sequence[str] | None,
-                 augment: bool, statistics: dict[str, Any] | None = None) -> WindowDataset:
-    """Windows of the config's length/stride over ``stores`` for the model's sensors."""
+                 augment: bool, statistics: dict[str, Any] | None = None,
+                 held_in: HeldInSplit | None = None) -> WindowDataset:
+    """Windows of the config's length/stride over ``stores`` for the model's sensors (``held_in``: one part of
+    every sequence, the training head or the validation tail)."""
     sections = Sections.from_config(cfg)
     train_cfg, data_cfg = sections.train, sections.data
     return WindowDataset(stores, list(sections.model.sensors), window=train_cfg.window, stride=train_cfg.stride,
                          sequences=sequences, augment=data_cfg.augment if augment else None, seed=train_cfg.seed,
-                         motion_frame=data_cfg.motion_frame, statistics=statistics, cache_mb=train_cfg.cache_mb)
+                         motion_frame=data_cfg.motion_frame, statistics=statistics, cache_mb=train_cfg.cache_mb,
+                         held_in=held_in)
 
 
 def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
@@ -165,10 +168,11 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
                      sections: Sections, resolved_device: torch.device | None) -> TrainResult:
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
-    if val_sequences is None:
-        val_sequences = _split_sequences(val_stores, "test")
-        if val_sequences is None and not resume:
-            warn_validation_on_training(stores, val_stores, train_sequences)
+    # validation is never on the test drives by default: the tail of every training sequence (held in), unless
+    # --val-sequences or a --val-store names other data
+    held_in = val_sequences is None and val_stores == stores   # else: the named ones, or all of --val-store
+    if val_sequences is None and not held_in and not resume:
+        warn_validation_on_training(stores, val_stores, train_sequences)
     made: list[dict[str, Any]] = []
     if resume:
         from admbench.config import dump_config
@@ -192,17 +196,30 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
         if device is None:
             resolved_device = resolve_device(sections.train.device)
     tcfg = sections.train
-    train_set = make_dataset(sections, stores, train_sequences, augment=True)
-    val_set = (make_dataset(sections, val_stores, val_sequences, augment=False, statistics=train_set.statistics())
-               if val_sequences != [] else None)
+    split = (lambda part: HeldInSplit(part, tcfg.val_fraction)) if held_in else (lambda part: None)  # noqa: E731
+    train_set = make_dataset(sections, stores, train_sequences, augment=True, held_in=split("train"))
+    if held_in:
+        val_set = make_dataset(sections, stores, train_sequences, augment=False, statistics=train_set.statistics(),
+                               held_in=split("val"))
+    else:
+        val_set = (make_dataset(sections, val_stores, val_sequences, augment=False,
+                                statistics=train_set.statistics()) if val_sequences != [] else None)
+    from admbench.train.trainer import _dist_info
+
+    if _dist_info()[0] == 0:
+        write_validation_record(run_dir, val_set)
     torch.manual_seed(tcfg.seed)
     model, loss = model_from_config(sections)
     if not resume and init_ckpt is None:
         say_image_init(sections, model)
     window = tcfg.window
+    fit_set = fit_subset(sections, stores, train_set)
     validate = None
     if val_set is not None and len(val_set.sequence_names):
-        validate = lambda m, epoch: validation(m, val_set, window, figure=tcfg.logger != "none")  # noqa: E731
+        validate = lambda m, epoch: {**validation(m, val_set, window, figure=tcfg.logger != "none"),  # noqa: E731
+                                     **fit_scores(m, fit_set, window)}
+    elif fit_set is not None:
+        validate = lambda m, epoch: fit_scores(m, fit_set, window)  # noqa: E731
     log.info("training on %d windows (%d sequences), validating on %d sequences", len(train_set),
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
@@ -211,6 +228,66 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
                    run_folder=folder, sections=sections, device=resolved_device)
     result.resume_changes = made
     return result
+
+
+def fit_subset(sections: Sections, stores: Sequence[Path], train_set: WindowDataset) -> WindowDataset | None:
+    """The first training sequence, as trained on (its training part, not augmented): scored every epoch beside
+    validation (`fit/...` in metrics.jsonl), so that a model that does not fit its own data shows."""
+    if not train_set.sequence_names:
+        return None
+    si, name = train_set.sequence_names[0]
+    return make_dataset(sections, [stores[si]], [name], augment=False, statistics=train_set.statistics(),
+                        held_in=train_set.held_in)
+
+
+def fit_scores(model: torch.nn.Module, data: WindowDataset | None, window: int) -> dict[str, Any]:
+    """t_rel / r_rel / ATE of the training subset, keyed `fit/<metric>`."""
+    from admbench.train.trainer import FIT_PREFIX
+
+    if data is None:
+        return {}
+    return {f"{FIT_PREFIX}{k}": v for k, v in score(predict_all(model, data, window)).items()}
+
+
+VALIDATION_RECORD = "validation.json"
+
+
+def write_validation_record(run_dir: Path, val_set: WindowDataset | None) -> dict[str, Any]:
+    """RUN/validation.json: what `best` was chosen on (the rule, each store's sequences and frame ranges), so
+    that a prediction can refuse `best` on the frames it was selected with."""
+    from admbench.atomic import write_text_atomic
+    from admbench import json_io
+
+    if val_set is None or not val_set.sequence_names:
+        record: dict[str, Any] = {"rule": "none: no validation, `best` is not chosen", "sequences": []}
+    else:
+        rule = (val_set.held_in.describe() if val_set.held_in is not None
+                else "the named validation sequences, whole")
+        record = {"rule": rule, "sequences": [
+            {"store": str(val_set.paths[si].resolve()), "dataset": val_set.store(si).attrs.get("dataset"),
+             "sequence": name, "frames": list(val_set.frame_range(si, name))}
+            for si, name in val_set.sequence_names]}
+    Path(run_dir).mkdir(parents=True, exist_ok=True)
+    write_text_atomic(Path(run_dir) / VALIDATION_RECORD, json_io.dumps(record, indent=2))
+    return record
+
+
+def validation_overlap(run_dir: Path, data: WindowDataset) -> list[str]:
+    """Sequences of ``data`` (a prediction's) whose frames the run validated on: `best` was chosen on them."""
+    import json
+
+    path = Path(run_dir) / VALIDATION_RECORD
+    if not path.is_file():
+        return []
+    seen = {(v.get("dataset"), v["sequence"]) for v in json.loads(path.read_text()).get("sequences", [])}
+    return [name for si, name in data.sequence_names if (data.store(si).attrs.get("dataset"), name) in seen]
+
+
+def validation_rule(run_dir: Path) -> str | None:
+    import json
+
+    path = Path(run_dir) / VALIDATION_RECORD
+    return json.loads(path.read_text()).get("rule") if path.is_file() else None
 
 
 def validation(model: torch.nn.Module, data: WindowDataset, window: int, figure: bool) -> dict[str, Any]:
@@ -276,12 +353,19 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     from admbench.train.prediction_folder import prediction_request, refuse_seed_set
 
     refuse_seed_set(checkpoint)
+    run_dir = _run_of(Path(checkpoint))
+    given = checkpoint
     checkpoint = resolve_checkpoint(checkpoint, which)
     model, cfg, ckpt = load_model(checkpoint)
     sections = Sections.from_config(cfg)
     data = make_dataset(sections, [Path(s) for s in stores], sequences, augment=False,
                         statistics=(ckpt.get("inputs") or {}).get("statistics"))
     check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
+    overlap = validation_overlap(run_dir, data) if run_dir is not None and Path(given).is_dir() else []
+    if which == BEST and overlap:
+        raise AdmbenchError(f"{given}: its `best` checkpoint was chosen on validation frames of {', '.join(overlap)}, "
+                            f"which this prediction scores ({validation_rule(run_dir)}); predict with --checkpoint "
+                            f"latest or an epoch number, or name the file {checkpoint} to use it anyway")
     model.to(resolve_device(device, option="--device"))
     data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
@@ -300,10 +384,20 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                "stores": request["stores"], "sequences": [p.name for p in preds],
                "poses": {p.name: len(p.poses) for p in preds}, "frames": frames,
                "seconds": seconds, "frames_per_s": frames / seconds if seconds else None,
+               "checkpoint_selection": {"which": str(which) if Path(given).is_dir() else "named file",
+                                        "validation": validation_rule(run_dir) if run_dir is not None else None},
                "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation,
                "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
     pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds
+
+
+def _run_of(path: Path) -> Path | None:
+    """The run folder a checkpoint argument belongs to (the folder, its checkpoints/, or a file in there)."""
+    for folder in (path, path.parent, path.parent.parent):
+        if (folder / "checkpoints").is_dir():
+            return folder
+    return None
 
 
 def say_image_init(sections: Sections | dict, model: Any) -> None:

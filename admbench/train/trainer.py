@@ -57,6 +57,10 @@ class TrainResult:
     resume_changes: list[dict[str, Any]] = field(default_factory=list)  #: what a resume changed (resume_changes)
 
 
+#: Metrics of the training subset (how well the model fits what it trains on) carry this prefix in metrics.jsonl.
+FIT_PREFIX = "fit/"
+
+
 def _dist_info() -> tuple[int, int]:
     if dist.is_available() and dist.is_initialized():
         return dist.get_rank(), dist.get_world_size()
@@ -98,13 +102,23 @@ def _motion_frame(cfg: dict[str, Any] | None) -> str:
     return str(((cfg or {}).get("data") or {}).get("motion_frame", default_of(DataConfig, "motion_frame")))
 
 
+def _imu_prior(cfg: dict[str, Any] | None) -> str:
+    return str(((cfg or {}).get("model") or {}).get("imu_prior", "none"))
+
+
 def check_init_compatible(cfg: dict[str, Any], ckpt: dict[str, Any]) -> None:
-    """Refuse a fine-tuning whose targets would change meaning: another `data.motion_frame`."""
+    """Refuse a fine-tuning whose outputs would change meaning: another `data.motion_frame` or `model.imu_prior`."""
     old, new = _motion_frame(ckpt.get("config")), _motion_frame(cfg)
     if old != new:
         raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with data.motion_frame "
                           f"{old!r}, this config has {new!r}; its heads predict motion in other axes, so fine-tune "
                           f"with --set data.motion_frame={old} or train from scratch")
+    old, new = _imu_prior(ckpt.get("config")), _imu_prior(cfg)
+    if old != new:
+        raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with model.imu_prior "
+                          f"{old!r}, this config has {new!r}; its rotation head predicts "
+                          f"{'a correction to the gyro' if old == 'gyro' else 'the whole rotation'}, so fine-tune "
+                          f"with --set model.imu_prior={old} or train from scratch")
 
 
 #: The heads' output layers (`Head.net[-1][-1]`), whose outputs are multiplied by the unit of the branch.
@@ -360,6 +374,8 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
                     for k, v in validate(model, epoch + 1).items():
                         if k.startswith("figure/"):
                             images[f"val/{k[len('figure/'):]}"] = v
+                        elif k.startswith(FIT_PREFIX):   # the training subset's scores, beside validation's
+                            record[k] = v
                         else:
                             record[f"val/{k}"] = v
             record["epoch_seconds"] = time.perf_counter() - t0   # training and validation (`admbench runs`)

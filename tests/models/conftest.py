@@ -21,6 +21,7 @@ def random_batch(sensors, b: int = 2, t: int = 3, seed: int = 0) -> dict:
     batch = {s: torch.randn(b, t + 1, *SIZES[s], generator=g) for s in sensors if s != "imu"}
     if "imu" in sensors:
         batch["imu"] = torch.randn(b, t, 16, 6, generator=g)
+        batch["gyro_rotation"] = torch.eye(3).expand(b, t, 3, 3).clone()   # `model.imu_prior: gyro` (no turn)
     batch["valid"] = {s: torch.ones(b, t, dtype=torch.bool) for s in sensors}
     return batch
 

@@ -37,9 +37,25 @@ def test_latest_best_and_epoch_numbers(run, tmp_path):
     folder, store = run
     best = json.loads((folder / "checkpoints" / "best.json").read_text())["checkpoint"]
     assert _used(folder, store, tmp_path / "latest") == "epoch_0002.pt"
-    assert _used(folder, store, tmp_path / "best", "--checkpoint", "best") == best
+    assert _used(folder, store, tmp_path / "best", "--checkpoint", "best", "-s", "c") == best   # c: not validated on
     assert _used(folder, store, tmp_path / "e1", "--checkpoint", "1") == "epoch_0001.pt"
     assert _used(folder, store, tmp_path / "e2", "--checkpoint", "0002") == "epoch_0002.pt"
+
+
+def test_best_is_refused_on_the_frames_it_was_chosen_on(run, tmp_path, capsys):
+    """Validation is held in (the tails of a and b): `best` on a or b would be scored on its own selection data."""
+    folder, store = run
+    record = json.loads((folder / "validation.json").read_text())
+    assert record["rule"].startswith("held-in") and [v["sequence"] for v in record["sequences"]] == ["a", "b"]
+    assert [v["frames"] for v in record["sequences"]] == [[19, 24], [19, 24]]   # 24 frames: at least T+1 (T = 4), 10 %: 3
+    assert main(["predict", str(folder), str(store), str(tmp_path / "x"), "--no-plots", "--checkpoint", "best",
+                 "-s", "a"]) == 2
+    assert "chosen on validation frames of a" in capsys.readouterr().err and not (tmp_path / "x").exists()
+    named = folder / "checkpoints" / "best"   # named as a file: the user asks for it
+    assert _used(named, store, tmp_path / "y", "-s", "a") == json.loads((folder / "checkpoints" / "best.json")
+                                                                        .read_text())["checkpoint"]
+    selection = json.loads((tmp_path / "y" / "predict_summary.json").read_text())["checkpoint_selection"]
+    assert selection["which"] == "named file" and selection["validation"].startswith("held-in")
 
 
 def test_files_and_pointer_files_as_paths(run, tmp_path):

@@ -101,9 +101,9 @@ def test_best_checkpoint_kept_while_older_ones_are_pruned(store, tmp_path):
     lines = (tmp_path / "run" / "metrics.jsonl").read_text().splitlines()
     assert [json.loads(x)["epoch"] for x in lines] == [1, 2, 3]  # the record of every epoch stays
 
-    for which in ("best", "latest"):
-        assert main(["predict", str(tmp_path / "run"), str(store), str(tmp_path / which), "--checkpoint", which,
-                     "--no-plots", "--device", "cpu"]) == 0
+    for which in ("best", "latest"):   # `best` was chosen on the tails of the training sequences: name the file
+        source = tmp_path / "run" / ("checkpoints/best" if which == "best" else "")
+        assert main(["predict", str(source), str(store), str(tmp_path / which), "--no-plots", "--device", "cpu"]) == 0
     used = {w: json.loads((tmp_path / w / "predict_summary.json").read_text())["checkpoint"] for w in ("best", "latest")}
     assert used["best"].endswith(best["checkpoint"]) and used["latest"].endswith("epoch_0003.pt")
 
