@@ -31,6 +31,9 @@ from admbench.demo_analyses import (heldout_results, log_undefined_drift, routin
 from admbench.demo_spec import write_results_spec
 from admbench.errors import AdmbenchError
 
+#: The classical IMU reference's name in the summary and tables (`admbench.baseline.imu_strapdown`).
+IMU_REFERENCE = "IMU strapdown (ground-truth start)"
+
 #: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses`.
 __all__ = ["DemoSettings", "log_undefined_drift", "routing_by_condition", "run_demo", "split_sequences"]
 
@@ -302,7 +305,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     shutil.copyfile(experiment["plot"], routing_plot)
     routing_headline = summarise_routing(experiment, s, routing_plot, routing_dir / "routing.json")
 
-    steps.start("baselines", "zero-motion and constant-velocity baselines; KISS-ICP on the held-out LiDAR scans")
+    steps.start("baselines", "zero-motion, constant-velocity and IMU strapdown baselines; KISS-ICP on the held-out "
+                "LiDAR scans")
     if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
         steps.reused()  # KISS-ICP is the step's cost; the two analytic baselines are recomputed in milliseconds
     _write_baselines(out, store_kitti, store_kitti_test, s.kitti_train, s.kitti_test)
@@ -324,7 +328,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("summary", "summary")
     results = heldout_results({f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
                                "zero motion": out / "predictions" / "zero_motion",
-                               "constant velocity": out / "predictions" / "constant_velocity"},
+                               "constant velocity": out / "predictions" / "constant_velocity",
+                               IMU_REFERENCE: out / "predictions" / "imu_strapdown"},
                               pred_kitti / "ground_truth", s.kitti_test)
     camera_weights = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
     summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": camera_weights,
@@ -364,6 +369,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
 def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],
                      test: tuple[str, ...]) -> None:
+    from admbench.baseline.imu_strapdown import strapdown_sequence
     from admbench.eval.trajectory_io import prediction_file, write_kitti
     from admbench.store import open_store
     from admbench.train import baselines
@@ -376,3 +382,5 @@ def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tupl
         write_kitti(prediction_file(out / "predictions" / "zero_motion", q), baselines.zero_motion(gt))
         write_kitti(prediction_file(out / "predictions" / "constant_velocity", q),
                     baselines.constant_velocity(gt, step))
+        write_kitti(prediction_file(out / "predictions" / "imu_strapdown", q),
+                    strapdown_sequence(store[q], store.attrs.get("dataset")).poses)

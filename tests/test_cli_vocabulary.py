@@ -31,7 +31,8 @@ SELECTING = {"admbench eval", "admbench predict", "admbench synth kitti", "admbe
              "admbench baseline kiss-icp", "admbench view", "admbench benchmark robustness"}
 #: The commands that split sequences into training and held-out ones, and their option names.
 SPLITTING = {"admbench train": {"--train-sequences", "--val-sequences"},
-             "admbench experiment routing": {"--train-sequences", "--test-sequences"}}
+             "admbench experiment routing": {"--train-sequences", "--test-sequences"},
+             "admbench experiment learning-curve": {"--train-sequences", "--test-sequences"}}
 
 
 def _spellings(p) -> list[str]:

@@ -181,6 +181,38 @@ class KissIcpRaw(Method):
         return Prediction(poses, store_ground_truth(job.store, job.sequences))
 
 
+class ImuStrapdown(Method):
+    """The classical IMU reference (`admbench.baseline.imu_strapdown`) on the store's IMU windows, degraded as the
+    learned model's IMU input is; a window the condition leaves without data holds velocity and attitude."""
+
+    key, label, sensors = "imu-strapdown", "IMU strapdown (ground-truth start)", ("imu",)
+    note = ("gyro and accelerometer integrated from the ground truth's pose, velocity and gravity at frame 1; "
+            "degraded as the model's IMU input")
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.baseline.imu_strapdown import strapdown_from_arrays
+        from admbench.benchmark import conditions
+        from admbench.benchmark.context import context_of
+        from admbench.store import open_store
+
+        store = open_store(job.store, verify=False)
+        poses, gt = {}, {}
+        for q in job.sequences:
+            view = store[q]
+            params = (store.attrs.get("params") or {}).get("lidar") or {}
+            ctx = context_of(view, job.condition_seed, params)
+            imu = view.read("imu").astype(np.float32)
+            frames = np.arange(len(view))
+            imu = conditions.apply(job.condition, job.severity, "imu", imu, frames, ctx)
+            valid = view.read("imu_valid").astype(bool) if "imu_valid" in view else np.ones(len(view), bool)
+            gone = conditions.masked_frames(job.condition, job.severity, "imu", ctx)
+            if gone is not None:
+                valid = valid & ~gone
+            gt[q] = view.read("pose")
+            poses[q] = strapdown_from_arrays(view, store.attrs.get("dataset"), imu, valid).poses
+        return Prediction(poses, gt)
+
+
 class AdmFusion(Method):
     """A trained ADM-Fusion model (one or more training seeds of the same configuration)."""
 
@@ -215,6 +247,13 @@ def _kiss_raw(inputs: Inputs) -> list[Method]:
     return [KissIcpRaw(inputs.raw, str(open_store(inputs.store, verify=False).attrs.get("dataset")))]
 
 
+def _has_imu(store: Path) -> bool:
+    from admbench.store import open_store
+
+    s = open_store(store, verify=False)
+    return all("imu" in s[q] for q in s.sequences())
+
+
 def _adm(inputs: Inputs) -> list[Method]:
     from admbench.benchmark.runs import learned_methods
 
@@ -226,6 +265,7 @@ FACTORIES: dict[str, Callable[[Inputs], list[Method]]] = {
     "adm-fusion": _adm,
     "kiss-icp": _kiss,
     "kiss-icp-raw": _kiss_raw,
+    "imu-strapdown": lambda inputs: [ImuStrapdown()] if _has_imu(inputs.store) else [],
     "constant-velocity": lambda inputs: [ConstantVelocity(inputs.prior_store, inputs.store)],
     "zero-motion": lambda inputs: [ZeroMotion()],
 }

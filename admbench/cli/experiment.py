@@ -1,4 +1,5 @@
-"""`admbench experiment`: controlled experiments on a store (today: does routing follow degradation?)."""
+"""`admbench experiment`: controlled experiments on a store (does routing follow degradation? how does drift fall
+with the training budget?)."""
 
 from __future__ import annotations
 
@@ -79,6 +80,47 @@ def routing_command(
         return
     result = run_routing_experiment(store, out, **common)
     typer.echo(f"results: {out / 'routing.json'}   plot: {result['plot']}")
+
+
+@experiment_app.command("learning-curve")
+def learning_curve_command(
+    store: Path = typer.Argument(..., help="Training store (validation: held in, the tail of each drive)."),
+    test_store: Path = typer.Argument(..., help="Store of the held-out sequences."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder: runs/, predictions/, learning_curve.json "
+                             "and learning_curve.png."),
+    test_sequences: Optional[List[str]] = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
+                                                       "list (required)."),
+    train_sequences: Optional[List[str]] = typer.Option(None, "--train-sequences", help="Training sequences, "
+                                                        "comma list (default: the store's train split, or all)."),
+    budgets: str = typer.Option("1,2,4", "--budgets", help="Training budgets in epochs, comma list (log-spaced "
+                                "is best, e.g. 1,2,4,8)."),
+    seeds: str = typer.Option("0", "--seeds", help="Training seeds, e.g. 0,1,2 or 0-2."),
+    config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
+    set_: List[str] = typer.Option([], "--set", help="Config override of every run: section.key=value."),
+    init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise every run from this run."),
+    reference: List[str] = typer.Option([], "--reference", help="NAME=PREDICTIONS: another method's prediction "
+                                        "folder of the same held-out drives (e.g. KISS-ICP's), drawn as a line."),
+) -> None:
+    """Train the same recipe at several budgets and seeds; plot held-out t_rel / r_rel against samples and time,
+    with the gyro's rotation floor (ground-truth translation) and any --reference drawn as lines."""
+    from admbench.errors import ConfigError
+    from admbench.experiments.learning_curve import CurveSetup, reference_scores, run_learning_curve
+    from admbench.seed_sets import parse_seeds
+
+    try:
+        budget_list = tuple(int(b) for b in budgets.split(",") if b.strip())
+    except ValueError:
+        raise ConfigError(f"--budgets: a comma list of epoch counts, got {budgets!r}") from None
+    tests = _names("--test-sequences", test_sequences)
+    from admbench.cli.vocabulary import parse_sequences
+
+    trains = parse_sequences(train_sequences) or None
+    setup = CurveSetup(config=config, overrides=tuple(set_), budgets=budget_list, seeds=tuple(parse_seeds(seeds)),
+                       init_from=str(init_from) if init_from else None,
+                       train_sequences=tuple(trains) if trains else None, test_sequences=tuple(tests),
+                       references=reference_scores(reference, tests))
+    result = run_learning_curve(store, test_store, out, setup, log=typer.echo)
+    typer.echo(f"results: {out / 'learning_curve.json'}   plot: {result['plot']}")
 
 
 def register(app: typer.Typer) -> None:
