@@ -17,14 +17,15 @@ from admbench.config.train import TrainConfig
 def train_command(
     config: str = typer.Argument(..., help="Bundled config name (tiny, paper) or a YAML file."),
     store: List[Path] = typer.Option(..., "--store", help="Training store(s); repeat for several."),
-    val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s) (default: the training stores)."),
+    val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s): all their sequences (default: held-in validation on the training stores)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
     set_: List[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),
     epochs: Optional[int] = section_option(TrainConfig, "epochs", "--epochs", override=True),
     train_sequences: Optional[str] = typer.Option(None, help="Comma-separated training sequences "
                                                   "(default: split=train, or all)."),
-    val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences "
-                                                "(default: split=test)."),
+    val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences, whole "
+                                                "(default: held in, the last train.val_fraction of every training "
+                                                "sequence; '' for none). Never the test drives by default."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out where it stopped, with its own "
                                 "config; --epochs and --set train.lr / the lr schedule change it from the next "
                                 "epoch (recorded), other changed --set keys are refused (with --seeds: resume the "

@@ -516,7 +516,7 @@ class _progress:
         import sys
 
         self.enabled, self.total, self.label, self.every_s = enabled, total, label, every_s
-        self._p, self._done, self._last = None, 0, time.perf_counter()
+        self._p, self._done, self._last, self._loss = None, 0, time.perf_counter(), math.nan
         if enabled and sys.stderr.isatty():
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -526,9 +526,13 @@ class _progress:
             self._p.start()
             self._task = self._p.add_task(label, total=total, loss=math.nan, rate=0.0)
 
-    def update(self, loss: float, rate: float) -> None:
+    def update(self, loss: float | None, rate: float) -> None:
+        """One step; ``loss`` is None on steps that do not read it (the last read value is shown)."""
         if not self.enabled:
             return
+        if loss is not None:
+            self._loss = float(loss)
+        loss = self._loss
         self._done += 1
         if self._p is not None:
             self._p.update(self._task, advance=1, loss=loss, rate=rate)
