@@ -66,7 +66,7 @@ EXAMPLES: dict[str, list[str]] = {
     "experiment": ["admbench experiment routing kitti.zarr runs/routing --degrade imu=noise:2",
                    "admbench experiment routing kitti.zarr runs/r --test-sequences 05 --seeds 0,1"],
     "experiment learning-curve": [
-        "admbench experiment learning-curve kitti.zarr test.zarr -o lc --test-sequences 05",
+        "admbench experiment learning-curve k.zarr t.zarr -o lc --test-sequences 05",
         "admbench experiment learning-curve k t -o lc --test-sequences 05 --seeds 0-2"],
     "experiment routing": ["admbench experiment routing kitti.zarr runs/routing --degrade imu=noise:2",
                            "admbench experiment routing kitti.zarr runs/r --test-sequences 05 --seeds 0,1"],
