@@ -124,7 +124,7 @@ class WindowDataset(Dataset):
                 for start in range(lo, hi - self.window, self.stride):
                     if bad[start + self.window + 1] == bad[start]:
                         self.windows.append(WindowRef(si, name, start))
-        if sequences is not None and held_in is None:
+        if sequences is not None and (held_in is None or held_in.part == "train"):   # a too-short tail has no val part
             found = {name for _, name in self.sequence_names}
             missing = [s for s in sequences if s not in found]
             if missing:

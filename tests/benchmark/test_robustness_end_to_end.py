@@ -216,3 +216,17 @@ def test_dask_address_without_the_dask_engine_is_refused(setup, tmp_path, capsys
                  "--methods", "kiss-icp", "--dask-address", "tcp://127.0.0.1:1"]) == 2
     assert "--dask-address needs --engine dask" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_imu_reference_row_reads_the_degraded_imu_only(setup, capsys):
+    """The IMU strapdown row: moved by an IMU condition, n/a under a LiDAR one (it reads no LiDAR)."""
+    base, store, _ = setup
+    out = base / "bench_imu"
+    assert main(["benchmark", "robustness", "--store", str(store), "-o", str(out), "--methods", "imu-strapdown",
+                 "--conditions", CONDS]) == 0
+    report = json.loads((out / "robustness.json").read_text())
+    (imu,) = report["methods"]
+    assert imu == "imu-strapdown" and set(report["cells"][imu]) == {"clean/-", "imu-noise/moderate"}
+    assert report["status"][imu] == {"lidar-dropout": "n/a (no LiDAR)"}
+    assert _pooled(report, imu, "imu-noise/moderate") != _pooled(report, imu, "clean/-")
+    assert "| IMU strapdown (ground-truth start) |" in (out / "robustness.md").read_text()
