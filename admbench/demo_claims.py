@@ -99,5 +99,7 @@ def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
     verb = "in every run" if held["degradation_moves_degradation_trained_twin_less"] else "not in every run"
     statements.append(f"degrading the IMU moves the degradation-trained twin's t_rel by {glo:.1f}-{ghi:.1f} points "
                       f"and the clean-trained model's by {clo:.1f}-{chi:.1f} ({verb} the smaller of the two)")
+    rlo_r, rhi_r = ranges["heldout_r_rel_deg_per_100m"]
+    statements.append(f"held-out pooled r_rel of the fine-tuned model: {rlo_r:.2f}-{rhi_r:.2f} deg/100 m over {where}")
     return {"measured": True, "over": where, "machine": spread.get("machine"), "ranges": ranges,
             "held_in_every_run": held, "this_run_within_range": within, "statements": statements}

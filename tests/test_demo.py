@@ -1,13 +1,15 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
 Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
-package data `admbench/eval/data/demo_spread.json`) on the demo as it is (the detailed street, the CARLA-Loc
-store at its LiDAR's own field of view): training seeds 0, 1, 2 on this CPU (AVX2, where
-`ATEN_CPU_CAPABILITY=avx2` is the native path) natively and with no vector kernels (`ATEN_CPU_CAPABILITY=default`,
-`ONEDNN_MAX_CPU_ISA=SSE41`): 6 runs. Over those, held-out t_rel 7.73-13.02 % (asserted <= 16) and the
-degradation-trained twin's IMU rotation-weight ratio x0.48-x0.88 (asserted < 1). Degrading the IMU moved the
-twin's drift less than the clean-trained model's in 5 of the 6 runs (gap 2.4-26.5 points against 19.1-64.9;
-native seed 0: 26.5 against 19.1), so that is not asserted: the test checks that the summary words it as not held.
+package data `admbench/eval/data/demo_spread.json`) on the demo as it is (the detailed street, tiny.yaml's gyro
+prior, mirrored fine-tuning windows, held-in validation and `best`): training seeds 0, 1, 2 natively on this CPU
+(AVX2, where `ATEN_CPU_CAPABILITY=avx2` is the native path) and seeds 0, 1 with no vector kernels
+(`ATEN_CPU_CAPABILITY=default`, `ONEDNN_MAX_CPU_ISA=SSE41`): 5 runs. Over those, held-out t_rel 2.82-14.57 %
+(asserted <= 20) and r_rel 0.211-0.253 deg/100 m (asserted <= 1.0, 4x margin; the gyro floor is 0.22). With the
+gyro prior the degraded gyro is the rotation itself, and the degradation-trained twin's IMU rotation-weight
+ratio ranged x0.80-x1.02: it did not fall in every run (native seed 2: x1.02), nor further than the clean-trained
+model's, nor did degrading the IMU move the twin less in every run; so none of the three is asserted: the test
+checks that the summary words each as not held.
 
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
@@ -25,7 +27,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from admbench.demo import DemoSettings, run_demo
+from admbench.demo import IMU_REFERENCE, DemoSettings, run_demo
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("demo")   # one worker runs (or reuses) the demo for all of them
@@ -73,7 +75,10 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 16.0, model   # held-out pooled drift: measured 7.73-13.02 % (module docstring)
+    assert model["t_rel_percent"] <= 20.0, model   # held-out pooled drift: measured 2.82-14.57 % (module docstring)
+    assert model["r_rel_deg_per_100m"] <= 1.0, model   # measured 0.211-0.253 deg/100 m: the gyro prior's floor
+    imu = res[IMU_REFERENCE]   # the classical IMU reference row: the gyro's rotation, the accelerometer's drift
+    assert imu["r_rel_deg_per_100m"] < 1.0 and imu["drift_segments"] > 0, imu
     for baseline in ("zero motion", "constant velocity"):
         assert model["t_rel_percent"] < res[baseline]["t_rel_percent"], (baseline, res)
         assert model["ate_raw_m"] < res[baseline]["ate_raw_m"], (baseline, res)
@@ -112,18 +117,18 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
     for key in ("drift", "drift_clean_trained"):
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
-    # the paper's claim: in the rotation branch (the one that relies on the gyro) the degradation-trained model
-    # lowers the IMU's weight on degraded steps: measured x0.48-x0.88 over seeds and CPUs (module docstring)
-    assert head["weights"]["rotation"]["ratio"] < 1.0, head["weights"]
+    # the paper's claim (the degradation-trained model lowers the IMU's rotation weight on degraded steps) did not
+    # hold in every measured run (x0.80-x1.02, module docstring): not asserted on this run; the summary must say so
     claims = summary["claims"]   # the summary states the measured ranges, and words only what held in all runs
-    assert claims["measured"] and claims["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
-    assert "in every measured run" in claims["statements"][1]
-    # the smaller drift gap of the twin held in 5 of 6 runs: a claim the summary must not word as held
     from admbench.demo_claims import held_in_every_run, measured_spread
 
+    assert claims["measured"]
     assert claims["held_in_every_run"] == held_in_every_run(list(measured_spread()["runs"].values()))
+    assert not claims["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
+    assert "did not fall in every run" in claims["statements"][1]
     assert not claims["held_in_every_run"]["degradation_moves_degradation_trained_twin_less"]
     assert "not in every run the smaller" in claims["statements"][2]
+    assert "r_rel" in claims["statements"][3] and "0.21-0.25 deg/100 m" in claims["statements"][3]
     # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
     assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
         summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])

@@ -142,7 +142,7 @@ def plot_learning_curve(path: Path, points: list[dict], references: dict[str, di
     from admbench.eval.plots import _pyplot
 
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex="col")
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex="col", layout="constrained")
     for row, (key, label) in enumerate((("t_rel_percent", "held-out t_rel (%)"),
                                         ("r_rel_deg_per_100m", "held-out r_rel (deg/100 m)"))):
         for col, (xkey, xlabel) in enumerate((("samples", "training samples seen"),
@@ -163,7 +163,6 @@ def plot_learning_curve(path: Path, points: list[dict], references: dict[str, di
                 ax.set_xlabel(xlabel)
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Learning curve: held-out drift against budget")
-    fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path

@@ -284,6 +284,7 @@ def validation_overlap(run_dir: Path, data: WindowDataset) -> list[str]:
 
 
 def validation_rule(run_dir: Path) -> str | None:
+    """The run's validation rule (what `best` was chosen on), None for a run from before the record existed."""
     import json
 
     path = Path(run_dir) / VALIDATION_RECORD
