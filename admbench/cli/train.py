@@ -17,7 +17,8 @@ from admbench.config.train import TrainConfig
 def train_command(
     config: str = typer.Argument(..., help="Bundled config name (tiny, paper) or a YAML file."),
     store: List[Path] = typer.Option(..., "--store", help="Training store(s); repeat for several."),
-    val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s): all their sequences (default: held-in validation on the training stores)."),
+    val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s): all their sequences "
+                                         "(default: held-in validation on the training stores)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
     set_: List[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),
     epochs: Optional[int] = section_option(TrainConfig, "epochs", "--epochs", override=True),

@@ -120,8 +120,9 @@ def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSet
             from admbench.config import Sections
 
             samples = int(history[-1]["step"]) * Sections.from_config(cfg).train.batch_size
-            preds = run_prediction(run, [test_store], out / "predictions" / run.name, sequences=list(setup.test_sequences),
-                                   plots=False, overwrite=True, say=lambda line: None)
+            preds = run_prediction(run, [test_store], out / "predictions" / run.name,
+                                   sequences=list(setup.test_sequences), plots=False, overwrite=True,
+                                   say=lambda line: None)
             point = {"budget_epochs": budget, "seed": seed, "run": str(run), "samples": samples,
                      "train_seconds": sum(h["epoch_seconds"] for h in history), **_score(preds),
                      "fit": {k[len("fit/"):]: history[-1][k] for k in history[-1] if k.startswith("fit/")}}
