@@ -34,3 +34,18 @@ def test_the_gyro_floor_of_exact_rates_is_near_zero_rotation_drift(tmp_path):
     store = make_fake_store(tmp_path / "s.zarr", {"a": "test"}, frames=30)
     floor = gyro_floor(store, ["a"])
     assert set(floor) == {"t_rel_percent", "r_rel_deg_per_100m"}   # the drive is < 100 m: both undefined (NaN)
+
+
+def test_an_output_that_is_or_lies_inside_an_input_is_refused_before_any_work(tmp_path, capsys):
+    store = make_fake_store(tmp_path / "s.zarr", {"a": "train", "c": "test"}, frames=30)
+    before = sorted(p.name for p in store.rglob("*"))
+    for out in (store, store / "lc", tmp_path):
+        assert main(["experiment", "learning-curve", str(store), str(store), "-o", str(out), "--test-sequences",
+                     "c", "--budgets", "1"]) == 2
+        assert "input" in capsys.readouterr().err
+    assert sorted(p.name for p in store.rglob("*")) == before   # nothing written into the store
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "elsewhere")
+    assert main(["experiment", "learning-curve", str(store), str(store), "-o", str(tmp_path / "link"),
+                 "--test-sequences", "c", "--budgets", "1"]) == 2
+    assert "symbolic link" in capsys.readouterr().err and not any((tmp_path / "elsewhere").iterdir())

@@ -17,7 +17,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from admbench.errors import ConfigError
+from admbench.atomic import write_text_atomic
+from admbench.errors import AdmbenchError, ConfigError
 
 RESULT_FILE = "learning_curve.json"
 PLOT_FILE = "learning_curve.png"
@@ -103,6 +104,7 @@ def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSet
     from admbench.train.run import run_prediction, run_training
 
     out = Path(out)
+    refuse_overlap(out, [store, test_store, setup.init_from])
     out.mkdir(parents=True, exist_ok=True)
     points = []
     for seed in setup.seeds:
@@ -133,13 +135,26 @@ def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSet
                   **setup.references}
     record = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store), "points": points,
               "references": references}
-    (out / RESULT_FILE).write_text(json.dumps(record, indent=2, default=str))
+    write_text_atomic(out / RESULT_FILE, json.dumps(record, indent=2, default=str))
     record["plot"] = str(plot_learning_curve(out / PLOT_FILE, points, references))
     return record
 
 
+def refuse_overlap(out: Path, inputs: Sequence[str | Path | None]) -> None:
+    """The output may not be, hold or lie inside an input; a link as the output folder is refused, not followed."""
+    from admbench.ownership import overlapping_input
+
+    if out.is_symlink():
+        raise AdmbenchError(f"{out}: the output folder is a symbolic link; give the folder itself")
+    clash = overlapping_input(out, inputs) or next(
+        (Path(i) for i in inputs if i is not None and overlapping_input(i, [out])), None)
+    if clash is not None:
+        raise AdmbenchError(f"{out}: the output would be, hold or lie inside the input {clash}; choose another folder")
+
+
 def plot_learning_curve(path: Path, points: list[dict], references: dict[str, dict[str, float]]) -> Path:
-    """Held-out t_rel and r_rel against samples seen and training time, one marker per seed, reference lines."""
+    """Held-out t_rel and r_rel against samples seen and training time, one marker per seed, reference lines.
+    A link in the plot's place is replaced, not followed."""
     from admbench.eval.plots import _pyplot
 
     plt = _pyplot()
@@ -164,6 +179,8 @@ def plot_learning_curve(path: Path, points: list[dict], references: dict[str, di
                 ax.set_xlabel(xlabel)
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Learning curve: held-out drift against budget")
+    if path.is_symlink():
+        path.unlink()
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path

@@ -20,7 +20,7 @@ from torch.utils.data import Dataset, DistributedSampler, Sampler
 from admbench.config.data import Augment, DataConfig
 from admbench.config.train import TrainConfig
 from admbench.errors import AdmbenchError, ConfigError
-from admbench.geometry.se3 import relative_motions
+from admbench.geometry.se3 import make_pose, relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
 from admbench.train.finite_inputs import require_finite
@@ -243,7 +243,8 @@ class WindowDataset(Dataset):
                 times = view.read("time", start, stop)
                 rot = gyro_rotations(mirror_sensor("imu", raw) if mirrored else raw, times, flag, axes)
                 if mirrored:
-                    rot = mirror_motions(_rotation_poses(rot), self._target_axes[store_index])[:, :3, :3]
+                    still = make_pose(rot, np.zeros(rot.shape[:-1]))   # rotations as motions, no translation
+                    rot = mirror_motions(still, self._target_axes[store_index])[:, :3, :3]
                 inputs["gyro_rotation"] = torch.from_numpy(np.ascontiguousarray(rot, dtype=np.float32))
         poses = view.read("pose", start, stop)
         target = to_body(relative_motions(poses), self.pose_frames[store_index]).astype(np.float32)
@@ -315,13 +316,6 @@ class WindowDataset(Dataset):
         if sensor == "imu" and aug.imu_noise:
             x = x + rng.normal(0.0, aug.imu_noise, size=x.shape).astype(np.float32)
         return x, flag
-
-
-def _rotation_poses(rot: np.ndarray) -> np.ndarray:
-    """(T, 3, 3) rotations as (T, 4, 4) motions without translation."""
-    out = np.broadcast_to(np.eye(4, dtype=rot.dtype), rot.shape[:-2] + (4, 4)).copy()
-    out[..., :3, :3] = rot
-    return out
 
 
 class EpochIndexSampler(Sampler):
