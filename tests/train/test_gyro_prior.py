@@ -86,3 +86,20 @@ def test_the_prior_needs_the_imu_and_its_rotations():
         ModelConfig.from_dict({"imu_prior": "gyro-ish"})
     with pytest.raises(InputError, match="gyro_rotation"):
         _model("gyro")({"imu": torch.randn(1, 2, 16, 6)})
+
+
+def test_a_mirrored_window_gets_the_mirrored_prior(tmp_path):
+    """Mirroring reflects the gyro prior as it reflects the targets: M R M of the unmirrored window's."""
+    from admbench.config.data import Augment
+    from admbench.geometry.se3 import MIRROR_Y
+    from admbench.train.data import WindowDataset
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", {"a": "train"}, frames=30)
+    plain = WindowDataset([store], ["imu"], window=5, stride=5)
+    mirrored = WindowDataset([store], ["imu"], window=5, stride=5, augment=Augment(mirror_prob=1.0))
+    a, b = plain[1], mirrored[1]
+    want = MIRROR_Y @ a["inputs"]["gyro_rotation"].numpy() @ MIRROR_Y
+    np.testing.assert_allclose(b["inputs"]["gyro_rotation"].numpy(), want, atol=1e-6)
+    np.testing.assert_allclose(b["target"].numpy()[:, :3, :3], MIRROR_Y @ a["target"].numpy()[:, :3, :3] @ MIRROR_Y,
+                               atol=1e-6)
