@@ -5,7 +5,7 @@
     python scripts/fingerprint_outputs.py --compare before.json after.json
 
 Stores are compared file by file (bytes; the provenance record's times and paths excepted), checkpoints tensor
-by tensor, trajectories and tables byte for byte, and a freshly built model of each bundled config (seed 0)
+by tensor, trajectories and tables byte for byte (KISS-ICP's to 1e-9 m), and a freshly built model of each bundled config (seed 0)
 tensor by tensor.
 """
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 #: Store metadata keys whose values name the moment or the place a store was made, not its content.
 _VOLATILE = {"created", "created_at", "finished_at", "started_at", "hostname", "host", "path", "source", "raw_root",
-             "seconds", "wall_s", "python", "admbench_version", "git_commit", "time"}
+             "seconds", "wall_s", "python", "admbench_version", "git_commit", "time", "root"}
 
 
 def _sha(data: bytes) -> str:
@@ -69,7 +69,12 @@ def texts(folder: Path) -> dict[str, str]:
     out = {}
     for f in sorted(folder.rglob("*")):
         if f.is_file() and f.suffix in {".txt", ".md", ".tex", ".csv"} and "raw" not in f.relative_to(folder).parts:
-            if "trajectories" in f.parts or "ground_truth" in f.parts or "tables" in f.parts:
+            if "trajectories" in f.parts and any(part.startswith("kiss_icp") for part in f.parts):
+                # KISS-ICP's threaded reductions differ between two runs of one build in the 14th digit
+                import numpy as np
+
+                out[str(f.relative_to(folder))] = _sha(np.round(np.loadtxt(f, ndmin=2), 9).tobytes())
+            elif "trajectories" in f.parts or "ground_truth" in f.parts or "tables" in f.parts:
                 out[str(f.relative_to(folder))] = _sha(f.read_bytes())
     return out
 

@@ -16,7 +16,7 @@ from typing import Any, Iterator
 import numpy as np
 import zarr
 
-from admbench.store import integrity
+from admbench.store import bounds, integrity
 from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, StoreError
 
 
@@ -51,6 +51,11 @@ class SequenceView:
             warnings.simplefilter("ignore")
             self.arrays: dict[str, zarr.Array] = dict(group.arrays())
         self.store_path = store_path
+        # sizes the metadata claims are bounded before anything is sized by them
+        self._frames = bounds.check_frames(Path(store_path or "store"), name, self.attrs.get("frames"))
+        for array_name, arr in self.arrays.items():
+            bounds.check_frame_bytes(Path(store_path or "store"), name, array_name, tuple(arr.shape),
+                                     arr.dtype.itemsize)
         self.shard_frames = int(shard_frames)
         self.verify = verify
         self._verified: set[tuple[str, int]] = set()
@@ -61,6 +66,7 @@ class SequenceView:
             raise StoreError(f"{self.store_path}: sequence {self.name}, array {name}: missing (no zarr.json); "
                              "the store is damaged, rebuild it with `admbench preprocess --overwrite`")
         for name, arr in sorted(self.arrays.items()):
+            bounds.check_array_frames(self.store_path, self.name, name, tuple(arr.shape), len(self))
             gone = integrity.missing_shards(self.store_path, self.name, arr, len(self), self.shard_frames)
             if gone:
                 raise StoreError(f"{self.store_path}: {integrity.where(self.name, name, gone[0], self.shard_frames, len(self))}"
@@ -84,7 +90,7 @@ class SequenceView:
             self._verified.add((name, index))
 
     def __len__(self) -> int:
-        return int(self.attrs["frames"])
+        return self._frames
 
     def __contains__(self, name: str) -> bool:
         return name in self.arrays
@@ -121,6 +127,8 @@ class Store:
         self.root = root
         self.cache = ReadCache(cache_bytes) if cache_bytes > 0 else None
         self.attrs: dict[str, Any] = dict(root.attrs)
+        bounds.check_sequence_list(path, self.attrs.get("sequences", []))
+        self.shard_frames = bounds.check_shard_frames(path, self.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES))
         self.verify = verify
         self._views: dict[str, SequenceView] = {}
 
@@ -144,8 +152,7 @@ class Store:
         if name not in self.attrs.get("sequences", []):
             raise StoreError(f"{self.path}: no sequence {name!r}; it has {', '.join(self.sequences()) or 'none'}")
         if name not in self._views:  # one view per sequence, so each block is verified once
-            self._views[name] = SequenceView(name, self.root[name], self.path,
-                                             int(self.attrs.get("shard_frames", DEFAULT_SHARD_FRAMES)), self.verify,
+            self._views[name] = SequenceView(name, self.root[name], self.path, self.shard_frames, self.verify,
                                              self.cache)
         return self._views[name]
 
