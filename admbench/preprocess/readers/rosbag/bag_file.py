@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Iterator, Sequence
 
 from admbench.errors import InputError
+from admbench.preprocess.readers.rosbag.chunk_bounds import check_chunk_sizes
 
 
 def _typestore():
@@ -22,6 +23,7 @@ def _typestore():
 def open_bag(path: Path):
     from rosbags.highlevel import AnyReader
 
+    check_chunk_sizes(path)   # before rosbags sizes an allocation by what a chunk claims
     try:
         reader = AnyReader([path], default_typestore=_typestore())
         reader.open()
