@@ -13,6 +13,8 @@ from typing import Iterable, Optional
 
 import typer
 
+from admbench.output_paths import check_name
+
 SEQUENCES_HELP = "Comma list of sequences, e.g. 05,07,10 (may be repeated)."
 _OLDER = "Older spelling of --sequences."
 
@@ -45,8 +47,9 @@ def comma_list(*values: Optional[Iterable[str] | str]) -> list[str]:
 
 
 def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
-    """Flatten comma lists and repeated options into one ordered list without repeats; None when nothing given."""
-    return list(dict.fromkeys(comma_list(*values))) or None
+    """Flatten comma lists and repeated options into one ordered list without repeats; None when nothing given.
+    Each name is checked where it enters (it becomes a path: `../x` is refused, `output_paths.check_name`)."""
+    return [check_name(name) for name in dict.fromkeys(comma_list(*values))] or None
 
 
 def split_sequences(value: Optional[str]) -> list[str] | None:

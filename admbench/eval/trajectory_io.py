@@ -16,6 +16,7 @@ import numpy as np
 from admbench.atomic import write_text_atomic
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation, make_pose
+from admbench.output_paths import check_name
 
 #: Largest |R^T R - I| / |det R - 1| accepted; real estimates (ORB-SLAM2, 9 decimals) reach ~1e-7.
 ROTATION_ATOL = 1e-4
@@ -192,8 +193,10 @@ def _ground_truth_from_store(path: Path) -> dict[str, Trajectory]:
 
 
 def prediction_file(folder: str | Path, sequence: str) -> Path:
-    """The prediction file of ``sequence`` in ``folder``: `<sequence>.txt` (a `/` in a name maps to a subfolder)."""
-    return Path(folder) / f"{sequence}.txt"
+    """The prediction file of ``sequence`` in ``folder``: `<sequence>.txt` (a `/` in a name maps to a subfolder).
+
+    The name is checked first (`output_paths.check_name`): `../x` or `/x` never becomes a path."""
+    return Path(folder) / f"{check_name(sequence)}.txt"
 
 
 def load_predictions(folder: str | Path, sequences: list[str]) -> dict[str, Trajectory]:

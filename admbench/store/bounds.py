@@ -9,10 +9,10 @@ and a value outside its limit is a `StoreError` naming the store, the sequence a
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Any
 
+from admbench.output_paths import name_problem
 from admbench.store.format import StoreError
 
 #: Frames of one sequence: KITTI's longest drive has 4,661, a CARLA-Loc run a few thousand.
@@ -23,26 +23,6 @@ MAX_FRAME_BYTES = 256 * 2**20
 MAX_SEQUENCES = 100_000
 #: Frames per shard: the writer uses 64.
 MAX_SHARD_FRAMES = 100_000
-#: One part of a sequence name (`00`, `Town01`, `ClearNoon`, `static`, a bag's stem): no separator, no `..`.
-NAME_PART = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,127}")
-
-
-def name_problem(name: Any) -> str | None:
-    """Why ``name`` cannot be a sequence name (it becomes a folder or file path), or None when it can.
-
-    A name is one or more parts joined by `/` (CARLA-Loc's `Town01/ClearNoon/static`), each a letter or digit
-    followed by letters, digits, `_ . + -`, and no part `..`."""
-    if not isinstance(name, str) or not name:
-        return f"{name!r} is not a non-empty text"
-    if len(name) > 512:
-        return f"{name[:40]!r}... is longer than 512 characters"
-    for part in name.split("/"):
-        if part in (".", "..") or not NAME_PART.fullmatch(part):
-            return (f"{name!r} is not a sequence name (parts of letters, digits, `_ . + -` joined by `/`, no `..`, "
-                    "no absolute path)")
-    return None
-
-
 def check_sequence_list(path: Path, listed: Any) -> list[str]:
     """The root's `sequences` list, each name checked, or a StoreError."""
     if not isinstance(listed, list):

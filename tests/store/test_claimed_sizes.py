@@ -10,7 +10,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.store import StoreError, open_store
-from admbench.store.bounds import MAX_FRAMES, name_problem
+from admbench.output_paths import name_problem
+from admbench.store.bounds import MAX_FRAMES
 from tests.train.fake_store import make_fake_store
 
 

@@ -1,0 +1,71 @@
+"""Names that become paths are checked where they enter; outputs never leave their folder or follow a link out."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from admbench.cli.main import main
+from admbench.errors import InputError
+from admbench.eval.trajectory_io import prediction_file
+from admbench.output_paths import OutputPathError, check_name, name_problem, output_file, refuse_input
+
+BAD = ["../x", "../../../outside/y", "/etc/passwd", "a/../b", "a//b", ".", "..", "", "a\\b", "-rf", "a b", "x\n"]
+
+
+@pytest.mark.parametrize("bad", BAD)
+def test_a_name_that_could_leave_its_folder_is_refused(bad):
+    assert name_problem(bad) is not None
+    with pytest.raises(InputError, match="sequence name"):
+        check_name(bad)
+    with pytest.raises(InputError):
+        prediction_file("out/trajectories", bad)
+
+
+@pytest.mark.parametrize("good", ["00", "10", "Town01/ClearNoon/static", "Town05", "drive_0027", "kitti-05.bag"])
+def test_dataset_names_pass(good):
+    assert check_name(good) == good
+
+
+def test_one_part_names_refuse_a_separator():
+    assert name_problem("a/b", parts=False) is not None and name_problem("run1", parts=False) is None
+
+
+def test_output_file_refuses_links_and_escapes(tmp_path):
+    out, elsewhere = tmp_path / "out", tmp_path / "dataset"
+    out.mkdir()
+    elsewhere.mkdir()
+    assert output_file(out, "trajectories/05.txt") == out / "trajectories" / "05.txt"
+    with pytest.raises(OutputPathError, match="outside"):
+        output_file(out, "../x.txt")
+    os.symlink(elsewhere, out / "ground_truth")
+    with pytest.raises(OutputPathError, match="symbolic link inside the output"):
+        output_file(out, "ground_truth/05.txt")
+    link = tmp_path / "link"
+    os.symlink(out, link)
+    with pytest.raises(OutputPathError, match="symbolic link"):
+        output_file(link, "trajectories/05.txt")
+
+
+def test_refuse_input(tmp_path):
+    (tmp_path / "pred").mkdir()
+    f = tmp_path / "pred" / "05.txt"
+    f.write_text("x")
+    with pytest.raises(OutputPathError, match="is the input"):
+        refuse_input(f, [f])
+    with pytest.raises(OutputPathError, match="lies inside the input"):
+        refuse_input(f, [tmp_path / "pred"])
+    assert refuse_input(tmp_path / "report.json", [tmp_path / "pred"]) == tmp_path / "report.json"
+
+
+@pytest.mark.parametrize("command", [["baseline", "kiss-icp", "kitti", "DATA", "-o", "OUT"],
+                                     ["preprocess", "kitti", "DATA", "-o", "OUT"]])
+def test_a_path_like_sequence_option_is_refused_before_any_work(tmp_path, capsys, command):
+    data = tmp_path / "data"
+    data.mkdir()
+    args = [str(data) if a == "DATA" else str(tmp_path / "out") if a == "OUT" else a for a in command]
+    code = main([*args, "-s", "../../../outside/y"])
+    err = capsys.readouterr().err
+    assert code == 2 and "sequence name '../../../outside/y' is not a valid name" in err and "Traceback" not in err, err
+    assert not (tmp_path / "outside").exists() and not (tmp_path / "out").exists()
