@@ -4,19 +4,23 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
 
 0. ground floor: configuration (`config`, `defaults`), errors, geometry, the device rules, and small helpers
    that know no stage (atomic writes, JSON / YAML I/O, time matching, number rows, output ownership, sensor
-   and seed-set vocabulary, disk-full reporting)
+   and seed-set vocabulary, disk-full reporting), and `degrade.grammar`, the `SENSOR=KIND[:LEVEL]` spelling of
+   sensor faults (the config checks it where a file is read)
 1. `store`: the Zarr format, writer and reader
 2. `eval`: metrics and tables over trajectories (reads stores for ground truth)
 3. `models`: ADM-Fusion and its losses
 4. `preprocess`: raw datasets -> stores
-5. `train`: training, prediction, run folders
-6. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
+5. `degrade`: every sensor fault (training's window kinds, the benchmark's conditions); above `preprocess`
+   because a LiDAR condition recomputes normals with `preprocess.transforms.normals`
+6. `train`: training, prediction, run folders
+7. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
    `synth`. `synth` sits here because its ROS-bag writer reuses the preprocessing IMU and reader code
    (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores, predictions and
    run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a user runs.
-7. `cli`: the command line, over everything
+8. `cli`: the command line, over everything
 
-Imports inside functions count too: a lazy import is still an arrow.
+Imports inside functions count too: a lazy import is still an arrow. A dotted name in `LAYERS`
+(`degrade.grammar`) places that module (or subpackage) apart from the rest of its package.
 """
 
 from __future__ import annotations
@@ -30,11 +34,12 @@ PACKAGE = Path(admbench.__file__).parent
 
 LAYERS: list[set[str]] = [
     {"", "config", "defaults", "errors", "geometry", "device", "atomic", "json_io", "yaml_io", "time_match",
-     "number_rows", "ownership", "sensor_sets", "seed_sets", "disk_full"},
+     "number_rows", "ownership", "sensor_sets", "seed_sets", "disk_full", "degrade.grammar"},
     {"store"},
     {"eval"},
     {"models"},
     {"preprocess"},
+    {"degrade"},
     {"train"},
     {"experiments", "demo", "baseline", "benchmark", "view", "synth"},
     {"cli"},
@@ -42,7 +47,10 @@ LAYERS: list[set[str]] = [
 
 
 def layer_of(module: str) -> int:
-    """The layer of a dotted module name (`admbench.train.run` -> train's)."""
+    """The layer of a dotted module name (`admbench.train.run` -> train's; a dotted entry of `LAYERS` first)."""
+    for i, names in enumerate(LAYERS):
+        if any(module == f"admbench.{n}" or module.startswith(f"admbench.{n}.") for n in names if "." in n):
+            return i
     parts = module.split(".")
     top = parts[1] if len(parts) > 1 else ""
     if top.startswith("demo_"):   # the demo's own helper modules (demo_claims, demo_spec, ...)
@@ -113,5 +121,11 @@ def test_the_graph_sees_every_kind_of_import(tmp_path):
     assert ("admbench.cli.train", "admbench.train.run") in arrows            # lazy, inside the command
     assert ("admbench.store.format", "admbench.defaults") in arrows         # from admbench import defaults
     assert upward_imports({"admbench.models.streaming": [("admbench.train.run", 1)]}) == [
-        "admbench.models.streaming (layer 3) imports admbench.train.run (layer 5) at line 1"]
+        "admbench.models.streaming (layer 3) imports admbench.train.run (layer 6) at line 1"]
     assert upward_imports({"admbench.train.run": [("admbench.models.build", 1)]}) == []
+    # a dotted entry places one module apart from its package: the grammar sits under the config that reads it
+    assert ("admbench.config.data", "admbench.degrade.grammar") in arrows
+    assert layer_of("admbench.degrade.grammar") == 0 < layer_of("admbench.preprocess") < layer_of("admbench.degrade")
+    assert layer_of("admbench.degrade.lidar") == layer_of("admbench.degrade") < layer_of("admbench.train")
+    assert upward_imports({"admbench.degrade.grammar": [("admbench.degrade.window", 1)]}) == [
+        "admbench.degrade.grammar (layer 0) imports admbench.degrade.window (layer 5) at line 1"]

@@ -20,8 +20,8 @@ import numpy as np
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
-from admbench.benchmark import conditions
 from admbench.benchmark.methods import Job, Method, Prediction, fingerprint_text
+from admbench.degrade import conditions
 
 CELL_FORMAT = 1
 CELLS = "cells"

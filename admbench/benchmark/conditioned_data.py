@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from admbench.benchmark import conditions
-from admbench.benchmark.context import SequenceContext, context_of
+from admbench.degrade import conditions
+from admbench.degrade.context import SequenceContext, context_of
 from admbench.store.schema import FRAME_STREAMS
 from admbench.train.data import WindowDataset
 

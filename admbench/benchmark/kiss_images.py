@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from admbench.benchmark import conditions
-from admbench.benchmark.context import context_of
-from admbench.benchmark.lidar_ops import image_points
 from admbench.benchmark.methods import Job
+from admbench.degrade import conditions
+from admbench.degrade.context import context_of
+from admbench.degrade.lidar import image_points
 from admbench.errors import InputError
 
 

@@ -191,8 +191,8 @@ class ImuStrapdown(Method):
 
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.imu_strapdown import strapdown_from_arrays
-        from admbench.benchmark import conditions
-        from admbench.benchmark.context import context_of
+        from admbench.degrade import conditions
+        from admbench.degrade.context import context_of
         from admbench.store import open_store
 
         store = open_store(job.store, verify=False)

@@ -13,8 +13,8 @@ from typing import Any
 
 from admbench import json_io
 from admbench.atomic import write_atomic, write_text_atomic
-from admbench.benchmark import conditions
 from admbench.benchmark.summary import CLEAN_KEY
+from admbench.degrade import conditions
 
 UNITS = {"t_rel": ("t_rel", "%"), "ate": ("ATE*", "m")}
 

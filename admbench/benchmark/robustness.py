@@ -7,9 +7,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from admbench.benchmark import conditions, output, render, summary
+from admbench.benchmark import output, render, summary
 from admbench.benchmark.methods import Inputs, Job, build_methods
 from admbench.benchmark.runner import execute, plan_cells
+from admbench.degrade import conditions
 from admbench.errors import AdmbenchError, ConfigError
 
 FORMAT = 1

@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from admbench.benchmark import conditions
 from admbench.benchmark.cells import (
     Cell,
     fingerprint,
@@ -18,6 +17,7 @@ from admbench.benchmark.cells import (
     store_identity,
 )
 from admbench.benchmark.methods import Job, Method
+from admbench.degrade import conditions
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.preprocess.engine import check_engine, usable_cpus
 from admbench.sensor_sets import SENSOR_NAMES

@@ -20,7 +20,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from admbench.benchmark import conditions
+from admbench.degrade import conditions
 
 METRICS = {"t_rel": "t_rel_percent", "ate": "ate_aligned_m"}
 CLEAN_KEY = (conditions.CLEAN, "-")

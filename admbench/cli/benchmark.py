@@ -32,7 +32,8 @@ def robustness_command(
     sequence: Optional[List[str]] = sequence_alias(),
     severities: str = typer.Option("moderate", "--severities", help="Comma list of light, moderate, heavy."),
     condition_list: Optional[List[str]] = typer.Option(None, "--conditions", help="Conditions, comma list "
-                                                       "(default: all; clean is always included)."),
+                                                       "of names or SENSOR=KIND faults (default: all; clean is "
+                                                       "always included)."),
     methods: Optional[List[str]] = typer.Option(None, "--methods", help="Methods, comma list of adm-fusion, "
                                                 "kiss-icp, kiss-icp-raw, constant-velocity, zero-motion "
                                                 "(default: all that the inputs allow)."),
@@ -59,7 +60,7 @@ def robustness_command(
                                    "folder); without it a rerun resumes."),
 ) -> None:
     """Run every method under every degradation on the same frames: t_rel, ATE*, mRR, mCE, router weights."""
-    from admbench.benchmark.conditions import parse_scenes
+    from admbench.degrade.conditions import parse_scenes
     from admbench.benchmark.robustness import Options, run_robustness
     from admbench.seed_sets import parse_seeds
 

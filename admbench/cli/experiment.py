@@ -34,7 +34,7 @@ def routing_command(
     train: Optional[List[str]] = typer.Option(None, "--train", hidden=True, help="Older spelling of "
                                               "--train-sequences."),
     test: Optional[List[str]] = typer.Option(None, "--test", hidden=True, help="Older spelling of --test-sequences."),
-    degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.train.degrade)."),
+    degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.degrade.window)."),
     prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
     epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
     span: int = typer.Option(20, "--span", help="Test time: degrade every other span of this many frames."),
@@ -53,7 +53,7 @@ def routing_command(
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
     from admbench.cli.vocabulary import legacy_notice
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
-    from admbench.train.degrade import Degradation
+    from admbench.degrade.window import Degradation
 
     for old, new, given in (("--train", "--train-sequences", train), ("--test", "--test-sequences", test)):
         if given:

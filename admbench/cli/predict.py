@@ -30,7 +30,7 @@ def predict_command(
                                         "checkpoints/epoch_0002.pt), or a checkpoint file."),
     device: str = section_option(TrainConfig, "device", "--device", more="Where the model predicts."),
     degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
-                                      "rgb=noise:60, lidar=range:10 (repeatable; see admbench.train.degrade)."),
+                                      "rgb=noise:60, lidar=range:10 (repeatable; see admbench.degrade.window)."),
     degrade_span: Optional[int] = typer.Option(None, "--degrade-span", help="Degrade every other span of this "
                                                "many frames instead of the whole sequence."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench predictions already in OUT "

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from admbench.config.checks import check_choices, refuse_unknown
-from admbench.config.degradations import normalise_degradations
+from admbench.degrade.grammar import normalise_degradations
 from admbench.config.fields import setting
 from admbench.errors import ConfigError
 
@@ -31,7 +31,7 @@ class Augment:
     lidar_attenuation_prob: float = setting(0.0, "Probability a window gets the range limit.")
     image_darken: float = setting(1.0, "Multiply RGB intensities (night-like), applied with image_darken_prob.")
     image_darken_prob: float = setting(0.0, "Probability a window is darkened.")
-    degrade: tuple[str, ...] = setting((), "SENSOR=KIND[:LEVEL] specs (admbench.train.degrade); one drawn per "
+    degrade: tuple[str, ...] = setting((), "SENSOR=KIND[:LEVEL] specs (admbench.degrade.window); one drawn per "
                                        "window ...", may_be_empty=True)
     degrade_prob: float = setting(0.0, "... with this probability (the sensor is still fed: degraded, not masked).")
     mirror_prob: float = setting(0.0, "Probability a window is reflected left-right (admbench.train.mirror).")

@@ -1,6 +1,6 @@
 """Does the router follow degradation? A controlled test of ADM-Fusion's central claim.
 
-A small model is trained where a degradation (``SENSOR=KIND[:LEVEL]``, admbench.train.degrade) hits a
+A small model is trained where a degradation (``SENSOR=KIND[:LEVEL]``, admbench.degrade.window) hits a
 fraction of the training windows; a second, otherwise identical model is trained on clean windows
 only. Both predict held-out sequences twice: clean, and with the degradation on every other span of
 frames. Reported per branch: the degraded sensor's mean router weight on the degraded steps, clean vs
@@ -54,7 +54,7 @@ class RoutingSetup:
 
 def degraded_steps(frames: dict[str, list[list[int]]], sequence: str, n: int) -> np.ndarray:
     """Bool per frame k >= 1: the step ending at k has frame k-1 or k inside a degraded span."""
-    from admbench.train.degrade import spans_mask
+    from admbench.degrade.window import spans_mask
 
     bad = spans_mask(n, frames[sequence])
     steps = np.zeros(n, bool)
@@ -130,7 +130,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
     """
     from admbench.config import load_config
     from admbench.train.checkpoint import load_checkpoint
-    from admbench.train.degrade import Degradation
+    from admbench.degrade.window import Degradation
     from admbench.train.epoch_summary import describe_epoch
     from admbench.train.run import run_prediction, run_training
 

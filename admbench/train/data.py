@@ -261,7 +261,7 @@ class WindowDataset(Dataset):
 
     def _draw_degradation(self, rng: np.random.Generator | None):
         """The training degradation of this window (None for a clean one), seeded with the window."""
-        from admbench.train.degrade import Degradation
+        from admbench.degrade.window import Degradation
 
         aug = self.augment
         if rng is None or not (aug.degrade and aug.degrade_prob) or rng.random() >= aug.degrade_prob:

@@ -350,7 +350,7 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     """
     from admbench.eval import prediction_folder as pf
     from admbench.eval.trajectory_io import prediction_file, write_kitti
-    from admbench.train.degrade import for_prediction
+    from admbench.degrade.window import for_prediction
     from admbench.train.prediction_folder import prediction_request, refuse_seed_set
 
     refuse_seed_set(checkpoint)

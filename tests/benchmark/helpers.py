@@ -6,8 +6,8 @@ import functools
 
 import numpy as np
 
-from admbench.benchmark.context import SequenceContext
-from admbench.benchmark.lidar_ops import with_normals
+from admbench.degrade.context import SequenceContext
+from admbench.degrade.lidar import with_normals
 from admbench.preprocess.transforms.lidar import spherical_projection
 
 PARAMS = {"height": 16, "width": 128, "fov_up_deg": 3.0, "fov_down_deg": -25.0, "min_range": 0.5,

@@ -56,7 +56,7 @@ def test_an_outage_masks_the_steps_that_touch_it(data):
 
 
 def test_missing_camera_frames_are_drawn_per_frame_and_leave_a_model_without_a_camera_alone(data):
-    from admbench.benchmark import conditions
+    from admbench.degrade import conditions
     from tests.benchmark.helpers import context
 
     masks = {sev: conditions.masked_frames("camera-missing", sev, "rgb", context()) for sev in conditions.SEVERITIES}

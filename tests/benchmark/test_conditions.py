@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from admbench.benchmark import conditions
-from admbench.benchmark.lidar_ops import filled, image_points, with_normals
+from admbench.degrade import conditions
+from admbench.degrade.lidar import filled, image_points, with_normals
 from admbench.errors import ConfigError
 from tests.benchmark.helpers import N_FRAMES, context, window
 

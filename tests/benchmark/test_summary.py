@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from admbench.benchmark import summary
-from admbench.benchmark.conditions import CLEAN
+from admbench.degrade.conditions import CLEAN
 
 SEV = ["light", "heavy"]
 NAMES = [CLEAN, "fog", "dark"]

@@ -7,7 +7,7 @@ import zarr
 from admbench.errors import ConfigError
 from admbench.geometry.se3 import relative_motions
 from admbench.train.data import Augment, WindowDataset
-from admbench.train.degrade import Degradation, parse_all, for_prediction
+from admbench.degrade.window import Degradation, parse_all, for_prediction
 from admbench.train.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
 from admbench.train.predict import predict_sequence
 

@@ -1,7 +1,9 @@
-"""The ``SENSOR=KIND[:LEVEL]`` degradation grammar of ``data.augment.degrade`` and ``predict --degrade``.
+"""The ``SENSOR=KIND[:LEVEL]`` grammar of sensor faults (``data.augment.degrade``, ``predict --degrade``).
 
-Config vocabulary, so a config file is checked where it is read; what each degradation does to the data is
-`admbench.train.degrade`.
+The one place that names the faults a window takes and their default levels (`KINDS`), so a config file is
+checked where it is read; this module imports nothing above the ground floor (`admbench.config` reads it).
+What each kind does is `admbench.degrade.window` (its operations in `camera`, `lidar`, `imu`, `radar`); the
+benchmark's conditions name their faults in the same ``SENSOR=KIND`` spelling (`admbench.degrade.conditions`).
 """
 
 from __future__ import annotations
@@ -19,16 +21,33 @@ KINDS: dict[str, dict[str, float | None]] = {
     "radar": {"clutter": 0.2},
 }
 
+#: other spellings of a sensor -> the store's name for it (the benchmark's conditions say "camera")
+SENSOR_SPELLINGS: dict[str, str] = {"camera": "rgb"}
+
+
+def sensor_name(text: str) -> str:
+    """The store's name of a sensor as written (``camera`` -> ``rgb``); unknown names are returned as given."""
+    text = str(text).strip()
+    return SENSOR_SPELLINGS.get(text, text)
+
+
+def split_fault(text: Any) -> tuple[str, str, str] | None:
+    """``SENSOR=KIND[:LEVEL]`` -> (sensor, kind, level text) with the sensor's store name; None without ``=``."""
+    sensor, sep, rest = str(text).partition("=")
+    if not sep:
+        return None
+    kind, _, level_text = rest.strip().partition(":")
+    return sensor_name(sensor), kind.strip(), level_text.strip()
+
 
 def parse_degradation(text: Any) -> tuple[str, str, float | None]:
     """``rgb=noise:60`` -> ('rgb', 'noise', 60.0); a bad spec is a ConfigError saying why."""
-    sensor, sep, rest = str(text).partition("=")
-    sensor, rest = sensor.strip(), rest.strip()
-    if not sep or not rest:
+    parts = split_fault(text)
+    if parts is None or not parts[1]:
         raise ConfigError(f"degradation {text!r}: expected SENSOR=KIND[:LEVEL], e.g. rgb=noise:60")
+    sensor, kind, level_text = parts
     if sensor not in KINDS:
         raise ConfigError(f"degradation {text!r}: unknown sensor {sensor!r}; known: {', '.join(KINDS)}")
-    kind, _, level_text = rest.partition(":")
     if kind not in KINDS[sensor]:
         raise ConfigError(f"degradation {text!r}: unknown kind {kind!r} for {sensor}; "
                           f"known: {', '.join(KINDS[sensor])}")

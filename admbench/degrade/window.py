@@ -1,7 +1,8 @@
-"""Sensor degradations: a sensor still fed to the model, but bad (unlike dropout, which masks it).
+"""Sensor faults on a window: training's augmentation and ``predict --degrade`` (a sensor still fed, but bad;
+unlike dropout, which masks it).
 
-A degradation is written ``SENSOR=KIND[:LEVEL]`` (e.g. ``rgb=noise:60``, ``lidar=range:12``) and acts on
-a window's raw store arrays before normalisation, so the model sees what a bad sensor would give it:
+A fault is written ``SENSOR=KIND[:LEVEL]`` (e.g. ``rgb=noise:60``, ``lidar=range:12``; `admbench.degrade.grammar`)
+and acts on a window's raw store arrays before normalisation, so the model sees what a bad sensor would give it:
 
   rgb    dark:F (intensity x F, 0.15)   noise:S (Gaussian, S in 0..255 units, 60)
          freeze (every frame = the first: a stuck driver)   black (all zero)
@@ -10,26 +11,38 @@ a window's raw store arrays before normalisation, so the model sees what a bad s
   imu    noise:S (white noise, S in the sensor's units, 0.5)   bias:B (constant offset on all axes, 0.3)
   radar  clutter:P (fraction P of BEV cells lit with random returns, 0.2)
 
-Training draws one per window with a probability (``data.augment.degrade`` / ``degrade_prob``),
-seeded per (seed, epoch, window); prediction applies one to whole sequences or frame spans
-(``predict --degrade``). Which windows were degraded is returned with each window so it can be
-recorded.
+Each kind is one operation ``(x, level, rng) -> x`` of the sensor's module (`OPERATIONS`), drawing from the
+window's generator. Training draws one per window with a probability (``data.augment.degrade`` /
+``degrade_prob``), seeded per (seed, epoch, window); prediction applies one to whole sequences or frame spans
+(``predict --degrade``). Which windows were degraded is returned with each window so it can be recorded.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-from admbench.config.degradations import KINDS  # noqa: F401 - re-exported: the kinds per sensor
-from admbench.config.degradations import format_degradation, parse_degradation, refuse_repeated_sensors
+from admbench.degrade import camera, imu, lidar, radar
+from admbench.degrade.grammar import format_degradation, parse_degradation, refuse_repeated_sensors
 from admbench.errors import ConfigError
+
+#: (raw window, frames or steps first, float32; level or None; the window's generator) -> degraded window
+WindowOp = Callable[[np.ndarray, "float | None", np.random.Generator], np.ndarray]
+
+#: sensor -> kind -> operation: every kind of `admbench.degrade.grammar.KINDS`
+OPERATIONS: dict[str, dict[str, WindowOp]] = {
+    "rgb": {"dark": camera.dark, "noise": camera.noise, "freeze": camera.freeze, "black": camera.black},
+    "lidar": {"range": lidar.range_limit, "dropout": lidar.pixel_dropout, "noise": lidar.vertex_noise},
+    "imu": {"noise": imu.noise_all_axes, "bias": imu.bias_all_axes},
+    "radar": {"clutter": radar.clutter},
+}
 
 
 @dataclass(frozen=True)
 class Degradation:
-    """One degradation of one sensor (``SENSOR=KIND[:LEVEL]``)."""
+    """One fault of one sensor on a window (``SENSOR=KIND[:LEVEL]``)."""
 
     sensor: str
     kind: str
@@ -43,9 +56,13 @@ class Degradation:
     def __str__(self) -> str:
         return format_degradation(self.sensor, self.kind, self.level)
 
+    @property
+    def operation(self) -> WindowOp:
+        return OPERATIONS[self.sensor][self.kind]
+
     def apply(self, raw: np.ndarray, rng: np.random.Generator, frames: np.ndarray | None = None) -> np.ndarray:
         """The sensor's raw window (frames or steps first) degraded; ``frames`` (bool per entry) limits it."""
-        out = _apply(self, np.asarray(raw, dtype=np.float32), rng)
+        out = self.operation(np.asarray(raw, dtype=np.float32), self.level, rng)
         if frames is None:
             return out
         sel = np.asarray(frames, bool).reshape((-1,) + (1,) * (raw.ndim - 1))
@@ -60,36 +77,6 @@ def parse_all(specs) -> list[Degradation]:
     out = [d if isinstance(d, Degradation) else Degradation.parse(d) for d in items]
     refuse_repeated_sensors(d.sensor for d in out)
     return out
-
-
-def _apply(d: Degradation, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    lv = d.level
-    if d.sensor == "rgb":
-        if d.kind == "dark":
-            return x * np.float32(lv)
-        if d.kind == "noise":
-            return np.clip(x + rng.normal(0.0, lv, x.shape).astype(np.float32), 0.0, 255.0)
-        if d.kind == "freeze":
-            return np.broadcast_to(x[:1], x.shape).copy()
-        return np.zeros_like(x)
-    if d.sensor == "lidar":  # channels: normal (0:3), vertex (3:6); an empty pixel is all zero
-        if d.kind == "range":
-            far = np.linalg.norm(x[:, 3:6], axis=1, keepdims=True) > lv
-            return np.where(far, 0.0, x).astype(np.float32)
-        if d.kind == "dropout":
-            lost = rng.random((x.shape[0], 1) + x.shape[2:]) < lv
-            return np.where(lost, 0.0, x).astype(np.float32)
-        hit = (x[:, 3:6] != 0).any(axis=1, keepdims=True)
-        out = x.copy()
-        out[:, 3:6] += np.where(hit, rng.normal(0.0, lv, out[:, 3:6].shape), 0.0).astype(np.float32)
-        return out
-    if d.sensor == "imu":
-        if d.kind == "noise":
-            return x + rng.normal(0.0, lv, x.shape).astype(np.float32)
-        return x + np.float32(lv)
-    lit = rng.random((x.shape[0], 1) + x.shape[2:]) < lv     # radar BEV: density, height, Doppler
-    clutter = np.concatenate([rng.uniform(0.5, 3.0, x[:, :1].shape), rng.normal(0.0, 1.0, x[:, 1:].shape)], axis=1)
-    return np.where(lit, clutter, x).astype(np.float32)
 
 
 def spans_mask(n_frames: int, spans) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""What a condition may know about the sequence it degrades: its name, length, times, LiDAR projection, IMU.
+"""What a benchmark condition may know about the sequence it degrades: its name, length, times, LiDAR
+projection, IMU.
 
 Random draws are keyed by (seed, condition, sequence, frame) instead of drawn from one stream, so a frame is
 degraded the same way whichever window (or method) reads it: the learned model and KISS-ICP see the same data.

@@ -1,9 +1,13 @@
-"""LiDAR degradations on the store's vertex images treated as points (each filled pixel is one point).
+"""LiDAR faults on the store's frames (6, H, W): normal image (channels 0:3), vertex image (3:6), empty pixel 0.
 
-Every operation maps a (3, H, W) vertex image to a new one; `degrade_lidar_frames` then recomputes the normal
-image with the project's own `vertex_normals` (so the model sees normals consistent with the degraded points)
-and rounds both to float16, the store's precision. `image_points` turns a vertex image into the point cloud
-KISS-ICP registers, so both kinds of method see the same degraded scan.
+Window operations ``(x, level, rng) -> x`` on (F, 6, H, W) (training's ``lidar=KIND``, ``predict --degrade``)
+change the stored channels directly and draw from the window's generator.
+
+Condition operations (the benchmark's ``lidar-*``) treat the vertex image as points (each filled pixel is one
+point): every `VertexOp` maps a (3, H, W) vertex image to a new one; `degrade_lidar_frames` then recomputes
+the normal image with the project's own `vertex_normals` (so the model sees normals consistent with the
+degraded points) and rounds both to float16, the store's precision. `image_points` turns a vertex image into
+the point cloud KISS-ICP registers, so both kinds of method see the same degraded scan.
 """
 
 from __future__ import annotations
@@ -12,11 +16,32 @@ from typing import Callable
 
 import numpy as np
 
-from admbench.benchmark.context import SequenceContext
+from admbench.degrade.context import SequenceContext
 from admbench.preprocess.transforms.normals import DEFAULT_MAX_DEPTH_JUMP, vertex_normals
 
 #: (vertex (3,H,W), level, frame index, context, condition name) -> vertex
 VertexOp = Callable[[np.ndarray, float, int, SequenceContext, str], np.ndarray]
+
+
+def range_limit(x: np.ndarray, max_range: float, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Pixels whose return lies beyond ``max_range`` metres emptied (normals and vertex; draws nothing)."""
+    far = np.linalg.norm(x[:, 3:6], axis=1, keepdims=True) > max_range
+    return np.where(far, 0.0, x).astype(np.float32)
+
+
+def pixel_dropout(x: np.ndarray, fraction: float, rng: np.random.Generator) -> np.ndarray:
+    """Each pixel of each frame emptied with probability ``fraction``."""
+    lost = rng.random((x.shape[0], 1) + x.shape[2:]) < fraction
+    return np.where(lost, 0.0, x).astype(np.float32)
+
+
+def vertex_noise(x: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise of ``sigma`` metres on each coordinate of the filled vertex pixels (normals kept)."""
+    hit = (x[:, 3:6] != 0).any(axis=1, keepdims=True)
+    out = x.copy()
+    out[:, 3:6] += np.where(hit, rng.normal(0.0, sigma, out[:, 3:6].shape), 0.0).astype(np.float32)
+    return out
+
 
 def filled(vertex: np.ndarray) -> np.ndarray:
     """(H, W) bool: pixels holding a point (an empty pixel is all zero)."""

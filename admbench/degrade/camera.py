@@ -1,16 +1,36 @@
-"""Camera degradations on the stored images (F, 3, h, w), intensities 0..255, applied frame by frame."""
+"""Camera faults on the stored images (F, 3, h, w), intensities 0..255, before normalisation.
+
+Window operations ``(x, level, rng) -> x`` (training's ``rgb=KIND``, ``predict --degrade``) draw from the
+window's generator; condition operations ``(raw, frames, level, ctx, name) -> raw`` (the benchmark's
+``camera-*``) draw per frame from the `SequenceContext`. ``dark`` is both: ``rgb=dark`` and ``camera-dark``.
+"""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
 
-from admbench.benchmark.context import SequenceContext
+from admbench.degrade.context import SequenceContext
 
 
-def dark(raw: np.ndarray, frames: np.ndarray, factor: float, ctx: SequenceContext, name: str) -> np.ndarray:
-    """Under-exposure: every intensity times ``factor``."""
-    return (np.asarray(raw, np.float32) * np.float32(factor)).astype(np.float32)
+def dark(x: np.ndarray, factor: float, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Under-exposure: every intensity times ``factor`` (draws nothing)."""
+    return (np.asarray(x, np.float32) * np.float32(factor)).astype(np.float32)
+
+
+def noise(x: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian sensor noise of ``sigma`` (0..255 units), clipped to the valid range."""
+    return np.clip(x + rng.normal(0.0, sigma, x.shape).astype(np.float32), 0.0, 255.0)
+
+
+def freeze(x: np.ndarray, level: None = None, rng: np.random.Generator | None = None) -> np.ndarray:
+    """A stuck driver: every frame of the window is its first."""
+    return np.broadcast_to(x[:1], x.shape).copy()
+
+
+def black(x: np.ndarray, level: None = None, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Every frame of the window all black (fed, not masked)."""
+    return np.zeros_like(x)
 
 
 def black_frames(raw: np.ndarray, frames: np.ndarray, fraction: float, ctx: SequenceContext,

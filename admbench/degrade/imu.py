@@ -1,15 +1,30 @@
-"""IMU degradations on the stored windows (steps, 16, 6): [ω_x, ω_y, ω_z, a_x, a_y, a_z] in the IMU frame.
+"""IMU faults on the stored windows (steps, 16, 6): [ω_x, ω_y, ω_z, a_x, a_y, a_z] in the IMU frame.
 
-``steps`` are sequence step indices (step k ends at frame k). Invalid windows (all zero, ``imu_valid`` False)
-stay zero: they are masked by the model, and a degradation must not turn them into data.
+Window operations ``(x, level, rng) -> x`` (training's ``imu=KIND``, ``predict --degrade``) act on every sample
+of the window, all six axes alike, drawing from the window's generator.
+
+Condition operations ``(raw, steps, level, ctx, name) -> raw`` (the benchmark's ``imu-*``): ``steps`` are
+sequence step indices (step k ends at frame k); levels are (gyro, accelerometer) pairs where the two differ.
+Invalid windows (all zero, ``imu_valid`` False) stay zero: they are masked by the model, and a condition must
+not turn them into data.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from admbench.benchmark.context import SequenceContext
-from admbench.benchmark.lidar_ops import mount_error
+from admbench.degrade.context import SequenceContext
+from admbench.degrade.lidar import mount_error
+
+
+def noise_all_axes(x: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """White noise of one ``sigma`` (the sensor's units) on every sample and axis (``imu=noise``)."""
+    return x + rng.normal(0.0, sigma, x.shape).astype(np.float32)
+
+
+def bias_all_axes(x: np.ndarray, offset: float, rng: np.random.Generator | None = None) -> np.ndarray:
+    """A constant ``offset`` added to all six axes of every sample (``imu=bias``; draws nothing)."""
+    return x + np.float32(offset)
 
 
 def _live(x: np.ndarray) -> np.ndarray:
@@ -34,9 +49,10 @@ def sequence_bias(ctx: SequenceContext, name: str, magnitude: tuple[float, float
     return np.concatenate([g / np.linalg.norm(g) * magnitude[0], a / np.linalg.norm(a) * magnitude[1]])
 
 
-def bias(raw: np.ndarray, steps: np.ndarray, magnitude: tuple[float, float], ctx: SequenceContext,
-         name: str) -> np.ndarray:
-    """A constant bias (gyro rad/s, accelerometer m/s² norms) on every valid sample of the sequence."""
+def bias_direction(raw: np.ndarray, steps: np.ndarray, magnitude: tuple[float, float], ctx: SequenceContext,
+                   name: str) -> np.ndarray:
+    """A constant bias of the given (gyro rad/s, accelerometer m/s²) norms, in the direction `sequence_bias`
+    draws once per sequence, on every valid sample of the sequence (``imu=bias_direction``, ``imu-bias``)."""
     x = np.asarray(raw, np.float32).copy()
     live = _live(x)
     x[live] += sequence_bias(ctx, name, magnitude).astype(np.float32)
