@@ -10,7 +10,7 @@ import typer
 from admbench import json_io
 from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias
 from admbench.atomic import write_text_atomic
-from admbench.errors import ConfigError, InputError
+from admbench.errors import ConfigError
 
 
 def _fmt(v) -> str:
@@ -91,36 +91,6 @@ def write_output_file(path: Path, text: str, option: str) -> None:
         raise ConfigError(f"{option} {path}: cannot be written ({exc.strerror or exc})") from None
 
 
-#: Marker kind of a `--save-results` folder (what a later eval may replace).
-EVO_RESULTS_KIND = "evo-results"
-
-
-def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs: list, names: dict,
-                      **options) -> int:
-    """evo result zips of every run, written into a hidden sibling of ``target`` renamed to it at the end
-    (an earlier `--save-results` folder there is replaced; anything else is refused before any work)."""
-    import shutil
-    import tempfile
-
-    from admbench.eval.evo_results import save_results as write_zips
-    from admbench.eval.prediction_folder import replace_folder
-    from admbench.ownership import write_marker
-
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
-    try:
-        write_marker(tmp, EVO_RESULTS_KIND, runs=[s.label for s in sources])
-        count = 0
-        for s in sources:
-            folder = tmp if len(sources) == 1 else tmp / s.label
-            count += len(write_zips(loaded[s.label], gt_all, folder, method=names[s.label], **options))
-        replace_folder(tmp, target, EVO_RESULTS_KIND, inputs)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return count
-
-
 def eval_command(
     predictions: Optional[list[Path]] = typer.Argument(None, help="Prediction folder(s): one file per sequence "
                                                        "(05.txt), an `admbench predict` output folder (or its "
@@ -174,90 +144,34 @@ def eval_command(
         return
     if not predictions:
         raise ConfigError("give a prediction folder (or several, or a seed set) and --gt (or --table SPEC)")
-    from admbench.eval import evaluate, load_ground_truth, load_predictions
-    from admbench.eval import prediction_folder as pf
-    from admbench.eval.trajectory_io import prediction_file
-
     from admbench.cli.vocabulary import wanted_sequences
+    from admbench.eval.scoring import EvalRequest, evaluate_folders
 
     wanted = wanted_sequences(sequences, seq, sequence)
     if json_path is not None:
         check_output_file(json_path, "--json")
-    sources = pf.resolve_sources(predictions)
-    from admbench.eval.run_names import run_names
+    report = evaluate_folders(EvalRequest(
+        predictions=tuple(predictions), gt=gt, sequences=tuple(wanted or ()), align=align, rpe_delta=rpe_delta,
+        rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset, gt_times=gt_times, est_times=est_times,
+        names=tuple(comma_list(name)), save_results=save_results))
+    _report(report, plot, plot_format, plot_mode, save_results, json_path)
 
-    names_given = run_names(sources, comma_list(name))
-    if gt is None:
-        gt = sources[0].ground_truth
-        if gt is None or any(s.ground_truth is None for s in sources):
-            raise ConfigError("give --gt (ground truth): only `admbench predict` folders carry their own")
-    inputs = [s.given for s in sources] + [gt]
-    if save_results is not None:
-        from admbench.ownership import check_replaceable
 
-        check_replaceable(save_results, EVO_RESULTS_KIND, inputs)
-    from admbench.eval.frame_times import with_times
+def _report(report, plot: Optional[Path], plot_format: str, plot_mode: Optional[str],
+            save_results: Optional[Path], json_path: Optional[Path]) -> None:
+    """Print the results, then write the plots, the evo result zips and the JSON that were asked for."""
+    from admbench.eval.scoring import plot_report, save_evo_results
 
-    gt_all = load_ground_truth(gt)
-    names_of = {}
-    for s in sources:
-        held = pf.sequence_names(s)
-        if wanted:
-            if s.record is not None:
-                absent = [n for n in wanted if n not in held]
-                if absent:
-                    raise InputError(f"sequence(s) {', '.join(absent)} not predicted in this folder (it holds "
-                                     f"{', '.join(held) or 'none'})", path=s.trajectories)
-            names_of[s.label] = list(wanted)
-        else:
-            if not held:
-                raise InputError("no prediction files (*.txt) in folder", path=s.trajectories)
-            names_of[s.label] = held
-    names = names_of[sources[0].label]
-    for s in sources[1:]:
-        if set(names_of[s.label]) != set(names):
-            only_first = sorted(set(names) - set(names_of[s.label]))
-            only_here = sorted(set(names_of[s.label]) - set(names))
-            raise InputError("runs hold different sequences than " + f"{sources[0].given}: " + "; ".join(
-                ([f"lacks {', '.join(only_first)}"] if only_first else []) +
-                ([f"also has {', '.join(only_here)}"] if only_here else [])), path=s.given)
-    for name in names:
-        if name not in gt_all:
-            held = ", ".join(sorted(gt_all)) or "none"
-            raise InputError(f"no ground truth for sequence {name!r} in {gt} (it holds {held}; a ground-truth "
-                             f"file is matched by its stem: {name}.txt, or pass the sequence's store)",
-                             path=prediction_file(sources[0].trajectories, name))
-    gt_all = {**gt_all, **with_times({n: gt_all[n] for n in names}, gt_times, "--gt-times")}   # scored ones
-    loaded = {}
-    for s in sources:
-        loaded[s.label] = with_times(load_predictions(s.trajectories, names), est_times, "--est-times")
-        pf.check_pose_counts(s, loaded[s.label])
-    if rpe_unit == "frames":
-        if not float(rpe_delta).is_integer() or rpe_delta < 1:
-            raise ConfigError(f"--rpe-delta in frames must be a positive integer, got {rpe_delta}")
-        rpe_delta = int(rpe_delta)
-    results = {}
-    try:
-        for s in sources:
-            results[s.label] = evaluate(loaded[s.label], {n: gt_all[n] for n in names}, rpe_delta=rpe_delta,
-                                        rpe_unit=rpe_unit, align=align, max_diff_s=t_max_diff, offset_s=t_offset)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    multi = len(sources) > 1 or any(s.seed is not None for s in sources)   # a seed set of one seed too
-    if multi:
-        from admbench.eval.multi_run import multi_run_dict
-
-        document = multi_run_dict(results, {s.label: str(s.given) for s in sources})
-        _print_multi(results, document["aggregate"], align)
+    document = report.document()
+    if report.multi:
+        _print_multi(report.results, document["aggregate"], report.request.align)
     else:
-        document = next(iter(results.values())).to_dict()
-        _print_results(next(iter(results.values())))
+        _print_results(next(iter(report.results.values())))
     if plot is not None:
-        _plots(gt, gt_all, sources, {names_given[s.label]: loaded[s.label] for s in sources}, names, plot,
-               plot_format, plot_mode, max_diff_s=t_max_diff, offset_s=t_offset)
+        for f in plot_report(report, plot, plot_format, plot_mode):
+            typer.echo(f.describe())
     if save_results is not None:
-        count = _save_result_zips(sources, loaded, gt_all, save_results, inputs, names_given, align=align,
-                                  rpe_delta=rpe_delta, rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset)
+        count = save_evo_results(report, save_results)
         typer.echo(f"wrote {plural(count, 'evo result zip')} to {save_results}")
     if json_path is not None:
         write_output_file(json_path, json_io.dumps(document, indent=2) + "\n", "--json")
@@ -267,24 +181,6 @@ def eval_command(
 def plural(n: int, noun: str) -> str:
     """`1 file`, `2 files`."""
     return f"{n} {noun}{'' if n == 1 else 's'}"
-
-
-def _plots(gt: Path, gt_all: dict, sources, methods: dict, names: list, plot: Path, plot_format: str,
-           plot_mode: Optional[str], **pairing) -> None:
-    """Every plot of one eval, each in its sequence's ground plane; one line per file written."""
-    from admbench.eval.plot_plane import choose_planes, record_datasets, store_dataset
-    from admbench.eval.plots import plot_drift_by_length, plot_trajectories, plot_trajectory_errors
-
-    gt_dataset = store_dataset(gt)
-    datasets = dict.fromkeys(names, gt_dataset) if gt_dataset else {}
-    for s in sources:
-        datasets.update(record_datasets(s.record))
-    planes = choose_planes(gt_all, names, datasets, plot_mode)
-    files = plot_trajectories(gt_all, methods, plot, fmt=plot_format, planes=planes)
-    files += plot_trajectory_errors(gt_all, methods, plot, fmt=plot_format, planes=planes, **pairing)
-    files.append(plot_drift_by_length(gt_all, methods, plot, fmt=plot_format, **pairing))
-    for f in files:
-        typer.echo(f.describe())
 
 
 def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path],
