@@ -184,187 +184,306 @@ def _world(name: str):
     raise ValueError(f"demo world must be plain or street, got {name!r}")
 
 
-def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print,
-             device: str | None = None) -> dict[str, Any]:
-    """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
-    returns the summary also written to ``out/summary.json``."""
-    from admbench.config import load_config
-    from admbench.preprocess.readers.base import open_dataset
-    from admbench.preprocess.pipeline import run_preprocess
-    from admbench.synth import generate_carla_loc, generate_kitti
+@dataclass
+class _Demo:
+    """What the demo's steps share: the settings, the folder and its paths, and what earlier steps found."""
+
+    out: Path
+    s: DemoSettings
+    log: Callable[[str], None]
+    device: str | None
+    steps: _Steps
+    name: str = ""                      #: the step running now (`STEPS`)
+    carla_seqs: list[str] | None = None  #: CARLA-Loc test sequences (step predict)
+    predict_fps: float = 0.0            #: frames/s of the held-out predictions (step predict)
+    routing_headline: dict | None = None  #: the routing experiment's answer (step routing)
+    kiss_icp: Any = None                #: KISS-ICP's predictions (step baselines)
+    summary: dict[str, Any] | None = None  #: what `run_demo` returns (step summary)
+
+    def start(self, text: str) -> None:
+        """The numbered progress line of the step running now."""
+        self.steps.start(self.name, text)
+
+    @property
+    def motion(self):
+        """Keep the short drives moving: drift needs > 100 m of path."""
+        from admbench.synth.trajectory import MotionLimits
+
+        return MotionLimits(stop_probability=0.0)
+
+    @property
+    def store_params(self) -> dict:
+        s = self.s
+        return {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
+                "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
+
+    @property
+    def base(self) -> list[str]:
+        """Config overrides of both trainings."""
+        return [f"train.seed={self.s.train_seed}", f"train.stride={self.s.stride}"]
+
+    raw_carla = property(lambda self: self.out / "raw" / "carla_loc")
+    raw_kitti = property(lambda self: self.out / "raw" / "kitti")
+    raw_kitti_test = property(lambda self: self.out / "raw" / "kitti_test")
+    store_carla = property(lambda self: self.out / "stores" / "carla_loc.zarr")
+    store_kitti = property(lambda self: self.out / "stores" / "kitti.zarr")
+    store_kitti_test = property(lambda self: self.out / "stores" / "kitti_test.zarr")
+    pre_run = property(lambda self: self.out / "runs" / f"carla_{self.s.pretrain_sensors.lower()}")
+    fine_run = property(lambda self: self.out / "runs" / f"kitti_{self.s.finetune_sensors.lower()}")
+    pred_carla = property(lambda self: self.out / "predictions" / f"carla_{self.s.pretrain_sensors.lower()}")
+    pred_kitti = property(lambda self: self.out / "predictions" / f"kitti_{self.s.finetune_sensors.lower()}")
+    routing_dir = property(lambda self: self.out / "routing")
+
+
+def _synth_carla(c: _Demo) -> None:
+    from admbench.synth import generate_carla_loc
     from admbench.synth.carla_loc import CarlaSensors
-    from admbench.synth.trajectory import MotionLimits
-    from admbench.train.run import run_prediction
 
-    s = settings or DemoSettings()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    _check_settings(out, s)
-    steps = _Steps(10, log, out / "steps" / "timings.json")
-    motion = MotionLimits(stop_probability=0.0)  # keep the short drives moving: drift needs > 100 m of path
-    store_params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
-                    "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}
-
-    raw_carla, raw_kitti, raw_kitti_test = out / "raw" / "carla_loc", out / "raw" / "kitti", out / "raw" / "kitti_test"
-    store_carla = out / "stores" / "carla_loc.zarr"
-    store_kitti, store_kitti_test = out / "stores" / "kitti.zarr", out / "stores" / "kitti_test.zarr"
-    towns = s.carla_train + s.carla_test
-    steps.start("synth_carla", f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x {'/'.join(WEATHERS)} x "
-                f"{'/'.join(DYNAMICS)}, {s.carla_frames} frames")
+    s, out, towns = c.s, c.out, c.s.carla_train + c.s.carla_test
+    c.start(f"synthesising CARLA-Loc-layout data: {', '.join(towns)} x {'/'.join(WEATHERS)} x "
+            f"{'/'.join(DYNAMICS)}, {s.carla_frames} frames")
     if not _done(out, "synth_carla"):
         w, h = s.carla_image_size
         sensors = CarlaSensors(lidar_channels=s.lidar_beams, camera_width=w, camera_height=h,
                                lidar_points_per_second=s.lidar_beams * s.lidar_columns * 10)
-        _mark(out, "synth_carla", generate_carla_loc(raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed,
-                                                     sensors=sensors, motion=motion, world=_world(s.world),
+        _mark(out, "synth_carla", generate_carla_loc(c.raw_carla, towns=towns, frames=s.carla_frames, seed=s.seed,
+                                                     sensors=sensors, motion=c.motion, world=_world(s.world),
                                                      overwrite=True))
     else:
-        steps.reused()
+        c.steps.reused()
 
-    steps.start("synth_kitti", f"synthesising KITTI-layout data: training drives {', '.join(s.kitti_train)} "
-                f"({s.kitti_train_frames} frames each), held-out {', '.join(s.kitti_test)} ({s.kitti_frames} frames "
-                f"each); odometry tree + raw drives with 100 Hz OXTS")
+
+def _synth_kitti(c: _Demo) -> None:
+    from admbench.synth import generate_kitti
+
+    s, out = c.s, c.out
+    c.start(f"synthesising KITTI-layout data: training drives {', '.join(s.kitti_train)} "
+            f"({s.kitti_train_frames} frames each), held-out {', '.join(s.kitti_test)} ({s.kitti_frames} frames "
+            f"each); odometry tree + raw drives with 100 Hz OXTS")
     if not _done(out, "synth_kitti"):
         common = dict(seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams, lidar_columns=s.lidar_columns,
-                      motion=motion, world=_world(s.world), overwrite=True)
-        summary = {"train": generate_kitti(raw_kitti, sequences=s.kitti_train, frames=s.kitti_train_frames, **common),
-                   "test": generate_kitti(raw_kitti_test, sequences=s.kitti_test, frames=s.kitti_frames,
+                      motion=c.motion, world=_world(s.world), overwrite=True)
+        summary = {"train": generate_kitti(c.raw_kitti, sequences=s.kitti_train, frames=s.kitti_train_frames,
+                                           **common),
+                   "test": generate_kitti(c.raw_kitti_test, sequences=s.kitti_test, frames=s.kitti_frames,
                                           first_drive=1 + len(s.kitti_train), **common)}
         _mark(out, "synth_kitti", summary)
     else:
-        steps.reused()
+        c.steps.reused()
 
-    steps.start("preprocess", "preprocessing both into Zarr stores (LiDAR vertex/normal images, radar BEV, "
-                "RGB, IMU windows, poses)")
+
+def _preprocess(c: _Demo) -> None:
+    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.readers.base import open_dataset
+
+    s, raw_carla, store_carla, store_params = c.s, c.raw_carla, c.store_carla, c.store_params
+    store_kitti, store_kitti_test = c.store_kitti, c.store_kitti_test
+    c.start("preprocessing both into Zarr stores (LiDAR vertex/normal images, radar BEV, RGB, IMU windows, poses)")
     if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
-        steps.reused()
+        c.steps.reused()
     if not _store_done(store_carla):
         run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
                        store_params, workers=s.workers, progress=False)
-    for raw, store in ((raw_kitti, store_kitti), (raw_kitti_test, store_kitti_test)):
+    for raw, store in ((c.raw_kitti, store_kitti), (c.raw_kitti_test, store_kitti_test)):
         if not _store_done(store):
             run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
                            store, store_params, workers=s.workers, progress=False)
 
-    pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
-    steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
-                f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
-    base = [f"train.seed={s.train_seed}", f"train.stride={s.stride}"]
+
+def _pretrain(c: _Demo) -> None:
+    from admbench.config import load_config
+
+    s, log, device, base, pre_run, store_carla = c.s, c.log, c.device, c.base, c.pre_run, c.store_carla
+    c.start(f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
+            f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
     if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device, config_name=s.config):  # scored once below
-        steps.reused()
+        c.steps.reused()
 
-    fine_run = out / "runs" / f"kitti_{s.finetune_sensors.lower()}"
-    steps.start("finetune", f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
-                f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
+
+def _finetune(c: _Demo) -> None:
+    from admbench.config import load_config
+
+    s, log, device, base = c.s, c.log, c.device, c.base
+    pre_run, fine_run, store_kitti = c.pre_run, c.fine_run, c.store_kitti
+    c.start(f"fine-tuning on KITTI {', '.join(s.kitti_train)} as {s.finetune_sensors} "
+            f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}",
                 f"data.augment.mirror_prob={s.finetune_mirror}"]
     if not _train(load_config(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
                   init_from=pre_run, device=device, config_name=s.config):  # validation: held in (train.val_fraction)
-        steps.reused()
+        c.steps.reused()
 
-    steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
-    pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
-    pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
-    carla_seqs = split_sequences(store_carla, "test")
+
+def _predict(c: _Demo) -> None:
+    from admbench.train.run import run_prediction
+
+    s, device, fine_run, pred_carla, pred_kitti = c.s, c.device, c.fine_run, c.pred_carla, c.pred_kitti
+    c.start("predicting the held-out sequences (trajectories + router weights per frame)")
+    c.carla_seqs = split_sequences(c.store_carla, "test")
     todo = [(run, store, folder, seqs) for run, store, folder, seqs in
-            ((pre_run, store_carla, pred_carla, carla_seqs),
-             (fine_run, store_kitti_test, pred_kitti, list(s.kitti_test)))
+            ((c.pre_run, c.store_carla, pred_carla, c.carla_seqs),
+             (fine_run, c.store_kitti_test, pred_kitti, list(s.kitti_test)))
             if not (folder / "predict_summary.json").is_file()]
     if not todo:
-        steps.reused()
+        c.steps.reused()
     for run, store, folder, seqs in todo:
         run_prediction(run, [store], folder, sequences=seqs, device=device,
                        which=s.finetune_checkpoint if run == fine_run else "latest")
     predicted = [json.loads((f / "predict_summary.json").read_text()) for f in (pred_carla, pred_kitti)]
-    predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
+    c.predict_fps = sum(p["frames"] for p in predicted) / max(sum(p["seconds"] for p in predicted), 1e-9)
 
-    steps.start("routing", f"routing experiment: the fine-tuned model continued for {s.routing_epochs} epoch(s) with "
-                f"{s.degrade} on {s.degrade_prob:.0%} of its windows; both predict the held-out sequences clean and "
-                f"with {s.degrade} on every other {s.degrade_span} frames")
+
+def _routing(c: _Demo) -> None:
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
+    from admbench.train.checkpoint import resolve_checkpoint
 
-    routing_dir = out / "routing"
+    s, out, routing_dir = c.s, c.out, c.routing_dir
+    c.start(f"routing experiment: the fine-tuned model continued for {s.routing_epochs} epoch(s) with "
+            f"{s.degrade} on {s.degrade_prob:.0%} of its windows; both predict the held-out sequences clean and "
+            f"with {s.degrade} on every other {s.degrade_span} frames")
     if (routing_dir / "routing.json").is_file():
-        steps.reused()
+        c.steps.reused()
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
                          epochs=s.routing_epochs, span=s.degrade_span, seed=s.train_seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
-    from admbench.train.checkpoint import resolve_checkpoint
-
-    experiment = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
+    experiment = run_routing_experiment(c.store_kitti, routing_dir, train_sequences=list(s.kitti_train),
                                         test_sequences=list(s.kitti_test), setup=setup,
-                                        init_from=resolve_checkpoint(fine_run, s.finetune_checkpoint),
-                                        clean_run=fine_run, test_store=store_kitti_test, device=device,
-                                        clean_predictions=pred_kitti, clean_checkpoint=s.finetune_checkpoint,
+                                        init_from=resolve_checkpoint(c.fine_run, s.finetune_checkpoint),
+                                        clean_run=c.fine_run, test_store=c.store_kitti_test, device=c.device,
+                                        clean_predictions=c.pred_kitti, clean_checkpoint=s.finetune_checkpoint,
                                         log=lambda line: None)
-    routing_plot = out / "plots" / "routing_fig5.png"
-    routing_plot.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(experiment["plot"], routing_plot)
-    routing_headline = summarise_routing(experiment, s, routing_plot, routing_dir / "routing.json")
+    routing_plot = _copy_plot(experiment["plot"], out / "plots" / "routing_fig5.png")
+    c.routing_headline = summarise_routing(experiment, s, routing_plot, routing_dir / "routing.json")
 
-    steps.start("baselines", "zero-motion, constant-velocity and IMU strapdown baselines; KISS-ICP on the held-out "
-                "LiDAR scans")
-    if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
-        steps.reused()  # KISS-ICP is the step's cost; the two analytic baselines are recomputed in milliseconds
-    _write_baselines(out, store_kitti, store_kitti_test, s.kitti_train, s.kitti_test)
+
+def _copy_plot(plot: Path, target: Path) -> Path:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(plot, target)
+    return target
+
+
+def _baselines(c: _Demo) -> None:
     from admbench.baseline.demo_step import run_demo_kiss_icp
 
-    kiss_icp = run_demo_kiss_icp(out, raw_kitti_test / "odometry" / "dataset", raw_carla, s.kitti_test, s.carla_test)
+    s, out = c.s, c.out
+    c.start("zero-motion, constant-velocity and IMU strapdown baselines; KISS-ICP on the held-out LiDAR scans")
+    if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
+        c.steps.reused()  # KISS-ICP is the step's cost; the two analytic baselines are recomputed in milliseconds
+    _write_baselines(out, c.store_kitti, c.store_kitti_test, s.kitti_train, s.kitti_test)
+    c.kiss_icp = run_demo_kiss_icp(out, c.raw_kitti_test / "odometry" / "dataset", c.raw_carla, s.kitti_test,
+                                   s.carla_test)
 
-    steps.start("tables", "evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
-    spec_path = write_results_spec(out, s, pred_kitti, pred_carla, carla_seqs)
-    kiss_icp.add_to_spec(spec_path)
+
+def _tables(c: _Demo) -> None:
     from admbench.eval.tables import render_tables
 
+    out = c.out
+    c.start("evaluating (evo ATE/RPE, KITTI devkit t_rel/r_rel) and writing the paper's tables")
+    spec_path = write_results_spec(out, c.s, c.pred_kitti, c.pred_carla, c.carla_seqs)
+    c.kiss_icp.add_to_spec(spec_path)
     plots: list = []
     render_tables(spec_path, out / "tables", plot_dir=out / "plots", plots=plots)
     for plot in plots:
         if plot.note:
-            log(f"      {plot.describe()}")
+            c.log(f"      {plot.describe()}")
 
-    steps.start("summary", "summary")
+
+def _summary(c: _Demo) -> None:
+    s, out, pred_kitti = c.s, c.out, c.pred_kitti
+    c.start("summary")
     results = heldout_results({f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
                                "zero motion": out / "predictions" / "zero_motion",
                                "constant velocity": out / "predictions" / "constant_velocity",
                                IMU_REFERENCE: out / "predictions" / "imu_strapdown"},
                               pred_kitti / "ground_truth", s.kitti_test)
-    camera_weights = routing_by_condition(pred_carla / "router_weights", carla_seqs, "rgb")
+    camera_weights = routing_by_condition(c.pred_carla / "router_weights", c.carla_seqs, "rgb")
+    c.summary = summary = _summary_record(c, results, camera_weights)
+    write_text_atomic(out / "summary.json", json_io.dumps(summary, indent=2))
+    _log_heldout(c.log, results)
+    _log_routing(c.log, s, camera_weights, c.routing_headline)
+    _log_paths(c.log, out, summary["claims"]["statements"])
+
+
+def _summary_record(c: _Demo, results: dict, camera_weights: dict) -> dict[str, Any]:
+    """summary.json: the settings, the held-out results, routing, timings (the summary step's closed here),
+    paths, and the claims the measured spread supports."""
+    from admbench.demo_claims import claims, figures_of, measured_spread
+
+    s, out = c.s, c.out
     summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": camera_weights,
-               "routing_headline": routing_headline,
-               "predict_frames_per_s": predict_fps, "kiss_icp": kiss_icp.summary, "timings": steps.finish(),
+               "routing_headline": c.routing_headline,
+               "predict_frames_per_s": c.predict_fps, "kiss_icp": c.kiss_icp.summary, "timings": c.steps.finish(),
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
                          "predictions": str(out / "predictions"), "tables": str(out / "tables"),
                          "plots": str(out / "plots")}}
-    from admbench.demo_claims import claims, figures_of, measured_spread
-
     summary["claims"] = claims(figures_of(summary), measured_spread(), asdict(s))
-    write_text_atomic(out / "summary.json", json_io.dumps(summary, indent=2))
+    return summary
+
+
+def _log_heldout(log: Callable[[str], None], results: dict) -> None:
     log("      held-out KITTI-layout sequences (pooled drift, mean ATE):")
     for method, r in results.items():
         log(f"      {method:>22}: t_rel {r['t_rel_percent']:7.2f} %  r_rel {r['r_rel_deg_per_100m']:7.2f} deg/100m"
             f"  ATE {r['ate_raw_m']:6.2f} m  ATE* {r['ate_aligned_m']:6.2f} m")
     log_undefined_drift(results, log)
+
+
+def _log_routing(log: Callable[[str], None], s: DemoSettings, camera_weights: dict, routing_headline: dict) -> None:
     for branch, by_weather in camera_weights.items():
         text = ", ".join(f"{w} {v:.3f}" for w, v in by_weather.items())
         log(f"      mean camera router weight ({branch}) on Town05: {text}")
     for branch, w in routing_headline["weights"].items():
-        c = routing_headline["weights_clean_trained"][branch]
+        clean = routing_headline["weights_clean_trained"][branch]
         log(f"      {routing_headline['sensor']} router weight ({branch}) on held-out steps with {s.degrade}: "
             f"clean {w['clean']:.3f}, degraded {w['degraded']:.3f} (x{w['ratio']:.2f}); "
-            f"model fine-tuned clean: x{c['ratio']:.2f}")
+            f"model fine-tuned clean: x{clean['ratio']:.2f}")
     d, dc = routing_headline["drift"], routing_headline["drift_clean_trained"]
     log(f"      t_rel clean / with {s.degrade} on every other span: fine-tuned with it "
         f"{d['clean']['t_rel_percent']:.2f} / {d['degraded']['t_rel_percent']:.2f} %, fine-tuned clean "
         f"{dc['clean']['t_rel_percent']:.2f} / {dc['degraded']['t_rel_percent']:.2f} %")
-    for line in summary["claims"]["statements"]:
+
+
+def _log_paths(log: Callable[[str], None], out: Path, statements: list[str]) -> None:
+    for line in statements:
         log(f"      measured spread: {line}")
     n_plots = sum(1 for p in (out / "plots").iterdir() if p.is_file())
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'} ({n_plots} file{'' if n_plots == 1 else 's'})   "
         f"summary: {out / 'summary.json'}")
-    return summary
+
+
+#: The demo, in order: (name, step). The name keys the step's time in summary.json (`<name>_s`); each step says
+#: what it does in a numbered line, reuses what a previous run of the same settings finished, and leaves what
+#: later steps need in the shared `_Demo`.
+STEPS: list[tuple[str, Callable[[_Demo], None]]] = [
+    ("synth_carla", _synth_carla),
+    ("synth_kitti", _synth_kitti),
+    ("preprocess", _preprocess),
+    ("pretrain", _pretrain),
+    ("finetune", _finetune),
+    ("predict", _predict),
+    ("routing", _routing),
+    ("baselines", _baselines),
+    ("tables", _tables),
+    ("summary", _summary),
+]
+
+
+def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str], None] = print,
+             device: str | None = None) -> dict[str, Any]:
+    """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
+    returns the summary also written to ``out/summary.json``."""
+    s = settings or DemoSettings()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_settings(out, s)
+    demo = _Demo(out, s, log, device, _Steps(len(STEPS), log, out / "steps" / "timings.json"))
+    for name, step in STEPS:
+        demo.name = name
+        step(demo)
+    return demo.summary
 
 
 def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],
