@@ -135,6 +135,19 @@ def kitti(
               shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=inputs)
 
 
+def carla_keys(named: dict[str, Optional[str]], key: Optional[list[str]]) -> dict[str, str]:
+    """The common_data.pkl keys and folder names given: the named options, then every --key FIELD=NAME."""
+    from admbench.errors import ConfigError
+
+    keys = {name: v for name, v in named.items() if v is not None}
+    for item in key or []:
+        if "=" not in item:
+            raise ConfigError(f"--key expects FIELD=NAME, got {item!r}")
+        field, name = item.split("=", 1)
+        keys[field.strip()] = name.strip()
+    return keys
+
+
 def carla_loc(
     root: Path = typer.Argument(..., help="CARLA-Loc root holding <Town>/common_data.pkl folders."),
     out: Path = OUT,
@@ -174,19 +187,12 @@ def carla_loc(
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
     """CARLA-Loc (towns x weathers x dynamics, radar BEV with Doppler) -> store."""
-    from admbench.errors import ConfigError
     from admbench.preprocess.readers.base import open_dataset
 
     check_engine(engine, dask_address)
     check_out(out, overwrite, [root])
-    keys = {name: v for name, v in (("gt", gt_key), ("imu", imu_key), ("lidar", lidar_key), ("cam_left", cam_key),
-                                    ("radar", radar_key), ("lidar_dir", lidar_dir), ("radar_dir", radar_dir),
-                                    ("camera_dir", camera_dir)) if v is not None}
-    for item in key or []:
-        if "=" not in item:
-            raise ConfigError(f"--key expects FIELD=NAME, got {item!r}")
-        field, name = item.split("=", 1)
-        keys[field.strip()] = name.strip()
+    keys = carla_keys({"gt": gt_key, "imu": imu_key, "lidar": lidar_key, "cam_left": cam_key, "radar": radar_key,
+                       "lidar_dir": lidar_dir, "radar_dir": radar_dir, "camera_dir": camera_dir}, key)
     streams = comma_list(sensors)
     spec = open_dataset("carla-loc", root, towns=comma_list(towns) if towns else None,
                         weathers=comma_list(weathers) if weathers else None,

@@ -45,24 +45,11 @@ def train_command(
     TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
     from admbench.config import Sections, load_config
     from admbench.device import resolve_device
-    from admbench.errors import AdmbenchError
     from admbench.train.distributed import distributed_from_env
     from admbench.train.run import run_training
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    if resume and out is None:
-        raise AdmbenchError("--resume needs --out RUN_FOLDER of the run to continue")
-    if resume and overwrite:
-        raise AdmbenchError("--resume and --overwrite exclude each other: resume continues the run in --out, "
-                            "overwrite replaces it")
-    seed_list = None
-    if seeds is not None:
-        from admbench.seed_sets import parse_seeds
-
-        seed_list = parse_seeds(seeds)
-        given = [s for s in set_ if s.split("=", 1)[0].strip() == "train.seed"]
-        if given:
-            raise AdmbenchError(f"--seeds sets train.seed for each run; drop --set {given[0]}")
+    seed_list = _checked_options(out, resume, overwrite, seeds, set_)
     cfg = load_config(config, set_)   # complete: every section, the file's values over the typed defaults
     sections = Sections.from_config(cfg)
     name = Path(config).stem
@@ -86,20 +73,46 @@ def train_command(
         _print_seed_set(run_dir, record)
         return
     if rank == 0:
-        last = result.history[-1] if result.history else {}
-        typer.echo(f"run folder: {result.run_dir}")
-        typer.echo(f"last checkpoint: {result.last_checkpoint}")
-        if result.best_checkpoint is not None:
-            typer.echo(f"best checkpoint: {result.best_checkpoint}")
-        if result.resume_changes:
-            from admbench.train.resume_changes import RECORD, describe
+        _print_run(result)
 
-            typer.echo(f"changed on --resume (recorded in {RECORD}): "
-                       + "; ".join(describe(c) for c in result.resume_changes))
-        if last:
-            from admbench.train.epoch_summary import describe_epoch
 
-            typer.echo(f"last {describe_epoch(last, detail=True)} (every epoch: {result.run_dir / 'metrics.jsonl'})")
+def _checked_options(out: Optional[Path], resume: bool, overwrite: bool, seeds: Optional[str],
+                     set_: List[str]) -> Optional[list[int]]:
+    """Refuse option combinations that cannot work, before any config is read; the --seeds list (None without)."""
+    from admbench.errors import AdmbenchError
+
+    if resume and out is None:
+        raise AdmbenchError("--resume needs --out RUN_FOLDER of the run to continue")
+    if resume and overwrite:
+        raise AdmbenchError("--resume and --overwrite exclude each other: resume continues the run in --out, "
+                            "overwrite replaces it")
+    if seeds is None:
+        return None
+    from admbench.seed_sets import parse_seeds
+
+    seed_list = parse_seeds(seeds)
+    given = [s for s in set_ if s.split("=", 1)[0].strip() == "train.seed"]
+    if given:
+        raise AdmbenchError(f"--seeds sets train.seed for each run; drop --set {given[0]}")
+    return seed_list
+
+
+def _print_run(result) -> None:
+    """One run's folder, checkpoints, what --resume changed, and its last epoch."""
+    last = result.history[-1] if result.history else {}
+    typer.echo(f"run folder: {result.run_dir}")
+    typer.echo(f"last checkpoint: {result.last_checkpoint}")
+    if result.best_checkpoint is not None:
+        typer.echo(f"best checkpoint: {result.best_checkpoint}")
+    if result.resume_changes:
+        from admbench.train.resume_changes import RECORD, describe
+
+        typer.echo(f"changed on --resume (recorded in {RECORD}): "
+                   + "; ".join(describe(c) for c in result.resume_changes))
+    if last:
+        from admbench.train.epoch_summary import describe_epoch
+
+        typer.echo(f"last {describe_epoch(last, detail=True)} (every epoch: {result.run_dir / 'metrics.jsonl'})")
 
 
 def _fmt(value) -> str:
