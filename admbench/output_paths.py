@@ -50,6 +50,18 @@ def check_name(name: Any, what: str = "sequence", parts: bool = True) -> str:
     return name
 
 
+def check_label(label: Any, what: str) -> str:
+    """A display name that also becomes a member or file name (evo's `est_name` in a result zip): any text
+    but an empty one, a control character, a backslash, an absolute path or a `.` / `..` / empty part."""
+    text = label if isinstance(label, str) else ""
+    parts = text.split("/")
+    if (not text or text.startswith("/") or "\\" in text or any(ord(c) < 32 for c in text)
+            or any(part in ("", ".", "..") for part in parts)):
+        raise InputError(f"{what} {label!r}: not usable as a name (it becomes a file name inside result zips: no "
+                         "`..`, `.` or empty parts, no leading `/`, backslash or control characters)")
+    return text
+
+
 def output_file(root: str | Path, relative: str | Path) -> Path:
     """``root / relative`` for writing: no part of ``relative`` may be absolute or `..`, and no existing path
     from ``root`` down to the file may be a symbolic link (``root`` itself included)."""
@@ -65,15 +77,20 @@ def output_file(root: str | Path, relative: str | Path) -> Path:
     return path
 
 
-def refuse_input(path: str | Path, inputs: Iterable[str | Path | None], what: str = "output") -> Path:
-    """``path`` itself, or an `OutputPathError` when it is (or lies inside) one of ``inputs``."""
+def refuse_input(path: str | Path, inputs: Iterable[str | Path | None], what: str = "output",
+                 new_inside: bool = False) -> Path:
+    """``path`` itself, or an `OutputPathError` when it is (or lies inside) one of ``inputs``.
+
+    ``new_inside``: a file that does not exist yet may be written inside an input folder (a report beside the
+    predictions it scores); an existing file there is an input and is never replaced."""
     path = Path(path)
     target = path.resolve()
     for item in inputs:
         if item is None:
             continue
         source = Path(item).resolve()
-        if target == source or source in target.parents:
+        inside = source in target.parents and not (new_inside and not path.exists())
+        if target == source or inside:
             same = target == source
             raise OutputPathError(f"{path}: {what} {'is' if same else 'lies inside'} the input {item}; refusing to "
                                   "write there, choose another path")

@@ -69,3 +69,40 @@ def test_a_path_like_sequence_option_is_refused_before_any_work(tmp_path, capsys
     err = capsys.readouterr().err
     assert code == 2 and "sequence name '../../../outside/y' is not a valid name" in err and "Traceback" not in err, err
     assert not (tmp_path / "outside").exists() and not (tmp_path / "out").exists()
+
+
+def test_eval_json_never_replaces_an_input(tmp_path, capsys):
+    from admbench.eval import write_kitti
+    from tests.curves import curve
+
+    gt, pred = tmp_path / "poses", tmp_path / "pred"
+    write_kitti(gt / "05.txt", curve(120))
+    write_kitti(pred / "05.txt", curve(120, seed=1, noise=0.05))
+    before = (pred / "05.txt").read_bytes(), (gt / "05.txt").read_bytes()
+    for target in (pred / "05.txt", gt / "05.txt", pred):
+        code = main(["eval", str(pred), "--gt", str(gt), "--json", str(target)])
+        err = capsys.readouterr().err
+        assert code == 2 and "Traceback" not in err and "--json" in err, err
+    assert ((pred / "05.txt").read_bytes(), (gt / "05.txt").read_bytes()) == before
+    assert main(["eval", str(pred), "--gt", str(gt), "--json", str(pred / "report.json")]) == 0   # a new file beside
+
+
+@pytest.mark.parametrize("bad", ["../../../evilname", "/abs", "a/../b", "a\\b", "x\ny", "."])
+def test_eval_name_that_would_slip_out_of_a_result_zip_is_refused(tmp_path, capsys, bad):
+    from admbench.eval import write_kitti
+    from tests.curves import curve
+
+    gt, pred = tmp_path / "poses", tmp_path / "pred"
+    write_kitti(gt / "05.txt", curve(120))
+    write_kitti(pred / "05.txt", curve(120, seed=1, noise=0.05))
+    code = main(["eval", str(pred), "--gt", str(gt), "--save-results", str(tmp_path / "res"), "--name", bad])
+    err = capsys.readouterr().err
+    assert code == 2 and "--name" in err and "not usable as a name" in err and "Traceback" not in err, err
+    assert not (tmp_path / "res").exists()
+
+
+def test_eval_names_with_spaces_and_seeds_are_fine():
+    from admbench.output_paths import check_label
+
+    assert check_label("ADM-Fusion (ours)", "--name") == "ADM-Fusion (ours)"
+    assert check_label("lvio/seed-1", "--name") == "lvio/seed-1"

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from admbench import json_io
+from admbench.output_paths import refuse_input
 from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias
 from admbench.atomic import write_text_atomic
 from admbench.errors import ConfigError
@@ -150,6 +151,7 @@ def eval_command(
     wanted = wanted_sequences(sequences, seq, sequence)
     if json_path is not None:
         check_output_file(json_path, "--json")
+        refuse_input(json_path, [*predictions, gt, gt_times, est_times], "--json", new_inside=True)
     report = evaluate_folders(EvalRequest(
         predictions=tuple(predictions), gt=gt, sequences=tuple(wanted or ()), align=align, rpe_delta=rpe_delta,
         rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset, gt_times=gt_times, est_times=est_times,

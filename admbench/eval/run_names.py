@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Sequence
 
 from admbench.errors import ConfigError
+from admbench.output_paths import check_label
 
 #: Folder of a training run that holds its checkpoints.
 CHECKPOINTS = "checkpoints"
@@ -47,7 +48,7 @@ def default_name(source) -> str:
 def run_names(sources: Sequence, names: Sequence[str] | None = None) -> dict[str, str]:
     """Source label -> name: one ``names`` entry per source (or per given path, whose seeds get `/seed-N`),
     else each source's default; repeats get `-2`, `-3`, ... so that every name is unique."""
-    names = [n for n in (names or []) if n]
+    names = [check_label(n, "--name") for n in (names or []) if n]
     given = list(dict.fromkeys(s.given for s in sources))
     if names and len(names) not in (len(sources), len(given)):
         raise ConfigError(f"--name: give one name per run ({len(given)} given), got {len(names)}: "
