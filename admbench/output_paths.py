@@ -95,3 +95,20 @@ def refuse_input(path: str | Path, inputs: Iterable[str | Path | None], what: st
             raise OutputPathError(f"{path}: {what} {'is' if same else 'lies inside'} the input {item}; refusing to "
                                   "write there, choose another path")
     return path
+
+
+def refuse_overlap(out: str | Path, inputs: Iterable[str | Path | None]) -> Path:
+    """An output folder that is, holds or lies inside one of ``inputs`` (or is a link) is an `OutputPathError`,
+    raised before any work starts; returns ``out``."""
+    out = Path(out)
+    if out.is_symlink():
+        raise OutputPathError(f"{out}: the output folder is a symbolic link; give the folder itself")
+    target = out.resolve()
+    for item in inputs:
+        if item is None:
+            continue
+        source = Path(item).resolve()
+        if source == target or source in target.parents or target in source.parents:
+            raise OutputPathError(f"{out}: the output would be, hold or lie inside the input {item}; choose another "
+                                  "folder")
+    return out

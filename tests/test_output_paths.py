@@ -106,3 +106,15 @@ def test_eval_names_with_spaces_and_seeds_are_fine():
 
     assert check_label("ADM-Fusion (ours)", "--name") == "ADM-Fusion (ours)"
     assert check_label("lvio/seed-1", "--name") == "lvio/seed-1"
+
+
+def test_experiment_routing_refuses_its_input_store_as_output_before_training(tmp_path, capsys):
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", frames=24)
+    before = sorted(p.relative_to(store) for p in store.rglob("*"))
+    for out in (store, store / "inside", tmp_path):
+        code = main(["experiment", "routing", str(store), str(out), "--train-sequences", "a", "--test-sequences", "b"])
+        err = capsys.readouterr().err
+        assert code == 2 and "the output would be, hold or lie inside the input" in err and "Traceback" not in err, err
+    assert sorted(p.relative_to(store) for p in store.rglob("*")) == before

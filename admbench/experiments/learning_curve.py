@@ -19,6 +19,7 @@ import numpy as np
 
 from admbench.atomic import write_text_atomic
 from admbench.errors import AdmbenchError, ConfigError
+from admbench.output_paths import refuse_overlap
 
 RESULT_FILE = "learning_curve.json"
 PLOT_FILE = "learning_curve.png"
@@ -138,18 +139,6 @@ def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSet
     write_text_atomic(out / RESULT_FILE, json.dumps(record, indent=2, default=str))
     record["plot"] = str(plot_learning_curve(out / PLOT_FILE, points, references))
     return record
-
-
-def refuse_overlap(out: Path, inputs: Sequence[str | Path | None]) -> None:
-    """The output may not be, hold or lie inside an input; a link as the output folder is refused, not followed."""
-    from admbench.ownership import overlapping_input
-
-    if out.is_symlink():
-        raise AdmbenchError(f"{out}: the output folder is a symbolic link; give the folder itself")
-    clash = overlapping_input(out, inputs) or next(
-        (Path(i) for i in inputs if i is not None and overlapping_input(i, [out])), None)
-    if clash is not None:
-        raise AdmbenchError(f"{out}: the output would be, hold or lie inside the input {clash}; choose another folder")
 
 
 def plot_learning_curve(path: Path, points: list[dict], references: dict[str, dict[str, float]]) -> Path:

@@ -26,6 +26,7 @@ from admbench.atomic import write_text_atomic
 from admbench.config.fields import default_of
 from admbench.config.train import TrainConfig
 from admbench.errors import ConfigError
+from admbench.output_paths import refuse_overlap
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,7 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
 
     store, out = Path(store), Path(out)
     test_store = Path(test_store) if test_store else store
+    refuse_overlap(out, [store, test_store, init_from, clean_run, clean_predictions])   # before any training
     deg = Degradation.parse(setup.degrade)
     if deg.sensor not in _sensor_list(setup):
         raise ConfigError(f"routing experiment: {deg} degrades {deg.sensor}, which {setup.sensors} does not use")
