@@ -187,11 +187,11 @@ def csv_text(report: dict[str, Any]) -> str:
 
 def heatmap(report: dict[str, Any], path: Path) -> None:
     """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m); n/a cells grey."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
+
+    from admbench.eval.plots import _pyplot
+
+    plt = _pyplot()
 
     sev = report["severities"]
     cols = columns(report["conditions"], sev)

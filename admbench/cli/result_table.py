@@ -1,13 +1,16 @@
 """Result tables on the terminal that never cut a number or a header.
 
 A table wider than the terminal (80 columns in a pipe or a CI log) is printed as one block per row
-instead (each a list of `header: value`), so every digit stays readable; the full table is always in
-`--json` / `--csv`.
+instead (each a list of `header: value`), so every digit stays readable; below `MIN_BLOCK_WIDTH` columns
+as plain lines; the full table is always in `--json` / `--csv`.
 """
 
 from __future__ import annotations
 
 from typing import Sequence
+
+#: Narrowest terminal a block (`header  value`, the longest header is ~25 characters) is drawn in.
+MIN_BLOCK_WIDTH = 40
 
 
 def _wide(title: str, headers: Sequence[str], rows: Sequence[Sequence[str]]):
@@ -37,7 +40,15 @@ def print_table(console, title: str, headers: Sequence[str], rows: Sequence[Sequ
     if _fits(console, table):
         console.print(table)
         return
-    console.print(f"{title}: one block per {headers[0]} (the table is wider than the terminal; in full: --json)")
+    if console.width < MIN_BLOCK_WIDTH:   # too narrow even for blocks: plain `header: value` lines, never cut
+        for row in rows:
+            print(f"{title}, {headers[0]} {row[0]}:")
+            for head, cell in zip(headers[1:], row[1:]):
+                if cell != "":
+                    print(f"  {head}: {cell}")
+        return
+    if len(rows) > 1:
+        console.print(f"{title}: one block per {headers[0]} (the table is wider than the terminal; in full: --json)")
     for row in rows:
         block = Table(title=f"{headers[0]} {row[0]}", show_header=False, title_justify="left")
         block.add_column(overflow="fold")

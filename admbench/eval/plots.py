@@ -35,11 +35,19 @@ class PlotFile:
 
 
 def _pyplot():
-    import matplotlib
+    """matplotlib's pyplot on the Agg backend: admbench only writes image files, so a display backend named
+    in ``MPLBACKEND`` (even one that does not exist, which would fail matplotlib's import) is not used."""
+    import os
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    given = os.environ.pop("MPLBACKEND", None)
+    try:
+        import matplotlib
 
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    finally:
+        if given is not None:
+            os.environ["MPLBACKEND"] = given
     return plt
 
 

@@ -13,11 +13,17 @@ Errors name the command's options (`--gt`, `--rpe-delta`, ...), as the command r
 
 from __future__ import annotations
 
+import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
+import numpy as np
+
 from admbench.errors import ConfigError, InputError
+
+log = logging.getLogger(__name__)
 
 #: Marker kind of a `--save-results` folder (what a later eval may replace).
 EVO_RESULTS_KIND = "evo-results"
@@ -92,11 +98,26 @@ def evaluate_folders(request: EvalRequest) -> EvalReport:
     gt_all = {**gt_all, **with_times({n: gt_all[n] for n in names}, request.gt_times, "--gt-times")}  # scored ones
     loaded = {}
     for s in sources:
-        loaded[s.label] = with_times(load_predictions(s.trajectories, names), request.est_times, "--est-times")
+        own = s.record is not None   # an admbench prediction: a diverged model is scored, and flagged
+        loaded[s.label] = with_times(load_predictions(s.trajectories, names, bounded=not own), request.est_times,
+                                     "--est-times")
+        if own:
+            _flag_diverged(s, loaded[s.label])
         pf.check_pose_counts(s, loaded[s.label])
-    rpe_delta = _rpe_delta(request.rpe_delta, request.rpe_unit)
+    rpe_delta = _rpe_delta(request.rpe_delta, request.rpe_unit, {n: gt_all[n] for n in names})
     results = _score(request, loaded, {n: gt_all[n] for n in names}, rpe_delta)
     return EvalReport(request, sources, gt, inputs, names, gt_all, loaded, results, names_given, rpe_delta)
+
+
+def _flag_diverged(source, trajectories: dict) -> None:
+    """Warn (once per sequence) where a model's own prediction left the bound external files are held to."""
+    from admbench.eval.trajectory_io import MAX_POSITION_M
+
+    for name, traj in trajectories.items():
+        far = np.abs(traj.poses[:, :3, 3]).max(axis=1) > MAX_POSITION_M
+        if far.any():
+            log.warning("%s: sequence %s diverged: from pose %d on it lies beyond %g m of the origin; scored as "
+                        "predicted", source.given, name, int(np.argmax(far)), MAX_POSITION_M)
 
 
 def _ground_truth_path(sources: Sequence, gt: Optional[Path]) -> Path:
@@ -154,12 +175,26 @@ def _check_ground_truth(names: list[str], gt_all: dict, gt: Path, sources: Seque
                              path=prediction_file(sources[0].trajectories, name))
 
 
-def _rpe_delta(rpe_delta: float, rpe_unit: str) -> float | int:
-    """The RPE pair distance: a positive integer in frames."""
+def _rpe_delta(rpe_delta: float, rpe_unit: str, gt: dict) -> float | int:
+    """The RPE pair distance: a positive integer in frames, a positive length in metres, and in either unit
+    short enough that every scored sequence has at least one pair (checked before scoring, against the
+    ground truth: the shortest sequence's pose count or path length)."""
     if rpe_unit == "frames":
-        if not float(rpe_delta).is_integer() or rpe_delta < 1:
+        if not math.isfinite(rpe_delta) or not float(rpe_delta).is_integer() or rpe_delta < 1:
             raise ConfigError(f"--rpe-delta in frames must be a positive integer, got {rpe_delta}")
         rpe_delta = int(rpe_delta)
+        name, poses = min(((n, len(t)) for n, t in gt.items()), key=lambda x: x[1], default=(None, 0))
+        if name is not None and rpe_delta > poses - 1:
+            raise ConfigError(f"--rpe-delta {rpe_delta} frames: sequence {name} has {poses} poses, so no pair is "
+                              f"{rpe_delta} frames apart; give at most {max(poses - 1, 1)}")
+    elif rpe_unit == "m":
+        if not math.isfinite(rpe_delta) or rpe_delta <= 0:
+            raise ConfigError(f"--rpe-delta in metres must be a positive finite length, got {rpe_delta}")
+        lengths = {n: float(np.linalg.norm(np.diff(t.poses[:, :3, 3], axis=0), axis=1).sum()) for n, t in gt.items()}
+        name = min(lengths, key=lengths.get, default=None)
+        if name is not None and rpe_delta > lengths[name]:
+            raise ConfigError(f"--rpe-delta {rpe_delta:g} m: sequence {name}'s ground truth is {lengths[name]:.1f} m "
+                              f"long, so no pair is {rpe_delta:g} m apart; give at most {lengths[name]:.1f}")
     return rpe_delta
 
 
@@ -175,6 +210,10 @@ def _score(request: EvalRequest, loaded: dict, gt: dict, rpe_delta: float | int)
                                       offset_s=request.offset_s)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+    except Exception as exc:   # evo's FilterException: a pair distance its filter cannot meet
+        if type(exc).__name__ != "FilterException":
+            raise
+        raise ConfigError(f"--rpe-delta {request.rpe_delta:g} {request.rpe_unit}: {exc}") from None
     return results
 
 

@@ -20,6 +20,9 @@ from admbench.output_paths import check_name
 
 #: Largest |R^T R - I| / |det R - 1| accepted; real estimates (ORB-SLAM2, 9 decimals) reach ~1e-7.
 ROTATION_ATOL = 1e-4
+#: Farthest a pose may lie from the origin (m): no drive reaches 1,000 km; a file beyond it is damaged or scaled
+#: wrongly (its scores would overflow to inf).
+MAX_POSITION_M = 1e6
 #: TUM quaternions must have unit norm to this tolerance before they are normalised.
 QUATERNION_ATOL = 1e-3
 
@@ -91,19 +94,32 @@ def _check_rotations(rotations: np.ndarray, linenos: list[int], path: Path) -> N
                          path=path, line=linenos[bad[0]])
 
 
-def read_kitti(path: str | Path) -> Trajectory:
-    """A KITTI pose file: one row-major 3x4 [R|t] (12 numbers) per line."""
+def _check_positions(positions: np.ndarray, linenos: list[int], path: Path, bounded: bool) -> None:
+    if not bounded:
+        return
+    far = np.flatnonzero(np.abs(positions).max(axis=1) > MAX_POSITION_M)
+    if far.size:
+        raise InputError(f"position {np.abs(positions[far[0]]).max():.3g} m from the origin, beyond the "
+                         f"{MAX_POSITION_M:g} m a trajectory may reach (a damaged file or wrong units)",
+                         path=path, line=linenos[far[0]])
+
+
+def read_kitti(path: str | Path, bounded: bool = True) -> Trajectory:
+    """A KITTI pose file: one row-major 3x4 [R|t] (12 numbers) per line. ``bounded``: positions beyond
+    `MAX_POSITION_M` are an error naming the line (off for a model's own predictions, which are scored)."""
     path = Path(path)
     linenos, values = _numbers(path, 12)
     mats = values.reshape(-1, 3, 4)
     _check_rotations(mats[:, :, :3], linenos, path)
+    _check_positions(mats[:, :, 3], linenos, path, bounded)
     return Trajectory(make_pose(mats[:, :, :3], mats[:, :, 3]), None, path)
 
 
-def read_tum(path: str | Path) -> Trajectory:
-    """A TUM file: `timestamp tx ty tz qx qy qz qw` per line ('#' comments allowed)."""
+def read_tum(path: str | Path, bounded: bool = True) -> Trajectory:
+    """A TUM file: `timestamp tx ty tz qx qy qz qw` per line ('#' comments allowed); ``bounded`` as `read_kitti`."""
     path = Path(path)
     linenos, data = _numbers(path, 8, skip_first_column_comment=True)
+    _check_positions(data[:, 1:4], linenos, path, bounded)
     quats = data[:, 4:8]
     norms = np.linalg.norm(quats, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_ATOL)
@@ -119,8 +135,8 @@ def read_tum(path: str | Path) -> Trajectory:
     return Trajectory(make_pose(rotations, data[:, 1:4]), stamps, path)
 
 
-def read_trajectory(path: str | Path) -> Trajectory:
-    """KITTI or TUM, decided by the first data line's field count (12 vs 8)."""
+def read_trajectory(path: str | Path, bounded: bool = True) -> Trajectory:
+    """KITTI or TUM, decided by the first data line's field count (12 vs 8); ``bounded`` as `read_kitti`."""
     path = Path(path)
     if not path.is_file():
         raise InputError("file not found", path=path)
@@ -128,7 +144,8 @@ def read_trajectory(path: str | Path) -> Trajectory:
         for raw in handle:
             text = raw.strip()
             if text and not text.startswith("#"):
-                return read_tum(path) if len(text.replace(",", " ").split()) == 8 else read_kitti(path)
+                tum = len(text.replace(",", " ").split()) == 8
+                return read_tum(path, bounded) if tum else read_kitti(path, bounded)
     raise InputError("no poses in file", path=path)
 
 
@@ -199,8 +216,9 @@ def prediction_file(folder: str | Path, sequence: str) -> Path:
     return Path(folder) / f"{check_name(sequence)}.txt"
 
 
-def load_predictions(folder: str | Path, sequences: list[str]) -> dict[str, Trajectory]:
-    """One file per sequence, named like it; a missing one is an error naming the expected path."""
+def load_predictions(folder: str | Path, sequences: list[str], bounded: bool = True) -> dict[str, Trajectory]:
+    """One file per sequence, named like it; a missing one is an error naming the expected path. ``bounded``
+    as `read_kitti` (off for an admbench prediction folder: a diverged model is scored and flagged)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError("prediction folder not found", path=folder)
@@ -209,5 +227,5 @@ def load_predictions(folder: str | Path, sequences: list[str]) -> dict[str, Traj
         file = prediction_file(folder, seq)
         if not file.is_file():
             raise InputError(f"missing prediction for sequence {seq}", path=file)
-        out[seq] = read_trajectory(file)
+        out[seq] = read_trajectory(file, bounded)
     return out
