@@ -88,21 +88,25 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     reference = opts.reference or ("kiss-icp" if "kiss-icp" in keys else None)
     if reference is not None and reference not in keys:
         raise ConfigError(f"--reference {reference!r}: not one of the methods ({', '.join(keys)})")
-    out = output.prepare(opts.out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values()],
-                         overwrite=opts.overwrite)
-    plan = plan_cells(methods, names, severities)
-    say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
-        f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
-    job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
-    records = execute(plan, job, out, opts.workers, say, scenes=scenes, engine=opts.engine,
-                      dask_address=opts.dask_address)
-    report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
-    report["scenes"] = {n: str(p) for n, p in scenes.items()}
-    report["wall_seconds"] = time.perf_counter() - t0
-    report["cell_seconds"] = float(sum(r["seconds"] for r in records))   # every cell's own time, kept ones too
-    paths = render.write_all(report, out)
-    say(f"tables: {paths['md']}, {paths['tex']}, {paths['csv']}, {paths['json']}; heatmap {paths['png']} "
-        f"({report['wall_seconds']:.0f} s)")
+    out = Path(opts.out)
+    lock = output.prepare(out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values()],
+                          overwrite=opts.overwrite)
+    try:
+        plan = plan_cells(methods, names, severities)
+        say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
+            f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
+        job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
+        records = execute(plan, job, out, opts.workers, say, scenes=scenes, engine=opts.engine,
+                          dask_address=opts.dask_address)
+        report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
+        report["scenes"] = {n: str(p) for n, p in scenes.items()}
+        report["wall_seconds"] = time.perf_counter() - t0
+        report["cell_seconds"] = float(sum(r["seconds"] for r in records))   # every cell's own time, kept ones too
+        paths = render.write_all(report, out)
+        say(f"tables: {paths['md']}, {paths['tex']}, {paths['csv']}, {paths['json']}; heatmap {paths['png']} "
+            f"({report['wall_seconds']:.0f} s)")
+    finally:
+        lock.release()
     return report
 
 

@@ -230,3 +230,27 @@ def test_the_imu_reference_row_reads_the_degraded_imu_only(setup, capsys):
     assert report["status"][imu] == {"lidar-dropout": "n/a (no LiDAR)"}
     assert _pooled(report, imu, "imu-noise/moderate") != _pooled(report, imu, "clean/-")
     assert "| IMU strapdown (ground-truth start) |" in (out / "robustness.md").read_text()
+
+
+def test_one_writer_per_benchmark_folder(setup, capsys):
+    """A folder another live run holds is refused, and so is --overwrite of it; nothing of it is removed."""
+    import os
+    import socket
+
+    base, store, _ = setup
+    out = base / "bench_locked"
+    args = ["benchmark", "robustness", "--store", str(store), "-o", str(out), "--methods", "imu-strapdown",
+            "--conditions", CONDS]
+    assert main(args) == 0
+    capsys.readouterr()
+    assert not (out / "admbench.lock").exists()   # released when done
+    cells = sorted(p.relative_to(out) for p in (out / "cells").rglob("*.json"))
+    holder = {"pid": os.getppid(), "host": socket.gethostname(), "started": "now"}   # a live process, not this one
+    (out / "admbench.lock").write_text(json.dumps(holder))
+    for extra in ([], ["--overwrite"]):
+        assert main([*args, *extra]) == 2
+        err = capsys.readouterr().err
+        assert "another benchmark run is writing this benchmark folder" in err and f"pid {os.getppid()}" in err, err
+    assert sorted(p.relative_to(out) for p in (out / "cells").rglob("*.json")) == cells
+    assert (out / "robustness.json").is_file()
+    (out / "admbench.lock").unlink()
