@@ -93,7 +93,7 @@ def _check_sequence(path: Path, seq: SequenceView, shapes: dict[str, tuple[int, 
                 continue
             try:
                 values = integrity.read_block(arr, index, block, n)
-            except ValueError as exc:
+            except (PermissionError, ValueError) as exc:
                 problems.append(f"{integrity.where(where, name, index, block, n)}: {exc}")
                 continue
             expected = recorded.get(name, [])

@@ -40,12 +40,27 @@ def missing_shards(store: Path, sequence: str, arr: zarr.Array, n: int, shard_fr
     return [i for i in range(count) if not shard_path(store, sequence, arr, i).is_file()]
 
 
+def permission_problem(exc: BaseException) -> str | None:
+    """The words for a read that failed because a file may not be read (not damage), else None."""
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, PermissionError):
+            where = f" ({seen.filename})" if seen.filename else ""
+            return (f"cannot be read: permission denied{where}; the data is not known to be damaged, make the "
+                    "store's files readable (chmod / chown) rather than rebuilding it")
+        seen = seen.__cause__ or seen.__context__
+    return None
+
+
 def read_block(arr: zarr.Array, index: int, shard_frames: int, n: int) -> np.ndarray:
     """Decode one block; any decoding failure is raised as ValueError with a short reason."""
     a, b = block_range(index, shard_frames, n)
     try:
         return arr[a:b]
     except Exception as exc:  # noqa: BLE001 - codec/checksum/index errors all mean: damaged bytes
+        denied = permission_problem(exc)
+        if denied:
+            raise PermissionError(denied) from None
         reason = f"{type(exc).__name__}: {exc}".splitlines()[0][:160]
         raise ValueError(f"cannot be decoded, corrupt compressed chunk or shard index ({reason})") from None
 

@@ -82,6 +82,8 @@ class SequenceView:
             place = f"{self.store_path}: {integrity.where(self.name, name, index, step, n)}"
             try:
                 values = integrity.read_block(self.arrays[name], index, step, n)
+            except PermissionError as exc:
+                raise StoreError(f"{place}: {exc}") from None
             except ValueError as exc:
                 raise StoreError(f"{place}: {exc}; the store is damaged, rebuild it") from None
             problem = integrity.hash_problem(values, hashes[index] if hashes and index < len(hashes) else None)
@@ -115,6 +117,10 @@ class SequenceView:
         try:
             return self.arrays[name][start:stop]
         except Exception as exc:  # noqa: BLE001 - decoding failures of unverified reads
+            denied = integrity.permission_problem(exc)
+            if denied:
+                raise StoreError(f"{self.store_path}: sequence {self.name}, array {name}, frames {start}-{stop - 1}: "
+                                 f"{denied}") from None
             raise StoreError(f"{self.store_path}: sequence {self.name}, array {name}, frames {start}-{stop - 1}: "
                              f"cannot be decoded ({type(exc).__name__}); the store is damaged") from None
 

@@ -70,6 +70,15 @@ def test_calib_without_tr(tree, tmp_path, capsys):
     assert not (tmp_path / "s.zarr").exists()
 
 
+def test_calib_with_a_byte_order_mark_says_so(tree, tmp_path, capsys):
+    calib = tree / "sequences/00/calib.txt"
+    _replace(calib, b"\xef\xbb\xbf" + calib.read_bytes())
+    assert _run(tree, tmp_path / "s.zarr") == 2
+    err = capsys.readouterr().err
+    assert "calib.txt: starts with a byte-order mark" in err and "no P0" not in err, err
+    assert not (tmp_path / "s.zarr").exists()
+
+
 def test_poses_and_times_of_different_lengths(tree, tmp_path, capsys):
     poses = tree / "poses/00.txt"
     poses.write_text("".join(poses.read_text().splitlines(keepends=True)[:5]))

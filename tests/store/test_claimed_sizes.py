@@ -81,3 +81,24 @@ def test_a_damaged_shard_frames_is_refused(intact, tmp_path):
     _edit(store, "", lambda d: d["attributes"].__setitem__("shard_frames", 0))
     with pytest.raises(StoreError, match="shard_frames 0 is not an integer"):
         open_store(store)
+
+
+def test_a_shard_that_may_not_be_read_is_not_called_damaged(intact, monkeypatch):
+    """Permission denied (as the OS raises it through zarr) is its own words, not "damaged, rebuild it"."""
+    import zarr
+
+    from admbench.store import check_store
+
+    real = zarr.Array.__getitem__
+
+    def denied(self, key):
+        if self.basename == "pose":
+            raise PermissionError(13, "Permission denied", "a/pose/c/0/0/0")
+        return real(self, key)
+
+    monkeypatch.setattr(zarr.Array, "__getitem__", denied)
+    with pytest.raises(StoreError, match="permission denied") as caught:
+        open_store(intact)["a"].read("pose", 0, 4)
+    assert "damaged, rebuild" not in str(caught.value) and "a/pose/c/0/0/0" in str(caught.value)
+    problems = check_store(intact)
+    assert any("permission denied" in p for p in problems) and not any("corrupt" in p for p in problems), problems

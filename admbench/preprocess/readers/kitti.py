@@ -101,6 +101,10 @@ def read_calib(path: Path) -> dict[str, np.ndarray]:
     out = {}
     for key in CALIB_KEYS:
         if key not in data:
+            head = path.read_bytes()[:4]
+            if head.startswith(b"\xef\xbb\xbf") or head[:2] in (b"\xff\xfe", b"\xfe\xff"):
+                raise InputError("starts with a byte-order mark (saved as 'UTF-8 with BOM' or UTF-16 by an editor); "
+                                 "KITTI calibration files are plain ASCII: save it without the BOM", path=path)
             hint = " (the calib.txt inside the velodyne/colour zips lacks Tr; use data_odometry_calib.zip)" \
                 if key == "Tr" else ""
             raise InputError(f"no {key} in calib.txt{hint}", path=path)
