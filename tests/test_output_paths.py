@@ -118,3 +118,13 @@ def test_experiment_routing_refuses_its_input_store_as_output_before_training(tm
         err = capsys.readouterr().err
         assert code == 2 and "the output would be, hold or lie inside the input" in err and "Traceback" not in err, err
     assert sorted(p.relative_to(store) for p in store.rglob("*")) == before
+
+
+def test_preprocess_rosbag_refuses_a_path_like_sequence_name_before_writing(tmp_path, capsys):
+    bag = tmp_path / "05.bag"
+    bag.write_bytes(b"#ROSBAG V2.0\n")
+    out = tmp_path / "s.zarr"
+    code = main(["preprocess", "rosbag", str(bag), "-o", str(out), "--names", "../../evil", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--names: sequence name '../../evil' is not a valid name" in err and "Traceback" not in err
+    assert not out.exists() and not (tmp_path.parent / "evil").exists()

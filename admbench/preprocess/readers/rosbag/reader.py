@@ -8,6 +8,7 @@ from typing import Sequence
 
 from admbench.config.preprocess import ImuParams, RosbagReader
 from admbench.errors import ConfigError, InputError
+from admbench.output_paths import check_name
 from admbench.preprocess.readers.base import DatasetSpec, register_reader
 from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics
 from admbench.preprocess.readers.rosbag.sequence import BagSequence
@@ -33,7 +34,10 @@ def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = RosbagReader()
     unknown = set(sensors) - {"lidar", "rgb", "imu"}
     if unknown:
         raise ConfigError(f"a bag reader delivers lidar, rgb and imu, not {', '.join(sorted(unknown))}")
+    given = bool(names)
     names = list(names) if names else [p.stem if p.is_file() else p.name for p in paths]
+    for name in names:   # each becomes the store's group and every prediction's file name
+        check_name(name, "--names: sequence" if given else "the bag's sequence (name it with --names)")
     if len(names) != len(paths) or len(set(names)) != len(names):
         raise ConfigError(f"sequence names {names} must be unique, one per bag")
     ext = read_extrinsics(Path(extrinsics) if extrinsics else None)
