@@ -186,7 +186,7 @@ def test_store_recording_has_every_sensor_on_the_frame_timeline(rerun_sdk, tmp_p
     assert sizes and max(sizes) <= 10                               # --max-points
 
 
-def test_prediction_recording_has_trajectories_router_weights_and_errors(rerun_sdk, tmp_path):
+def test_prediction_recording_has_trajectories_router_weights_and_errors(rerun_sdk, tmp_path, capsys):
     store = make_store(tmp_path / "s.zarr")
     run = tmp_path / "runs" / "r"
     write_marker(run, "run")
@@ -200,7 +200,9 @@ def test_prediction_recording_has_trajectories_router_weights_and_errors(rerun_s
     assert got["/a/errors/position_m"] == {0, 2, 4} and "/a/errors/rpe_rotation_deg" in got
     # a run shows its newest prediction folder, found beside runs/ (as the demo lays them out)
     out_run = tmp_path / "r.rrd"
+    capsys.readouterr()
     assert main(["view", str(run), "-o", str(out_run)]) == 0
+    assert f"showing its newest prediction folder, {preds}" in capsys.readouterr().out
     assert _read_back(out_run)["/a/router/rotation/rgb"] == set(range(1, FRAMES))
 
 

@@ -72,6 +72,8 @@ def record_view(source: Path, out: Path | None = None, *, sequences: Sequence[st
     found = classify(Path(source), Path(store) if store is not None else None)
     preds = open_prediction_folder(found.predictions) if found.predictions is not None else None
     summary = ViewSummary(None, found.kind, found.predictions, found.store)
+    if found.kind == "run" and found.predictions is not None:   # which of the run's predictions is shown
+        echo(f"{source}: showing its newest prediction folder, {found.predictions}")
     opened = None
     if found.store is not None:
         if Path(found.store).exists():
