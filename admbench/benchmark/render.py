@@ -186,8 +186,10 @@ def csv_text(report: dict[str, Any]) -> str:
 
 
 def heatmap(report: dict[str, Any], path: Path) -> None:
-    """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m); n/a cells grey."""
+    """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m) on a logarithmic scale (one
+    cell of 68 % beside many of 1 % would wash the rest out on a linear one); n/a cells grey."""
     import numpy as np
+    from matplotlib.colors import LogNorm
 
     from admbench.eval.plots import _pyplot
 
@@ -207,17 +209,20 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
             grid[i, j] = np.nan if v is None else v
     fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 2.4 + 0.45 * len(methods)))   # room for the slanted labels
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="#d0d0d0")
-    im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
+    finite = grid[np.isfinite(grid) & (grid > 0)]
+    norm = LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.01)) if finite.size else None
+    shown = np.where(grid > 0, grid, np.nan) if norm is not None else grid   # a zero has no place on a log scale
+    im = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, aspect="auto", norm=norm)
     for i in range(len(methods)):
         for j in range(len(cols)):
             value = grid[i, j]
-            dark = not np.isnan(value) and im.norm(value) > 0.6          # viridis_r: high values are dark
+            dark = not np.isnan(shown[i, j]) and im.norm(shown[i, j]) > 0.6   # viridis_r: high values are dark
             ax.text(j, i, "n/a" if np.isnan(value) else f"{value:.3g}", ha="center", va="center", fontsize=7,
                     color="white" if dark else "black")
     ax.set_xticks(range(len(cols)), [column_name(c, sev) for c in cols], rotation=60, ha="right", fontsize=7)
     ax.set_yticks(range(len(methods)), [report["labels"][m] for m in methods], fontsize=7)
     title, unit = UNITS[metric]
-    fig.colorbar(im, ax=ax, label=f"{title} ({unit})")
+    fig.colorbar(im, ax=ax, label=f"{title} ({unit}, log scale)" if norm is not None else f"{title} ({unit})")
     ax.set_title(f"{title} per condition ({', '.join(sev)})", fontsize=9)
     fig.tight_layout()
     write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
