@@ -155,9 +155,10 @@ def _store_done(path: Path) -> bool:
     return path.exists() and open_store(path, allow_incomplete=True).complete
 
 
-def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
+def _train(sections, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
     """Train, resume an interrupted run, or reuse a finished one (returns False); one line per epoch."""
     from admbench.train.checkpoint import load_checkpoint
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_training
 
     def epoch_line(r: dict) -> None:
@@ -167,8 +168,9 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
 
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
     if done < epochs:   # a folder of this demo killed before its first checkpoint is started again
-        run_training(cfg, run_dir, resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=epochs,
-                     progress=False, on_epoch=epoch_line, **kwargs)
+        run_training(sections, TrainingRequest(run_dir=run_dir, resume=done > 0,
+                                               overwrite=done == 0 and run_dir.exists(), epochs=epochs,
+                                               progress=False, on_epoch=epoch_line, **kwargs))
         return True
     return False
 
@@ -188,9 +190,9 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
              device: str | None = None) -> dict[str, Any]:
     """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
     returns the summary also written to ``out/summary.json``."""
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.preprocess.readers.base import open_dataset
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
     from admbench.synth import generate_carla_loc, generate_kitti
     from admbench.synth.carla_loc import CarlaSensors
     from admbench.synth.trajectory import MotionLimits
@@ -239,19 +241,20 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
         steps.reused()
     if not _store_done(store_carla):
-        run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
-                       store_params, workers=s.workers, progress=False)
+        run_preprocess(store_params, PreprocessRequest(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test),
+                                                       store_carla, workers=s.workers, progress=False))
     for raw, store in ((raw_kitti, store_kitti), (raw_kitti_test, store_kitti_test)):
         if not _store_done(store):
-            run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
-                           store, store_params, workers=s.workers, progress=False)
+            run_preprocess(store_params, PreprocessRequest(open_dataset("kitti", raw / "odometry" / "dataset",
+                                                                        raw_root=raw / "raw"),
+                                                           store, workers=s.workers, progress=False))
 
     pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"
     steps.start("pretrain", f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
                 f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     base = [f"train.seed={s.train_seed}", f"train.stride={s.stride}"]
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
-    if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
+    if not _train(load_sections(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device, config_name=s.config):  # scored once below
         steps.reused()
 
@@ -260,7 +263,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
                 f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}",
                 f"data.augment.mirror_prob={s.finetune_mirror}"]
-    if not _train(load_config(s.config, base + finetune), fine_run,
+    if not _train(load_sections(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
                   init_from=pre_run, device=device, config_name=s.config):  # validation: held in (train.val_fraction)
         steps.reused()

@@ -23,16 +23,16 @@ from torch.utils.data import DataLoader
 
 def build_store(root: Path) -> Path:
     from admbench.preprocess.readers.base import open_dataset
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
     from admbench.synth import generate_kitti
 
     raw = root / "raw"
     generate_kitti(raw, sequences=("00",), frames=120, seed=0, image_size=(310, 94), lidar_beams=32,
                    lidar_columns=512)
     store = root / "kitti.zarr"
-    run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"), store,
-                   {"lidar": {"height": 32, "width": 256}, "rgb": {"height": 64, "width": 192}}, workers=2,
-                   progress=False)
+    run_preprocess({"lidar": {"height": 32, "width": 256}, "rgb": {"height": 64, "width": 192}},
+                   PreprocessRequest(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
+                                     store, workers=2, progress=False))
     return store
 
 
@@ -65,13 +65,13 @@ def model_batch(data, sensors: str):
 def train_rate(config: str, data, steps: int, sensors: str = "LVIO", precision: str = "fp32",
                compile_model: bool = False) -> tuple[float, int]:
     """Median samples/s of training steps (the first, warm-up / compilation, step excluded)."""
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.models.build import model_from_config
     from admbench.train.precision import autocast, outputs_fp32
 
-    cfg = load_config(config, [f"model.sensors={sensors}"])
+    sections = load_sections(config, [f"model.sensors={sensors}"])
     torch.manual_seed(0)
-    model, loss_fn = model_from_config(cfg)
+    model, loss_fn = model_from_config(sections)
     opt = torch.optim.AdamW(list(model.parameters()) + list(loss_fn.parameters()), lr=1e-3)
     inputs, target = model_batch(data, sensors)
     run = torch.compile(model) if compile_model else model

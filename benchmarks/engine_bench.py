@@ -43,7 +43,7 @@ def compression_seconds(store: Path, sequence: str, frames: int) -> float:
 def compare_engines(make_spec: Callable[[], Any], params: dict[str, Any], label: str,
                     configs=CONFIGS) -> dict[tuple[str, int], float]:
     """Run `make_spec()` through each (engine, workers); print rates, ratios and the per-frame breakdown."""
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 
     rates: dict[tuple[str, int], float] = {}
     for engine, workers in configs:
@@ -53,8 +53,9 @@ def compare_engines(make_spec: Callable[[], Any], params: dict[str, Any], label:
             lines: list[str] = []
             with _deployment(engine, workers) as address:
                 t = time.perf_counter()
-                s = run_preprocess(spec, out, params, workers=workers, progress=False,
-                                   engine="dask" if address else engine, dask_address=address, echo=lines.append)
+                s = run_preprocess(params, PreprocessRequest(spec, out, workers=workers, progress=False,
+                                                             engine="dask" if address else engine,
+                                                             dask_address=address, echo=lines.append))
                 wall = time.perf_counter() - t
             rates[(engine, workers)] = s.frames / wall
             print(f"{label}: {engine:5s} {workers} worker(s): {s.frames / wall:6.1f} frames/s "

@@ -58,21 +58,20 @@ def write_store(path: Path, frames: int, lidar_hw, rgb_hw, radar_hw, sequences=(
 def measure(store: Path, config: str, sensors: str, precision: str, device: torch.device, steps: int,
             workers: int, overrides: list[str]) -> dict:
     """Median time of ``steps`` training steps (after 3 warm-up steps) of one configuration."""
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.models.build import model_from_config
-    from admbench.train.config import TrainConfig
     from admbench.train.data import EpochIndexSampler
     from admbench.train.precision import autocast, grad_scaler, outputs_fp32
     from admbench.train.run import make_dataset
     from admbench.train.trainer import make_loader, make_optimizer, to_model_batch
     from torch.utils.data import DistributedSampler
 
-    cfg = load_config(config, [f"model.sensors={sensors}", f"train.precision={precision}",
-                               f"train.num_workers={workers}"] + overrides)
-    tcfg = TrainConfig.from_dict(cfg["train"])
-    data = make_dataset(cfg, [store], None, augment=False)
+    sections = load_sections(config, [f"model.sensors={sensors}", f"train.precision={precision}",
+                                      f"train.num_workers={workers}"] + overrides)
+    tcfg = sections.train
+    data = make_dataset(sections, [store], None, augment=False)
     torch.manual_seed(0)
-    model, loss_fn = model_from_config(cfg)
+    model, loss_fn = model_from_config(sections)
     model.to(device).train()
     loss_fn.to(device)
     params = list(model.parameters()) + list(loss_fn.parameters())

@@ -77,13 +77,13 @@ def texts(folder: Path) -> dict[str, str]:
 def fresh_models() -> dict[str, str]:
     import torch
 
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.models.build import model_from_config
 
     out = {}
     for name in ("tiny", "paper"):
         torch.manual_seed(0)
-        model, _ = model_from_config(load_config(name))
+        model, _ = model_from_config(load_sections(name))
         for key, value in sorted(model.state_dict().items()):
             out[f"{name}::{key}"] = _sha(value.detach().contiguous().numpy().tobytes())
     return out

@@ -14,9 +14,10 @@ import argparse
 import json
 from pathlib import Path
 
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.demo import DemoSettings
 from admbench.demo_analyses import routing_by_condition, split_sequences
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_prediction, run_training
 
 
@@ -30,9 +31,10 @@ def main() -> None:
     ap.add_argument("--sensor", default="rgb", help="whose weight to report")
     args = ap.parse_args()
     demo = DemoSettings()
-    cfg = load_config(args.config, [f"train.seed={demo.seed}", f"train.stride={demo.stride}",
-                                    f"model.sensors={args.sensors}"])
-    run_training(cfg, args.run_dir, stores=[args.store], epochs=args.epochs, progress=True)
+    sections = load_sections(args.config, [f"train.seed={demo.seed}", f"train.stride={demo.stride}",
+                                           f"model.sensors={args.sensors}"])
+    run_training(sections, TrainingRequest(run_dir=args.run_dir, stores=[args.store], epochs=args.epochs,
+                                           progress=True))
     for split in ("train", "test"):
         sequences = split_sequences(args.store, split)
         folder = args.run_dir / f"predictions_{split}"

@@ -66,8 +66,9 @@ def test_an_unknown_preprocessing_parameter_is_refused_by_name(stream, key):
 
 def test_an_unknown_store_parameter_is_refused_by_name(tmp_path):
     from admbench.preprocess.readers.base import DatasetSpec
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 
     with pytest.raises(ConfigError, match=r"^store: unknown key\(s\) store.shard_frame "):
-        run_preprocess(DatasetSpec(dataset="none", sources=[]), tmp_path / "s.zarr", {"store": {"shard_frame": 8}})
+        run_preprocess({"store": {"shard_frame": 8}}, PreprocessRequest(DatasetSpec(dataset="none", sources=[]),
+                                                                        tmp_path / "s.zarr"))
     assert not (tmp_path / "s.zarr").exists()

@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import pytest
 
-from admbench.config import load_config
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.config import load_sections
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.preprocess.readers.base import open_dataset
 from admbench.synth import generate_kitti
 from admbench.synth.trajectory import MotionLimits
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 
 
@@ -28,11 +29,11 @@ def test_the_tiny_model_fits_the_drive_it_trains_on(tmp_path):
     generate_kitti(raw, sequences=("00",), frames=250, seed=0, image_size=(310, 94), lidar_beams=32,
                    lidar_columns=512, motion=MotionLimits(stop_probability=0.0), overwrite=True)
     store = tmp_path / "kitti.zarr"
-    run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw", sensors=("lidar", "imu")),
-                   store, {"lidar": {"height": 32, "width": 256}}, workers=1, progress=False)
-    cfg = load_config("tiny", ["model.sensors=LIO", "train.stride=1", "train.schedule=cosine", "train.logger=none"])
-    result = run_training(cfg, tmp_path / "run", stores=[store], train_sequences=["00"], val_sequences=[],
-                          epochs=15, progress=False)
+    spec = open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw", sensors=("lidar", "imu"))
+    run_preprocess({"lidar": {"height": 32, "width": 256}}, PreprocessRequest(spec, store, workers=1, progress=False))
+    cfg = load_sections("tiny", ["model.sensors=LIO", "train.stride=1", "train.schedule=cosine", "train.logger=none"])
+    result = run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], train_sequences=["00"],
+                                               val_sequences=[], epochs=15, progress=False))
     last = result.history[-1]
     assert last["fit/drift_segments"] > 0, last   # the drive is long enough for 100 m segments
     assert last["fit/t_rel_percent"] <= 1.0, [round(r["fit/t_rel_percent"], 3) for r in result.history]

@@ -10,6 +10,7 @@ from admbench.benchmark.methods import Job, Prediction
 
 
 def predict_learned(checkpoint: Path, job: Job) -> Prediction:
+    from admbench.config.sections import Sections
     from admbench.train.predict import predict_sequence
     from admbench.train.run import (
         check_input_shapes,
@@ -19,12 +20,13 @@ def predict_learned(checkpoint: Path, job: Job) -> Prediction:
     )
 
     model, cfg, ckpt = load_model(checkpoint)
-    data = make_dataset(cfg, [job.store], job.sequences, augment=False,
+    sections = Sections.from_config(cfg)
+    data = make_dataset(sections, [job.store], job.sequences, augment=False,
                         statistics=(ckpt.get("inputs") or {}).get("statistics"))
     check_input_shapes(ckpt, data, str(job.store))
     model.to(resolve_device(job.device, option="--device"))
     data = ConditionedDataset.wrap(data, job.condition, job.severity, job.condition_seed)
-    window = int(cfg["train"]["window"])
+    window = sections.train.window
     poses, gt, weights = {}, {}, {}
     sensors: list[str] = []
     for si, name in data.sequence_names:

@@ -81,7 +81,7 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
               dask_address: Optional[str] = None, inputs: list[Optional[Path]] = ()) -> None:
     """Run the shared pipeline and print the summary; ``inputs``: every path given on the command line."""
     from admbench.disk_full import reporting_disk_full
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 
     check_engine(engine, dask_address)
     for w in spec.warnings:
@@ -89,10 +89,10 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
     params = {**params, "store": asdict(StoreParams(shard_frames=shard_frames))}
     with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free space "
                              "and re-run the same command"):
-        summary = run_preprocess(spec, out, params, workers=workers, resume=resume, overwrite=overwrite,
-                                 progress=progress, on_error="mark" if skip_bad else "raise", engine=engine,
-                                 dask_address=dask_address, echo=lambda line: typer.echo(line, err=True),
-                                 inputs=list(inputs))
+        summary = run_preprocess(params, PreprocessRequest(
+            spec, out, workers=workers, resume=resume, overwrite=overwrite, progress=progress,
+            on_error="mark" if skip_bad else "raise", engine=engine, dask_address=dask_address,
+            echo=lambda line: typer.echo(line, err=True), inputs=list(inputs)))
     typer.echo(summary.format())
 
 

@@ -43,10 +43,11 @@ def train_command(
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,
     TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
-    from admbench.config import Sections, load_config
+    from admbench.config import load_sections
     from admbench.device import resolve_device
     from admbench.errors import AdmbenchError
     from admbench.train.distributed import distributed_from_env
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_training
 
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -63,25 +64,27 @@ def train_command(
         given = [s for s in set_ if s.split("=", 1)[0].strip() == "train.seed"]
         if given:
             raise AdmbenchError(f"--seeds sets train.seed for each run; drop --set {given[0]}")
-    cfg = load_config(config, set_)   # complete: every section, the file's values over the typed defaults
-    sections = Sections.from_config(cfg)
+    # complete: every section, the file's values over the typed defaults; parsed once, handed down as it is
+    sections = load_sections(config, set_)
     name = Path(config).stem
     run_dir = out or Path("runs") / f"{name}-{datetime.now():%Y%m%d-%H%M%S}"
     on_device = resolve_device(device if device is not None else sections.train.device)
     from admbench.train.resume_changes import explicit_changes
 
-    common = dict(stores=store, val_stores=val_store, train_sequences=split_sequences(train_sequences),
-                  val_sequences=split_sequences(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
-                  device=device, resolved_device=on_device, changes=explicit_changes(cfg, set_) if resume else None)
+    request = TrainingRequest(run_dir=run_dir, stores=store, val_stores=val_store,
+                              train_sequences=split_sequences(train_sequences),
+                              val_sequences=split_sequences(val_sequences), resume=resume, overwrite=overwrite,
+                              init_from=init_from, epochs=epochs, device=device, resolved_device=on_device,
+                              progress=not quiet, config_name=name,
+                              changes=explicit_changes(sections.to_dict(), set_) if resume else None)
     with distributed_from_env(on_device) as (rank, world):
-        if seed_list is not None:   # each seed's config differs in train.seed: parsed per seed
+        if seed_list is not None:   # each seed's sections differ in train.seed only
             from admbench.train.seeds import train_seeds
 
-            record = train_seeds(cfg, run_dir, seed_list, resume=resume, overwrite=overwrite, config_name=name,
-                                 on_seed=lambda seed, res: typer.echo(f"seed {seed}: {_seed_line(res)}"), **common)
+            record = train_seeds(sections, request, seed_list,
+                                 on_seed=lambda seed, res: typer.echo(f"seed {seed}: {_seed_line(res)}"))
         else:
-            result = run_training(cfg, run_dir, resume=resume, overwrite=overwrite, config_name=name,
-                                  sections=sections, **common)
+            result = run_training(sections, request)
     if rank == 0 and seed_list is not None:
         _print_seed_set(run_dir, record)
         return

@@ -20,6 +20,7 @@ import yaml
 from admbench.atomic import write_text_atomic
 from admbench.config.sections import (
     KNOWN_SECTIONS,
+    Sections,
     check_config_types,
     check_override_type,
     resolve_defaults,
@@ -67,6 +68,11 @@ def load_config(name_or_path: str | Path, overrides: Iterable[str] = ()) -> dict
     return apply_overrides(resolve_defaults(cfg), overrides)  # keys a file leaves out: the typed defaults
 
 
+def load_sections(name_or_path: str | Path, overrides: Iterable[str] = ()) -> Sections:
+    """`load_config` parsed into its typed sections: what a command hands down (parsed here, once)."""
+    return Sections.from_config(load_config(name_or_path, overrides))
+
+
 def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
     """Return a copy of ``cfg`` with each ``a.b.c=value`` applied; unknown keys are an error (typos)."""
     out = copy.deepcopy(cfg)
@@ -87,6 +93,9 @@ def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
     return out
 
 
-def dump_config(cfg: dict[str, Any], path: Path) -> None:
-    """Write a resolved config next to a run's results (atomically), so the run can be reproduced."""
+def dump_config(cfg: "dict[str, Any] | Sections", path: Path) -> None:
+    """Write a resolved config (a mapping, or sections as `Sections.to_dict` gives them) next to a run's results
+    (atomically), so the run can be reproduced."""
+    if isinstance(cfg, Sections):
+        cfg = cfg.to_dict()
     write_text_atomic(path, yaml.safe_dump(cfg, sort_keys=False))

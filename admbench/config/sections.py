@@ -7,6 +7,8 @@ so the bundled YAML files hold only what differs from the defaults.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -25,12 +27,18 @@ KNOWN_SECTIONS = ("config_version", *SECTIONS)
 
 @dataclass
 class Sections:
-    """A config parsed into its typed sections (once per command)."""
+    """A config parsed into its typed sections (once per command): what a command hands down to the leaf.
+
+    ``record`` is the resolved mapping the sections were parsed from, with every change made through
+    `with_values`; `to_dict` gives it back, so that config.yaml and a checkpoint's config hold what the file
+    and the overrides said (a sensor set by its name, numbers as written), byte for byte.
+    """
 
     model: ModelConfig
     loss: LossConfig
     train: TrainConfig
     data: DataConfig
+    record: dict[str, Any] | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_config(cls, cfg: "Mapping[str, Any] | Sections") -> "Sections":
@@ -38,7 +46,44 @@ class Sections:
         if isinstance(cfg, Sections):
             return cfg
         return cls(model=ModelConfig.from_dict(cfg.get("model") or {}), loss=LossConfig.from_dict(cfg.get("loss") or {}),
-                   train=TrainConfig.from_dict(cfg.get("train")), data=DataConfig.from_dict(cfg.get("data")))
+                   train=TrainConfig.from_dict(cfg.get("train")), data=DataConfig.from_dict(cfg.get("data")),
+                   record=copy.deepcopy(dict(cfg)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved config as it is written (config.yaml, a checkpoint's config): a copy of ``record``."""
+        if self.record is not None:
+            return copy.deepcopy(self.record)
+        from admbench.config.loader import CONFIG_VERSION
+
+        return {"config_version": CONFIG_VERSION,
+                **{name: _plain(dataclasses.asdict(getattr(self, name))) for name in SECTIONS}}
+
+    def with_values(self, values: Mapping[str, Any]) -> "Sections":
+        """These sections with ``section.key`` -> value set, typed (checked by the section) and in the record."""
+        if not values:
+            return self
+        record, typed = self.to_dict(), {}
+        for key, value in values.items():
+            section, _, name = key.partition(".")
+            if section not in SECTIONS or name not in fields_of(SECTIONS[section]):
+                raise ValueError(f"{key!r} is not a key of a config section")
+            typed.setdefault(section, {})[name] = value
+            node = record.get(section)
+            if not isinstance(node, dict):
+                node = record[section] = {}
+            node[name] = value
+        replaced = {section: dataclasses.replace(getattr(self, section), **changes)
+                    for section, changes in typed.items()}
+        return dataclasses.replace(self, **replaced, record=record)
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, recursively (the form a YAML file holds)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
 
 
 def _message(key: str, found: str) -> str:

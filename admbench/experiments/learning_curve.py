@@ -99,8 +99,9 @@ def _score(preds) -> dict[str, float]:
 def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSetup,
                        log: Callable[[str], None] = print) -> dict[str, Any]:
     """Train every (budget, seed), score held-out, write the record and the plot; finished points are reused."""
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.train.checkpoint import load_checkpoint
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_prediction, run_training
 
     out = Path(out)
@@ -110,18 +111,17 @@ def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSet
     for seed in setup.seeds:
         for budget in sorted(set(int(b) for b in setup.budgets)):
             run = out / "runs" / f"e{budget:03d}-s{seed}"
-            cfg = load_config(setup.config, [*setup.overrides, f"train.seed={seed}"])
+            sections = load_sections(setup.config, [*setup.overrides, f"train.seed={seed}"])
             done = load_checkpoint(run)["epoch"] if (run / "checkpoints" / "latest").is_file() else 0
             if done < budget:
                 log(f"training {budget} epoch(s), seed {seed} -> {run}")
-                run_training(cfg, run, stores=[store], train_sequences=list(setup.train_sequences)
-                             if setup.train_sequences else None, epochs=budget, progress=False,
-                             resume=done > 0, overwrite=done == 0 and run.exists(),
-                             init_from=Path(setup.init_from) if setup.init_from and not done else None)
+                run_training(sections, TrainingRequest(
+                    run_dir=run, stores=[store],
+                    train_sequences=list(setup.train_sequences) if setup.train_sequences else None,
+                    epochs=budget, progress=False, resume=done > 0, overwrite=done == 0 and run.exists(),
+                    init_from=Path(setup.init_from) if setup.init_from and not done else None))
             history = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if line]
-            from admbench.config import Sections
-
-            samples = int(history[-1]["step"]) * Sections.from_config(cfg).train.batch_size
+            samples = int(history[-1]["step"]) * sections.train.batch_size
             preds = run_prediction(run, [test_store], out / "predictions" / run.name,
                                    sequences=list(setup.test_sequences), plots=False, overwrite=True,
                                    say=lambda line: None)

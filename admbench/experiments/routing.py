@@ -128,10 +128,11 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
     ``clean_predictions``: ``clean_run``'s own clean prediction of the test sequences, used instead of predicting again;
     ``clean_checkpoint``: which of ``clean_run``'s checkpoints predicts (latest, best; the twin predicts its latest).
     """
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.train.checkpoint import load_checkpoint
     from admbench.train.degrade import Degradation
     from admbench.train.epoch_summary import describe_epoch
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_prediction, run_training
 
     store, out = Path(store), Path(out)
@@ -148,13 +149,14 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
         if done >= setup.epochs:
             log(f"      {name} model: already trained, reused")
             continue
-        cfg = load_config(setup.config, setup.config_overrides(name == "degradation-trained"))
+        sections = load_sections(setup.config, setup.config_overrides(name == "degradation-trained"))
         log(f"      training the {name} model ({setup.sensors}, {setup.epochs} epochs"
             + (f", {deg} on {setup.degrade_prob:.0%} of the windows)" if name == "degradation-trained" else ")"))
-        run_training(cfg, run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
-                     resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=setup.epochs, progress=False, init_from=init_from if not done else None,
-                     device=device,
-                     on_epoch=lambda r: log(f"        {describe_epoch(r)}"))
+        run_training(sections, TrainingRequest(
+            run_dir=run_dir, stores=[store], train_sequences=list(train_sequences), val_sequences=[],
+            resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=setup.epochs, progress=False,
+            init_from=init_from if not done else None, device=device,
+            on_epoch=lambda r: log(f"        {describe_epoch(r)}")))
     result = {"setup": asdict(setup), "store": str(store), "test_store": str(test_store),
               "train_sequences": list(train_sequences), "test_sequences": list(test_sequences), "models": {}}
     for name, run_dir in runs.items():
@@ -185,10 +187,9 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
 
 
 def _sensor_list(setup: RoutingSetup) -> list[str]:
-    from admbench.config import load_config
-    from admbench.models.config import ModelConfig
+    from admbench.config import load_sections
 
-    return list(ModelConfig.from_dict(load_config(setup.config, [f"model.sensors={setup.sensors}"])["model"]).sensors)
+    return list(load_sections(setup.config, [f"model.sensors={setup.sensors}"]).model.sensors)
 
 
 def headline(result: dict, sensor: str) -> dict:

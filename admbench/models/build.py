@@ -3,25 +3,25 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Iterable
 
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.config.sections import Sections
-from admbench.errors import ConfigError
 from admbench.models.losses import ADMFusionLoss
 from admbench.models.model import ADMFusion
 
 
-def model_from_config(cfg: Mapping[str, Any] | Sections) -> tuple[ADMFusion, ADMFusionLoss]:
-    """(model, loss) from the typed sections, or from a loaded config mapping with `model:` and `loss:`."""
-    if not isinstance(cfg, Sections) and "model" not in cfg:
-        raise ConfigError("config has no 'model:' section")
-    sections = Sections.from_config(cfg)
+def model_from_config(sections: Sections) -> tuple[ADMFusion, ADMFusionLoss]:
+    """(model, loss) from the typed sections (`admbench.config.load_sections`; a checkpoint's config: parsed
+    once with `Sections.from_config`)."""
+    if not isinstance(sections, Sections):
+        raise TypeError(f"model_from_config takes the typed Sections of a config, got {type(sections).__name__}")
     return ADMFusion(sections.model), ADMFusionLoss.from_config(sections.loss)
 
 
-def build_model(name_or_path: str | Path, overrides: Iterable[str] = ()) -> tuple[ADMFusion, ADMFusionLoss, dict]:
-    """Load a config via `admbench.config.load_config` and build (model, loss, resolved config)."""
-    cfg = load_config(name_or_path, overrides)
-    model, loss = model_from_config(cfg)
-    return model, loss, cfg
+def build_model(name_or_path: str | Path,
+                overrides: Iterable[str] = ()) -> tuple[ADMFusion, ADMFusionLoss, Sections]:
+    """Load a config via `admbench.config.load_sections` and build (model, loss, its sections)."""
+    sections = load_sections(name_or_path, overrides)
+    model, loss = model_from_config(sections)
+    return model, loss, sections

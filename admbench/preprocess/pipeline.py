@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 import time as _time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -67,23 +68,43 @@ def with_suggestions(spec: DatasetSpec, params: dict[str, Any] | None) -> dict[s
     return merged
 
 
-def run_preprocess(spec: DatasetSpec, out_store: str | Path, params: dict[str, Any] | None = None, *,
-                   workers: int = 1, resume: bool = True, overwrite: bool = False, progress: bool = True,
-                   on_error: str = "raise", engine: str = "local", dask_address: str | None = None,
-                   echo: Callable[[str], None] | None = None,
-                   inputs: Sequence[str | Path | None] = ()) -> PreprocessSummary:
-    """Build (or resume) the store at `out_store` from every sequence of `spec`.
+@dataclass(frozen=True)
+class PreprocessRequest:
+    """What `run_preprocess` builds from what, and how: every sequence of ``spec`` into the store ``out_store``.
+
+    ``on_error="mark"`` turns a frame whose reading fails with `InputError` into an invalid frame of the failing
+    sensor (``<sensor>_valid`` False; time and pose kept when readable; ``frame_valid`` False when they are not)
+    instead of stopping the run. ``engine``: "local" (``workers`` processes) or "dask" (the cluster at
+    ``dask_address``, else a LocalCluster of ``workers`` processes); either way at most one worker per usable CPU
+    core and per block to write (`engines.cap_workers`, with a notice when ``workers`` is more than the cores).
+    ``overwrite`` replaces only an admbench store that holds none of ``spec.inputs`` and ``inputs``. ``echo``
+    gets the notices (default: stderr).
+    """
+
+    spec: DatasetSpec
+    out_store: str | Path
+    workers: int = 1
+    resume: bool = True
+    overwrite: bool = False
+    progress: bool = True
+    on_error: str = "raise"
+    engine: str = "local"
+    dask_address: str | None = None
+    echo: Callable[[str], None] | None = None
+    inputs: Sequence[str | Path | None] = ()
+
+
+def run_preprocess(params: dict[str, Any] | None, request: PreprocessRequest) -> PreprocessSummary:
+    """Build (or resume) the store ``request.out_store`` from every sequence of ``request.spec``.
 
     ``params``: per-stream transform parameters ({"lidar": {...}, "rgb": {...}}; defaults filled
-    in) and ``{"store": {"shard_frames": n}}``. ``on_error="mark"`` turns a frame whose reading
-    fails with `InputError` into an invalid frame of the failing sensor (``<sensor>_valid`` False;
-    time and pose kept when readable; ``frame_valid`` False when they are not) instead of stopping
-    the run. ``engine``: "local" (``workers`` processes) or "dask" (the cluster at
-    ``dask_address``, else a LocalCluster of ``workers`` processes); either way at most one worker per
-    usable CPU core and per block to write (`engines.cap_workers`, with a notice when ``workers`` is more
-    than the cores). ``overwrite`` replaces only an admbench store that holds none of ``spec.inputs`` and
-    ``inputs``. The store is complete on return.
+    in) and ``{"store": {"shard_frames": n}}``; recorded in the store. The store is complete on return.
     """
+    spec, out_store, workers, on_error, engine = (request.spec, request.out_store, request.workers,
+                                                  request.on_error, request.engine)
+    resume, overwrite, progress, dask_address, inputs = (request.resume, request.overwrite, request.progress,
+                                                         request.dask_address, request.inputs)
+    echo = request.echo
     if on_error not in ON_ERROR:
         raise ValueError(f"on_error must be one of {ON_ERROR}")
     if engine not in ENGINES:

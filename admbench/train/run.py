@@ -11,7 +11,7 @@ import dataclasses
 import logging
 import time
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
 import torch
 
@@ -25,7 +25,8 @@ from admbench.train.checkpoint import BEST, LATEST, load_checkpoint, resolve_che
 from admbench.train.data import HeldInSplit, WindowDataset
 from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
                                     write_router_weights)
-from admbench.train.trainer import TrainResult, train
+from admbench.train.request import TrainingRequest
+from admbench.train.trainer import TrainJob, TrainResult, train
 
 log = logging.getLogger(__name__)
 
@@ -64,19 +65,11 @@ def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
     return names if any_split else None
 
 
-def with_run_overrides(sections: Sections, epochs: int | None, device: str | None) -> Sections:
-    """The sections with ``--epochs`` / ``--device`` applied (checked as the section checks a config value)."""
-    changes = {**({"epochs": int(epochs)} if epochs is not None else {}),
-               **({"device": str(device)} if device is not None else {})}
-    return dataclasses.replace(sections, train=dataclasses.replace(sections.train, **changes)) if changes else sections
-
-
-def make_dataset(cfg: Mapping[str, Any] | Sections, stores: Sequence[Path], sequences: Sequence[str] | None,
+def make_dataset(sections: Sections, stores: Sequence[Path], sequences: Sequence[str] | None,
                  augment: bool, statistics: dict[str, Any] | None = None,
                  held_in: HeldInSplit | None = None) -> WindowDataset:
     """Windows of the config's length/stride over ``stores`` for the model's sensors (``held_in``: one part of
     every sequence, the training head or the validation tail)."""
-    sections = Sections.from_config(cfg)
     train_cfg, data_cfg = sections.train, sections.data
     return WindowDataset(stores, list(sections.model.sensors), window=train_cfg.window, stride=train_cfg.stride,
                          sequences=sequences, augment=data_cfg.augment if augment else None, seed=train_cfg.seed,
@@ -107,94 +100,69 @@ def score(preds: list[SequencePrediction]) -> dict[str, float]:
     return validation_summary(evaluate({p.name: p.poses for p in preds}, {p.name: p.gt for p in preds}))
 
 
-def run_training(cfg: dict[str, Any], run_dir: Path, *, stores: Sequence[Path], val_stores: Sequence[Path] = (),
-                 train_sequences: Sequence[str] | None = None, val_sequences: Sequence[str] | None = None,
-                 resume: bool = False, init_from: Path | None = None, epochs: int | None = None,
-                 progress: bool = True, on_epoch=None, device: str | None = None,
-                 overwrite: bool = False, changes: Mapping[str, Any] | None = None,
-                 config_name: str | None = None, sections: Sections | None = None,
-                 resolved_device: torch.device | None = None) -> TrainResult:
-    """Train per ``cfg`` on ``stores``; validate each epoch on ``val_stores`` (default: the same stores).
+def run_training(sections: Sections, request: TrainingRequest) -> TrainResult:
+    """Train per ``sections`` as ``request`` says: on ``request.stores`` into ``request.run_dir``, validating each
+    epoch on ``request.val_stores`` (default: held in, the tail of every training sequence).
 
-    ``sections`` is ``cfg`` already parsed and ``resolved_device`` where ``device`` (else ``train.device``)
-    runs, as the command line has them; a library caller may leave both out (parsed and resolved here, once).
-    A resume without ``device`` trains where its own checkpointed config says.
+    The request's ``epochs`` / ``device`` override ``train.epochs`` / ``train.device`` (checked as the section
+    checks a config value, also on resume); its ``resolved_device`` is used where given, else the device is
+    resolved here, once. A resume without ``device`` trains where its own checkpointed config says.
 
-    With ``resume`` the run's own checkpointed config is used (``cfg`` is only checked): ``device`` may move
+    With ``resume`` the run's own checkpointed config is used (``sections`` is only checked): ``device`` may move
     it, and ``changes`` (dotted key -> value, what the user named; ``epochs`` counts as ``train.epochs``) may
     change its lr, epochs and lr schedule from the next epoch on, recorded in `RUN/resume_changes.json`
     (`admbench.train.resume_changes`); a named change of any other key is refused. The model is built after
-    seeding, so two runs of one config start from the same weights. ``config_name`` (the bundled name or
-    file the config came from) is written into a new run's marker, for `admbench runs`.
+    seeding, so two runs of one config start from the same weights. ``config_name`` is written into a new run's
+    marker, for `admbench runs`.
 
     ``run_dir`` gets the ownership marker of a run and is locked for the whole run (`RunFolder`): an existing
     non-empty folder needs ``resume`` (continue it) or ``overwrite`` (clear it first; refused for a folder that
     is not an admbench run or that holds one of the stores or ``init_from``).
     """
     from admbench.train.run_folder import RunFolder, on_rank0
-    from admbench.train.trainer import _dist_info, check_init_compatible
+    from admbench.train.trainer import _dist_info, load_init_checkpoint
 
-    stores = [Path(s) for s in stores]
-    val_stores = [Path(s) for s in val_stores] or stores
+    stores = [Path(s) for s in request.stores]
+    val_stores = [Path(s) for s in request.val_stores] or stores
     # a typo (or --epochs out of range) is an error even on resume
-    sections = with_run_overrides(Sections.from_config(cfg if sections is None else sections), epochs,
-                                  device)
-    if resolved_device is None and (device is not None or not resume):
-        resolved_device = resolve_device(sections.train.device)
+    sections = sections.with_values(request.overrides())
+    device = request.resolved_device
+    if device is None and (request.device is not None or not request.resume):
+        device = resolve_device(sections.train.device)
+    request = dataclasses.replace(request, stores=stores, val_stores=val_stores, resolved_device=device)
     init_ckpt = None
-    if init_from is not None and not resume:
-        init_ckpt = load_checkpoint(init_from)
-        init_ckpt["source"] = str(init_from)  # named as given (a run folder or a file) in init_from.json
-        check_init_compatible(cfg, init_ckpt)
+    if request.init_from is not None and not request.resume:
+        init_ckpt = load_init_checkpoint(request.init_from, sections)
     rank, world = _dist_info()
-    folder = RunFolder(run_dir, resume=resume, overwrite=overwrite, enabled=rank == 0,
-                       inputs=[*stores, *val_stores, init_from, init_ckpt["path"] if init_ckpt else None],
-                       marker_info={"config": config_name} if config_name else None)
+    folder = RunFolder(request.run_dir, resume=request.resume, overwrite=request.overwrite, enabled=rank == 0,
+                       inputs=[*stores, *val_stores, request.init_from, init_ckpt["path"] if init_ckpt else None],
+                       marker_info={"config": request.config_name} if request.config_name else None)
     on_rank0(folder.prepare, rank, world)
     try:
-        return _run_training_in(folder, cfg, run_dir, stores=stores, val_stores=val_stores,
-                                train_sequences=train_sequences, val_sequences=val_sequences, resume=resume,
-                                init_ckpt=init_ckpt, epochs=epochs, progress=progress,
-                                on_epoch=on_epoch, device=device, changes=changes, sections=sections,
-                                resolved_device=resolved_device)
+        return _run_training_in(folder, sections, request, init_ckpt)
     finally:
         folder.release()
 
 
-def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list[Path], val_stores: list[Path],
-                     train_sequences: Sequence[str] | None, val_sequences: Sequence[str] | None, resume: bool,
-                     init_ckpt: dict[str, Any] | None, epochs: int | None, progress: bool,
-                     on_epoch, device: str | None, changes: Mapping[str, Any] | None = None,
-                     sections: Sections, resolved_device: torch.device | None) -> TrainResult:
+def _run_training_in(folder, sections: Sections, request: TrainingRequest,
+                     init_ckpt: dict[str, Any] | None) -> TrainResult:
+    from admbench.train.trainer import _dist_info
+
+    run_dir, stores, val_stores = Path(request.run_dir), list(request.stores), list(request.val_stores)
+    train_sequences, val_sequences = request.train_sequences, request.val_sequences
     if train_sequences is None:
         train_sequences = _split_sequences(stores, "train")
     # validation is never on the test drives by default: the tail of every training sequence (held in), unless
     # --val-sequences or a --val-store names other data
     held_in = val_sequences is None and val_stores == stores   # else: the named ones, or all of --val-store
-    if val_sequences is None and not held_in and not resume:
+    if val_sequences is None and not held_in and not request.resume:
         warn_validation_on_training(stores, val_stores, train_sequences)
     made: list[dict[str, Any]] = []
-    if resume:
-        from admbench.config import dump_config
-        from admbench.train import resume_changes
-        from admbench.train.trainer import _dist_info
-
-        ckpt = load_checkpoint(run_dir)
-        asked = {**(changes or {}), **({"train.epochs": int(epochs)} if epochs is not None else {})}
-        cfg, made = resume_changes.apply_changes(ckpt["config"], asked, ckpt["epoch"])
-        if made and _dist_info()[0] == 0:
-            resume_changes.record_changes(run_dir, made)
-            dump_config(cfg, run_dir / "config.yaml")   # config.yaml stays the config the run trains with
-            for change in made:
-                log.info("--resume: %s (recorded in %s)", resume_changes.describe(change), resume_changes.RECORD)
-    if epochs is not None:   # the config the run records (config.yaml, checkpoints)
-        cfg = {**cfg, "train": {**cfg["train"], "epochs": int(epochs)}}
-    if device is not None:
-        cfg = {**cfg, "train": {**cfg["train"], "device": str(device)}}
-    if resume:   # the run's own config (with what the resume changed) is what trains, where it says
-        sections = Sections.from_config(cfg)
-        if device is None:
-            resolved_device = resolve_device(sections.train.device)
+    device = request.resolved_device
+    if request.resume:   # the run's own config (with what the resume changed) is what trains, where it says
+        sections, made = _resumed_sections(run_dir, request)
+        if request.device is None:
+            device = resolve_device(sections.train.device)
     tcfg = sections.train
     split = (lambda part: HeldInSplit(part, tcfg.val_fraction)) if held_in else (lambda part: None)  # noqa: E731
     train_set = make_dataset(sections, stores, train_sequences, augment=True, held_in=split("train"))
@@ -204,13 +172,11 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
     else:
         val_set = (make_dataset(sections, val_stores, val_sequences, augment=False,
                                 statistics=train_set.statistics()) if val_sequences != [] else None)
-    from admbench.train.trainer import _dist_info
-
     if _dist_info()[0] == 0:
         write_validation_record(run_dir, val_set)
     torch.manual_seed(tcfg.seed)
     model, loss = model_from_config(sections)
-    if not resume and init_ckpt is None:
+    if not request.resume and init_ckpt is None:
         say_image_init(sections, model)
     window = tcfg.window
     fit_set = fit_subset(sections, stores, train_set)
@@ -223,11 +189,30 @@ def _run_training_in(folder, cfg: dict[str, Any], run_dir: Path, *, stores: list
     log.info("training on %d windows (%d sequences), validating on %d sequences", len(train_set),
              len(train_set.sequence_names), len(val_set.sequence_names) if val_set else 0)
 
-    result = train(cfg, run_dir, model=model, loss_fn=loss, train_set=train_set, validate=validate, resume=resume,
-                   init_from=init_ckpt, progress=progress, on_epoch=on_epoch,
-                   run_folder=folder, sections=sections, device=resolved_device)
+    result = train(sections, TrainJob(run_dir=run_dir, model=model, loss_fn=loss, train_set=train_set,
+                                      validate=validate, resume=request.resume, init_from=init_ckpt,
+                                      progress=request.progress, on_epoch=request.on_epoch, run_folder=folder,
+                                      device=device))
     result.resume_changes = made
     return result
+
+
+def _resumed_sections(run_dir: Path, request: TrainingRequest) -> tuple[Sections, list[dict[str, Any]]]:
+    """The run's checkpointed config with what the resume may change (recorded, and config.yaml rewritten when
+    it changed), parsed once, with the request's ``--epochs`` / ``--device``; and the changes made."""
+    from admbench.config import dump_config
+    from admbench.train import resume_changes
+    from admbench.train.trainer import _dist_info
+
+    ckpt = load_checkpoint(run_dir)
+    asked = {**(request.changes or {}), **({"train.epochs": int(request.epochs)} if request.epochs is not None else {})}
+    cfg, made = resume_changes.apply_changes(ckpt["config"], asked, ckpt["epoch"])
+    if made and _dist_info()[0] == 0:
+        resume_changes.record_changes(run_dir, made)
+        dump_config(cfg, run_dir / "config.yaml")   # config.yaml stays the config the run trains with
+        for change in made:
+            log.info("--resume: %s (recorded in %s)", resume_changes.describe(change), resume_changes.RECORD)
+    return Sections.from_config(cfg).with_values(request.overrides()), made
 
 
 def fit_subset(sections: Sections, stores: Sequence[Path], train_set: WindowDataset) -> WindowDataset | None:
@@ -319,7 +304,7 @@ def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[
     """Model (on the CPU) with the checkpoint's weights and config; a config mismatch is a clear error."""
     ckpt = load_checkpoint(checkpoint)
     cfg = ckpt["config"]
-    model, _ = model_from_config(cfg)
+    model, _ = model_from_config(Sections.from_config(cfg))
     try:
         model.load_state_dict(ckpt["model"])
     except RuntimeError as exc:
@@ -401,11 +386,9 @@ def _run_of(path: Path) -> Path | None:
     return None
 
 
-def say_image_init(sections: Sections | dict, model: Any) -> None:
+def say_image_init(sections: Sections, model: Any) -> None:
     """Say, once, that a camera model trained from scratch starts from random image weights (no weights are
-    downloaded). Only training from scratch says it: predict, resume and --init-from load theirs.
-    ``sections``: the parsed sections, or a config mapping (parsed here)."""
-    sections = Sections.from_config(sections)
+    downloaded). Only training from scratch says it: predict, resume and --init-from load theirs."""
     if "rgb" in getattr(model, "sensors", ()) and not sections.model.resnet_weights:
         log.info("image encoder: ResNet-%s randomly initialised (no weight file given; pretrained ImageNet "
                  "weights are not downloaded)", sections.model.resnet_depth)

@@ -17,6 +17,7 @@ the config, each seed's last-epoch metrics and best checkpoint, and their `aggre
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -24,13 +25,17 @@ import re
 import shutil
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from admbench.errors import AdmbenchError
 from admbench.ownership import check_replaceable, output_kind, read_marker, write_marker
 from admbench.seed_sets import aggregate, parse_seeds, read_seed_set, seed_folder, write_seed_set
 from admbench.train.run_folder import (RUN, SEED_SET, RunFolderError, contents, folder_lock, has_checkpoint,
                                        on_rank0, unwritable)
+
+if TYPE_CHECKING:
+    from admbench.config.sections import Sections
+    from admbench.train.request import TrainingRequest
 
 log = logging.getLogger(__name__)
 
@@ -41,9 +46,9 @@ INDEX_WAIT_S = 60.0
 _EPOCH_FILE = re.compile(r"^epoch_(\d+)\.pt$")
 
 
-def seed_config(cfg: dict[str, Any], seed: int) -> dict[str, Any]:
-    """``cfg`` with ``train.seed`` set to ``seed`` (everything else as given)."""
-    return {**cfg, "train": {**(cfg.get("train") or {}), "seed": int(seed)}}
+def seed_config(sections: "Sections", seed: int) -> "Sections":
+    """``sections`` with ``train.seed`` set to ``seed`` (everything else as given)."""
+    return sections.with_values({"train.seed": int(seed)})
 
 
 def _checkpoint_epoch(run: Path) -> int | None:
@@ -259,36 +264,32 @@ def _prepare_root(root: Path, seeds: list[int], cfg: dict[str, Any], epochs: int
     return status
 
 
-def train_seeds(cfg: dict[str, Any], run_dir: str | Path, seeds: str | Sequence[int], *, resume: bool = False,
-                overwrite: bool = False, config_name: str | None = None,
-                on_seed: Callable[[int, dict[str, Any]], None] | None = None,
-                **run_training_kwargs: Any) -> dict[str, Any]:
-    """Train one run per seed into ``run_dir/seed-N`` (one after another) and return the seed set's index.
+def train_seeds(sections: "Sections", request: "TrainingRequest", seeds: str | Sequence[int],
+                on_seed: Callable[[int, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Train one run per seed into ``request.run_dir/seed-N`` (one after another) and return the seed set's index.
 
-    ``run_training_kwargs`` go to every `run_training` (``stores`` is required; ``epochs``, ``init_from``,
-    ``device``, ...). ``resume``: resume unfinished seeds, skip finished ones; ``overwrite``: clear the whole
-    set first. ``on_seed(seed, result)`` is called as each seed finishes (or is skipped as finished).
-    The returned dict is ``seeds.json`` (seeds, complete, folders, config, results per seed, aggregate)
-    plus ``trained`` and ``skipped`` (this call's seeds).
+    Every seed's `run_training` gets ``request`` with its own run folder (``stores``, ``epochs``, ``init_from``,
+    ``device``, ... as given). ``request.resume``: resume unfinished seeds, skip finished ones;
+    ``request.overwrite``: clear the whole set first. ``on_seed(seed, result)`` is called as each seed finishes
+    (or is skipped as finished). The returned dict is ``seeds.json`` (seeds, complete, folders, config, results
+    per seed, aggregate) plus ``trained`` and ``skipped`` (this call's seeds).
     """
     from admbench.train.run import run_training
     from admbench.train.trainer import _dist_info
 
+    resume, overwrite = request.resume, request.overwrite
     if resume and overwrite:
         raise RunFolderError("--resume and --overwrite exclude each other: resume continues the seed set, "
                              "overwrite replaces it")
-    if "stores" not in run_training_kwargs:
-        raise TypeError("train_seeds needs stores=[...] (passed to run_training)")
-    for key in ("resume", "overwrite"):
-        run_training_kwargs.pop(key, None)
-    root = Path(run_dir)
+    root = Path(request.run_dir)
     seeds = parse_seeds(seeds)
-    epochs = run_training_kwargs.get("epochs")
-    inputs = [Path(p) for p in (*run_training_kwargs.get("stores", ()), *run_training_kwargs.get("val_stores", ()))]
-    if run_training_kwargs.get("init_from") is not None:
-        inputs.append(Path(run_training_kwargs["init_from"]))
-    info = {"config": config_name or "", "kind": "training"}
+    epochs = request.epochs
+    inputs = [Path(p) for p in (*request.stores, *request.val_stores)]
+    if request.init_from is not None:
+        inputs.append(Path(request.init_from))
+    info = {"config": request.config_name or "", "kind": "training"}
     rank, world = _dist_info()
+    cfg = sections.to_dict()   # compared with the config.yaml of the set's other seeds
     status = on_rank0(lambda: _prepare_root(root, seeds, cfg, epochs, resume=resume, overwrite=overwrite,
                                             inputs=inputs, info=info), rank, world)
     index = _Index(root, info)
@@ -304,8 +305,9 @@ def train_seeds(cfg: dict[str, Any], run_dir: str | Path, seeds: str | Sequence[
             on_rank0(lambda: index.update(undone=[seed]), rank, world)
             log.info("seed %d: %s %s", seed, {"partial": "resuming", "restart": "restarting"}.get(state, "training"),
                      run)
-            run_training(seed_config(cfg, seed), run, resume=state == "partial", overwrite=state == "restart",
-                         config_name=config_name, **run_training_kwargs)
+            run_training(seed_config(sections, seed),
+                         dataclasses.replace(request, run_dir=run, resume=state == "partial",
+                                             overwrite=state == "restart"))
             trained.append(seed)
         result = seed_result(run) if rank == 0 else {}
         on_rank0(lambda: index.update(done=[seed], results={seed: result}), rank, world)

@@ -99,21 +99,23 @@ def remap_sensors(state: dict[str, torch.Tensor], src: list[str], dst: list[str]
 
 
 def _motion_frame(cfg: dict[str, Any] | None) -> str:
+    """A checkpoint's recorded `data.motion_frame` (the default where it records none)."""
     return str(((cfg or {}).get("data") or {}).get("motion_frame", default_of(DataConfig, "motion_frame")))
 
 
 def _imu_prior(cfg: dict[str, Any] | None) -> str:
+    """A checkpoint's recorded `model.imu_prior` (none where it records none)."""
     return str(((cfg or {}).get("model") or {}).get("imu_prior", "none"))
 
 
-def check_init_compatible(cfg: dict[str, Any], ckpt: dict[str, Any]) -> None:
+def check_init_compatible(sections: Sections, ckpt: dict[str, Any]) -> None:
     """Refuse a fine-tuning whose outputs would change meaning: another `data.motion_frame` or `model.imu_prior`."""
-    old, new = _motion_frame(ckpt.get("config")), _motion_frame(cfg)
+    old, new = _motion_frame(ckpt.get("config")), str(sections.data.motion_frame)
     if old != new:
         raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with data.motion_frame "
                           f"{old!r}, this config has {new!r}; its heads predict motion in other axes, so fine-tune "
                           f"with --set data.motion_frame={old} or train from scratch")
-    old, new = _imu_prior(ckpt.get("config")), _imu_prior(cfg)
+    old, new = _imu_prior(ckpt.get("config")), str(sections.model.imu_prior)
     if old != new:
         raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with model.imu_prior "
                           f"{old!r}, this config has {new!r}; its rotation head predicts "
@@ -145,18 +147,27 @@ def convert_head_units(state: dict[str, torch.Tensor], old: dict[str, float],
     return done
 
 
+def load_init_checkpoint(init_from: Path, sections: Sections) -> dict[str, Any]:
+    """The checkpoint (file or run folder) a new run initialises from, checked against the run's ``sections``
+    (`check_init_compatible`); its ``source`` is ``init_from`` as given (named so in init_from.json)."""
+    ckpt = load_checkpoint(init_from)
+    ckpt["source"] = str(init_from)
+    check_init_compatible(sections, ckpt)
+    return ckpt
+
+
 def init_from_checkpoint(model: torch.nn.Module, path: Path | dict[str, Any],
-                         config: dict[str, Any] | None = None) -> dict[str, list[str]]:
+                         sections: Sections | None = None) -> dict[str, list[str]]:
     """Load every parameter whose name and shape match (fine-tuning across datasets / sensor sets).
 
     Per-sensor weights are matched by sensor name, not position (see `remap_sensors`). ``path`` is a
     checkpoint (file or run folder) or one already loaded by `load_checkpoint`. Heads trained in other
     units (`model.rotation_unit`, `model.translation_unit`) are converted to the model's own units
-    (`convert_head_units`); ``config`` (the new run's) is checked with `check_init_compatible`.
+    (`convert_head_units`); ``sections`` (the new run's config) is checked with `check_init_compatible`.
     """
     ckpt = path if isinstance(path, dict) else load_checkpoint(path)
-    if config is not None:
-        check_init_compatible(config, ckpt)
+    if sections is not None:
+        check_init_compatible(sections, ckpt)
     state = dict(ckpt["model"])
     model_cfg = getattr(model, "config", None)
     recorded = _model_section(ckpt["config"])
@@ -201,67 +212,67 @@ def make_loader(train_set: Dataset, sampler: EpochIndexSampler, batch: int, tcfg
                       pin_memory=device.type == "cuda", **extra)
 
 
-def train(
-    cfg: dict[str, Any],
-    run_dir: Path,
-    *,
-    model: torch.nn.Module,
-    loss_fn: torch.nn.Module,
-    train_set: Dataset,
-    validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None = None,
-    resume: bool = False,
-    init_from: Path | dict[str, Any] | None = None,
-    epochs: int | None = None,
-    progress: bool = True,
-    on_epoch: Callable[[dict[str, Any]], None] | None = None,
-    overwrite: bool = False,
-    inputs: Sequence[Path] = (),
-    run_folder: RunFolder | None = None,
-    sections: Sections | None = None,
-    device: torch.device | None = None,
-) -> TrainResult:
-    """Train ``model`` on ``train_set`` into ``run_dir`` (config, metrics.jsonl, checkpoints/, latest, best).
+@dataclass
+class TrainJob:
+    """What `train` trains and into which run folder (the config is `train`'s ``sections``).
 
     ``validate(model, epoch)`` returns metrics; entries under ``figure/`` are (H, W, 3) images for TensorBoard.
-    The run folder is prepared by `RunFolder` (marker, writer lock held until the end; an existing non-empty
-    folder needs ``resume`` or ``overwrite``, which refuses a folder holding one of ``inputs`` or
-    ``init_from``), unless the caller passes the ``run_folder`` it already holds. ``sections`` (``cfg`` parsed)
-    and ``device`` (its ``train.device`` resolved) are the caller's where it has them, else made here once.
+    ``init_from``: a checkpoint (file or run folder) to initialise a new run from, or one already loaded and
+    checked by `load_init_checkpoint`. ``run_folder``: the `RunFolder` the caller already holds (else prepared
+    by `train`: marker, writer lock held until the end; an existing non-empty folder needs ``resume`` or
+    ``overwrite``, which refuses a folder holding one of ``inputs`` or ``init_from``). ``device``: where
+    ``train.device`` was resolved by the caller (else resolved by `train`).
     """
-    tcfg = Sections.from_config(cfg if sections is None else sections).train
+
+    run_dir: Path
+    model: torch.nn.Module
+    loss_fn: torch.nn.Module
+    train_set: Dataset
+    validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None = None
+    resume: bool = False
+    init_from: Path | dict[str, Any] | None = None
+    progress: bool = True
+    on_epoch: Callable[[dict[str, Any]], None] | None = None
+    overwrite: bool = False
+    inputs: Sequence[Path] = ()
+    run_folder: RunFolder | None = None
+    device: torch.device | None = None
+
+
+def train(sections: Sections, job: TrainJob) -> TrainResult:
+    """Train ``job.model`` per ``sections`` into ``job.run_dir`` (config, metrics.jsonl, checkpoints/, latest,
+    best), for ``train.epochs`` epochs."""
+    tcfg = sections.train
     rank, world = _dist_info()
+    device = job.device
     if device is None:
         device = resolve_device(tcfg.device)  # a device that is not there is refused before the folder is touched
-    run_dir = Path(run_dir)
+    run_dir = Path(job.run_dir)
     init_ckpt = None
-    if init_from is not None and not resume:
-        init_ckpt = init_from if isinstance(init_from, dict) else load_checkpoint(init_from)
-        check_init_compatible(cfg, init_ckpt)
-    folder = run_folder
+    if job.init_from is not None and not job.resume:
+        init_ckpt = (job.init_from if isinstance(job.init_from, dict)
+                     else load_init_checkpoint(job.init_from, sections))
+    folder = job.run_folder
     if folder is None:
         source = init_ckpt.get("path") if init_ckpt is not None else None
-        folder = RunFolder(run_dir, resume=resume, overwrite=overwrite,
-                           inputs=[*inputs, source, None if isinstance(init_from, dict) else init_from],
+        folder = RunFolder(run_dir, resume=job.resume, overwrite=job.overwrite,
+                           inputs=[*job.inputs, source, None if isinstance(job.init_from, dict) else job.init_from],
                            enabled=rank == 0)
         on_rank0(folder.prepare, rank, world)
-    label = str(init_ckpt.get("source", init_ckpt["path"]) if isinstance(init_from, dict) else init_from)
     try:
-        return _train_in_folder(cfg, run_dir, tcfg, rank, world, device, model=model, loss_fn=loss_fn,
-                                train_set=train_set, validate=validate, resume=resume, init_ckpt=init_ckpt,
-                                init_label=label, epochs=epochs, progress=progress, on_epoch=on_epoch)
+        return _train_in_folder(sections, job, run_dir, rank, world, device, init_ckpt)
     finally:
-        if run_folder is None:
+        if job.run_folder is None:
             folder.release()
 
 
-def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank: int, world: int,
-                     device: torch.device, *,
-                     model: torch.nn.Module, loss_fn: torch.nn.Module, train_set: Dataset,
-                     validate: Callable[[torch.nn.Module, int], dict[str, Any]] | None, resume: bool,
-                     init_ckpt: dict[str, Any] | None, init_label: str, epochs: int | None, progress: bool,
-                     on_epoch: Callable[[dict[str, Any]], None] | None) -> TrainResult:
+def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int, world: int,
+                     device: torch.device, init_ckpt: dict[str, Any] | None) -> TrainResult:
+    tcfg, cfg = sections.train, sections.to_dict()   # cfg: what config.yaml and every checkpoint record
+    model, loss_fn, train_set, validate = job.model, job.loss_fn, job.train_set, job.validate
+    progress, on_epoch, resume = job.progress, job.on_epoch, job.resume
     ckpt_dir = run_dir / "checkpoints"
-    epochs = int(epochs if epochs is not None else tcfg.epochs)
+    epochs = int(tcfg.epochs)
     global_batch = tcfg.batch_size
     if global_batch % world:
         raise AdmbenchError(f"batch_size {global_batch} is not divisible by the {world} processes")
@@ -299,7 +310,7 @@ def _train_in_folder(cfg: dict[str, Any], run_dir: Path, tcfg: TrainConfig, rank
     else:
         torch.manual_seed(seed)
         if init_ckpt is not None:
-            init_from = init_label
+            init_from = str(init_ckpt.get("source", init_ckpt["path"]))
             report = init_from_checkpoint(model, init_ckpt)
             if rank == 0:
                 _write_json(run_dir / "init_from.json", {"checkpoint": init_from, **report})

@@ -20,8 +20,9 @@ CONDS = "lidar-dropout,imu-noise"
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     """A 30-frame synthetic KITTI store (LiDAR 16x128, IMU) and a 1-epoch LIO run on it."""
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.synth import generate_kitti
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_training
     from tests.train.test_trainer import SMALL
 
@@ -33,9 +34,9 @@ def setup(tmp_path_factory):
     assert main(["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"),
                  "--sensors", "lidar,imu", "-o", str(store), "--no-progress", "-j", "1",
                  "--lidar-height", "16", "--lidar-width", "128"]) == 0
-    cfg = load_config("tiny", SMALL + ["train.epochs=1", "model.sensors=LIO", "train.logger=none",
+    cfg = load_sections("tiny", SMALL + ["train.epochs=1", "model.sensors=LIO", "train.logger=none",
                                      "train.stride=4"])
-    run_training(cfg, base / "runs" / "lio", stores=[store], progress=False)
+    run_training(cfg, TrainingRequest(base / "runs" / "lio", stores=[store], progress=False))
     return base, store, base / "runs" / "lio"
 
 

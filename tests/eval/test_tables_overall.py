@@ -66,15 +66,14 @@ def test_reported_overall_is_the_plain_mean_in_the_paper():
 
 
 def test_every_table_v_row_maps_to_a_config_that_builds():
-    from admbench.config import load_config
+    from admbench.config import load_config, load_sections
     from admbench.eval.tables import ABLATION_OVERRIDES, reported_numbers
     from admbench.models.build import model_from_config
 
     rows = {(r["group"], r["method"]) for r in reported_numbers()["ablation"]["rows"]}
     assert rows == set(ABLATION_OVERRIDES)
     for key, overrides in ABLATION_OVERRIDES.items():
-        cfg = load_config("tiny", ["model.sensors=LIO"] + overrides)
-        model, loss = model_from_config(cfg)
+        model, loss = model_from_config(load_sections("tiny", ["model.sensors=LIO"] + overrides))
         for item in overrides:                       # the built model really carries each override
             section, rest = item.split(".", 1)
             name, value = rest.split("=")

@@ -32,7 +32,7 @@ def test_train_section_has_paper_defaults():
 def test_tiny_config_sensor_override(sensors):
     model, loss, cfg = build_model("tiny", [f"model.sensors={sensors}"])
     assert len(model.sensors) == {"LIO": 2, "[lidar, rgb, imu]": 3, "RLVIO": 4}[sensors]
-    assert loss.lambda_bal == pytest.approx(cfg["loss"]["lambda_bal"])
+    assert loss.lambda_bal == pytest.approx(cfg.loss.lambda_bal)
 
 
 def test_balance_switch_and_unknown_keys():

@@ -48,7 +48,7 @@ def two_layer(seq: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
 def test_paper_config_sets_every_paper_form():
     model, _, cfg = build_model("paper")
     for key, value in PAPER_FORMS.items():
-        assert cfg["model"][key] == value and getattr(model.config, key) == value, key
+        assert getattr(cfg.model, key) == value and getattr(model.config, key) == value, key
     for branch in (model.branch_translation, model.branch_rotation):
         assert branch.asmoe.router.residual is False
         assert isinstance(branch.temporal_attn, TemporalSelfAttention)

@@ -71,16 +71,16 @@ def test_bad_weight_files_are_clear_errors(tmp_path):
 
 
 def test_random_init_is_said_by_training_from_scratch_only(caplog):
-    from admbench.config import load_config
+    from admbench.config import load_sections
     from admbench.models.build import model_from_config
     from admbench.train.run import say_image_init
 
     with caplog.at_level(logging.INFO, logger="admbench"):
         pair_resnet(18, None)             # predict, resume and --init-from build the trunk, then load weights
     assert "randomly initialised" not in caplog.text
-    cfg = load_config("tiny", ["model.sensors=VIO"])
+    cfg = load_sections("tiny", ["model.sensors=VIO"])
     model, _ = model_from_config(cfg)
     with caplog.at_level(logging.INFO, logger="admbench"):
         say_image_init(cfg, model)
-        say_image_init(load_config("tiny"), model_from_config(load_config("tiny"))[0])   # LIO: no camera
+        say_image_init(load_sections("tiny"), model_from_config(load_sections("tiny"))[0])   # LIO: no camera
     assert caplog.text.count("ResNet-18 randomly initialised") == 1

@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from carla_fake_town import make_fake_carla  # noqa: E402
 
 from admbench.preprocess.readers.base import open_dataset  # noqa: E402
-from admbench.preprocess.pipeline import run_preprocess  # noqa: E402
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess  # noqa: E402
 from admbench.preprocess.transforms.radar import RadarBEVParams  # noqa: E402
 from admbench.store import check_store, open_store  # noqa: E402
 
@@ -28,7 +28,7 @@ def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("carla_store")
     raw = make_fake_carla(tmp / "raw", weathers=("ClearNoon", "RainyNight"), speed=SPEED)
     spec = open_dataset("carla-loc", raw)
-    summary = run_preprocess(spec, tmp / "c.zarr", _params(spec), workers=2, progress=False)
+    summary = run_preprocess(_params(spec), PreprocessRequest(spec, tmp / "c.zarr", workers=2, progress=False))
     return raw, tmp / "c.zarr", summary
 
 
@@ -64,7 +64,7 @@ def test_stored_doppler_of_static_structure_is_minus_v_cos_azimuth(built):
 def test_resumed_run_gives_the_same_store(built, tmp_path):
     raw, store_path, _ = built
     spec = open_dataset("carla-loc", raw, towns=["Town01"], weathers=["ClearNoon"])
-    full = run_preprocess(spec, tmp_path / "a.zarr", _params(spec), progress=False)
+    full = run_preprocess(_params(spec), PreprocessRequest(spec, tmp_path / "a.zarr", progress=False))
     # simulate a crash after the first block: a second run must resume, not restart
     part = tmp_path / "b.zarr"
     import admbench.preprocess.pipeline as pl
@@ -81,11 +81,11 @@ def test_resumed_run_gives_the_same_store(built, tmp_path):
     pl.StoreWriter.journal = crash_after_one
     try:
         with pytest.raises(KeyboardInterrupt):
-            run_preprocess(spec, part, _params(spec), progress=False)
+            run_preprocess(_params(spec), PreprocessRequest(spec, part, progress=False))
     finally:
         pl.StoreWriter.journal = real
     assert check_store(part) != []  # incomplete
-    resumed = run_preprocess(spec, part, _params(spec), progress=False)
+    resumed = run_preprocess(_params(spec), PreprocessRequest(spec, part, progress=False))
     assert resumed.resumed_frames == 8 and check_store(part) == []
     a, b = open_store(tmp_path / "a.zarr"), open_store(part)
     name = "Town01/ClearNoon/static"
@@ -99,10 +99,11 @@ def test_the_pipeline_applies_the_readers_lidar_geometry_under_the_callers_param
     spec = open_dataset("carla-loc", raw, sensors=("lidar", "imu"))
     geometry = spec.suggested_params["lidar"]
     assert geometry == spec.attrs["lidar_projection"] and geometry["height"] == 16
-    run_preprocess(spec, tmp_path / "a.zarr", {"store": {"shard_frames": 8}}, progress=False)
+    run_preprocess({"store": {"shard_frames": 8}}, PreprocessRequest(spec, tmp_path / "a.zarr", progress=False))
     stored = open_store(tmp_path / "a.zarr").attrs["params"]["lidar"]
     assert {k: stored[k] for k in geometry} == geometry
     assert stored["fov_up_deg"] != 3.0 and stored["fov_down_deg"] != -25.0   # KITTI's HDL-64E defaults
-    run_preprocess(spec, tmp_path / "b.zarr", {"lidar": {"width": 90}, "store": {"shard_frames": 8}}, progress=False)
+    run_preprocess({"lidar": {"width": 90}, "store": {"shard_frames": 8}},
+                   PreprocessRequest(spec, tmp_path / "b.zarr", progress=False))
     stored = open_store(tmp_path / "b.zarr").attrs["params"]["lidar"]
     assert stored["width"] == 90 and stored["fov_up_deg"] == geometry["fov_up_deg"]   # the caller's value wins

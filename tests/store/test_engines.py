@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from admbench.errors import InputError
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import StoreError, open_store
 from tests.store.helpers import SMALL, toy_spec
 
@@ -22,14 +22,15 @@ def store_bytes(path: Path) -> dict[str, bytes]:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "one.zarr"
-    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark")
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, progress=False,
+                                            on_error="mark"))
     return store_bytes(out)
 
 
 def test_local_workers_give_identical_bytes(reference, tmp_path):
     out = tmp_path / "two.zarr"
-    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
-                   workers=2)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, progress=False,
+                                            on_error="mark", workers=2))
     got = store_bytes(out)
     assert sorted(got) == sorted(reference)
     assert [k for k in reference if got[k] != reference[k]] == []
@@ -39,8 +40,8 @@ def test_local_workers_give_identical_bytes(reference, tmp_path):
 def test_dask_local_cluster_gives_identical_bytes(reference, tmp_path):
     lines = []
     out = tmp_path / "dask.zarr"
-    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
-                   engine="dask", workers=2, echo=lines.append)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, progress=False,
+                                            on_error="mark", engine="dask", workers=2, echo=lines.append))
     assert any("local cluster of 2 worker" in line and "dashboard" in line for line in lines)
     got = store_bytes(out)
     assert sorted(got) == sorted(reference)
@@ -51,7 +52,7 @@ def test_dask_local_cluster_gives_identical_bytes(reference, tmp_path):
 def reference24(tmp_path_factory):
     """Built before the cluster starts: forking next to a running cluster's event loop is not supported."""
     out = tmp_path_factory.mktemp("ref24") / "ref.zarr"
-    run_preprocess(toy_spec(24, sensors=SENSORS), out, SMALL, progress=False)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(24, sensors=SENSORS), out, progress=False))
     return store_bytes(out)
 
 
@@ -67,8 +68,9 @@ def cluster(reference24):
 @pytest.mark.slow
 def test_bad_input_on_dask_fails_with_the_usual_message(cluster, tmp_path):
     with pytest.raises(InputError, match="toy/6.bin, frame 6: toy failure"):
-        run_preprocess(toy_spec(10, bad={6}), tmp_path / "s.zarr", SMALL, progress=False, engine="dask",
-                       dask_address=cluster.scheduler_address, echo=lambda line: None)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), tmp_path / "s.zarr", progress=False,
+                                                engine="dask", dask_address=cluster.scheduler_address,
+                                                echo=lambda line: None))
     with pytest.raises(StoreError, match="incomplete"):
         open_store(tmp_path / "s.zarr")
 
@@ -79,8 +81,9 @@ def test_killed_dask_worker_block_is_redone(reference24, cluster, tmp_path):
     log = tmp_path / "reads.log"
     out = tmp_path / "killed.zarr"
     # the worker reading frame 10 (mid-way through a block) is SIGKILLed once; Dask reruns its block elsewhere
-    run_preprocess(toy_spec(24, sensors=SENSORS, log=str(log), die_once=(10, str(tmp_path / "died"))), out, SMALL,
-                   progress=False, engine="dask", dask_address=cluster.scheduler_address, echo=lambda line: None)
+    spec = toy_spec(24, sensors=SENSORS, log=str(log), die_once=(10, str(tmp_path / "died")))
+    run_preprocess(SMALL, PreprocessRequest(spec, out, progress=False, engine="dask",
+                                            dask_address=cluster.scheduler_address, echo=lambda line: None))
     assert (tmp_path / "died").exists()
     reads = log.read_text().splitlines()
     assert len(reads) > len(set(reads)), "no frame was read twice: the killed worker's block was not redone"
@@ -103,8 +106,8 @@ def test_a_block_the_cluster_forgot_is_resubmitted(reference24, cluster, tmp_pat
 
     monkeypatch.setattr(Client, "submit", submit_then_lose_the_first)
     out = tmp_path / "lost.zarr"
-    run_preprocess(toy_spec(24, sensors=SENSORS), out, SMALL, progress=False, engine="dask",
-                   dask_address=cluster.scheduler_address, echo=said.append)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(24, sensors=SENSORS), out, progress=False, engine="dask",
+                                            dask_address=cluster.scheduler_address, echo=said.append))
     assert cancelled and any("was lost with a worker; resubmitted" in line for line in said), said
     a, b = reference24, store_bytes(out)
     assert sorted(a) == sorted(b) and [k for k in a if a[k] != b[k]] == []
@@ -129,8 +132,9 @@ def test_a_dask_scheduler_and_workers_started_from_the_command_line_give_identic
     lines = []
     out = tmp_path / "deployed.zarr"
     with dask_deployment(workers=2) as address:
-        run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
-                       engine="dask", dask_address=address, echo=lines.append)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, progress=False,
+                                                on_error="mark", engine="dask", dask_address=address,
+                                                echo=lines.append))
     assert any(f"joined {address} (2 workers)" in line for line in lines)
     got = store_bytes(out)
     assert sorted(got) == sorted(reference)
@@ -153,8 +157,8 @@ def test_blocks_run_locally_while_a_slow_local_cluster_starts_and_the_bytes_are_
     monkeypatch.setattr(dask_engine, "dask_client", slow_start)
     lines = []
     out = tmp_path / "overlap.zarr"
-    run_preprocess(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, SMALL, progress=False, on_error="mark",
-                   engine="dask", workers=2, echo=lines.append)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(18, sensors=SENSORS, bad_lidar={5}), out, progress=False,
+                                            on_error="mark", engine="dask", workers=2, echo=lines.append))
     ran_here = [line for line in lines if "ran in local processes while the cluster started" in line]
     assert ran_here, lines
     got = store_bytes(out)

@@ -15,7 +15,7 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.preprocess.engine import usable_cpus
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import check_store, open_store
 from tests.store.helpers import SMALL, toy_spec
 
@@ -59,7 +59,8 @@ def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path):
 
 def test_local_workers_beyond_the_cores_are_capped_with_a_notice(tmp_path):
     lines: list[str] = []
-    run_preprocess(toy_spec(8), tmp_path / "s.zarr", SMALL, workers=1000, progress=False, echo=lines.append)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(8), tmp_path / "s.zarr", workers=1000, progress=False,
+                                            echo=lines.append))
     assert check_store(tmp_path / "s.zarr") == []
     notices = [line for line in lines if "--workers 1000" in line]
     assert notices == [f"notice: --workers 1000 is more than the {usable_cpus()} usable CPU core(s); using "
@@ -81,8 +82,8 @@ def test_dask_local_cluster_gets_the_same_cap(tmp_path, monkeypatch):
     monkeypatch.setattr(distributed, "LocalCluster", FakeCluster)
     lines: list[str] = []
     with pytest.raises(Stop):
-        run_preprocess(toy_spec(8), tmp_path / "s.zarr", SMALL, workers=1000, progress=False, engine="dask",
-                       echo=lines.append)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(8), tmp_path / "s.zarr", workers=1000, progress=False,
+                                                engine="dask", echo=lines.append))
     assert started and started[0] <= usable_cpus(), started
     assert any("--workers 1000 is more than" in line for line in lines), lines
 

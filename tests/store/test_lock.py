@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from admbench.cli.main import main
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import StoreError, StoreWriter, check_store, open_store
 from admbench.store.lock import LOCK_FILE
 from tests.store.helpers import SMALL, toy_spec
@@ -30,7 +30,7 @@ def test_second_writer_stops_naming_the_holder(tmp_path, how):
     params = dict(SMALL, lidar={"height": 8, "width": 32}) if how == "other options" else SMALL
     with pytest.raises(StoreError, match=f"another preprocess run is writing this store \\(pid {os.getpid()} on host "
                                          f"{socket.gethostname()}, started "):
-        run_preprocess(toy_spec(4), out, params, progress=False, **kwargs)
+        run_preprocess(params, PreprocessRequest(toy_spec(4), out, progress=False, **kwargs))
     assert (out / "zarr.json").is_file() and (out / LOCK_FILE).is_file()  # the holder's store is untouched
     holder.close()
     assert not (out / LOCK_FILE).exists()
@@ -55,12 +55,13 @@ def test_cli_second_writer_exits_2(real_fixtures, tmp_path, capsys):
 def test_stale_lock_of_dead_process_is_taken_over(tmp_path):
     out = tmp_path / "s.zarr"
     with pytest.raises(Exception):
-        run_preprocess(toy_spec(10, bad={6}), out, SMALL, progress=False)  # leaves an interrupted store
+        # leaves an interrupted store
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), out, progress=False))
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     (out / LOCK_FILE).write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname(), "started": "then"}))
     lines = []
-    run_preprocess(toy_spec(10), out, SMALL, progress=False, echo=lines.append)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(10), out, progress=False, echo=lines.append))
     assert any(f"took over the lock of a run that no longer runs (pid {dead.pid}" in line for line in lines)
     assert open_store(out).complete and check_store(out) == [] and not (out / LOCK_FILE).exists()
 
@@ -70,7 +71,7 @@ def test_lock_of_other_host_is_respected(tmp_path):
     out.mkdir()
     (out / LOCK_FILE).write_text(json.dumps({"pid": 1, "host": "elsewhere", "started": "2026-01-01T00:00:00Z"}))
     with pytest.raises(StoreError, match="pid 1 on host elsewhere"):
-        run_preprocess(toy_spec(4), out, SMALL, progress=False)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(4), out, progress=False))
 
 
 def test_a_lock_naming_a_pid_beyond_any_process_is_stale(tmp_path):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import open_store
 from tests.store.helpers import SMALL, toy_spec
 
@@ -20,10 +20,10 @@ REPO = Path(__file__).resolve().parents[2]
 SCRIPT = """
 import sys
 sys.path.insert(0, {repo!r})
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from tests.store.helpers import SMALL, toy_spec
-run_preprocess(toy_spec(24, sensors=("lidar", "imu", "rgb"), delay={delay}), sys.argv[1], SMALL, progress=False,
-               workers={workers})
+run_preprocess(SMALL, PreprocessRequest(toy_spec(24, sensors=("lidar", "imu", "rgb"), delay={delay}), sys.argv[1],
+                                        progress=False, workers={workers}))
 """
 
 
@@ -47,10 +47,11 @@ def test_sigkill_then_resume_gives_identical_arrays(tmp_path):
     proc.wait()
     done = _frames_done(out)
     assert 8 <= done < 24, f"kill came too late or too early ({done} frames done)"
-    summary = run_preprocess(toy_spec(24, sensors=("lidar", "imu", "rgb")), out, SMALL, progress=False)
+    summary = run_preprocess(SMALL, PreprocessRequest(toy_spec(24, sensors=("lidar", "imu", "rgb")), out,
+                                                      progress=False))
     assert summary.resumed_frames == done
     ref = tmp_path / "ref.zarr"
-    run_preprocess(toy_spec(24, sensors=("lidar", "imu", "rgb")), ref, SMALL, progress=False)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(24, sensors=("lidar", "imu", "rgb")), ref, progress=False))
     a, b = open_store(out), open_store(ref)
     assert a.sequences() == b.sequences()
     for seq in a.sequences():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from admbench.eval.trajectory_io import load_ground_truth
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import check_store, open_store
 from admbench.train.data import WindowDataset
 from tests.store.helpers import SMALL, toy_spec
@@ -15,8 +15,8 @@ SENSORS = ("lidar", "imu", "rgb")
 
 def test_bad_scan_invalidates_only_lidar(tmp_path):
     out = tmp_path / "s.zarr"
-    summary = run_preprocess(toy_spec(12, sensors=SENSORS, bad_lidar={6}), out, SMALL, progress=False,
-                             on_error="mark")
+    summary = run_preprocess(SMALL, PreprocessRequest(toy_spec(12, sensors=SENSORS, bad_lidar={6}), out, progress=False,
+                                                      on_error="mark"))
     store = open_store(out)
     seq = store["a"]
     assert seq.read("frame_valid").all()
@@ -42,7 +42,8 @@ def test_bad_scan_invalidates_only_lidar(tmp_path):
 
 def test_unreadable_frame_is_still_invalid_as_a_whole(tmp_path):
     out = tmp_path / "s.zarr"
-    run_preprocess(toy_spec(8, sensors=SENSORS, bad={3}), out, SMALL, progress=False, on_error="mark")
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(8, sensors=SENSORS, bad={3}), out, progress=False,
+                                            on_error="mark"))
     seq = open_store(out)["a"]
     assert seq.read("frame_valid").tolist() == [True] * 3 + [False] + [True] * 4
     assert not seq.read("lidar_valid")[3] and not seq.read("imu_valid")[3]
@@ -50,7 +51,8 @@ def test_unreadable_frame_is_still_invalid_as_a_whole(tmp_path):
 
 def test_scan_empty_after_range_filter_is_invalid_with_a_warning(tmp_path):
     out = tmp_path / "s.zarr"
-    summary = run_preprocess(toy_spec(8, sensors=("lidar", "imu"), near={2, 5}), out, SMALL, progress=False)
+    summary = run_preprocess(SMALL, PreprocessRequest(toy_spec(8, sensors=("lidar", "imu"), near={2, 5}), out,
+                                                      progress=False))
     seq = open_store(out)["a"]
     assert seq.read("frame_valid").all()
     assert seq.read("lidar_valid").tolist() == [True, True, False, True, True, False, True, True]

@@ -9,14 +9,15 @@ import pytest
 import zarr
 
 from admbench.errors import InputError
-from admbench.preprocess.pipeline import run_preprocess
+from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import FORMAT_KEY, FORMAT_VERSION, StoreError, check_store, open_store
 from tests.store.helpers import SMALL, toy_spec
 
 
 def test_store_layout_and_reader(tmp_path):
     out = tmp_path / "s.zarr"
-    summary = run_preprocess(toy_spec(10, sensors=("lidar", "imu", "rgb")), out, SMALL, progress=False)
+    summary = run_preprocess(SMALL, PreprocessRequest(toy_spec(10, sensors=("lidar", "imu", "rgb")), out,
+                                                      progress=False))
     assert summary.frames == 13
     store = open_store(out)
     assert store.attrs[FORMAT_KEY] == FORMAT_VERSION and store.complete
@@ -43,7 +44,7 @@ def test_store_layout_and_reader(tmp_path):
 
 def test_refuses_other_version_and_incomplete(tmp_path):
     out = tmp_path / "s.zarr"
-    run_preprocess(toy_spec(4), out, SMALL, progress=False)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(4), out, progress=False))
     root = zarr.open_group(str(out), mode="r+")
     root.attrs[FORMAT_KEY] = FORMAT_VERSION + 1
     with pytest.raises(StoreError, match=f"store format {FORMAT_VERSION + 1}, this admbench reads format"):
@@ -62,7 +63,7 @@ def test_refuses_other_version_and_incomplete(tmp_path):
 def test_bad_frame_stops_and_leaves_incomplete(tmp_path):
     out = tmp_path / "s.zarr"
     with pytest.raises(InputError, match="toy/6.bin, frame 6: toy failure"):
-        run_preprocess(toy_spec(10, bad={6}), out, SMALL, progress=False)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), out, progress=False))
     with pytest.raises(StoreError, match="incomplete"):
         open_store(out)
     progress = json.loads((out / "admbench_progress.json").read_text())
@@ -71,7 +72,7 @@ def test_bad_frame_stops_and_leaves_incomplete(tmp_path):
 
 def test_bad_frame_marked_when_asked(tmp_path):
     out = tmp_path / "s.zarr"
-    summary = run_preprocess(toy_spec(10, bad={6}), out, SMALL, progress=False, on_error="mark")
+    summary = run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), out, progress=False, on_error="mark"))
     store = open_store(out)
     valid = store.read("a", "frame_valid")
     assert valid.tolist() == [True] * 6 + [False] + [True] * 3
@@ -84,22 +85,22 @@ def test_bad_frame_marked_when_asked(tmp_path):
 def test_resume_refuses_changed_parameters(tmp_path):
     out = tmp_path / "s.zarr"
     with pytest.raises(InputError):
-        run_preprocess(toy_spec(10, bad={6}), out, SMALL, progress=False)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), out, progress=False))
     other = {**SMALL, "lidar": {"height": 16, "width": 32}}
     with pytest.raises(StoreError, match="lidar.width: 64 then, 32 now"):
-        run_preprocess(toy_spec(10), out, other, progress=False)
-    run_preprocess(toy_spec(10), out, SMALL, progress=False)  # same parameters: resumes
+        run_preprocess(other, PreprocessRequest(toy_spec(10), out, progress=False))
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(10), out, progress=False))  # same parameters: resumes
     assert open_store(out).complete
     with pytest.raises(StoreError, match="already a complete store; pass --overwrite"):
-        run_preprocess(toy_spec(10), out, SMALL, progress=False)
+        run_preprocess(SMALL, PreprocessRequest(toy_spec(10), out, progress=False))
     with pytest.raises(StoreError, match=r"complete store, made with other parameters \(lidar.width: 64 then, 32 now"):
-        run_preprocess(toy_spec(10), out, other, progress=False)
+        run_preprocess(other, PreprocessRequest(toy_spec(10), out, progress=False))
 
 
 def test_workers_give_identical_arrays(tmp_path):
     a, b = tmp_path / "a.zarr", tmp_path / "b.zarr"
-    run_preprocess(toy_spec(9, sensors=("lidar", "imu", "rgb")), a, SMALL, progress=False, workers=1)
-    run_preprocess(toy_spec(9, sensors=("lidar", "imu", "rgb")), b, SMALL, progress=False, workers=2)
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(9, sensors=("lidar", "imu", "rgb")), a, progress=False, workers=1))
+    run_preprocess(SMALL, PreprocessRequest(toy_spec(9, sensors=("lidar", "imu", "rgb")), b, progress=False, workers=2))
     sa, sb = open_store(a), open_store(b)
     for seq in sa.sequences():
         assert sa[seq].attrs["content_hash"] == sb[seq].attrs["content_hash"]

@@ -7,10 +7,11 @@ import json
 import pytest
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import AdmbenchError
 from admbench.seed_sets import write_seed_set
 from admbench.train.checkpoint import load_checkpoint, resolve_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store
@@ -22,8 +23,8 @@ def run(tmp_path_factory):
     """A 2-epoch IMU-only run on a 24-frame store (checkpoints epoch_0001.pt and epoch_0002.pt), seed 0 of a set."""
     base = tmp_path_factory.mktemp("choice")
     store = make_fake_store(base / "fake.zarr", frames=24)
-    cfg = load_config("tiny", SMALL + ["train.epochs=2", "train.logger=none", "model.sensors=[imu]"])
-    run_training(cfg, base / "set" / "seed-0", stores=[store], progress=False)
+    cfg = load_sections("tiny", SMALL + ["train.epochs=2", "train.logger=none", "model.sensors=[imu]"])
+    run_training(cfg, TrainingRequest(base / "set" / "seed-0", stores=[store], progress=False))
     write_seed_set(base / "set", [0], complete=[0])
     return base / "set" / "seed-0", store
 

@@ -11,7 +11,8 @@ import torch
 import torch.distributed as dist
 import torch.multiprocessing as mp
 
-from admbench.config import load_config
+from admbench.config import load_sections
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store
@@ -24,7 +25,8 @@ def _worker(rank, world, init_file, store, run_dir, out_file):
     dist.init_process_group("gloo", init_method=f"file://{init_file}", rank=rank, world_size=world)
     torch.set_num_threads(1)
     try:
-        res = run_training(load_config("tiny", CFG), run_dir, stores=[store], val_sequences=[], progress=False)
+        res = run_training(load_sections("tiny", CFG), TrainingRequest(run_dir, stores=[store], val_sequences=[],
+                                                                     progress=False))
         if rank == 0:
             with open(out_file, "w") as fh:
                 json.dump([r["loss"] for r in res.history], fh)
@@ -35,8 +37,8 @@ def _worker(rank, world, init_file, store, run_dir, out_file):
 @pytest.mark.slow
 def test_two_gloo_processes_match_one_process(tmp_path):
     store = make_fake_store(tmp_path / "s.zarr", frames=24)
-    single = run_training(load_config("tiny", CFG), tmp_path / "one", stores=[store], val_sequences=[],
-                          progress=False)
+    single = run_training(load_sections("tiny", CFG),
+                          TrainingRequest(tmp_path / "one", stores=[store], val_sequences=[], progress=False))
     out = tmp_path / "ddp.json"
     mp.spawn(_worker, args=(2, str(tmp_path / "init"), store, tmp_path / "two", out), nprocs=2, join=True)
     ddp = json.loads(out.read_text())

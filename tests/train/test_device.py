@@ -8,8 +8,9 @@ validation and through `run_prediction`. A path that forgets the device hands it
 import pytest
 import torch
 
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.train import run as run_module
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_prediction, run_training
 
 from tests.train.fake_store import make_fake_store
@@ -74,8 +75,8 @@ def test_training_validation_and_prediction_feed_the_model_on_its_device(store, 
     model = DeviceRecorder()
     loss = RecordingLoss(model)
     monkeypatch.setattr(run_module, "model_from_config", lambda cfg: (model, loss))
-    cfg = load_config("tiny", SMALL + ["train.epochs=1", "train.device=meta"])
-    result = run_training(cfg, tmp_path / "run", stores=[store], progress=False)
+    cfg = load_sections("tiny", SMALL + ["train.epochs=1", "train.device=meta"])
+    result = run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], progress=False))
     assert "val/ate_raw_m" in result.history[-1]  # validation ran
     n_train_batches = len(loss.targets)
     assert n_train_batches > 0 and set(loss.targets) == {"meta"}
@@ -83,14 +84,13 @@ def test_training_validation_and_prediction_feed_the_model_on_its_device(store, 
     assert set(model.seen) == {("meta",)}
 
     model.seen.clear()
-    monkeypatch.setattr(run_module, "load_model", lambda ckpt: (model, cfg, {"config": cfg}))
+    monkeypatch.setattr(run_module, "load_model", lambda ckpt: (model, cfg.to_dict(), {"config": cfg.to_dict()}))
     run_prediction(tmp_path / "run", [store], tmp_path / "pred", plots=False, device="meta")
     assert model.seen and set(model.seen) == {("meta",)}
 
 
 def test_training_runs_where_the_caller_resolved_the_device_and_resolves_none_itself(store, tmp_path, monkeypatch):
     """The command line parses the config and resolves the device once; training takes both as given."""
-    from admbench.config import Sections
     from admbench.train import trainer
 
     def refuse(*args, **kwargs):
@@ -101,9 +101,9 @@ def test_training_runs_where_the_caller_resolved_the_device_and_resolves_none_it
     monkeypatch.setattr(run_module, "model_from_config", lambda cfg: (model, loss))
     monkeypatch.setattr(run_module, "resolve_device", refuse)
     monkeypatch.setattr(trainer, "resolve_device", refuse)
-    cfg = load_config("tiny", SMALL + ["train.epochs=1"])
-    run_training(cfg, tmp_path / "run", stores=[store], val_sequences=[], progress=False,
-                 sections=Sections.from_config(cfg), resolved_device=torch.device("meta"))
+    cfg = load_sections("tiny", SMALL + ["train.epochs=1"])
+    run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], val_sequences=[], progress=False,
+                                      resolved_device=torch.device("meta")))
     assert loss.targets and set(loss.targets) == {"meta"}
 
 
@@ -111,7 +111,7 @@ def test_streaming_inference_moves_frames_to_the_model(store):
     from admbench.models.build import model_from_config
     from admbench.models.streaming import StreamingADMFusion
 
-    model, _ = model_from_config(load_config("tiny", SMALL))
+    model, _ = model_from_config(load_sections("tiny", SMALL))
     model.eval().to("meta")
     stream = StreamingADMFusion(model, window=3)
     for _ in range(3):

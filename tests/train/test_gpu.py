@@ -8,9 +8,10 @@ import math
 import pytest
 import torch
 
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.models.temporal import FUSED, PURE, MambaTemporal, fused_kernel_available
 from admbench.train.checkpoint import load_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_prediction, run_training
 
 from tests.train.fake_store import make_fake_store
@@ -26,8 +27,8 @@ def store(tmp_path_factory):
 
 @pytest.mark.parametrize("precision", ["fp32", "bf16", "fp16"])
 def test_train_validate_and_predict_on_cuda(store, tmp_path, precision):
-    cfg = load_config("tiny", SMALL + ["train.epochs=2", "train.device=cuda", f"train.precision={precision}"])
-    res = run_training(cfg, tmp_path / "run", stores=[store], progress=False)
+    cfg = load_sections("tiny", SMALL + ["train.epochs=2", "train.device=cuda", f"train.precision={precision}"])
+    res = run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], progress=False))
     assert all(math.isfinite(r["loss"]) for r in res.history)
     assert math.isfinite(res.history[-1]["val/ate_raw_m"])  # validation ran on the GPU model
     preds = run_prediction(tmp_path / "run", [store], tmp_path / "pred", plots=False, device="cuda")
@@ -37,13 +38,13 @@ def test_train_validate_and_predict_on_cuda(store, tmp_path, precision):
 
 def test_cuda_resume_continues_the_same_curve(store, tmp_path):
     """On a GPU, cuDNN / atomics make bitwise equality unrealistic; the resumed losses match closely."""
-    cfg = load_config("tiny", SMALL + ["train.epochs=2", "train.device=cuda", "train.schedule=step",
+    cfg = load_sections("tiny", SMALL + ["train.epochs=2", "train.device=cuda", "train.schedule=step",
                                        "train.step_epochs=1", "model.sensors=[imu]"])
-    full = run_training(cfg, tmp_path / "full", stores=[store], val_sequences=[], progress=False)
-    one = {**cfg, "train": {**cfg["train"], "epochs": 1}}
-    run_training(one, tmp_path / "cut", stores=[store], val_sequences=[], progress=False)
-    resumed = run_training(cfg, tmp_path / "cut", stores=[store], val_sequences=[], progress=False, resume=True,
-                           epochs=2)
+    full = run_training(cfg, TrainingRequest(tmp_path / "full", stores=[store], val_sequences=[], progress=False))
+    one = cfg.with_values({"train.epochs": 1})
+    run_training(one, TrainingRequest(tmp_path / "cut", stores=[store], val_sequences=[], progress=False))
+    resumed = run_training(cfg, TrainingRequest(tmp_path / "cut", stores=[store], val_sequences=[], progress=False,
+                                                resume=True, epochs=2))
     assert [r["loss"] for r in resumed.history] == pytest.approx([r["loss"] for r in full.history], rel=1e-3)
 
 

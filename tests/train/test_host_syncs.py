@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.train import trainer
@@ -34,8 +34,7 @@ def store(tmp_path_factory):
 
 
 def _setup(store):
-    cfg = load_config("tiny", SMALL)
-    cfg["train"]["epochs"] = 1
+    cfg = load_sections("tiny", SMALL + ["train.epochs=1"])
     data = make_dataset(cfg, [store], None, augment=False)
     model, loss = model_from_config(cfg)
     return cfg, data, model, loss
@@ -65,7 +64,8 @@ def test_a_training_epoch_reads_the_device_once_per_logging_interval(store, tmp_
     per epoch one read per logged mean, plus the loader's seed and the sampler's order (host tensors)."""
     cfg, data, model, loss = _setup(store)
     monkeypatch.setattr(trainer, "LOG_EVERY", 4)
-    res = trainer.train(cfg, tmp_path / "run", model=model, loss_fn=loss, train_set=data, progress=True)
+    res = trainer.train(cfg, trainer.TrainJob(tmp_path / "run", model=model, loss_fn=loss, train_set=data,
+                                              progress=True))
     steps = res.history[-1]["step"]
     logged = [k for k in res.history[-1] if k == "loss" or k.startswith(("loss/", "router/"))]
     reads = sum(host_reads.values())
@@ -92,7 +92,8 @@ def test_a_non_finite_loss_inside_an_interval_names_its_step_and_saves_nothing(s
     cfg, data, model, loss = _setup(store)
     monkeypatch.setattr(trainer, "LOG_EVERY", 1000)
     with pytest.raises(AdmbenchError, match=r"^loss is nan at epoch 1, step 3: training stopped$"):
-        trainer.train(cfg, tmp_path / "run", model=model, loss_fn=_NaNFrom(loss, 3), train_set=data, progress=False)
+        trainer.train(cfg, trainer.TrainJob(tmp_path / "run", model=model, loss_fn=_NaNFrom(loss, 3), train_set=data,
+                                            progress=False))
     assert not list((tmp_path / "run" / "checkpoints").glob("*.pt"))
 
 

@@ -7,10 +7,11 @@ import pytest
 import torch
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import ConfigError
 from admbench.models.build import model_from_config
 from admbench.train.checkpoint import save_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import make_dataset, run_training
 from admbench.train.trainer import init_from_checkpoint
 
@@ -24,7 +25,7 @@ def store(tmp_path_factory):
 
 
 def _model(*overrides):
-    cfg = load_config("tiny", FAST + list(overrides))
+    cfg = load_sections("tiny", FAST + list(overrides))
     torch.manual_seed(0)
     model, _ = model_from_config(cfg)
     return cfg, model.eval()
@@ -39,7 +40,7 @@ def _checkpoint(tmp_path, *overrides):
             out.weight.add_(torch.randn_like(out.weight) * 0.3)
             out.bias.add_(torch.randn_like(out.bias) * 0.3)
     path = save_checkpoint(tmp_path / "src" / "checkpoints" / "epoch_0001.pt", model=model, optimizer=None, epoch=1,
-                           step=1, config=cfg)
+                           step=1, config=cfg.to_dict())
     return cfg, model, path
 
 
@@ -52,7 +53,7 @@ def _batch(store, cfg):
 def test_heads_trained_in_other_units_give_the_same_motion_after_init(store, tmp_path):
     src_cfg, src, path = _checkpoint(tmp_path, "model.rotation_unit=0.01", "model.translation_unit=1.0")
     dst_cfg, dst = _model("model.rotation_unit=1.0", "model.translation_unit=0.5")
-    report = init_from_checkpoint(dst, path, config=dst_cfg)
+    report = init_from_checkpoint(dst, path, sections=dst_cfg)
     assert report["units_converted"] == {"translation": {"from": 1.0, "to": 0.5, "scale": 2.0},
                                          "rotation": {"from": 0.01, "to": 1.0, "scale": 0.01}}
     batch = _batch(store, src_cfg)
@@ -63,15 +64,15 @@ def test_heads_trained_in_other_units_give_the_same_motion_after_init(store, tmp
     torch.testing.assert_close(b["translation"], a["translation"], rtol=1e-5, atol=1e-7)
     # the same units: loaded unchanged, nothing converted
     same_cfg, same = _model("model.rotation_unit=0.01")
-    assert init_from_checkpoint(same, path, config=same_cfg)["units_converted"] == {}
+    assert init_from_checkpoint(same, path, sections=same_cfg)["units_converted"] == {}
     assert torch.equal(same.head_rotation.net[-1][-1].weight, src.head_rotation.net[-1][-1].weight)
 
 
 def test_fine_tuning_in_other_units_is_reported_and_trains(store, tmp_path):
     _, _, path = _checkpoint(tmp_path, "model.rotation_unit=0.01")
     run = tmp_path / "ft"
-    run_training(load_config("tiny", FAST + ["train.epochs=1", "model.rotation_unit=1.0"]), run, stores=[store],
-                 val_sequences=[], init_from=path, progress=False)
+    run_training(load_sections("tiny", FAST + ["train.epochs=1", "model.rotation_unit=1.0"]),
+                 TrainingRequest(run, stores=[store], val_sequences=[], init_from=path, progress=False))
     report = json.loads((run / "init_from.json").read_text())
     assert report["checkpoint"] == str(path)
     assert report["units_converted"]["rotation"] == {"from": 0.01, "to": 1.0, "scale": 0.01}
@@ -81,7 +82,7 @@ def test_another_motion_frame_is_refused_naming_both(store, tmp_path, capsys):
     _, _, path = _checkpoint(tmp_path)
     cfg, model = _model("data.motion_frame=native")
     with pytest.raises(ConfigError, match=r"data.motion_frame 'body', this config has 'native'"):
-        init_from_checkpoint(model, path, config=cfg)
+        init_from_checkpoint(model, path, sections=cfg)
     args = ["train", "tiny", "--store", str(store), "--out", str(tmp_path / "ft"), "--init-from", str(path),
             "--quiet", "--set", "data.motion_frame=native"]
     for s in FAST:

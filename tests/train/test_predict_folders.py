@@ -10,10 +10,11 @@ import shutil
 import pytest
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.eval import prediction_folder as pf
 from admbench.ownership import read_marker
 from admbench.seed_sets import read_seed_set, write_seed_set
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store
@@ -27,8 +28,8 @@ def setup(tmp_path_factory):
     store = make_fake_store(base / "fake.zarr", frames=24)
     seeds = base / "runs"
     for seed in (0, 1):
-        cfg = load_config("tiny", SMALL + ["train.epochs=1", f"train.seed={seed}"])
-        run_training(cfg, seeds / f"seed-{seed}", stores=[store], progress=False)
+        cfg = load_sections("tiny", SMALL + ["train.epochs=1", f"train.seed={seed}"])
+        run_training(cfg, TrainingRequest(seeds / f"seed-{seed}", stores=[store], progress=False))
     write_seed_set(seeds, [0, 1], complete=[0, 1])
     return store, seeds
 

@@ -10,11 +10,12 @@ import pytest
 import torch
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import AdmbenchError
 from admbench.ownership import MARKER, read_marker, write_marker
 from admbench.store.lock import LOCK_FILE
 from admbench.train.checkpoint import load_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.run_folder import RunFolderError, folder_lock
 
@@ -30,11 +31,12 @@ def store(tmp_path_factory):
 
 
 def cfg(*extra):
-    return load_config("tiny", FAST + ["train.epochs=1"] + list(extra))
+    return load_sections("tiny", FAST + ["train.epochs=1"] + list(extra))
 
 
 def train(store, run, **kw):
-    return run_training(kw.pop("config", None) or cfg(), run, stores=[store], val_sequences=[], progress=False, **kw)
+    return run_training(kw.pop("config", None) or cfg(), TrainingRequest(run, stores=[store], val_sequences=[],
+                                                                         progress=False, **kw))
 
 
 def cli(store, run, *extra):

@@ -6,11 +6,12 @@ import pytest
 import torch
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import AdmbenchError
 from admbench.ownership import read_marker
 from admbench.seed_sets import read_seed_set, seed_folders
 from admbench.train.checkpoint import load_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.run_folder import folder_lock
 from admbench.train.seeds import train_seeds
@@ -25,7 +26,7 @@ def store(tmp_path_factory):
 
 
 def cfg(*extra):
-    return load_config("tiny", FAST + ["train.epochs=1"] + list(extra))
+    return load_sections("tiny", FAST + ["train.epochs=1"] + list(extra))
 
 
 def cli(store, run, *extra):
@@ -59,8 +60,8 @@ def test_cli_seeds_train_one_ordinary_run_per_seed_with_the_aggregate(store, tmp
     assert [line for line in out.splitlines() if line.startswith("val/ate_raw_m: ")]
 
     # each seed's run is the ordinary run of that seed, bit for bit
-    plain = run_training(load_config("tiny", FAST + ["train.epochs=1", "train.seed=2"]), tmp_path / "plain",
-                         stores=[store], progress=False)
+    plain = run_training(load_sections("tiny", FAST + ["train.epochs=1", "train.seed=2"]),
+                         TrainingRequest(tmp_path / "plain", stores=[store], progress=False))
     a, b = load_checkpoint(root / "seed-2")["model"], load_checkpoint(plain.last_checkpoint)["model"]
     assert all(torch.equal(a[k], b[k]) for k in a)
 
@@ -86,17 +87,19 @@ def test_interrupted_seed_set_resumes_unfinished_seeds_and_skips_finished(store,
             raise _Interrupted
 
     with pytest.raises(_Interrupted):
-        train_seeds(c, root, [0, 1, 2], stores=[store], val_sequences=[], progress=False, on_epoch=stop_in_seed_1)
+        train_seeds(c, TrainingRequest(root, stores=[store], val_sequences=[], progress=False,
+                                       on_epoch=stop_in_seed_1), [0, 1, 2])
     record = read_seed_set(root)
     assert record["seeds"] == [0, 1, 2] and record["complete"] == [0]
     assert not (root / "seed-2").exists()
     with pytest.raises(AdmbenchError, match=r"seed\(s\) 1, 2 did not finish"):
         seed_folders(root)
     with pytest.raises(AdmbenchError, match="already have runs"):
-        train_seeds(c, root, [0, 1], stores=[store], val_sequences=[], progress=False)
+        train_seeds(c, TrainingRequest(root, stores=[store], val_sequences=[], progress=False), [0, 1])
 
     before = (root / "seed-0" / "checkpoints" / "epoch_0002.pt").read_bytes()
-    result = train_seeds(c, root, [0, 1], stores=[store], val_sequences=[], progress=False, resume=True)
+    result = train_seeds(c, TrainingRequest(root, stores=[store], val_sequences=[], progress=False, resume=True),
+                         [0, 1])
     assert result["skipped"] == [0] and result["trained"] == [1]
     assert result["complete"] == [0, 1] and result["aggregate"]["loss"]["n"] == 2
     assert result["seeds"] == [0, 1, 2]  # seed 2, asked for before, is still listed as not finished
@@ -105,7 +108,8 @@ def test_interrupted_seed_set_resumes_unfinished_seeds_and_skips_finished(store,
     assert [json.loads(r)["epoch"] for r in rows] == [1, 2]
 
     # resumed seed 1 equals an uninterrupted seed 1
-    full = run_training(seed_cfg(c, 1), tmp_path / "full1", stores=[store], val_sequences=[], progress=False)
+    full = run_training(seed_cfg(c, 1), TrainingRequest(tmp_path / "full1", stores=[store], val_sequences=[],
+                                                        progress=False))
     a, b = load_checkpoint(root / "seed-1")["model"], load_checkpoint(full.last_checkpoint)["model"]
     assert all(torch.equal(a[k], b[k]) for k in a)
 
@@ -117,12 +121,13 @@ def test_interrupted_seed_set_resumes_unfinished_seeds_and_skips_finished(store,
 
 
 def seed_cfg(c, seed):
-    return {**c, "train": {**c["train"], "seed": seed}}
+    return c.with_values({"train.seed": seed})
 
 
 def test_seed_sets_refuse_a_held_seed_another_config_and_a_plain_run(store, tmp_path, capsys):
     root = tmp_path / "set"
-    train_seeds(cfg(), root, [0], stores=[store], val_sequences=[], progress=False, config_name="tiny")
+    train_seeds(cfg(), TrainingRequest(root, stores=[store], val_sequences=[], progress=False, config_name="tiny"),
+                [0])
     lock = folder_lock(root / "seed-1")
     lock.acquire()  # another process is training seed 1 of this set
     try:
@@ -135,14 +140,14 @@ def test_seed_sets_refuse_a_held_seed_another_config_and_a_plain_run(store, tmp_
         lock.release()
     # a new seed joins a set only with the set's config
     with pytest.raises(AdmbenchError, match=r"another config.*train.lr"):
-        train_seeds(cfg("train.lr=0.5"), root, [3], stores=[store], val_sequences=[], progress=False)
-    joined = train_seeds(cfg(), root, [3], stores=[store], val_sequences=[], progress=False)
+        train_seeds(cfg("train.lr=0.5"), TrainingRequest(root, stores=[store], val_sequences=[], progress=False), [3])
+    joined = train_seeds(cfg(), TrainingRequest(root, stores=[store], val_sequences=[], progress=False), [3])
     # seed 1 was asked for by the command refused above (its holder trains it); 0 and 3 are finished
     assert joined["seeds"] == [0, 1, 3] and joined["complete"] == [0, 3]
     # a seed set is not a run, a run is not a seed set
     assert cli(store, root, "--resume") == 2
     assert "is a seed set" in one_line(capsys)
-    run_training(cfg(), tmp_path / "plain", stores=[store], val_sequences=[], progress=False)
+    run_training(cfg(), TrainingRequest(tmp_path / "plain", stores=[store], val_sequences=[], progress=False))
     assert cli(store, tmp_path / "plain", "--seeds", "0") == 2
     assert "holds a single run, not a seed set" in one_line(capsys)
     assert cli(store, tmp_path / "plain", "--seeds", "0", "--overwrite") == 2

@@ -8,12 +8,13 @@ import pytest
 import torch
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import load_sections
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.train.checkpoint import load_checkpoint
+from admbench.train.request import TrainingRequest
 from admbench.train.run import load_model, make_dataset, run_training
-from admbench.train.trainer import train
+from admbench.train.trainer import TrainJob, train
 
 from tests.train.fake_store import make_fake_store
 
@@ -28,21 +29,18 @@ def store(tmp_path_factory):
 
 
 def small_cfg(*extra):
-    return load_config("tiny", SMALL + list(extra))
+    return load_sections("tiny", SMALL + list(extra))
 
 
 def test_resume_is_exact(store, tmp_path):
-    cfg = small_cfg()
-    cfg["train"]["epochs"] = 2
-    full = run_training(cfg, tmp_path / "full", stores=[store], progress=False)
-    cfg1 = small_cfg()
-    cfg1["train"]["epochs"] = 1
-    run_training(cfg1, tmp_path / "split", stores=[store], progress=False)
+    full = run_training(small_cfg("train.epochs=2"), TrainingRequest(tmp_path / "full", stores=[store], progress=False))
+    run_training(small_cfg("train.epochs=1"), TrainingRequest(tmp_path / "split", stores=[store], progress=False))
     # resume continues with the run's own config, told to go on to epoch 2
     ckpt_cfg = load_checkpoint(tmp_path / "split")["config"]
     assert ckpt_cfg["train"]["epochs"] == 1
-    resumed = run_training(small_cfg("train.lr=0.5"), tmp_path / "split", stores=[store], resume=True, epochs=2,
-                           progress=False)  # the checkpointed config wins over the one passed
+    # the checkpointed config wins over the one passed
+    resumed = run_training(small_cfg("train.lr=0.5"), TrainingRequest(tmp_path / "split", stores=[store], resume=True,
+                                                                      epochs=2, progress=False))
     a = load_checkpoint(full.last_checkpoint)["model"]
     b = load_checkpoint(resumed.last_checkpoint)["model"]
     assert a.keys() == b.keys()
@@ -67,24 +65,21 @@ class _NaNAfter(torch.nn.Module):
 
 
 def test_nan_loss_stops_with_message_and_keeps_last_good_checkpoint(store, tmp_path):
-    cfg = small_cfg()
-    cfg["train"]["epochs"] = 3
+    cfg = small_cfg("train.epochs=3")
     data = make_dataset(cfg, [store], None, augment=False)
     model, loss = model_from_config(cfg)
-    steps_per_epoch = len(data) // cfg["train"]["batch_size"]
+    steps_per_epoch = len(data) // cfg.train.batch_size
     with pytest.raises(AdmbenchError, match=r"loss is nan at epoch 2.*last good checkpoint: .*epoch_0001\.pt"):
-        train(cfg, tmp_path / "run", model=model, loss_fn=_NaNAfter(loss, steps_per_epoch + 1), train_set=data,
-              progress=False)
+        train(cfg, TrainJob(tmp_path / "run", model=model, loss_fn=_NaNAfter(loss, steps_per_epoch + 1),
+                            train_set=data, progress=False))
     assert load_checkpoint(tmp_path / "run")["epoch"] == 1
 
 
 def test_init_from_other_sensor_set_reports_loaded_weights(store, tmp_path):
-    cfg = small_cfg("model.sensors=[imu]")
-    cfg["train"]["epochs"] = 1
-    src = run_training(cfg, tmp_path / "imu", stores=[store], progress=False)
-    cfg2 = small_cfg("model.sensors=LIO")
-    cfg2["train"]["epochs"] = 1
-    run_training(cfg2, tmp_path / "lio", stores=[store], init_from=src.last_checkpoint, progress=False)
+    cfg = small_cfg("model.sensors=[imu]", "train.epochs=1")
+    src = run_training(cfg, TrainingRequest(tmp_path / "imu", stores=[store], progress=False))
+    cfg2 = small_cfg("model.sensors=LIO", "train.epochs=1")
+    run_training(cfg2, TrainingRequest(tmp_path / "lio", stores=[store], init_from=src.last_checkpoint, progress=False))
     report = json.loads((tmp_path / "lio" / "init_from.json").read_text())
     assert any(n.startswith("encoders.imu.") for n in report["loaded"])
     assert any(n.startswith("encoders.lidar.") for n in report["not_in_checkpoint"])
@@ -101,9 +96,8 @@ def test_init_from_other_sensor_set_reports_loaded_weights(store, tmp_path):
 
 
 def test_checkpoint_of_incompatible_config_is_refused(store, tmp_path):
-    cfg = small_cfg("model.sensors=[imu]")
-    cfg["train"]["epochs"] = 1
-    res = run_training(cfg, tmp_path / "r", stores=[store], progress=False)
+    cfg = small_cfg("model.sensors=[imu]", "train.epochs=1")
+    res = run_training(cfg, TrainingRequest(tmp_path / "r", stores=[store], progress=False))
     payload = torch.load(res.last_checkpoint, weights_only=True)
     payload["config_yaml"] = payload["config_yaml"].replace("d_model: 16", "d_model: 24")
     torch.save(payload, tmp_path / "bad.pt")

@@ -10,14 +10,15 @@ import torch
 import yaml
 
 from admbench.cli.main import main
-from admbench.config import load_config
+from admbench.config import Sections, load_config, load_sections
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.models.build import model_from_config
 from admbench.train.checkpoint import load_checkpoint
 from admbench.train.config import TrainConfig
+from admbench.train.request import TrainingRequest
 from admbench.train.run import make_dataset, run_prediction, run_training
 from admbench.train.schedule import lr_factor
-from admbench.train.trainer import train
+from admbench.train.trainer import TrainJob, train
 
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
@@ -30,7 +31,7 @@ def store(tmp_path_factory):
 
 def small_cfg(*extra):
     """IMU-only (fast) unless told otherwise; no TensorBoard unless told otherwise."""
-    return load_config("tiny", SMALL + ["train.logger=none", "model.sensors=[imu]"] + list(extra))
+    return load_sections("tiny", SMALL + ["train.logger=none", "model.sensors=[imu]"] + list(extra))
 
 
 def _train_losses(store, tmp_path, precision):
@@ -38,7 +39,7 @@ def _train_losses(store, tmp_path, precision):
     data = make_dataset(cfg, [store], ["a", "b"], augment=False)
     torch.manual_seed(0)
     model, loss = model_from_config(cfg)
-    res = train(cfg, tmp_path / precision, model=model, loss_fn=loss, train_set=data, progress=False)
+    res = train(cfg, TrainJob(tmp_path / precision, model=model, loss_fn=loss, train_set=data, progress=False))
     return [r["loss"] for r in res.history]
 
 
@@ -67,16 +68,17 @@ class _Interrupted(Exception):
 
 def test_interrupted_cosine_run_resumes_bitwise(store, tmp_path):
     cfg = small_cfg("train.epochs=2", "train.schedule=cosine", "train.warmup_epochs=0.6", "train.min_lr=0.0001")
-    full = run_training(cfg, tmp_path / "full", stores=[store], val_sequences=[], progress=False)
+    full = run_training(cfg, TrainingRequest(tmp_path / "full", stores=[store], val_sequences=[], progress=False))
 
     def stop_after_first(record):
         if record["epoch"] == 1:
             raise _Interrupted
 
     with pytest.raises(_Interrupted):
-        run_training(cfg, tmp_path / "cut", stores=[store], val_sequences=[], progress=False,
-                     on_epoch=stop_after_first)
-    resumed = run_training(cfg, tmp_path / "cut", stores=[store], val_sequences=[], progress=False, resume=True)
+        run_training(cfg, TrainingRequest(tmp_path / "cut", stores=[store], val_sequences=[], progress=False,
+                                          on_epoch=stop_after_first))
+    resumed = run_training(cfg, TrainingRequest(tmp_path / "cut", stores=[store], val_sequences=[], progress=False,
+                                                resume=True))
     a, b = (load_checkpoint(r.last_checkpoint) for r in (full, resumed))
     assert all(torch.equal(a["model"][k], b["model"][k]) for k in a["model"])
     assert [r["lr"] for r in full.history] == [r["lr"] for r in resumed.history]
@@ -88,7 +90,7 @@ def test_interrupted_cosine_run_resumes_bitwise(store, tmp_path):
 
 def test_best_checkpoint_kept_while_older_ones_are_pruned(store, tmp_path):
     cfg = small_cfg("train.epochs=3", "train.keep_last=1", "train.lr=0.003")
-    res = run_training(cfg, tmp_path / "run", stores=[store], progress=False)
+    res = run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], progress=False))
     ckpts = tmp_path / "run" / "checkpoints"
     best = json.loads((ckpts / "best.json").read_text())
     ates = [r["val/ate_raw_m"] for r in res.history]
@@ -111,8 +113,8 @@ def test_best_checkpoint_kept_while_older_ones_are_pruned(store, tmp_path):
 def test_tensorboard_event_file_holds_losses_lr_router_weights_and_trajectory(store, tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    cfg = load_config("tiny", SMALL + ["train.epochs=1"])
-    run_training(cfg, tmp_path / "run", stores=[store], progress=False)
+    cfg = load_sections("tiny", SMALL + ["train.epochs=1"])
+    run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], progress=False))
     acc = EventAccumulator(str(tmp_path / "run" / "tensorboard"), size_guidance={"images": 0})
     acc.Reload()
     scalars = set(acc.Tags()["scalars"])
@@ -127,7 +129,8 @@ def test_tensorboard_event_file_holds_losses_lr_router_weights_and_trajectory(st
     images = acc.Images("val/trajectory")
     assert [i.step for i in images] == [1] and images[0].width > 100
 
-    run_training(small_cfg("train.epochs=1"), tmp_path / "quiet", stores=[store], val_sequences=[], progress=False)
+    run_training(small_cfg("train.epochs=1"), TrainingRequest(tmp_path / "quiet", stores=[store], val_sequences=[],
+                                                              progress=False))
     assert not (tmp_path / "quiet" / "tensorboard").exists()
 
 
@@ -135,7 +138,7 @@ def test_train_section_refuses_unknown_keys_by_name(store, tmp_path, capsys):
     cfg = load_config("tiny", SMALL)
     cfg["train"]["optimiser"] = "sgd"
     with pytest.raises(ConfigError, match=r"train: unknown key\(s\) train\.optimiser \(known: "):
-        run_training(cfg, tmp_path / "r", stores=[store], progress=False)
+        Sections.from_config(cfg)   # where a mapping (e.g. a checkpoint's config) becomes the typed sections
     path = tmp_path / "typo.yaml"
     path.write_text(yaml.safe_dump(cfg))
     assert main(["train", str(path), "--store", str(store), "--out", str(tmp_path / "r2"), "--quiet"]) == 2
@@ -148,16 +151,16 @@ def test_train_section_refuses_unknown_keys_by_name(store, tmp_path, capsys):
 def test_sgd_is_honoured(store, tmp_path):
     res = {}
     for opt in ("adamw", "sgd"):
-        r = run_training(small_cfg("train.epochs=1", f"train.optimizer={opt}"), tmp_path / opt, stores=[store],
-                         val_sequences=[], progress=False)
+        r = run_training(small_cfg("train.epochs=1", f"train.optimizer={opt}"),
+                         TrainingRequest(tmp_path / opt, stores=[store], val_sequences=[], progress=False))
         res[opt] = load_checkpoint(r.last_checkpoint)
     assert "momentum_buffer" in res["sgd"]["optimizer"]["state"][0]
     assert "exp_avg" in res["adamw"]["optimizer"]["state"][0]
 
 
 def test_predict_refuses_a_store_of_another_resolution(store, tmp_path, capsys):
-    res = run_training(small_cfg("train.epochs=1", "model.sensors=LIO"), tmp_path / "run", stores=[store],
-                       val_sequences=[], progress=False)
+    res = run_training(small_cfg("train.epochs=1", "model.sensors=LIO"),
+                       TrainingRequest(tmp_path / "run", stores=[store], val_sequences=[], progress=False))
     meta = load_checkpoint(res.last_checkpoint)["inputs"]
     unit = [[0.0] * 6, [1.0] * 6]  # the fake store's statistics, recorded for prediction on other stores
     assert meta == {"sensors": ["lidar", "imu"], "shapes": {"lidar": [6, 8, 32], "imu": [16, 6]},
@@ -225,10 +228,10 @@ def test_compile_option_wraps_the_training_model(store, tmp_path, monkeypatch):
         return real(model, backend="eager")
 
     monkeypatch.setattr(torch, "compile", eager_compile)
-    plain = run_training(small_cfg("train.epochs=1"), tmp_path / "plain", stores=[store], val_sequences=[],
-                         progress=False)
-    compiled = run_training(small_cfg("train.epochs=1", "train.compile=true"), tmp_path / "compiled",
-                            stores=[store], val_sequences=[], progress=False)
+    plain = run_training(small_cfg("train.epochs=1"), TrainingRequest(tmp_path / "plain", stores=[store],
+                                                                      val_sequences=[], progress=False))
+    compiled = run_training(small_cfg("train.epochs=1", "train.compile=true"),
+                            TrainingRequest(tmp_path / "compiled", stores=[store], val_sequences=[], progress=False))
     assert calls == ["ADMFusion"]
     assert compiled.history[0]["loss"] == pytest.approx(plain.history[0]["loss"], rel=1e-4)
     assert load_checkpoint(compiled.last_checkpoint)["model"].keys() == load_checkpoint(plain.last_checkpoint)["model"].keys()
