@@ -155,9 +155,10 @@ def _store_done(path: Path) -> bool:
     return path.exists() and open_store(path, allow_incomplete=True).complete
 
 
-def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
+def _train(sections, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
     """Train, resume an interrupted run, or reuse a finished one (returns False); one line per epoch."""
     from admbench.train.checkpoint import load_checkpoint
+    from admbench.train.request import TrainingRequest
     from admbench.train.run import run_training
 
     def epoch_line(r: dict) -> None:
@@ -167,8 +168,9 @@ def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **
 
     done = load_checkpoint(run_dir)["epoch"] if (run_dir / "checkpoints" / "latest").is_file() else 0
     if done < epochs:   # a folder of this demo killed before its first checkpoint is started again
-        run_training(cfg, run_dir, resume=done > 0, overwrite=done == 0 and run_dir.exists(), epochs=epochs,
-                     progress=False, on_epoch=epoch_line, **kwargs)
+        run_training(sections, TrainingRequest(run_dir=run_dir, resume=done > 0,
+                                               overwrite=done == 0 and run_dir.exists(), epochs=epochs,
+                                               progress=False, on_epoch=epoch_line, **kwargs))
         return True
     return False
 
@@ -273,7 +275,7 @@ def _synth_kitti(c: _Demo) -> None:
 
 
 def _preprocess(c: _Demo) -> None:
-    from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
     from admbench.preprocess.readers.base import open_dataset
 
     s, raw_carla, store_carla, store_params = c.s, c.raw_carla, c.store_carla, c.store_params
@@ -282,28 +284,29 @@ def _preprocess(c: _Demo) -> None:
     if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
         c.steps.reused()
     if not _store_done(store_carla):
-        run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
-                       store_params, workers=s.workers, progress=False)
+        run_preprocess(store_params, PreprocessRequest(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test),
+                                                       store_carla, workers=s.workers, progress=False))
     for raw, store in ((c.raw_kitti, store_kitti), (c.raw_kitti_test, store_kitti_test)):
         if not _store_done(store):
-            run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
-                           store, store_params, workers=s.workers, progress=False)
+            run_preprocess(store_params, PreprocessRequest(open_dataset("kitti", raw / "odometry" / "dataset",
+                                                                        raw_root=raw / "raw"),
+                                                           store, workers=s.workers, progress=False))
 
 
 def _pretrain(c: _Demo) -> None:
-    from admbench.config import load_config
+    from admbench.config import load_sections
 
     s, log, device, base, pre_run, store_carla = c.s, c.log, c.device, c.base, c.pre_run, c.store_carla
     c.start(f"pretraining {s.config} ADM-Fusion ({s.pretrain_sensors}) on CARLA-Loc "
             f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
-    if not _train(load_config(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
+    if not _train(load_sections(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
                   s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device, config_name=s.config):  # scored once below
         c.steps.reused()
 
 
 def _finetune(c: _Demo) -> None:
-    from admbench.config import load_config
+    from admbench.config import load_sections
 
     s, log, device, base = c.s, c.log, c.device, c.base
     pre_run, fine_run, store_kitti = c.pre_run, c.fine_run, c.store_kitti
@@ -311,7 +314,7 @@ def _finetune(c: _Demo) -> None:
             f"(initialised from the CARLA-Loc run) for {s.finetune_epochs} epochs")
     finetune = [f"model.sensors={s.finetune_sensors}", f"train.schedule={s.finetune_schedule}",
                 f"data.augment.mirror_prob={s.finetune_mirror}"]
-    if not _train(load_config(s.config, base + finetune), fine_run,
+    if not _train(load_sections(s.config, base + finetune), fine_run,
                   s.finetune_epochs, log, stores=[store_kitti], train_sequences=list(s.kitti_train),
                   init_from=pre_run, device=device, config_name=s.config):  # validation: held in (train.val_fraction)
         c.steps.reused()
