@@ -18,7 +18,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from admbench.atomic import write_text_atomic
-from admbench.errors import AdmbenchError, ConfigError
+from admbench.errors import ConfigError
 from admbench.output_paths import refuse_overlap
 
 RESULT_FILE = "learning_curve.json"
