@@ -140,6 +140,9 @@ def run_training(sections: Sections, request: TrainingRequest) -> TrainResult:
     on_rank0(folder.prepare, rank, world)
     try:
         return _run_training_in(folder, sections, request, init_ckpt)
+    except BaseException:   # a start that fails (or is interrupted) before its first checkpoint leaves nothing
+        folder.abandon_unstarted()
+        raise
     finally:
         folder.release()
 

@@ -89,6 +89,8 @@ class RunFolder:
         self.lock = folder_lock(self.path, kind)
         self.cleared = False
         self.prepared = False
+        self.fresh = False
+        self.existed = False
 
     # -- the steps -------------------------------------------------------------------------------------
     def prepare(self) -> "RunFolder":
@@ -103,6 +105,7 @@ class RunFolder:
         self.lock.check_free()  # a live writer: one line naming it, before anything else
         if not self.resume and contents(path) and not self.overwrite:
             raise RunFolderError(self._not_empty_message())
+        self.existed = path.exists()
         if self.overwrite and contents(path):
             check_replaceable(path, self.kind, self.inputs)  # not ours, or an input: refused, nothing deleted
         if self.resume:
@@ -131,7 +134,27 @@ class RunFolder:
             self.release()
             raise
         self.prepared = True
+        self.fresh = not self.resume   # empty, absent or cleared: everything in it from here on is this run's
         return self
+
+    def abandon_unstarted(self) -> bool:
+        """Remove what a fresh run wrote when it stops before its first checkpoint (a missing store, 0 windows,
+        Ctrl-C in the first epoch), so that the same command starts again; returns whether it did. A resumed run,
+        or one with a checkpoint, is kept as it is."""
+        if not (self.enabled and self.prepared and self.fresh) or has_checkpoint(self.path):
+            return False
+        for item in contents(self.path):
+            if item.is_dir() and not item.is_symlink():
+                shutil.rmtree(item)
+            else:
+                item.unlink()
+        self.lock.release()
+        if not self.existed:
+            try:
+                self.path.rmdir()
+            except OSError:
+                pass
+        return True
 
     def release(self) -> None:
         if self.enabled:
