@@ -128,3 +128,18 @@ def test_preprocess_rosbag_refuses_a_path_like_sequence_name_before_writing(tmp_
     err = capsys.readouterr().err
     assert code == 2 and "--names: sequence name '../../evil' is not a valid name" in err and "Traceback" not in err
     assert not out.exists() and not (tmp_path.parent / "evil").exists()
+
+
+def test_rerunning_a_finished_preprocess_is_a_no_op(tmp_path, capsys):
+    """As the demo reuses finished steps: the same command on a complete store exits 0 and says so."""
+    raw = tmp_path / "raw"
+    assert main(["synth", "kitti", str(raw), "-s", "00", "--frames", "12", "--image-size", "64x20", "--lidar-beams",
+                 "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
+    args = ["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"), "-o",
+            str(tmp_path / "s.zarr"), "--no-progress", "--lidar-height", "16", "--lidar-width", "64"]
+    assert main(args) == 0
+    capsys.readouterr()
+    assert main(args) == 0
+    assert "already complete, made with the same data and parameters; nothing to do" in capsys.readouterr().out
+    assert main([*args[:-1], "32"]) == 2
+    assert "made with other parameters (lidar.width: 64 then, 32 now)" in capsys.readouterr().err

@@ -87,12 +87,18 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
     for w in spec.warnings:
         typer.echo(f"warning: {w}", err=True)
     params = {**params, "store": asdict(StoreParams(shard_frames=shard_frames))}
-    with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free space "
-                             "and re-run the same command"):
-        summary = run_preprocess(params, PreprocessRequest(
-            spec, out, workers=workers, resume=resume, overwrite=overwrite, progress=progress,
-            on_error="mark" if skip_bad else "raise", engine=engine, dask_address=dask_address,
-            echo=lambda line: typer.echo(line, err=True), inputs=list(inputs)))
+    from admbench.store.writer import CompleteStore
+
+    try:
+        with reporting_disk_full(out, "the store", "it stays incomplete (refused by readers) and resumable: free "
+                                 "space and re-run the same command"):
+            summary = run_preprocess(params, PreprocessRequest(
+                spec, out, workers=workers, resume=resume, overwrite=overwrite, progress=progress,
+                on_error="mark" if skip_bad else "raise", engine=engine, dask_address=dask_address,
+                echo=lambda line: typer.echo(line, err=True), inputs=list(inputs)))
+    except CompleteStore as done:   # the same command again: as the demo does, a finished step is reused
+        typer.echo(str(done))
+        return
     typer.echo(summary.format())
 
 

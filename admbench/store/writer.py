@@ -98,6 +98,10 @@ def check_output(path: str | Path, *, overwrite: bool = False, inputs: Iterable[
                          "written only into a new or empty folder, choose another output folder")
 
 
+class CompleteStore(StoreError):
+    """The store asked for is already complete, with the same dataset and parameters: a rerun has nothing to do."""
+
+
 class StoreWriter:
     """Create a new store, or resume an interrupted one written with the same parameters.
 
@@ -169,7 +173,8 @@ class StoreWriter:
                 diff = _param_diff(attrs.get("params") or {}, self.params)
                 raise StoreError(f"{where}: is already a complete store, made with other parameters ({diff}); "
                                  "pass --overwrite to rebuild it, or choose another output folder")
-            raise StoreError(f"{where}: is already a complete store; pass --overwrite to rebuild it")
+            raise CompleteStore(f"{where}: already complete, made with the same data and parameters; nothing to do "
+                                "(--overwrite rebuilds it)")
         if not resume:
             raise StoreError(f"{where}: an interrupted store exists; resume it or pass --overwrite")
         if attrs.get("dataset") != self.dataset or attrs.get("params") != self.params:

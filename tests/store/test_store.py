@@ -91,7 +91,9 @@ def test_resume_refuses_changed_parameters(tmp_path):
         run_preprocess(other, PreprocessRequest(toy_spec(10), out, progress=False))
     run_preprocess(SMALL, PreprocessRequest(toy_spec(10), out, progress=False))  # same parameters: resumes
     assert open_store(out).complete
-    with pytest.raises(StoreError, match="already a complete store; pass --overwrite"):
+    from admbench.store.writer import CompleteStore
+
+    with pytest.raises(CompleteStore, match="already complete, made with the same data and parameters"):
         run_preprocess(SMALL, PreprocessRequest(toy_spec(10), out, progress=False))
     with pytest.raises(StoreError, match=r"complete store, made with other parameters \(lidar.width: 64 then, 32 now"):
         run_preprocess(other, PreprocessRequest(toy_spec(10), out, progress=False))
