@@ -157,7 +157,7 @@ def _store_done(path: Path) -> bool:
 
 def _train(cfg: dict, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
     """Train, resume an interrupted run, or reuse a finished one (returns False); one line per epoch."""
-    from admbench.train.checkpoint import load_checkpoint
+    from admbench.checkpoints.files import load_checkpoint
     from admbench.train.run import run_training
 
     def epoch_line(r: dict) -> None:
@@ -189,12 +189,12 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
     returns the summary also written to ``out/summary.json``."""
     from admbench.config import load_config
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.predict.run import run_prediction
     from admbench.preprocess.pipeline import run_preprocess
+    from admbench.preprocess.readers.base import open_dataset
     from admbench.synth import generate_carla_loc, generate_kitti
     from admbench.synth.carla_loc import CarlaSensors
     from admbench.synth.trajectory import MotionLimits
-    from admbench.train.run import run_prediction
 
     s = settings or DemoSettings()
     out = Path(out)
@@ -292,7 +292,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     setup = RoutingSetup(config=s.config, sensors=s.finetune_sensors, degrade=s.degrade, degrade_prob=s.degrade_prob,
                          epochs=s.routing_epochs, span=s.degrade_span, seed=s.train_seed, stride=s.stride,
                          overrides=(f"train.schedule={s.finetune_schedule}",))
-    from admbench.train.checkpoint import resolve_checkpoint
+    from admbench.checkpoints.files import resolve_checkpoint
 
     experiment = run_routing_experiment(store_kitti, routing_dir, train_sequences=list(s.kitti_train),
                                         test_sequences=list(s.kitti_test), setup=setup,

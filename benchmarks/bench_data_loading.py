@@ -18,7 +18,7 @@ import torch
 
 from admbench.cli.main import main as cli
 from admbench.synth import generate_kitti
-from admbench.train.data import WindowDataset
+from admbench.windows.dataset import WindowDataset
 
 
 def build(tmp: Path, frames: int) -> Path:

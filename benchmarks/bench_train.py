@@ -99,8 +99,8 @@ def main() -> None:
     ap.add_argument("--precisions", default="fp32,bf16", help="comma-separated precisions to time")
     args = ap.parse_args()
     from admbench.models.build import build_model
-    from admbench.train.data import WindowDataset
-    from admbench.train.predict import predict_sequence
+    from admbench.predict.stitch import predict_sequence
+    from admbench.windows.dataset import WindowDataset
 
     with tempfile.TemporaryDirectory() as tmp:
         store = build_store(Path(tmp))

@@ -61,10 +61,10 @@ def measure(store: Path, config: str, sensors: str, precision: str, device: torc
     from admbench.config import load_config
     from admbench.models.build import model_from_config
     from admbench.train.config import TrainConfig
-    from admbench.train.data import EpochIndexSampler
     from admbench.train.precision import autocast, grad_scaler, outputs_fp32
-    from admbench.train.run import make_dataset
     from admbench.train.trainer import make_loader, make_optimizer, to_model_batch
+    from admbench.windows.dataset import EpochIndexSampler
+    from admbench.windows.from_config import make_dataset
     from torch.utils.data import DistributedSampler
 
     cfg = load_config(config, [f"model.sensors={sensors}", f"train.precision={precision}",

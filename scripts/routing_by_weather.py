@@ -17,7 +17,8 @@ from pathlib import Path
 from admbench.config import load_config
 from admbench.demo import DemoSettings
 from admbench.demo_analyses import routing_by_condition, split_sequences
-from admbench.train.run import run_prediction, run_training
+from admbench.predict.run import run_prediction
+from admbench.train.run import run_training
 
 
 def main() -> None:

@@ -81,7 +81,7 @@ def test_the_walk_catches_an_undocumented_spelling():
 
 
 def test_every_spelling_of_sequences_reaches_predict(monkeypatch, tmp_path, capsys):
-    import admbench.train.run as run
+    import admbench.predict.run as run
 
     got = []
     monkeypatch.setattr(run, "run_prediction", lambda ckpt, stores, out, **kw: got.append(kw["sequences"]) or [])

@@ -103,7 +103,7 @@ def test_epochs_bound_is_enforced_for_config_and_option(tmp_path, capsys):
 
 
 def test_bad_augment_config_is_a_config_error():
-    from admbench.train.data import Augment
+    from admbench.windows.dataset import Augment
 
     with pytest.raises(ConfigError, match=r"data.augment: unknown key\(s\) data.augment.imu_nois \(known: "):
         Augment.from_config({"imu_nois": 0.1})

@@ -5,18 +5,31 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
 0. ground floor: configuration (`config`, `defaults`), errors, geometry, the device rules, and small helpers
    that know no stage (atomic writes, JSON / YAML I/O, time matching, number rows, output ownership, sensor
    and seed-set vocabulary, disk-full reporting)
-1. `store`: the Zarr format, writer and reader
+1. file formats that a lower stage reads and a higher one writes: `store` (the Zarr format, writer and reader)
+   and `predict.folder` (the prediction folder: marker, completion record, hashes, and resolving what `eval` is
+   given). The folder's format sits here, not with the rest of `predict`, because both sides need it: `eval`
+   (its command and its tables, `eval.tables.build`) reads the folders `predict` writes, and `predict` writes
+   them with `eval`'s trajectory I/O and plots. The format imports only the ground floor, so placing it low
+   keeps eval's table building in eval (moving that above `predict` would split eval in two) and keeps one home
+   for prediction. `admbench/predict/__init__.py` imports nothing, so importing the format runs nothing above
+   it (checked below).
 2. `eval`: metrics and tables over trajectories (reads stores for ground truth)
 3. `models`: ADM-Fusion and its losses
 4. `preprocess`: raw datasets -> stores
-5. `train`: training, prediction, run folders
-6. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
+5. what a prediction is made from, each on its own: `windows` (what the model is fed: windows of a store, the
+   gyro prior, the mirror, the motion frame, the dataset a config describes) and `checkpoints` (a run's
+   checkpoint files and pointers, which ones it keeps)
+6. `predict`: a checkpoint's model over whole sequences into a prediction folder. Below `train`, whose
+   validation predicts, and above `models`, `windows` and `checkpoints`, which it loads and feeds.
+7. `train`: training, validation, run folders and seed sets
+8. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
    `synth`. `synth` sits here because its ROS-bag writer reuses the preprocessing IMU and reader code
    (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores, predictions and
    run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a user runs.
-7. `cli`: the command line, over everything
+9. `cli`: the command line, over everything
 
-Imports inside functions count too: a lazy import is still an arrow.
+Imports inside functions count too: a lazy import is still an arrow. A dotted name in LAYERS (`predict.folder`)
+places that module apart from its package; the longest listed name wins.
 """
 
 from __future__ import annotations
@@ -31,26 +44,38 @@ PACKAGE = Path(admbench.__file__).parent
 LAYERS: list[set[str]] = [
     {"", "config", "defaults", "errors", "geometry", "device", "atomic", "json_io", "yaml_io", "time_match",
      "number_rows", "ownership", "sensor_sets", "seed_sets", "disk_full"},
-    {"store"},
+    {"store", "predict.folder"},
     {"eval"},
     {"models"},
     {"preprocess"},
+    {"windows", "checkpoints"},
+    {"predict"},
     {"train"},
     {"experiments", "demo", "baseline", "benchmark", "view", "synth"},
     {"cli"},
 ]
 
 
+#: Upward arrows waiting for a merge: the degradations (`admbench.train.degrade`) are becoming their own package
+#: on another branch; until the merge the window dataset and `run_prediction` import them where they are now.
+#: Remove these once the imports name the new package (the test below fails when an arrow here is gone).
+PENDING_MERGE: set[tuple[str, str]] = {
+    ("admbench.windows.dataset", "admbench.train.degrade"),
+    ("admbench.predict.run", "admbench.train.degrade"),
+}
+
+
 def layer_of(module: str) -> int:
-    """The layer of a dotted module name (`admbench.train.run` -> train's)."""
-    parts = module.split(".")
-    top = parts[1] if len(parts) > 1 else ""
-    if top.startswith("demo_"):   # the demo's own helper modules (demo_claims, demo_spec, ...)
-        top = "demo"
-    for i, names in enumerate(LAYERS):
-        if top in names:
-            return i
-    raise AssertionError(f"{module}: in no layer; add admbench.{top} to LAYERS in tests/test_layers.py")
+    """The layer of a dotted module name (`admbench.train.run` -> train's; the longest name LAYERS lists wins:
+    `admbench.predict.folder` -> the formats' layer, `admbench.predict.run` -> predict's)."""
+    rest = module.split(".")[1:]
+    if rest and rest[0].startswith("demo_"):   # the demo's own helper modules (demo_claims, demo_spec, ...)
+        rest[0] = "demo"
+    for name in [".".join(rest[:k]) for k in range(len(rest), 0, -1)] or [""]:
+        for i, names in enumerate(LAYERS):
+            if name in names:
+                return i
+    raise AssertionError(f"{module}: in no layer; add admbench.{rest[0]} to LAYERS in tests/test_layers.py")
 
 
 def module_name(path: Path) -> str:
@@ -74,16 +99,16 @@ def imported_modules(path: Path) -> list[tuple[str, int]]:
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
-            if target == "admbench":   # `from admbench import errors` imports admbench.errors
-                out += [(f"admbench.{alias.name}" if _is_module(alias.name) else "admbench", node.lineno)
-                        for alias in node.names]
-            else:
-                out.append((target, node.lineno))
+            # `from admbench import errors` imports admbench.errors, `from admbench.predict import folder`
+            # admbench.predict.folder (which LAYERS may place apart from its package)
+            out += [(f"{target}.{alias.name}" if _is_module(f"{target}.{alias.name}") else target, node.lineno)
+                    for alias in node.names]
     return [(name, line) for name, line in out if name == "admbench" or name.startswith("admbench.")]
 
 
-def _is_module(name: str) -> bool:
-    return (PACKAGE / f"{name}.py").is_file() or (PACKAGE / name / "__init__.py").is_file()
+def _is_module(dotted: str) -> bool:
+    path = PACKAGE.parent.joinpath(*dotted.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 def import_graph() -> dict[str, list[tuple[str, int]]]:
@@ -93,7 +118,7 @@ def import_graph() -> dict[str, list[tuple[str, int]]]:
 def upward_imports(graph: dict[str, list[tuple[str, int]]]) -> list[str]:
     return [f"{source} (layer {layer_of(source)}) imports {target} (layer {layer_of(target)}) at line {line}"
             for source, targets in graph.items() for target, line in targets
-            if layer_of(target) > layer_of(source)]
+            if layer_of(target) > layer_of(source) and (source, target) not in PENDING_MERGE]
 
 
 def test_every_module_is_in_a_layer():
@@ -106,12 +131,37 @@ def test_no_import_runs_from_a_lower_layer_to_a_higher_one():
     assert not problems, "upward imports:\n" + "\n".join(problems)
 
 
+def test_the_arrows_pending_a_merge_still_exist():
+    arrows = {(s, t) for s, targets in import_graph().items() for t, _ in targets}
+    gone = sorted(PENDING_MERGE - arrows)
+    assert not gone, f"no longer imported; remove from PENDING_MERGE in tests/test_layers.py: {gone}"
+
+
+def test_a_package_holding_a_lower_module_imports_nothing_above_it():
+    """Importing `admbench.predict.folder` runs `admbench/predict/__init__.py` first: the packages around a module
+    that LAYERS places lower import nothing above that module's layer."""
+    graph = import_graph()
+    for name in sorted(n for names in LAYERS for n in names if "." in n):
+        low, parts = layer_of(f"admbench.{name}"), name.split(".")
+        for k in range(1, len(parts)):
+            package = "admbench." + ".".join(parts[:k])
+            above = [f"{target} at line {line}" for target, line in graph[package] if layer_of(target) > low]
+            assert not above, f"{package} (holding admbench.{name}, layer {low}) imports {', '.join(above)}"
+
+
 def test_the_graph_sees_every_kind_of_import(tmp_path):
     """The checker itself: absolute, relative, `from admbench import x` and lazy imports are all arrows."""
     graph = import_graph()
     arrows = {(s, t) for s, targets in graph.items() for t, _ in targets}
     assert ("admbench.cli.train", "admbench.train.run") in arrows            # lazy, inside the command
     assert ("admbench.store.format", "admbench.defaults") in arrows         # from admbench import defaults
+    assert ("admbench.view.source", "admbench.predict.folder") in arrows    # from admbench.predict import folder
     assert upward_imports({"admbench.models.streaming": [("admbench.train.run", 1)]}) == [
-        "admbench.models.streaming (layer 3) imports admbench.train.run (layer 5) at line 1"]
+        "admbench.models.streaming (layer 3) imports admbench.train.run (layer 7) at line 1"]
     assert upward_imports({"admbench.train.run": [("admbench.models.build", 1)]}) == []
+    # a module LAYERS places apart from its package: the prediction folder's format, below eval, which reads it
+    assert ("admbench.eval.tables.build", "admbench.predict.folder") in arrows   # lazy, inside row_sources
+    assert layer_of("admbench.predict.folder") == layer_of("admbench.store") < layer_of("admbench.eval")
+    assert layer_of("admbench.predict") == layer_of("admbench.predict.run") > layer_of("admbench.windows.dataset")
+    assert upward_imports({"admbench.eval.tables.build": [("admbench.predict.run", 1)]}) == [
+        "admbench.eval.tables.build (layer 2) imports admbench.predict.run (layer 6) at line 1"]

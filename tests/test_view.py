@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from admbench.cli.main import main
-from admbench.eval import prediction_folder as pf
 from admbench.eval.trajectory_io import write_kitti
 from admbench.ownership import write_marker
+from admbench.predict import folder as pf
 from admbench.store import ArraySpec, StoreWriter
 from admbench.view.frame_errors import frame_errors
 from admbench.view.points import lidar_to_body, subsample, to_world, vertex_points

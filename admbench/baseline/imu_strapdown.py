@@ -95,7 +95,7 @@ def strapdown_sequence(view, dataset: str | None) -> StrapdownResult:
 
 def strapdown_from_arrays(view, dataset: str | None, imu: np.ndarray, valid: np.ndarray) -> StrapdownResult:
     """Strapdown of given IMU windows (e.g. degraded ones) with a store sequence's calibration, times and start."""
-    from admbench.train.gyro_prior import imu_orientation_in_pose_frame
+    from admbench.windows.gyro_prior import imu_orientation_in_pose_frame
 
     attrs = dict(view.attrs)
     T = np.eye(4)

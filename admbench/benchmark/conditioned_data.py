@@ -1,6 +1,6 @@
 """The learned model's input under a condition: a `WindowDataset` whose raw arrays pass through the condition.
 
-The dataset of `admbench.train.run.make_dataset` (the one `admbench predict` uses, with the checkpoint's
+The dataset of `admbench.windows.from_config.make_dataset` (the one `admbench predict` uses, with the checkpoint's
 normalisation statistics) is wrapped, not rebuilt: `_apply_degradations` (the hook prediction's own
 ``--degrade`` goes through, before normalisation) also applies the condition, frame by frame with
 frame-keyed seeds; `load` then masks the frames a condition leaves without data, as the dataset masks an
@@ -15,7 +15,7 @@ import torch
 from admbench.benchmark import conditions
 from admbench.benchmark.context import SequenceContext, context_of
 from admbench.store.schema import FRAME_STREAMS
-from admbench.train.data import WindowDataset
+from admbench.windows.dataset import WindowDataset
 
 
 class ConditionedDataset(WindowDataset):

@@ -10,13 +10,10 @@ from admbench.benchmark.methods import Job, Prediction
 
 
 def predict_learned(checkpoint: Path, job: Job) -> Prediction:
-    from admbench.train.predict import predict_sequence
-    from admbench.train.run import (
-        check_input_shapes,
-        load_model,
-        make_dataset,
-        resolve_device,
-    )
+    from admbench.device import resolve_device
+    from admbench.predict.model import check_input_shapes, load_model
+    from admbench.predict.stitch import predict_sequence
+    from admbench.windows.from_config import make_dataset
 
     model, cfg, ckpt = load_model(checkpoint)
     data = make_dataset(cfg, [job.store], job.sequences, augment=False,

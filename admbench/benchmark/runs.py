@@ -32,7 +32,7 @@ def _config(run: Path) -> dict:
 
 
 def _checkpoint(run: Path) -> Path:
-    from admbench.train.checkpoint import resolve_checkpoint
+    from admbench.checkpoints.files import resolve_checkpoint
 
     try:
         return resolve_checkpoint(run, "latest")

@@ -103,8 +103,8 @@ def _save_result_zips(sources, loaded: dict, gt_all: dict, target: Path, inputs:
     import tempfile
 
     from admbench.eval.evo_results import save_results as write_zips
-    from admbench.eval.prediction_folder import replace_folder
     from admbench.ownership import write_marker
+    from admbench.predict.folder import replace_folder
 
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.partial-"))
@@ -175,8 +175,8 @@ def eval_command(
     if not predictions:
         raise ConfigError("give a prediction folder (or several, or a seed set) and --gt (or --table SPEC)")
     from admbench.eval import evaluate, load_ground_truth, load_predictions
-    from admbench.eval import prediction_folder as pf
     from admbench.eval.trajectory_io import prediction_file
+    from admbench.predict import folder as pf
 
     from admbench.cli.vocabulary import wanted_sequences
 

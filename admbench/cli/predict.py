@@ -40,9 +40,9 @@ def predict_command(
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
     from admbench.cli.vocabulary import wanted_sequences
     from admbench.errors import AdmbenchError
+    from admbench.predict.run import run_prediction
+    from admbench.predict.seed_set import predict_seed_set
     from admbench.seed_sets import read_seed_set
-    from admbench.train.prediction_folder import predict_seed_set
-    from admbench.train.run import run_prediction
 
     which = checkpoint_choice(checkpoint_name, checkpoint)
     seed_set = checkpoint.is_dir() and read_seed_set(checkpoint) is not None
@@ -77,8 +77,8 @@ def checkpoint_choice(value: str, source: Path) -> str | Path:
     A file is looked for as given, then in the run folder ``source`` and its checkpoints/ (so `epoch_0002.pt`
     and `checkpoints/best.json` name the run's own files).
     """
+    from admbench.checkpoints.files import epoch_number
     from admbench.errors import AdmbenchError
-    from admbench.train.checkpoint import epoch_number
 
     text = value.strip()
     if text in ("latest", "best"):

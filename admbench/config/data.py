@@ -34,7 +34,7 @@ class Augment:
     degrade: tuple[str, ...] = setting((), "SENSOR=KIND[:LEVEL] specs (admbench.train.degrade); one drawn per "
                                        "window ...", may_be_empty=True)
     degrade_prob: float = setting(0.0, "... with this probability (the sensor is still fed: degraded, not masked).")
-    mirror_prob: float = setting(0.0, "Probability a window is reflected left-right (admbench.train.mirror).")
+    mirror_prob: float = setting(0.0, "Probability a window is reflected left-right (admbench.windows.mirror).")
 
     def __post_init__(self) -> None:
         def number(key: str) -> float:

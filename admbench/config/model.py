@@ -21,7 +21,7 @@ TEMPORAL_BLOCKS = ("transformer", "attention")
 MAMBA_FUSED = ("auto", "off")
 RESNET_DEPTHS = (18, 34)
 #: `model.imu_prior`: none = the heads predict the whole motion (the paper); gyro = the rotation head predicts a
-#: correction to the step's integrated gyro rotation (`admbench.train.gyro_prior`), a physics prior.
+#: correction to the step's integrated gyro rotation (`admbench.windows.gyro_prior`), a physics prior.
 IMU_PRIORS = ("none", "gyro")
 #: A model size is at most this (the paper's widest layer is 1024).
 MODEL_INT_MAX = 8192

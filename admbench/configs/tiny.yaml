@@ -24,6 +24,6 @@ model:
   # "The paper vs admbench")
   rotation_unit: 0.01                 # a car turns ~0.01 rad per 10 Hz frame: Euler head at the scale of metres
   # a physics prior, admbench's not the paper's: the rotation head corrects the step's integrated gyro rotation
-  # (admbench.train.gyro_prior). Measured on the demo (seed 0): held-out r_rel 11.2 -> 0.23 deg/100 m, the gyro's
+  # (admbench.windows.gyro_prior). Measured on the demo (seed 0): held-out r_rel 11.2 -> 0.23 deg/100 m, the gyro's
   # own floor 0.22; t_rel 12.0 -> 7.6 % (docs/model.md, "What the model learns")
   imu_prior: gyro

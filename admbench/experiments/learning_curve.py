@@ -52,8 +52,8 @@ def gyro_floor(store: Path, sequences: Sequence[str]) -> dict[str, float]:
     from admbench.eval.evaluate import evaluate
     from admbench.eval.metrics import validation_summary
     from admbench.geometry.se3 import accumulate, relative_motions
-    from admbench.train.data import WindowDataset
-    from admbench.train.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
+    from admbench.windows.dataset import WindowDataset
+    from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
 
     data = WindowDataset([store], ["imu"], window=1, stride=1, sequences=list(sequences))
     est, gts = {}, {}
@@ -99,9 +99,10 @@ def _score(preds) -> dict[str, float]:
 def run_learning_curve(store: Path, test_store: Path, out: Path, setup: CurveSetup,
                        log: Callable[[str], None] = print) -> dict[str, Any]:
     """Train every (budget, seed), score held-out, write the record and the plot; finished points are reused."""
+    from admbench.checkpoints.files import load_checkpoint
     from admbench.config import load_config
-    from admbench.train.checkpoint import load_checkpoint
-    from admbench.train.run import run_prediction, run_training
+    from admbench.predict.run import run_prediction
+    from admbench.train.run import run_training
 
     out = Path(out)
     refuse_overlap(out, [store, test_store, setup.init_from])

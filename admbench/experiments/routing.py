@@ -128,11 +128,12 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
     ``clean_predictions``: ``clean_run``'s own clean prediction of the test sequences, used instead of predicting again;
     ``clean_checkpoint``: which of ``clean_run``'s checkpoints predicts (latest, best; the twin predicts its latest).
     """
+    from admbench.checkpoints.files import load_checkpoint
     from admbench.config import load_config
-    from admbench.train.checkpoint import load_checkpoint
+    from admbench.predict.run import run_prediction
     from admbench.train.degrade import Degradation
     from admbench.train.epoch_summary import describe_epoch
-    from admbench.train.run import run_prediction, run_training
+    from admbench.train.run import run_training
 
     store, out = Path(store), Path(out)
     test_store = Path(test_store) if test_store else store

@@ -159,7 +159,7 @@ class ADMFusion(nn.Module):
         """Euler (B, T, 3) of R_gyro @ R(correction); an invalid IMU step's prior is the identity."""
         if gyro_rotation is None:
             raise InputError("model.imu_prior is gyro, but the batch has no 'gyro_rotation' (B, T, 3, 3) "
-                             "(admbench.train.gyro_prior; the store needs the IMU's calibration)")
+                             "(admbench.windows.gyro_prior; the store needs the IMU's calibration)")
         b, t = correction.shape[:2]
         if tuple(gyro_rotation.shape) != (b, t, 3, 3):
             raise InputError(f"gyro_rotation has shape {tuple(gyro_rotation.shape)}, expected {(b, t, 3, 3)}")

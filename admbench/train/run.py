@@ -1,31 +1,29 @@
-"""From a config and stores to a trained run folder, and from a checkpoint to predictions.
+"""From a config and stores to a trained run folder.
 
-This is the glue the CLI and the demo share: dataset construction from the config's `train:` and
-`data:` sections, the validation callback (whole-sequence prediction scored by the eval stage),
-and writing predictions (KITTI trajectories, router weights, plots).
+This is the glue the CLI and the demo share: the training and validation datasets from the config's
+`train:` and `data:` sections (`admbench.windows.from_config.make_dataset`), and the validation callback
+(whole-sequence prediction, `admbench.predict`, scored by the eval stage).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
-import time
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import torch
 
-from admbench.config.fields import default_of
+from admbench.checkpoints.files import load_checkpoint
 from admbench.config.sections import Sections
-from admbench.config.train import TrainConfig
 from admbench.device import resolve_device
-from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import BEST, LATEST, load_checkpoint, resolve_checkpoint
-from admbench.train.data import HeldInSplit, WindowDataset
-from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
-                                    write_router_weights)
+from admbench.predict.stitch import SequencePrediction, predict_all
+from admbench.predict.trajectory_plot import trajectory_image
+from admbench.predict.validation_record import write_validation_record
 from admbench.train.trainer import TrainResult, train
+from admbench.windows.dataset import HeldInSplit, WindowDataset
+from admbench.windows.from_config import make_dataset
 
 log = logging.getLogger(__name__)
 
@@ -69,33 +67,6 @@ def with_run_overrides(sections: Sections, epochs: int | None, device: str | Non
     changes = {**({"epochs": int(epochs)} if epochs is not None else {}),
                **({"device": str(device)} if device is not None else {})}
     return dataclasses.replace(sections, train=dataclasses.replace(sections.train, **changes)) if changes else sections
-
-
-def make_dataset(cfg: Mapping[str, Any] | Sections, stores: Sequence[Path], sequences: Sequence[str] | None,
-                 augment: bool, statistics: dict[str, Any] | None = None,
-                 held_in: HeldInSplit | None = None) -> WindowDataset:
-    """Windows of the config's length/stride over ``stores`` for the model's sensors (``held_in``: one part of
-    every sequence, the training head or the validation tail)."""
-    sections = Sections.from_config(cfg)
-    train_cfg, data_cfg = sections.train, sections.data
-    return WindowDataset(stores, list(sections.model.sensors), window=train_cfg.window, stride=train_cfg.stride,
-                         sequences=sequences, augment=data_cfg.augment if augment else None, seed=train_cfg.seed,
-                         motion_frame=data_cfg.motion_frame, statistics=statistics, cache_mb=train_cfg.cache_mb,
-                         held_in=held_in)
-
-
-def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
-                say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
-    """Predict every sequence of a dataset; ``say`` gets one progress line per sequence (name, frames, rate)."""
-    preds, names = [], data.sequence_names
-    for k, (si, name) in enumerate(names, 1):
-        t0 = time.perf_counter()
-        preds.append(predict_sequence(model, data, si, name, window))
-        if say is not None:
-            frames = len(preds[-1].poses)
-            say(f"predicted {name} ({k}/{len(names)}): {frames} poses, "
-                f"{frames / max(time.perf_counter() - t0, 1e-9):.1f} frames/s")
-    return preds
 
 
 def score(preds: list[SequencePrediction]) -> dict[str, float]:
@@ -249,48 +220,6 @@ def fit_scores(model: torch.nn.Module, data: WindowDataset | None, window: int) 
     return {f"{FIT_PREFIX}{k}": v for k, v in score(predict_all(model, data, window)).items()}
 
 
-VALIDATION_RECORD = "validation.json"
-
-
-def write_validation_record(run_dir: Path, val_set: WindowDataset | None) -> dict[str, Any]:
-    """RUN/validation.json: what `best` was chosen on (the rule, each store's sequences and frame ranges), so
-    that a prediction can refuse `best` on the frames it was selected with."""
-    from admbench.atomic import write_text_atomic
-    from admbench import json_io
-
-    if val_set is None or not val_set.sequence_names:
-        record: dict[str, Any] = {"rule": "none: no validation, `best` is not chosen", "sequences": []}
-    else:
-        rule = (val_set.held_in.describe() if val_set.held_in is not None
-                else "the named validation sequences, whole")
-        record = {"rule": rule, "sequences": [
-            {"store": str(val_set.paths[si].resolve()), "dataset": val_set.store(si).attrs.get("dataset"),
-             "sequence": name, "frames": list(val_set.frame_range(si, name))}
-            for si, name in val_set.sequence_names]}
-    Path(run_dir).mkdir(parents=True, exist_ok=True)
-    write_text_atomic(Path(run_dir) / VALIDATION_RECORD, json_io.dumps(record, indent=2))
-    return record
-
-
-def validation_overlap(run_dir: Path, data: WindowDataset) -> list[str]:
-    """Sequences of ``data`` (a prediction's) whose frames the run validated on: `best` was chosen on them."""
-    import json
-
-    path = Path(run_dir) / VALIDATION_RECORD
-    if not path.is_file():
-        return []
-    seen = {(v.get("dataset"), v["sequence"]) for v in json.loads(path.read_text()).get("sequences", [])}
-    return [name for si, name in data.sequence_names if (data.store(si).attrs.get("dataset"), name) in seen]
-
-
-def validation_rule(run_dir: Path) -> str | None:
-    """The run's validation rule (what `best` was chosen on), None for a run from before the record existed."""
-    import json
-
-    path = Path(run_dir) / VALIDATION_RECORD
-    return json.loads(path.read_text()).get("rule") if path.is_file() else None
-
-
 def validation(model: torch.nn.Module, data: WindowDataset, window: int, figure: bool) -> dict[str, Any]:
     """Validation metrics of every sequence, and the first sequence's trajectory plot for TensorBoard."""
     preds = predict_all(model, data, window)
@@ -302,103 +231,6 @@ def validation(model: torch.nn.Module, data: WindowDataset, window: int, figure:
         plane = plane_of_dataset(data.store(first_store).attrs.get("dataset"))
         metrics["figure/trajectory"] = trajectory_image(preds[0], plane)
     return metrics
-
-
-def check_input_shapes(ckpt: dict[str, Any], data: WindowDataset, store_names: str) -> None:
-    """Refuse a store whose sensor inputs differ in shape from the ones the checkpoint was trained on."""
-    trained = (ckpt.get("inputs") or {}).get("shapes") or {}
-    here = data.input_shapes()
-    bad = [f"{s}: trained on {tuple(trained[s])}, the store has {tuple(here[s])}"
-           for s in here if s in trained and list(trained[s]) != list(here[s])]
-    if bad:
-        raise AdmbenchError(f"{store_names}: input shapes differ from the checkpoint {ckpt.get('path', '')} "
-                            f"({'; '.join(bad)}); preprocess the store at the training resolution")
-
-
-def load_model(checkpoint: Path) -> tuple[torch.nn.Module, dict[str, Any], dict[str, Any]]:
-    """Model (on the CPU) with the checkpoint's weights and config; a config mismatch is a clear error."""
-    ckpt = load_checkpoint(checkpoint)
-    cfg = ckpt["config"]
-    model, _ = model_from_config(cfg)
-    try:
-        model.load_state_dict(ckpt["model"])
-    except RuntimeError as exc:
-        raise AdmbenchError(f"{ckpt['path']}: weights do not fit the model its config describes: "
-                            f"{str(exc).splitlines()[0]}") from exc
-    model.eval()
-    return model, cfg, ckpt
-
-
-def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
-                   sequences: Sequence[str] | None = None, plots: bool = True,
-                   device: str | None = default_of(TrainConfig, "device"),
-                   which: str = LATEST, degrade: Sequence[str] = (),
-                   degrade_span: int | None = None, overwrite: bool = False,
-                   say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
-    """Predict whole sequences into ``out_dir`` on ``device``; a run folder gives its ``which`` checkpoint.
-
-    Writes `trajectories/<seq>.txt` (KITTI format; a `/` in a sequence name is a subfolder, as the eval
-    stage reads it), `ground_truth/<seq>.txt` beside it, and `router_weights/<seq>.parquet|csv|png`, so that
-    `admbench eval OUT` scores the run. ``degrade`` (SENSOR=KIND[:LEVEL]) feeds degraded sensors, on every
-    frame or on every other ``degrade_span`` frames; recorded in the summary.
-
-    ``out_dir`` is a prediction folder (`admbench.eval.prediction_folder`): its marker is written before any
-    other file and its completion record `predict_summary.json` (checkpoint identity, stores, sequences,
-    pose counts) after every other. A folder holding another prediction (or anything admbench did not
-    write) is refused; ``overwrite`` deletes an earlier prediction folder there first. ``say`` gets a
-    progress line per predicted sequence (default: the log).
-    """
-    from admbench.eval import prediction_folder as pf
-    from admbench.eval.trajectory_io import prediction_file, write_kitti
-    from admbench.train.degrade import for_prediction
-    from admbench.train.prediction_folder import prediction_request, refuse_seed_set
-
-    refuse_seed_set(checkpoint)
-    run_dir = _run_of(Path(checkpoint))
-    given = checkpoint
-    checkpoint = resolve_checkpoint(checkpoint, which)
-    model, cfg, ckpt = load_model(checkpoint)
-    sections = Sections.from_config(cfg)
-    data = make_dataset(sections, [Path(s) for s in stores], sequences, augment=False,
-                        statistics=(ckpt.get("inputs") or {}).get("statistics"))
-    check_input_shapes(ckpt, data, ", ".join(str(s) for s in stores))
-    overlap = validation_overlap(run_dir, data) if run_dir is not None and Path(given).is_dir() else []
-    if which == BEST and overlap:
-        raise AdmbenchError(f"{given}: its `best` checkpoint was chosen on validation frames of {', '.join(overlap)}, "
-                            f"which this prediction scores ({validation_rule(run_dir)}); predict with --checkpoint "
-                            f"latest or an epoch number, or name the file {checkpoint} to use it anyway")
-    model.to(resolve_device(device, option="--device"))
-    data.test_degradations, degradation = for_prediction(data, degrade, degrade_span)
-    request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
-    out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
-    preds = predict_all(model, data, sections.train.window, say=say or log.info)
-    for p in preds:
-        write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
-        write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)
-        weights = (out_dir / "router_weights" / p.name).with_suffix(".parquet")
-        write_router_weights(weights, p)
-        if plots:
-            plot_router_weights(weights.with_suffix(".png"), p)
-    frames = sum(len(p.poses) - 1 for p in preds)
-    seconds = sum(p.seconds for p in preds)
-    summary = {"checkpoint": str(checkpoint), "checkpoint_identity": request["checkpoint"],
-               "stores": request["stores"], "sequences": [p.name for p in preds],
-               "poses": {p.name: len(p.poses) for p in preds}, "frames": frames,
-               "seconds": seconds, "frames_per_s": frames / seconds if seconds else None,
-               "checkpoint_selection": {"which": str(which) if Path(given).is_dir() else "named file",
-                                        "validation": validation_rule(run_dir) if run_dir is not None else None},
-               "training_augment": (cfg.get("data") or {}).get("augment") or {}, "test_degradation": degradation,
-               "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
-    pf.write_record(out_dir, summary)   # last: the folder is complete from here on
-    return preds
-
-
-def _run_of(path: Path) -> Path | None:
-    """The run folder a checkpoint argument belongs to (the folder, its checkpoints/, or a file in there)."""
-    for folder in (path, path.parent, path.parent.parent):
-        if (folder / "checkpoints").is_dir():
-            return folder
-    return None
 
 
 def say_image_init(sections: Sections | dict, model: Any) -> None:

@@ -54,7 +54,7 @@ def _checkpoint_epoch(run: Path) -> int | None:
     match = _EPOCH_FILE.match(name)
     if match:
         return int(match.group(1))
-    from admbench.train.checkpoint import load_checkpoint
+    from admbench.checkpoints.files import load_checkpoint
 
     return int(load_checkpoint(run)["epoch"])
 

@@ -30,11 +30,11 @@ from admbench.config.data import DataConfig
 from admbench.config.fields import default_of
 from admbench.config.sections import Sections
 from admbench.errors import AdmbenchError, ConfigError
-from admbench.train.checkpoint import load_checkpoint, save_checkpoint, set_rng_state
+from admbench.checkpoints.files import load_checkpoint, save_checkpoint, set_rng_state
 from admbench.train.config import TrainConfig
-from admbench.train.data import EpochIndexSampler
+from admbench.windows.dataset import EpochIndexSampler
 from admbench.device import resolve_device, to_model_batch
-from admbench.train.keeping import BestTracker, prune_checkpoints
+from admbench.checkpoints.keeping import BestTracker, prune_checkpoints
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0
 from admbench.train.schedule import lr_factor, make_scheduler

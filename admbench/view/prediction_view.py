@@ -1,6 +1,6 @@
 """A prediction folder into a recording: predicted trajectory, router weights and per-frame errors.
 
-The folder (`admbench predict`'s output, see `admbench.eval.prediction_folder`) holds
+The folder (`admbench predict`'s output, see `admbench.predict.folder`) holds
 `trajectories/<seq>.txt`, `ground_truth/<seq>.txt` and `router_weights/<seq>.parquet`; its completion record
 names the stores it was predicted from, so the sensors can be shown beside the prediction.
 """
@@ -39,7 +39,7 @@ class PredictionFolder:
 
 def open_prediction_folder(path: Path) -> PredictionFolder:
     """A complete prediction folder, else a ViewerError saying what the folder is missing."""
-    from admbench.eval import prediction_folder as pf
+    from admbench.predict import folder as pf
 
     record = pf.read_record(path)
     if record is None:

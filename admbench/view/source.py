@@ -27,7 +27,7 @@ class ViewSource:
 
 def classify(path: Path, store: Path | None = None) -> ViewSource:
     """Resolve ``path`` (and an explicit ``store``, which wins over the one a prediction names)."""
-    from admbench.eval import prediction_folder as pf
+    from admbench.predict import folder as pf
     from admbench.view.run_view import latest_predictions
 
     path = Path(path)

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from admbench.benchmark.conditioned_data import ConditionedDataset
-from admbench.train.data import WindowDataset
+from admbench.windows.dataset import WindowDataset
 from tests.train.fake_store import make_fake_store
 
 

@@ -9,8 +9,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.eval import write_kitti
-from admbench.eval.prediction_folder import PredictionSource
 from admbench.eval.run_names import default_name, run_names
+from admbench.predict.folder import PredictionSource
 from tests.curves import curve
 
 HEADERS = ("ATE raw (m)", "ATE se3 (m)", "RPE t (m)", "RPE r (deg)", "t_rel (%)", "r_rel (deg/100 m)", "segments")

@@ -8,8 +8,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.eval import plots, write_kitti
-from admbench.eval import prediction_folder as pf
 from admbench.eval.plot_plane import choose_planes, record_datasets, store_dataset
+from admbench.predict import folder as pf
 from tests.curves import curve
 
 #: KITTI's world (cam0: x right, y down, z forward) -> a z-up world (x forward, y left, z up).
@@ -112,7 +112,8 @@ def test_plane_choice_per_dataset_and_store_attribute(tmp_path):
 
 
 def test_tensorboard_image_uses_the_given_plane(monkeypatch, captured):
-    from admbench.train.predict import SequencePrediction, trajectory_image
+    from admbench.predict.stitch import SequencePrediction
+    from admbench.predict.trajectory_plot import trajectory_image
 
     poses = climbing(z_up(curve(80)), 2, 200.0)
     pred = SequencePrediction("s", poses, poses, {}, [], 0.0)

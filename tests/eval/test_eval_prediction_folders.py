@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from admbench.cli.main import main
-from admbench.eval import prediction_folder as pf
 from admbench.eval import write_kitti
+from admbench.predict import folder as pf
 from admbench.seed_sets import write_seed_set
 from tests.curves import curve as _curve
 

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from admbench.cli.main import main
-from admbench.eval import prediction_folder as pf
 from admbench.eval import tables as tb
 from admbench.eval import write_kitti
 from admbench.eval.kitti_drift import kitti_drift
 from admbench.geometry.se3 import euler_to_matrix, make_pose
+from admbench.predict import folder as pf
 from admbench.seed_sets import write_seed_set
 
 SEQS = {"05": 500, "07": 300, "10": 400}

@@ -420,7 +420,7 @@ def _leaves(tree, prefix=""):
 
 def _run_damage(expected: Callable[[Path], dict | None]) -> Callable[[Path], str | None]:
     def damage(ws: Path) -> str | None:
-        from admbench.train.checkpoint import load_checkpoint
+        from admbench.checkpoints.files import load_checkpoint
 
         want = expected(ws)
         if want is None:
@@ -498,8 +498,8 @@ def _resume_damage(ws: Path) -> str | None:
     config and weights, still marked a run, its lock released."""
     import torch
 
+    from admbench.checkpoints.files import load_checkpoint
     from admbench.ownership import read_marker
-    from admbench.train.checkpoint import load_checkpoint
 
     run, ref = ws / "run", ws / "ref_run"
     rows, want = _metrics_rows(run / "metrics.jsonl"), _metrics_rows(ref / "metrics.jsonl")

@@ -4,7 +4,7 @@ import numpy as np
 import torch
 
 from admbench.store import open_store
-from admbench.train.data import WindowDataset
+from admbench.windows.dataset import WindowDataset
 from tests.train.fake_store import make_fake_store
 
 

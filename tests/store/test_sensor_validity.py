@@ -7,7 +7,7 @@ import numpy as np
 from admbench.eval.trajectory_io import load_ground_truth
 from admbench.preprocess.pipeline import run_preprocess
 from admbench.store import check_store, open_store
-from admbench.train.data import WindowDataset
+from admbench.windows.dataset import WindowDataset
 from tests.store.helpers import SMALL, toy_spec
 
 SENSORS = ("lidar", "imu", "rgb")

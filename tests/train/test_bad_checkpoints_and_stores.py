@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 import torch
 
+from admbench.checkpoints import files as ckpt_module
+from admbench.checkpoints.files import LATEST, load_checkpoint, save_checkpoint
 from admbench.cli.main import main
 from admbench.disk_full import DiskFullError
-from admbench.train import checkpoint as ckpt_module
-from admbench.train.checkpoint import LATEST, load_checkpoint, save_checkpoint
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 
@@ -126,8 +126,8 @@ def test_nan_lidar_frame_found_when_predicting(tmp_path, capsys, trained):
 @pytest.mark.parametrize("pointer", [b"\xb0poch_0001.pt", b"", b" \n", b"epoch_0009.pt", b"../epoch_0001.pt",
                                      b"epoch_0001.pt\nepoch_0001.pt", b"epoch\x00.pt", b".", b"epoch_" + b"9" * 400])
 def test_a_damaged_latest_pointer_is_one_error_naming_it(tmp_path, pointer):
+    from admbench.checkpoints.files import resolve_checkpoint
     from admbench.errors import AdmbenchError
-    from admbench.train.checkpoint import resolve_checkpoint
 
     ckpts = tmp_path / "run" / "checkpoints"
     ckpts.mkdir(parents=True)

@@ -6,11 +6,11 @@ import json
 
 import pytest
 
+from admbench.checkpoints.files import load_checkpoint, resolve_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import AdmbenchError
 from admbench.seed_sets import write_seed_set
-from admbench.train.checkpoint import load_checkpoint, resolve_checkpoint
 from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store

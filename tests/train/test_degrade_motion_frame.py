@@ -6,10 +6,10 @@ import zarr
 
 from admbench.errors import ConfigError
 from admbench.geometry.se3 import relative_motions
-from admbench.train.data import Augment, WindowDataset
+from admbench.predict.stitch import predict_sequence
 from admbench.train.degrade import Degradation, parse_all, for_prediction
-from admbench.train.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
-from admbench.train.predict import predict_sequence
+from admbench.windows.dataset import Augment, WindowDataset
+from admbench.windows.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
 
 from tests.train.fake_store import curving_poses, make_fake_store
 from tests.train.test_data_predict import _Oracle

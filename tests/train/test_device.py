@@ -9,8 +9,10 @@ import pytest
 import torch
 
 from admbench.config import load_config
+from admbench.predict import run as predict_module
+from admbench.predict.run import run_prediction
 from admbench.train import run as run_module
-from admbench.train.run import run_prediction, run_training
+from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
@@ -83,7 +85,7 @@ def test_training_validation_and_prediction_feed_the_model_on_its_device(store, 
     assert set(model.seen) == {("meta",)}
 
     model.seen.clear()
-    monkeypatch.setattr(run_module, "load_model", lambda ckpt: (model, cfg, {"config": cfg}))
+    monkeypatch.setattr(predict_module, "load_model", lambda ckpt: (model, cfg, {"config": cfg}))
     run_prediction(tmp_path / "run", [store], tmp_path / "pred", plots=False, device="meta")
     assert model.seen and set(model.seen) == {("meta",)}
 

@@ -8,10 +8,11 @@ import math
 import pytest
 import torch
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.config import load_config
 from admbench.models.temporal import FUSED, PURE, MambaTemporal, fused_kernel_available
-from admbench.train.checkpoint import load_checkpoint
-from admbench.train.run import run_prediction, run_training
+from admbench.predict.run import run_prediction
+from admbench.train.run import run_training
 
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL

@@ -11,7 +11,7 @@ from admbench.errors import ConfigError, InputError
 from admbench.geometry import torch_se3
 from admbench.models.config import ModelConfig
 from admbench.models.model import ADMFusion
-from admbench.train.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame, integrate_gyro
+from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame, integrate_gyro
 
 
 def test_constant_rate_integrates_to_its_exponential():
@@ -92,7 +92,7 @@ def test_a_mirrored_window_gets_the_mirrored_prior(tmp_path):
     """Mirroring reflects the gyro prior as it reflects the targets: M R M of the unmirrored window's."""
     from admbench.config.data import Augment
     from admbench.geometry.se3 import MIRROR_Y
-    from admbench.train.data import WindowDataset
+    from admbench.windows.dataset import WindowDataset
     from tests.train.fake_store import make_fake_store
 
     store = make_fake_store(tmp_path / "s.zarr", {"a": "train"}, frames=30)

@@ -17,8 +17,8 @@ from admbench.config import load_config
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.train import trainer
-from admbench.train.run import make_dataset
 from admbench.train.step_tally import StepTally
+from admbench.windows.from_config import make_dataset
 
 from tests.train.fake_store import make_fake_store
 

@@ -6,13 +6,14 @@ import json
 import pytest
 import torch
 
+from admbench.checkpoints.files import save_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import ConfigError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import save_checkpoint
-from admbench.train.run import make_dataset, run_training
+from admbench.train.run import run_training
 from admbench.train.trainer import init_from_checkpoint
+from admbench.windows.from_config import make_dataset
 
 from tests.train.fake_store import make_fake_store
 from tests.train.test_run_folders import FAST, one_line

@@ -7,9 +7,9 @@ from scipy.spatial.transform import Rotation
 
 from admbench.errors import AdmbenchError
 from admbench.preprocess.transforms.lidar import lidar_image
-from admbench.train.data import Augment, WindowDataset
-from admbench.train.mirror import mirror_motions, mirror_sensor
-from admbench.train.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
+from admbench.windows.dataset import Augment, WindowDataset
+from admbench.windows.mirror import mirror_motions, mirror_sensor
+from admbench.windows.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
 
 from tests.train.fake_store import make_fake_store
 

@@ -11,8 +11,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.config import load_config
-from admbench.eval import prediction_folder as pf
 from admbench.ownership import read_marker
+from admbench.predict import folder as pf
 from admbench.seed_sets import read_seed_set, write_seed_set
 from admbench.train.run import run_training
 
@@ -116,7 +116,7 @@ def test_overwrite_refuses_what_is_not_a_prediction_folder(setup, tmp_path, caps
 
 def test_predictions_killed_midway_are_refused_by_eval(setup, tmp_path, monkeypatch, capsys):
     """Predict killed after writing the first of three sequences: the folder has its marker, no record."""
-    import admbench.train.run as run_module
+    import admbench.predict.run as run_module
 
     store, runs = setup
     out = tmp_path / "pred"
@@ -149,7 +149,7 @@ def test_predictions_killed_midway_are_refused_by_eval(setup, tmp_path, monkeypa
 
 def test_a_rerun_killed_before_its_record_leaves_the_folder_incomplete(setup, tmp_path, monkeypatch):
     """The record of an earlier run is removed before anything is rewritten."""
-    import admbench.train.run as run_module
+    import admbench.predict.run as run_module
 
     store, runs = setup
     out = tmp_path / "pred"

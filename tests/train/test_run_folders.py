@@ -9,12 +9,12 @@ import socket
 import pytest
 import torch
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import AdmbenchError
 from admbench.ownership import MARKER, read_marker, write_marker
 from admbench.store.lock import LOCK_FILE
-from admbench.train.checkpoint import load_checkpoint
 from admbench.train.run import run_training
 from admbench.train.run_folder import RunFolderError, folder_lock
 
@@ -217,7 +217,7 @@ def test_a_damaged_metrics_line_before_the_last_is_one_clear_error(store, tmp_pa
 
 
 def test_run_files_are_written_atomically(store, tmp_path, monkeypatch):
-    import admbench.train.checkpoint as ckpt_module
+    import admbench.checkpoints.files as ckpt_module
     import admbench.train.trainer as trainer_module
 
     written = []

@@ -5,12 +5,12 @@ import json
 import pytest
 import torch
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import AdmbenchError
 from admbench.ownership import read_marker
 from admbench.seed_sets import read_seed_set, seed_folders
-from admbench.train.checkpoint import load_checkpoint
 from admbench.train.run import run_training
 from admbench.train.run_folder import folder_lock
 from admbench.train.seeds import train_seeds

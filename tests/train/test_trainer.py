@@ -7,13 +7,15 @@ from pathlib import Path
 import pytest
 import torch
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import load_checkpoint
-from admbench.train.run import load_model, make_dataset, run_training
+from admbench.predict.model import load_model
+from admbench.train.run import run_training
 from admbench.train.trainer import train
+from admbench.windows.from_config import make_dataset
 
 from tests.train.fake_store import make_fake_store
 

@@ -9,15 +9,17 @@ import pytest
 import torch
 import yaml
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.config import load_config
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.models.build import model_from_config
-from admbench.train.checkpoint import load_checkpoint
+from admbench.predict.run import run_prediction
 from admbench.train.config import TrainConfig
-from admbench.train.run import make_dataset, run_prediction, run_training
+from admbench.train.run import run_training
 from admbench.train.schedule import lr_factor
 from admbench.train.trainer import train
+from admbench.windows.from_config import make_dataset
 
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
@@ -195,7 +197,7 @@ def test_cuda_device_without_cuda_is_one_clear_line(store, tmp_path, capsys):
 def test_persistent_workers_still_augment_per_epoch(store):
     from torch.utils.data import DataLoader, DistributedSampler
 
-    from admbench.train.data import Augment, EpochIndexSampler, WindowDataset
+    from admbench.windows.dataset import Augment, EpochIndexSampler, WindowDataset
 
     data = WindowDataset([store], ["imu"], window=4, augment=Augment(imu_noise=0.5), seed=1)
     sampler = EpochIndexSampler(DistributedSampler(data, num_replicas=1, rank=0, shuffle=True, seed=0))

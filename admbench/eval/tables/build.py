@@ -12,7 +12,7 @@ from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
 def row_sources(row: dict) -> list:
     """The runs of a spec row's `predictions` (one folder, a seed set, or a list of folders)."""
-    from admbench.eval.prediction_folder import resolve_sources
+    from admbench.predict.folder import resolve_sources
 
     preds = row["predictions"]
     return resolve_sources(preds if isinstance(preds, list) else [preds])
@@ -25,7 +25,7 @@ def build_tables(spec: dict, include_reported: bool = True) -> tuple[list[Table]
     each sequence where recorded (for plots).
     """
     from admbench.eval.plot_plane import record_datasets, store_dataset
-    from admbench.eval.prediction_folder import check_pose_counts
+    from admbench.predict.folder import check_pose_counts
 
     layouts = spec_layouts(spec)
     kinds = [k for k in layouts if any(r["table"] == k for r in spec["rows"])] or list(spec.get("tables", []))

@@ -15,6 +15,9 @@ and a marker of kind ``prediction-seed-set``.
 `resolve_sources` turns what `eval` (or a results spec) is given into one `PredictionSource` per run:
 a prediction folder or its `trajectories/`, a prediction seed set (one source per seed), or a plain
 folder of KITTI / TUM files written by any other tool (checked for nothing but its files, as before).
+
+This module imports only the ground floor: it is the one part of `admbench.predict` that `eval` (which reads
+prediction folders) imports, and it sits in a lower layer than the rest of the package (tests/test_layers.py).
 """
 
 from __future__ import annotations

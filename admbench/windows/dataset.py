@@ -23,10 +23,10 @@ from admbench.errors import AdmbenchError, ConfigError
 from admbench.geometry.se3 import make_pose, relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
-from admbench.train.finite_inputs import require_finite
-from admbench.train.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
-from admbench.train.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
-from admbench.train.motion_frame import pose_frame_rotation, to_body
+from admbench.windows.finite_inputs import require_finite
+from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
+from admbench.windows.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
+from admbench.windows.motion_frame import pose_frame_rotation, to_body
 
 
 #: The sections' defaults, for datasets made without a config (tests, tools).
@@ -145,7 +145,7 @@ class WindowDataset(Dataset):
         self._gyro_axes: dict[tuple[int, str], np.ndarray | None] = {}
 
     def gyro_axes(self, store_index: int, sequence: str) -> np.ndarray | None:
-        """A = C^T R_pose_imu: IMU axes -> the targets' axes (`admbench.train.gyro_prior`); None where the store
+        """A = C^T R_pose_imu: IMU axes -> the targets' axes (`admbench.windows.gyro_prior`); None where the store
         does not say how its IMU is mounted."""
         key = (store_index, sequence)
         if key not in self._gyro_axes:

@@ -4,7 +4,7 @@ A step's 16 IMU samples span [t_{k-1}, t_k] at equal spacing; integrating their 
 one exponential map per interval) gives the IMU's rotation over the step, R_imu. The store's calibration turns
 it into the targets' axes: R = A R_imu A^T with A = C^T R_pose_imu, where R_pose_imu is the IMU's orientation
 in the dataset's pose frame (KITTI: T_cam0_imu; CARLA-Loc: the pose *is* the IMU's; a bag: T_body_imu) and C the
-rotation from the common body axes to the pose axes (`admbench.train.motion_frame`). The model then learns only
+rotation from the common body axes to the pose axes (`admbench.windows.motion_frame`). The model then learns only
 what the gyro misses (its bias and noise, the calibration's error) instead of the whole rotation.
 """
 

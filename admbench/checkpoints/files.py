@@ -20,9 +20,9 @@ import torch
 import yaml
 
 from admbench.atomic import write_atomic, write_text_atomic
+from admbench.checkpoints.keeping import BEST
 from admbench.disk_full import reporting_disk_full
 from admbench.errors import AdmbenchError
-from admbench.train.keeping import BEST
 from admbench.yaml_io import load_yaml
 
 CHECKPOINT_FORMAT = 1

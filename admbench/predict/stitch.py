@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
 
-from admbench.geometry.se3 import accumulate, translation_euler_to_pose
-from admbench.train.data import WindowDataset
 from admbench.device import model_device, to_model_batch
-from admbench.train.motion_frame import from_body
+from admbench.geometry.se3 import accumulate, translation_euler_to_pose
+from admbench.windows.dataset import WindowDataset
+from admbench.windows.motion_frame import from_body
 
 
 @dataclass
@@ -83,44 +83,15 @@ def predict_sequence(model: torch.nn.Module, data: WindowDataset, store_index: i
     return SequencePrediction(sequence, poses, gt, weights, sensors, time.perf_counter() - t0)
 
 
-def write_router_weights(path: Path, pred: SequencePrediction) -> Path:
-    """Per-frame router weights of both branches as Parquet (and CSV beside it)."""
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
-    import pyarrow.parquet as pq
-
-    cols = {"frame": np.arange(len(pred.poses))}
-    for branch, w in pred.weights.items():
-        for s, sensor in enumerate(pred.sensors):
-            cols[f"{branch}/{sensor}"] = w[:, s]
-    table = pa.table(cols)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    pq.write_table(table, path)
-    pacsv.write_csv(table, path.with_suffix(".csv"))
-    return path
-
-
-def plot_router_weights(path: Path, pred: SequencePrediction) -> Path:
-    """Router weights along the sequence, one panel per branch (like the paper's Fig. 5): the eval stage's figure."""
-    from admbench.eval.plots import plot_router_weights as plot
-
-    weights = {b: {s: w[:, i] for i, s in enumerate(pred.sensors)} for b, w in pred.weights.items()}
-    return plot(path, weights, f"ASMoE router weights, sequence {pred.name}")
-
-
-def trajectory_image(pred: SequencePrediction, plane: str | None = None) -> np.ndarray:
-    """Prediction vs ground truth as RGB, in ``plane`` (the dataset's ground plane, see
-    `admbench.eval.plot_plane`; by default the widest plane of the ground truth)."""
-    import matplotlib.pyplot as plt
-
-    from admbench.eval.plot_plane import widest_plane
-    from admbench.eval.plots import trajectory_figure
-
-    fig = trajectory_figure(pred.gt, {"predicted": pred.poses}, plane or widest_plane(pred.gt),
-                            f"sequence {pred.name}", size=4.5, dpi=80)
-    if fig.get_layout_engine() is None:
-        fig.tight_layout()
-    fig.canvas.draw()
-    image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    plt.close(fig)
-    return image
+def predict_all(model: torch.nn.Module, data: WindowDataset, window: int,
+                say: Callable[[str], None] | None = None) -> list[SequencePrediction]:
+    """Predict every sequence of a dataset; ``say`` gets one progress line per sequence (name, frames, rate)."""
+    preds, names = [], data.sequence_names
+    for k, (si, name) in enumerate(names, 1):
+        t0 = time.perf_counter()
+        preds.append(predict_sequence(model, data, si, name, window))
+        if say is not None:
+            frames = len(preds[-1].poses)
+            say(f"predicted {name} ({k}/{len(names)}): {frames} poses, "
+                f"{frames / max(time.perf_counter() - t0, 1e-9):.1f} frames/s")
+    return preds
