@@ -157,7 +157,7 @@ def _store_done(path: Path) -> bool:
 
 def _train(sections, run_dir: Path, epochs: int, log: Callable[[str], None], **kwargs) -> bool:
     """Train, resume an interrupted run, or reuse a finished one (returns False); one line per epoch."""
-    from admbench.train.checkpoint import load_checkpoint
+    from admbench.checkpoints.files import load_checkpoint
     from admbench.train.request import TrainingRequest
     from admbench.train.run import run_training
 
@@ -321,7 +321,7 @@ def _finetune(c: _Demo) -> None:
 
 
 def _predict(c: _Demo) -> None:
-    from admbench.train.run import run_prediction
+    from admbench.predict.run import run_prediction
 
     s, device, fine_run, pred_carla, pred_kitti = c.s, c.device, c.fine_run, c.pred_carla, c.pred_kitti
     c.start("predicting the held-out sequences (trajectories + router weights per frame)")
@@ -341,7 +341,7 @@ def _predict(c: _Demo) -> None:
 
 def _routing(c: _Demo) -> None:
     from admbench.experiments.routing import RoutingSetup, run_routing_experiment
-    from admbench.train.checkpoint import resolve_checkpoint
+    from admbench.checkpoints.files import resolve_checkpoint
 
     s, out, routing_dir = c.s, c.out, c.routing_dir
     c.start(f"routing experiment: the fine-tuned model continued for {s.routing_epochs} epoch(s) with "

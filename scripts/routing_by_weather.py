@@ -17,8 +17,9 @@ from pathlib import Path
 from admbench.config import load_sections
 from admbench.demo import DemoSettings
 from admbench.demo_analyses import routing_by_condition, split_sequences
+from admbench.predict.run import run_prediction
 from admbench.train.request import TrainingRequest
-from admbench.train.run import run_prediction, run_training
+from admbench.train.run import run_training
 
 
 def main() -> None:

@@ -58,7 +58,7 @@ def test_eval_command_leaves_the_decisions_to_the_eval_stage():
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     names = {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
     assert "admbench.eval.scoring" in imported
-    assert not imported & {"admbench.eval.prediction_folder", "admbench.eval.frame_times", "admbench.eval.run_names"}
+    assert not imported & {"admbench.predict.folder", "admbench.eval.frame_times", "admbench.eval.run_names"}
     assert not names & {"evaluate", "load_ground_truth", "load_predictions", "with_times"}
 
 

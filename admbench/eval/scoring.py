@@ -80,7 +80,7 @@ class EvalReport:
 def evaluate_folders(request: EvalRequest) -> EvalReport:
     """Resolve, check and score ``request`` (see the module docstring); nothing is written."""
     from admbench.eval import load_ground_truth, load_predictions
-    from admbench.eval import prediction_folder as pf
+    from admbench.predict import folder as pf
     from admbench.eval.frame_times import with_times
     from admbench.eval.run_names import run_names
 
@@ -132,7 +132,7 @@ def _ground_truth_path(sources: Sequence, gt: Optional[Path]) -> Path:
 def _scored_sequences(sources: Sequence, wanted: list[str]) -> list[str]:
     """The sequences to score: ``wanted`` (which a prediction folder's record must list), else every one held;
     every run must hold the same."""
-    from admbench.eval import prediction_folder as pf
+    from admbench.predict import folder as pf
 
     names_of = {}
     for s in sources:
@@ -245,7 +245,7 @@ def save_evo_results(report: EvalReport, target: Path) -> int:
     import tempfile
 
     from admbench.eval.evo_results import save_results as write_zips
-    from admbench.eval.prediction_folder import replace_folder
+    from admbench.predict.folder import replace_folder
     from admbench.ownership import write_marker
 
     r = report.request

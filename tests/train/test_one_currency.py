@@ -8,7 +8,7 @@ import torch
 from admbench.cli.main import main
 from admbench.config import Sections, load_sections
 from admbench.preprocess.pipeline import run_preprocess
-from admbench.train.checkpoint import load_checkpoint
+from admbench.checkpoints.files import load_checkpoint
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.trainer import train
