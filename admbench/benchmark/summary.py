@@ -42,11 +42,6 @@ def corruption_error(errors: Iterable[float | None], reference: Iterable[float |
     return float(sum(e) / sum(r))
 
 
-def _mean(values: list[float | None]) -> float | None:
-    vals = [v for v in values if v is not None]
-    return float(np.mean(vals)) if vals else None
-
-
 def aggregate(values: list[float | None]) -> dict[str, Any]:
     """mean, std (n − 1; None for one value), n over replicates; missing values are counted out."""
     vals = [float(v) for v in values if v is not None and math.isfinite(v)]

@@ -58,13 +58,6 @@ DTYPES = {a.name: a.dtype for a in BASE} | {a.name: a.dtype for a in SENSOR_DATA
     {v: "bool" for v in VALID_ARRAY.values()}
 
 
-def stream_arrays(stream: str, params: dict[str, Any]) -> list[tuple[str, tuple[int, ...], str, bool]]:
-    """(name, frame shape, dtype, image) of the data and validity arrays of `stream`."""
-    spec = SENSOR_DATA[stream]
-    return [(spec.name, tuple(spec.shape(params.get(stream) or {})), spec.dtype, spec.image),
-            (VALID_ARRAY[stream], (), "bool", False)]
-
-
 def expected_shapes(params: dict[str, Any]) -> dict[str, tuple[int, ...]]:
     """Frame shape of each array that the recorded preprocessing `params` determine."""
     shapes = {a.name: a.shape({}) for a in BASE}

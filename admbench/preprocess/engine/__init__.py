@@ -20,10 +20,6 @@ from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
 ENGINES = ("local", "dask")
 
-# Worker state of the local engine, inherited through fork (sources need not be picklable there).
-_STATE: dict[str, Any] = {}
-
-
 def check_engine(engine: str, dask_address: str | None) -> None:
     """Refuse engine options that cannot work (preprocessing and the benchmark), before any data is read."""
     from admbench.errors import ConfigError

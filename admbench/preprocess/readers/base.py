@@ -85,12 +85,6 @@ def register_reader(name: str) -> Callable[[Callable[..., DatasetSpec]], Callabl
     return deco
 
 
-def reader_names() -> list[str]:
-    """The registered raw formats."""
-    _load_builtin_readers()
-    return sorted(_READERS)
-
-
 def open_dataset(name: str, *args: Any, **kwargs: Any) -> DatasetSpec:
     """Open a raw dataset with the reader registered under ``name``."""
     _load_builtin_readers()
