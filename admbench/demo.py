@@ -26,15 +26,16 @@ from typing import Any, Callable
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.config.preprocess import DYNAMICS, WEATHERS
-from admbench.demo_analyses import (heldout_results, log_undefined_drift, routing_by_condition, split_sequences,
-                                     summarise_routing)
+from admbench.demo_analyses import heldout_results, log_undefined_drift, routing_by_condition, summarise_routing
 from admbench.demo_spec import write_results_spec
 from admbench.errors import AdmbenchError
+from admbench.store.splits import split_sequences
 
 #: The classical IMU reference's name in the summary and tables (`admbench.baseline.imu_strapdown`).
 IMU_REFERENCE = "IMU strapdown (ground-truth start)"
 
-#: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses`.
+#: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses` and
+#: `admbench.store.splits`.
 __all__ = ["DemoSettings", "log_undefined_drift", "routing_by_condition", "run_demo", "split_sequences"]
 
 
@@ -268,7 +269,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     steps.start("predict", "predicting the held-out sequences (trajectories + router weights per frame)")
     pred_carla = out / "predictions" / f"carla_{s.pretrain_sensors.lower()}"
     pred_kitti = out / "predictions" / f"kitti_{s.finetune_sensors.lower()}"
-    carla_seqs = split_sequences(store_carla, "test")
+    carla_seqs = split_sequences([store_carla], "test")
     todo = [(run, store, folder, seqs) for run, store, folder, seqs in
             ((pre_run, store_carla, pred_carla, carla_seqs),
              (fine_run, store_kitti_test, pred_kitti, list(s.kitti_test)))

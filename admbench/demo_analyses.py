@@ -13,14 +13,6 @@ from typing import Callable, Sequence
 import numpy as np
 
 
-def split_sequences(store_path: Path, split: str) -> list[str]:
-    """The sequences of a store in split ``split`` ('train' / 'test')."""
-    from admbench.store import open_store
-
-    store = open_store(store_path)
-    return [q for q in store.sequences() if store[q].attrs.get("split") == split]
-
-
 def heldout_results(folders: dict[str, Path], ground_truth: Path, sequences: Sequence[str]) -> dict[str, dict]:
     """Per method (its trajectory folder), the held-out summary (`metrics.HELDOUT_SUMMARY`: pooled drift, mean
     ATE) on ``sequences``."""

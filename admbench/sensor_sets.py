@@ -3,7 +3,11 @@ table row's `config` may be. Ground floor: the model and the tables both read it
 
 from __future__ import annotations
 
-SENSORS = ("radar", "lidar", "rgb", "imu")
+#: Every sensor a store, a model or a benchmark condition names: the one list, in stream order (the frame
+#: streams LiDAR and camera, the IMU, then radar, the order the readers build and report them). A named set
+#: below lists its sensors in the model's own order instead (RLVIO puts radar first, as the paper names it):
+#: that order is the model's input order, recorded in configs and checkpoints.
+SENSORS = ("lidar", "rgb", "imu", "radar")
 
 #: sensor -> its name in tables and reports.
 SENSOR_NAMES: dict[str, str] = {"lidar": "LiDAR", "rgb": "camera", "imu": "IMU", "radar": "radar"}

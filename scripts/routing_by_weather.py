@@ -16,7 +16,8 @@ from pathlib import Path
 
 from admbench.config import load_config
 from admbench.demo import DemoSettings
-from admbench.demo_analyses import routing_by_condition, split_sequences
+from admbench.demo_analyses import routing_by_condition
+from admbench.store.splits import split_sequences
 from admbench.train.run import run_prediction, run_training
 
 
@@ -34,7 +35,7 @@ def main() -> None:
                                     f"model.sensors={args.sensors}"])
     run_training(cfg, args.run_dir, stores=[args.store], epochs=args.epochs, progress=True)
     for split in ("train", "test"):
-        sequences = split_sequences(args.store, split)
+        sequences = split_sequences([args.store], split)
         folder = args.run_dir / f"predictions_{split}"
         run_prediction(args.run_dir, [args.store], folder, sequences=sequences)
         print(split, json.dumps(routing_by_condition(folder / "router_weights", sequences, args.sensor)), flush=True)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from admbench.cli.vocabulary import comma_list, parse_sequences, split_sequences
+from admbench.cli.vocabulary import comma_list, parse_sequences, split_option
 
 
 def test_comma_lists_flatten_repeated_options_and_keep_repeats():
@@ -16,6 +16,6 @@ def test_sequences_drop_repeats_and_nothing_is_none():
 
 
 def test_a_split_given_empty_is_no_sequences_and_not_given_is_none():
-    assert split_sequences(None) is None
-    assert split_sequences("") == [] and split_sequences(" , ") == []
-    assert split_sequences("00,01,00") == ["00", "01"]
+    assert split_option(None) is None
+    assert split_option("") == [] and split_option(" , ") == []
+    assert split_option("00,01,00") == ["00", "01"]

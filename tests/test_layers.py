@@ -4,7 +4,7 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
 
 0. ground floor: configuration (`config`, `defaults`), errors, geometry, the device rules, and small helpers
    that know no stage (atomic writes, JSON / YAML I/O, time matching, number rows, output ownership, sensor
-   and seed-set vocabulary, disk-full reporting)
+   and seed-set vocabulary, disk-full reporting, file and JSON digests, the usable CPU count)
 1. `store`: the Zarr format, writer and reader
 2. `eval`: metrics and tables over trajectories (reads stores for ground truth)
 3. `models`: ADM-Fusion and its losses
@@ -30,7 +30,7 @@ PACKAGE = Path(admbench.__file__).parent
 
 LAYERS: list[set[str]] = [
     {"", "config", "defaults", "errors", "geometry", "device", "atomic", "json_io", "yaml_io", "time_match",
-     "number_rows", "ownership", "sensor_sets", "seed_sets", "disk_full"},
+     "number_rows", "ownership", "sensor_sets", "seed_sets", "disk_full", "digests", "cpus"},
     {"store"},
     {"eval"},
     {"models"},

@@ -21,7 +21,8 @@ import numpy as np
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.benchmark import conditions
-from admbench.benchmark.methods import Job, Method, Prediction, fingerprint_text
+from admbench.benchmark.methods import Job, Method, Prediction
+from admbench.digests import canonical_json_sha256
 
 CELL_FORMAT = 1
 CELLS = "cells"
@@ -54,10 +55,11 @@ def fingerprint(cell: Cell, job: Job, store_id: dict[str, Any]) -> str:
     cond = conditions.get(cell.condition)
     level = cond.level(cell.severity) if cell.severity != "-" else None
     version = {} if cond.version == 1 else {"condition_version": cond.version}   # version 1 is left implicit
-    return fingerprint_text({"format": CELL_FORMAT, "method": cell.method.key, "replicate": cell.replicate,
-                             "method_inputs": cell.method.fingerprint(cell.replicate), "condition": cell.condition,
-                             "severity": cell.severity, "level": level, "seed": job.condition_seed,
-                             "sequences": job.sequences, "store": store_id, **version})
+    return canonical_json_sha256({"format": CELL_FORMAT, "method": cell.method.key, "replicate": cell.replicate,
+                                  "method_inputs": cell.method.fingerprint(cell.replicate),
+                                  "condition": cell.condition, "severity": cell.severity, "level": level,
+                                  "seed": job.condition_seed, "sequences": job.sequences, "store": store_id,
+                                  **version})[:16]
 
 
 def read_cell(path: Path, want: str) -> dict[str, Any] | None:

@@ -21,10 +21,10 @@ import numpy as np
 from admbench.benchmark import camera_ops, imu_ops, lidar_ops
 from admbench.benchmark.context import SequenceContext
 from admbench.errors import ConfigError
+from admbench.sensor_sets import SENSORS
 
 SEVERITIES = ("light", "moderate", "heavy")
 CLEAN = "clean"
-ALL_SENSORS = ("lidar", "rgb", "imu", "radar")
 
 #: (raw, frames, level, context, condition name) -> raw; frames first, in the store's units
 Operation = Callable[[np.ndarray, np.ndarray, Any, SequenceContext, str], np.ndarray]
@@ -49,7 +49,7 @@ class Condition:
     @property
     def sensors(self) -> tuple[str, ...]:
         """Sensors whose data this condition changes (a scene: all of them)."""
-        return ALL_SENSORS if self.scene else tuple(dict.fromkeys([*self.operations, *self.masked]))
+        return SENSORS if self.scene else tuple(dict.fromkeys([*self.operations, *self.masked]))
 
     def level(self, severity: str) -> Any:
         return None if self.name == CLEAN or self.scene else self.levels[severity]

@@ -9,14 +9,13 @@ class and add its factory to `FACTORIES` (one line); `--methods` names factories
 from __future__ import annotations
 
 import abc
-import hashlib
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from admbench.digests import file_sha256
 from admbench.errors import AdmbenchError, ConfigError
 
 
@@ -74,14 +73,6 @@ class Method(abc.ABC):
     @abc.abstractmethod
     def predict(self, job: Job, replicate: str) -> Prediction:
         """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
-
-
-def file_digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
@@ -224,7 +215,7 @@ class AdmFusion(Method):
 
     def fingerprint(self, replicate: str) -> dict[str, Any]:
         path = self.checkpoints[replicate]
-        return {"checkpoint": str(path), "sha256": file_digest(path)}
+        return {"checkpoint": str(path), "sha256": file_sha256(path)}
 
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.benchmark.learned import predict_learned
@@ -285,7 +276,3 @@ def build_methods(inputs: Inputs, names: list[str] | None = None) -> list[Method
     if not rows:
         raise ConfigError("no method to run (--methods, --runs)")
     return rows
-
-
-def fingerprint_text(obj: Any) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]

@@ -40,7 +40,12 @@ def cell_text(report: dict[str, Any], method: str, col: tuple[str, str], metric:
     if not agg or agg["mean"] is None:
         return "–"
     text = f"{agg['mean']:.{digits}f}"
-    return text + (f" ± {agg['std']:.{digits}f}" if agg.get("std") is not None else "")
+    return text + (f" ± {agg['std']:.{digits}f}" if _spread(agg) else "")
+
+
+def _spread(agg: dict[str, Any]) -> bool:
+    """Whether a cell shows its std: over two or more replicates (one replicate has no spread to show)."""
+    return agg.get("std") is not None and (agg.get("n") or 0) > 1
 
 
 def _num(v: float | None, digits: int = 2) -> str:
@@ -177,7 +182,7 @@ def csv_text(report: dict[str, Any]) -> str:
             for c in cols:
                 why = report["status"][m].get(c[0])
                 agg = report["cells"][m].get("/".join(c), {}).get(metric) or {}
-                row += [why or agg.get("mean"), agg.get("std"), agg.get("n")]
+                row += [why or agg.get("mean"), agg.get("std") if _spread(agg) else None, agg.get("n")]
             s = report["summary"][metric][m]
             row += [s["rr"].get(c) for c in corrupted] + [s["ce"].get(c) for c in corrupted] + [s["mRR"], s["mCE"]]
         row += [report["cells"][m].get("/".join(c), {}).get("seconds") for c in cols]

@@ -18,22 +18,25 @@ from admbench.benchmark.cells import (
     store_identity,
 )
 from admbench.benchmark.methods import Job, Method
+from admbench.cpus import usable_cpus
 from admbench.errors import AdmbenchError, ConfigError
-from admbench.preprocess.engine import check_engine, usable_cpus
+from admbench.preprocess.engine import check_engine
 from admbench.sensor_sets import SENSOR_NAMES
 
 
-
 @dataclass
-class Plan:
+class CellPlan:
+    """The benchmark's cells to compute, and the (method, condition) pairs left out as unaffected (the
+    preprocessing's per-sequence plan is `admbench.preprocess.engine.blocks.Plan`, another thing)."""
+
     cells: list[Cell] = field(default_factory=list)
     unaffected: dict[tuple[str, str], str] = field(default_factory=dict)   #: (method key, condition) -> why
 
 
-def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> Plan:
+def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> CellPlan:
     """Every (method, replicate, condition, severity) cell to compute; a condition that changes none of a
     method's sensors is recorded as unaffected (the method's input is exactly the clean one) instead."""
-    plan = Plan()
+    plan = CellPlan()
     for m in methods:
         for name in names:
             cond = conditions.get(name)
@@ -64,7 +67,7 @@ def _run(index: int) -> tuple[int, dict[str, Any]]:
     return index, run_cell(cell, job, want, out)
 
 
-def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
+def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
             scenes: dict[str, Path] | None = None, engine: str = "local",
             dask_address: str | None = None) -> list[dict[str, Any]]:
     """The records of every planned cell: read where finished with the same fingerprint, computed otherwise.

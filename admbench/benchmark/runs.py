@@ -9,11 +9,10 @@ not trained is reported, not invented); a row left with none is an error.
 from __future__ import annotations
 
 import copy
-import hashlib
-import json
 from pathlib import Path
 from typing import Callable
 
+from admbench.digests import canonical_json_sha256
 from admbench.errors import AdmbenchError
 from admbench.ownership import output_kind
 from admbench.seed_sets import read_seed_set, seed_folder
@@ -66,7 +65,7 @@ def _identity(cfg: dict) -> str:
     """The config without its seed: runs with equal identities are one method."""
     c = copy.deepcopy(cfg)
     c.get("train", {}).pop("seed", None)
-    return hashlib.sha256(json.dumps(c, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    return canonical_json_sha256(c)[:12]
 
 
 def learned_methods(runs: list[Path], seeds: list[int] | None, say: Callable[[str], None]) -> list:

@@ -10,17 +10,18 @@ For an error metric e (t_rel, ATE), in the manner of Robo3D:
 A condition that changes none of a method's sensors leaves its input exactly the clean one, so its error
 there *is* its clean error: RR_c = 1 and CE_c uses the clean value (the table still shows "n/a", not the
 number). A clean-only row (KISS-ICP on raw scans) has neither. Values are means over a method's replicates
-(training seeds); std is the sample standard deviation (n − 1), absent for one replicate.
+(training seeds); std is the sample standard deviation (n − 1), 0 for one replicate (`seed_sets.aggregate`,
+the rule of every aggregate over seeds), where the tables show none.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any, Iterable
 
 import numpy as np
 
 from admbench.benchmark import conditions
+from admbench.seed_sets import aggregate
 
 METRICS = {"t_rel": "t_rel_percent", "ate": "ate_aligned_m"}
 CLEAN_KEY = (conditions.CLEAN, "-")
@@ -42,13 +43,11 @@ def corruption_error(errors: Iterable[float | None], reference: Iterable[float |
     return float(sum(e) / sum(r))
 
 
-def aggregate(values: list[float | None]) -> dict[str, Any]:
-    """mean, std (n − 1; None for one value), n over replicates; missing values are counted out."""
-    vals = [float(v) for v in values if v is not None and math.isfinite(v)]
-    if not vals:
-        return {"mean": None, "std": None, "n": 0}
-    return {"mean": float(np.mean(vals)), "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
-            "n": len(vals)}
+def over_replicates(values: list[float | None]) -> dict[str, Any]:
+    """A cell's metric over its replicates: `seed_sets.aggregate`'s mean, std and n (missing values counted
+    out; std is 0.0 for one replicate, and the tables show no ± there)."""
+    agg = aggregate(values)
+    return {"mean": agg["mean"], "std": agg["std"], "n": agg["n"]}
 
 
 def cell_table(records: list[dict[str, Any]]) -> dict[str, dict[tuple[str, str], dict[str, Any]]]:
@@ -59,8 +58,9 @@ def cell_table(records: list[dict[str, Any]]) -> dict[str, dict[tuple[str, str],
     table: dict[str, dict[tuple[str, str], dict[str, Any]]] = {}
     for m, cells in grouped.items():
         for key, recs in cells.items():
-            entry = {name: aggregate([x["metrics"]["pooled"][field] for x in recs]) for name, field in METRICS.items()}
-            entry["r_rel"] = aggregate([x["metrics"]["pooled"]["r_rel_deg_per_100m"] for x in recs])
+            entry = {name: over_replicates([x["metrics"]["pooled"][field] for x in recs])
+                     for name, field in METRICS.items()}
+            entry["r_rel"] = over_replicates([x["metrics"]["pooled"]["r_rel_deg_per_100m"] for x in recs])
             entry["seconds"] = float(sum(x["seconds"] for x in recs))
             entry["replicates"] = sorted(x["replicate"] for x in recs)
             entry["router_weights"] = _mean_weights([x.get("router_weights") for x in recs])

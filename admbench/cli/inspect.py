@@ -16,6 +16,7 @@ def describe(path: Path) -> str:
     import numpy as np
 
     from admbench.store import StoreError, open_store
+    from admbench.store.schema import VALID_ARRAY
 
     store = open_store(path, allow_incomplete=True, verify=False)  # damage is reported by --check, not here
     a = store.attrs
@@ -30,10 +31,10 @@ def describe(path: Path) -> str:
         try:
             valid = seq.read("frame_valid")
             line = f"  valid frames {int(valid.sum())}/{len(valid)}"
-            for stream in ("lidar", "rgb", "radar", "imu"):
-                if f"{stream}_valid" in seq:
+            for stream, valid_array in VALID_ARRAY.items():   # the store schema's order: frame streams, then IMU
+                if valid_array in seq:
                     what = "IMU windows" if stream == "imu" else f"{stream} frames"
-                    line += f", valid {what} {int(np.sum(seq.read(f'{stream}_valid')))}/{len(valid)}"
+                    line += f", valid {what} {int(np.sum(seq.read(valid_array)))}/{len(valid)}"
         except StoreError as exc:
             line = f"  validity unreadable: {exc}"
         if seq.attrs.get("imu_source"):

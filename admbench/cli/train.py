@@ -9,7 +9,7 @@ from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import split_sequences
+from admbench.cli.vocabulary import split_option
 from admbench.config.options import section_option
 from admbench.config.train import TrainConfig
 
@@ -70,8 +70,8 @@ def train_command(
     on_device = resolve_device(device if device is not None else sections.train.device)
     from admbench.train.resume_changes import explicit_changes
 
-    common = dict(stores=store, val_stores=val_store, train_sequences=split_sequences(train_sequences),
-                  val_sequences=split_sequences(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
+    common = dict(stores=store, val_stores=val_store, train_sequences=split_option(train_sequences),
+                  val_sequences=split_option(val_sequences), init_from=init_from, epochs=epochs, progress=not quiet,
                   device=device, resolved_device=on_device, changes=explicit_changes(cfg, set_) if resume else None)
     with distributed_from_env(on_device) as (rank, world):
         if seed_list is not None:   # each seed's config differs in train.seed: parsed per seed

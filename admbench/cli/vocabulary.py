@@ -4,7 +4,7 @@ Every command that takes sequences declares them with `sequences_option`, `seq_a
 and reads them with `wanted_sequences`, so `-s`, `--sequences`, `--seq` and `--sequence` mean the same
 everywhere (the last two hidden, with a notice). Training splits are named `--train-sequences`,
 `--val-sequences` and `--test-sequences` (`tests/test_cli_vocabulary.py` walks every command for these) and
-read with `split_sequences`; every other comma-list option is read with `comma_list`.
+read with `split_option`; every other comma-list option is read with `comma_list`.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
     return list(dict.fromkeys(comma_list(*values))) or None
 
 
-def split_sequences(value: Optional[str]) -> list[str] | None:
+def split_option(value: Optional[str]) -> list[str] | None:
     """A split's sequences (`--val-sequences 05,07`): None when the option is not given (the stores' split
     decides), an empty list when it is given empty (`--val-sequences ''`: none)."""
     return None if value is None else parse_sequences(value) or []

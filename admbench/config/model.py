@@ -45,7 +45,7 @@ class ModelConfig(MappingSection):
     SECTION: ClassVar[str] = "model"
 
     sensors: list[str] = setting(list(SENSOR_SETS["RLVIO"]), "A sensor set (LO, VO, LIO, VIO, LVIO, RLVIO) or a "
-                                 "list of radar, lidar, rgb, imu.", string_ok=True)
+                                 f"list of {', '.join(ALL_SENSORS)}.", string_ok=True)
     d_model: int = size(256, "Feature width of every stage.")
     heads: int = size(4, "Attention heads (d_model must be divisible by it).")
     dropout: float = setting(0.0, "Dropout of attention and MLP layers.")

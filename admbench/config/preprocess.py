@@ -13,6 +13,7 @@ from typing import Any
 from admbench.config.checks import check_choices
 from admbench.config.fields import setting
 from admbench.errors import ConfigError
+from admbench.sensor_sets import SENSORS
 
 #: CARLA-Loc's recorded weathers and dynamics (folder names below each town).
 WEATHERS = ("ClearNoon", "FoggyNoon", "RainyNight")
@@ -116,7 +117,7 @@ class KittiReader:
 class CarlaLocReader:
     """Options of the CARLA-Loc reader (`admbench preprocess carla-loc`)."""
 
-    sensors: tuple[str, ...] = setting(("lidar", "rgb", "imu", "radar"), "Streams to build: lidar, rgb, imu, radar.")
+    sensors: tuple[str, ...] = setting(SENSORS, f"Streams to build: {', '.join(SENSORS)}.")
     test_towns: tuple[str, ...] = setting(("Town05",), "Towns of the test split; every other town is train.")
     input_handedness: str = setting("left", "left: raw CARLA, converted; right: already converted.",
                                     choices=("left", "right"))

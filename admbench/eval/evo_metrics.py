@@ -16,6 +16,8 @@ from evo.core import lie_algebra, metrics
 from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D
 
+from admbench.geometry.se3 import nearest_rigid
+
 ALIGNMENTS = ("none", "se3", "sim3")
 RPE_UNITS = ("frames", "m")
 
@@ -24,19 +26,11 @@ def _path(poses: np.ndarray) -> PosePath3D:
     return PosePath3D(poses_se3=[np.array(p, dtype=np.float64) for p in poses])
 
 
-def _rigid(pose: np.ndarray) -> np.ndarray:
-    """The pose with its rotation projected onto SO(3) (SVD), so rebasing does not spread rounding."""
-    u, _, vt = np.linalg.svd(pose[:3, :3])
-    out = np.array(pose, dtype=np.float64)
-    out[:3, :3] = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
-    return out
-
-
 def _rebased(path: PosePath3D) -> PosePath3D:
     """T_0^-1 T_k with T_0 made exactly rigid: a first pose printed with 9 decimals (diagonal 0.99999994)
     would otherwise scale every later position by its round-off."""
     out = copy.deepcopy(path)
-    out.transform(lie_algebra.se3_inverse(_rigid(out.poses_se3[0])), right_mul=False)
+    out.transform(lie_algebra.se3_inverse(nearest_rigid(out.poses_se3[0])), right_mul=False)
     return out
 
 

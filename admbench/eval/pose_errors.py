@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from admbench.geometry.se3 import nearest_rigid
+
 ALIGNMENTS = ("none", "se3", "sim3")
 RPE_UNITS = ("frames", "m")
 _EYE3 = np.eye(3)
@@ -61,14 +63,6 @@ def _se3_inverse(pose: np.ndarray) -> np.ndarray:
     return out
 
 
-def _rigid(pose: np.ndarray) -> np.ndarray:
-    """The pose with its rotation projected onto SO(3) (SVD), so rebasing does not spread rounding."""
-    u, _, vt = np.linalg.svd(pose[:3, :3])
-    out = np.array(pose, dtype=np.float64)
-    out[:3, :3] = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
-    return out
-
-
 def _positions(poses: np.ndarray) -> np.ndarray:
     """(N, 3) positions, C-contiguous like evo's `positions_xyz` (the layout fixes numpy's summation order)."""
     return np.ascontiguousarray(poses[:, :3, 3])
@@ -108,8 +102,8 @@ def ate_errors(gt: np.ndarray, pred: np.ndarray, align: str = "none") -> np.ndar
     gt = np.asarray(gt, dtype=np.float64)
     pred = np.asarray(pred, dtype=np.float64)
     if align == "none":
-        ref = _transformed_positions(_se3_inverse(_rigid(gt[0])), gt)
-        est = _transformed_positions(_se3_inverse(_rigid(pred[0])), pred)
+        ref = _transformed_positions(_se3_inverse(nearest_rigid(gt[0])), gt)
+        est = _transformed_positions(_se3_inverse(nearest_rigid(pred[0])), pred)
     else:
         ref = _positions(gt)
         r, t, c = _umeyama(_positions(pred).T, ref.T, align == "sim3")

@@ -19,7 +19,6 @@ folder of KITTI / TUM files written by any other tool (checked for nothing but i
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -29,6 +28,7 @@ from typing import Any, Iterable, Sequence
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.digests import file_sha256
 from admbench.errors import AdmbenchError, InputError
 from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, overlapping_input,
                                 read_marker, remove_owned, write_marker)
@@ -131,15 +131,6 @@ def content_digests(out: str | Path, sequences: Iterable[str]) -> dict[str, str]
             if path.is_file():
                 digests[path.relative_to(out).as_posix()] = file_sha256(path)
     return digests
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a file's bytes (hex), read in 1 MiB blocks."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def write_record(out: str | Path, record: dict[str, Any]) -> Path:

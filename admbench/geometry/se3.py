@@ -26,6 +26,15 @@ def make_pose(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     return pose
 
 
+def nearest_rigid(pose: np.ndarray) -> np.ndarray:
+    """One pose (4, 4) with its rotation projected onto SO(3) (SVD), so rebasing on it does not spread rounding
+    (a pose printed with 9 decimals has a diagonal of 0.99999994)."""
+    u, _, vt = np.linalg.svd(pose[:3, :3])
+    out = np.array(pose, dtype=np.float64)
+    out[:3, :3] = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    return out
+
+
 def invert(pose: np.ndarray) -> np.ndarray:
     """Exact rigid inverse [R^T | -R^T t] (no general matrix inverse, so no round-off drift)."""
     pose = np.asarray(pose, dtype=np.float64)

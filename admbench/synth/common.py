@@ -102,7 +102,7 @@ def frame_markers(stage: Path, name: str) -> Path:
     return stage / RESUME_DIR / "frames" / name
 
 
-def file_digest(path) -> str:
+def file_crc32(path) -> str:
     """CRC32 of a file's bytes: part of a resume request when the output follows an input file."""
     return f"{zlib.crc32(Path(path).read_bytes()):08x}"
 

@@ -24,7 +24,7 @@ import yaml
 
 from admbench.errors import InputError
 from admbench.synth.camera import pixel_rays, render, to_bgr8
-from admbench.synth.common import file_digest, frame_markers, staged_output, stream, write_text
+from admbench.synth.common import file_crc32, frame_markers, staged_output, stream, write_text
 from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib, build_calib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
@@ -120,7 +120,7 @@ def generate_kitti(out_dir, *, sequences=("00",), frames: int = 300, seed: int =
     started = time.perf_counter()
     summary = {"layout": "kitti", "root": str(Path(out_dir)), "seed": opts.seed, "sequences": {}}
     request = {"generator": "admbench synth kitti", "options": _plain(asdict(opts)), "sequences": list(sequences),
-               "trajectory": None if trajectory is None else file_digest(trajectory)}
+               "trajectory": None if trajectory is None else file_crc32(trajectory)}
     with staged_output(Path(out_dir), overwrite, request, kind=KIND, inputs=[trajectory]) as root:
         odo = root / "odometry" / "dataset"
         raw = root / "raw" / opts.date

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from admbench.geometry.se3 import make_pose
+
 
 KITTI_IMAGE_SIZE = (1241, 376)
 """(width, height) of odometry sequences 00-02."""
@@ -79,11 +81,9 @@ def _parse(text: str) -> dict[str, np.ndarray]:
     return out
 
 
-def _rigid(R, T) -> np.ndarray:
-    M = np.eye(4)
-    M[:3, :3] = np.reshape(R, (3, 3))
-    M[:3, 3] = T
-    return M
+def _pose(R, T) -> np.ndarray:
+    """A calibration's rotation (9 numbers or 3x3) and translation as a 4x4 pose."""
+    return make_pose(np.reshape(R, (3, 3)), T)
 
 
 def _orthonormalize(R: np.ndarray) -> np.ndarray:
@@ -124,7 +124,7 @@ def build_calib(image_size: tuple[int, int] = KITTI_IMAGE_SIZE) -> KittiCalib:
     scale = np.diag([sx, sy, 1.0])
     P = {i: scale @ np.reshape(_P[i], (3, 4)) for i in range(4)}
     R_rect0 = np.reshape(_R_RECT[0], (3, 3))
-    T_cam0u_velo = np.linalg.inv(_rigid(R_rect0, np.zeros(3))) @ _TR_SEQ00
+    T_cam0u_velo = np.linalg.inv(_pose(R_rect0, np.zeros(3))) @ _TR_SEQ00
     T_cam0u_velo[:3, :3] = _orthonormalize(T_cam0u_velo[:3, :3])
 
     lines = ["calib_time: 09-Jan-2012 13:57:47", "corner_dist: 9.950000e-02"]
@@ -142,10 +142,10 @@ def build_calib(image_size: tuple[int, int] = KITTI_IMAGE_SIZE) -> KittiCalib:
     # Geometry as a reader parses it back from the text.
     c2c, v2c, i2v = _parse(cam_to_cam), _parse(velo_to_cam), _parse(imu_to_velo)
     P_read = {i: c2c[f"P_rect_0{i}"].reshape(3, 4) for i in range(4)}
-    Tr = _rigid(c2c["R_rect_00"], np.zeros(3)) @ _rigid(v2c["R"], v2c["T"])
+    Tr = _pose(c2c["R_rect_00"], np.zeros(3)) @ _pose(v2c["R"], v2c["T"])
     odometry = "".join(f"P{i}: {_fmt(P_read[i], '%.12e')}\n" for i in range(4)) + f"Tr: {_fmt(Tr[:3], '%.12e')}\n"
     odo = _parse(odometry)
     Tr = np.vstack([odo["Tr"].reshape(3, 4), [0, 0, 0, 1]])
     return KittiCalib(cam_to_cam, velo_to_cam, imu_to_velo, odometry,
                       {i: odo[f"P{i}"].reshape(3, 4) for i in range(4)}, Tr,
-                      _rigid(i2v["R"], i2v["T"]), (w, h))
+                      _pose(i2v["R"], i2v["T"]), (w, h))

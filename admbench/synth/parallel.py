@@ -23,18 +23,12 @@ from typing import Callable
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.cpus import usable_cpus
 from admbench.errors import InputError
 
 MIN_FRAMES_PER_WORKER = 40
 """Below this many frames per process, starting one (about 2 s of imports) costs more than it saves."""
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-def usable_cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not Linux
-        return os.cpu_count() or 1
 
 
 def auto_workers(frames: int, workers: int | None) -> int:

@@ -7,21 +7,19 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Any, Sequence
 
 from admbench.config.fields import default_of
 from admbench.config.train import TrainConfig
+from admbench.digests import canonical_json_sha256, file_sha256
 from admbench.errors import AdmbenchError
-from admbench.eval.prediction_folder import file_sha256
 from admbench.seed_sets import read_seed_set, seed_folder, seed_folders, write_seed_set
 
 
 def config_sha256(cfg: dict[str, Any]) -> str:
     """SHA-256 of a config, independent of key order."""
-    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
+    return canonical_json_sha256(cfg)
 
 
 def checkpoint_identity(path: Path, ckpt: dict[str, Any]) -> dict[str, Any]:

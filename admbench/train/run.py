@@ -21,6 +21,7 @@ from admbench.config.train import TrainConfig
 from admbench.device import resolve_device
 from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
+from admbench.store.splits import split_sequences as _split_sequences
 from admbench.train.checkpoint import BEST, LATEST, load_checkpoint, resolve_checkpoint
 from admbench.train.data import HeldInSplit, WindowDataset
 from admbench.train.predict import (SequencePrediction, plot_router_weights, predict_sequence, trajectory_image,
@@ -47,21 +48,6 @@ def warn_validation_on_training(stores: Sequence[Path], val_stores: Sequence[Pat
                     "with --train-sequences / --val-sequences (an empty --val-sequences '' validates on none)",
                     ", ".join(both))
     return both
-
-
-def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
-    """Sequences whose `split` attribute is ``wanted``; None (= all) when no sequence has a split."""
-    from admbench.store import open_store
-
-    names, any_split = [], False
-    for p in paths:
-        store = open_store(p)
-        for name in store.sequences():
-            split = store[name].attrs.get("split")
-            any_split |= split is not None
-            if split == wanted:
-                names.append(name)
-    return names if any_split else None
 
 
 def with_run_overrides(sections: Sections, epochs: int | None, device: str | None) -> Sections:

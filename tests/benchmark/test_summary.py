@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from admbench.benchmark import summary
+from admbench.benchmark import render, summary
 from admbench.benchmark.conditions import CLEAN
 
 SEV = ["light", "heavy"]
@@ -55,7 +55,12 @@ def test_a_missing_cell_leaves_the_mean_undefined_not_optimistic():
 
 
 def test_aggregate_over_seeds():
-    agg = summary.aggregate([1.0, 2.0, 3.0])
-    assert agg["mean"] == 2.0 and agg["std"] == pytest.approx(1.0) and agg["n"] == 3
-    assert summary.aggregate([4.0]) == {"mean": 4.0, "std": None, "n": 1}
-    assert summary.aggregate([None, float("nan")])["n"] == 0
+    """A cell over replicates is `seed_sets.aggregate` (std 0 for one value); the tables show no ± for one."""
+    agg = summary.over_replicates([1.0, 2.0, 3.0])
+    assert agg == {"mean": 2.0, "std": pytest.approx(1.0), "n": 3}
+    assert summary.over_replicates([4.0]) == {"mean": 4.0, "std": 0.0, "n": 1}
+    assert summary.over_replicates([None, float("nan")]) == {"mean": None, "std": None, "n": 0}
+    report = {"status": {"m": {}}, "cells": {"m": {"clean/-": {"t_rel": {"mean": 4.0, "std": 0.0, "n": 1},
+                                                               "ate": {"mean": 2.0, "std": 0.5, "n": 2}}}}}
+    assert render.cell_text(report, "m", ("clean", "-"), "t_rel") == "4.00"
+    assert render.cell_text(report, "m", ("clean", "-"), "ate") == "2.00 ± 0.50"

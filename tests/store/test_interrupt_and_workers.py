@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from admbench.cli.main import main
-from admbench.preprocess.engine import usable_cpus
+from admbench.cpus import usable_cpus
 from admbench.preprocess.pipeline import run_preprocess
 from admbench.store import check_store, open_store
 from tests.store.helpers import SMALL, toy_spec

@@ -9,10 +9,10 @@ lives in `dask_cluster.py`.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any, Iterator
 
+from admbench.cpus import usable_cpus
 from admbench.preprocess.engine.blocks import Plan, run_block
 from admbench.preprocess.engine.dask_cluster import run_dask  # noqa: F401 - both engines importable from here
 from admbench.preprocess.engine.forked_blocks import Task, forked_pool, run_task
@@ -28,14 +28,6 @@ def check_engine(engine: str, dask_address: str | None) -> None:
         raise ConfigError(f"--engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if dask_address and engine != "dask":
         raise ConfigError("--dask-address needs --engine dask")
-
-
-def usable_cpus() -> int:
-    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
 
 
 def cap_workers(requested: int, blocks: int) -> tuple[int, str | None]:

@@ -16,10 +16,6 @@ from typing import Any, Callable, Iterator, Protocol, Sequence
 
 import numpy as np
 
-#: Names of the sensor streams a store can hold (DESIGN §3).
-SENSORS = ("lidar", "rgb", "imu", "radar")
-
-
 @dataclass
 class RawFrame:
     """One frame k of a sequence, in admbench conventions, before the shared transforms.
@@ -43,7 +39,7 @@ class SequenceSource(Protocol):
     """One sequence of a raw dataset (one Zarr group)."""
 
     name: str  #: group name, e.g. "05" or "Town05/FoggyNoon/dynamic"
-    sensors: Sequence[str]  #: the streams this source delivers, a subset of SENSORS
+    sensors: Sequence[str]  #: the streams this source delivers, a subset of `admbench.sensor_sets.SENSORS`
 
     def __len__(self) -> int: ...
 

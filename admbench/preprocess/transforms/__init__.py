@@ -40,7 +40,7 @@ class OutputSpec:
 class SensorTransform:
     """How the RawFrame field ``field`` of stream ``stream`` becomes stored arrays."""
 
-    stream: str  #: sensor name as in base.SENSORS ("lidar", "rgb", "radar")
+    stream: str  #: sensor name as in `admbench.sensor_sets.SENSORS` ("lidar", "rgb", "radar")
     field: str  #: RawFrame attribute holding the raw data ("points", "rgb", "radar")
     apply: Callable[[np.ndarray, dict[str, Any]], TransformResult]
     outputs: tuple[OutputSpec, ...]

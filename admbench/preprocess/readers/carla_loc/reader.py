@@ -14,7 +14,7 @@ from typing import Any, Sequence
 
 from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.errors import AdmbenchError, ConfigError, InputError
-from admbench.preprocess.readers.base import SENSORS, DatasetSpec, register_reader
+from admbench.preprocess.readers.base import DatasetSpec, register_reader
 from admbench.preprocess.readers.carla_loc.common_data import load_town
 from admbench.preprocess.readers.carla_loc.discovery import find_towns, has_sequence, no_sequence_error
 from admbench.preprocess.readers.carla_loc.geometry import lidar_geometry, lidar_projection_params
@@ -23,6 +23,7 @@ from admbench.preprocess.readers.carla_loc.options import READER, TEST_TOWNS
 from admbench.preprocess.readers.carla_loc.sensor_config import camera_size, read_sensor_config, sensor_extrinsics
 from admbench.preprocess.readers.carla_loc.sequence import CarlaLocSequence
 from admbench.preprocess.readers.carla_loc.splits import check_split_leakage, split_of
+from admbench.sensor_sets import SENSORS
 
 
 @register_reader("carla-loc")
