@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import argparse
 import logging
-import statistics
-import time
+import sys
 from pathlib import Path
 
 import torch
@@ -23,31 +22,10 @@ import torch
 from admbench.geometry import torch_se3
 from admbench.models import SENSOR_SETS, StreamingADMFusion, build_model, format_parameter_table, parameter_table
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # its sibling modules, however this file is run
+from model_timing import stream_frames, timed, window_batch  # noqa: E402
+
 SIZES = {"lidar": (6, 32, 256), "rgb": (3, 64, 192), "radar": (3, 64, 64)}
-
-
-def window_batch(sensors, b, t, device, sizes=SIZES):
-    batch = {s: torch.randn(b, t + 1, *sizes[s], device=device) for s in sensors if s != "imu"}
-    if "imu" in sensors:
-        batch["imu"] = torch.randn(b, t, 16, 6, device=device)
-    batch["valid"] = {s: torch.ones(b, t, dtype=torch.bool, device=device) for s in sensors}
-    return batch
-
-
-def timed(fn, reps, device, warmup=2):
-    """Median seconds per call (robust to other processes on a shared machine), after ``warmup`` calls."""
-    for _ in range(warmup):  # first calls pay for allocator and kernel set-up
-        fn()
-    times = []
-    for _ in range(reps):
-        if device == "cuda":
-            torch.cuda.synchronize()
-        start = time.perf_counter()
-        fn()
-        if device == "cuda":
-            torch.cuda.synchronize()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def train_step_time(name, sensors, reps, device, b=4, t=10):
@@ -55,7 +33,7 @@ def train_step_time(name, sensors, reps, device, b=4, t=10):
     model.to(device).train()
     loss_fn.to(device)
     opt = torch.optim.AdamW(list(model.parameters()) + list(loss_fn.parameters()), lr=1e-3)
-    batch = window_batch(model.sensors, b, t, device)
+    batch = window_batch(model.sensors, b, t, device, SIZES)
     target = torch_se3.translation_euler_to_pose(torch.randn(b, t, 3, device=device),
                                                  0.05 * torch.randn(b, t, 3, device=device))
 
@@ -67,22 +45,11 @@ def train_step_time(name, sensors, reps, device, b=4, t=10):
     return timed(step, reps, device), parameter_table(model)[-1][1]
 
 
-def stream_frames(batch, sensors, t):
-    """(the T + 1 frames of ``batch`` that fill a stream's cache, the frame then pushed again and again).
-
-    Frame k carries the IMU window ending at it (step k - 1); sets without an IMU (LO, VO) carry none."""
-    def frame(k):
-        imu = {"imu": batch["imu"][:, max(k - 1, 0)]} if "imu" in sensors else {}
-        return {**{s: batch[s][:, k] for s in sensors if s != "imu"}, **imu}
-
-    return [frame(k) for k in range(t + 1)], frame(t)
-
-
 def inference_fps(set_name, reps, device, t=10):
     model, _, _ = build_model("paper", [f"model.sensors={set_name}"])
     model.to(device).eval()
     sensors = SENSOR_SETS[set_name]
-    batch = window_batch(sensors, 1, t, device)
+    batch = window_batch(sensors, 1, t, device, SIZES)
     stream = StreamingADMFusion(model, window=t)
     fill, frame = stream_frames(batch, sensors, t)
     for f in fill:  # fill the cache

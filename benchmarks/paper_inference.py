@@ -53,7 +53,7 @@ def measure_one(set_name: str, precision: str, device: str, warmup: int, reps: i
                 window: bool = True, fill_precision: str | None = None) -> dict:
     """Window (unless not ``window``) and streaming frames/s and peak memory of one model, in a process of its
     own; the stream's cache is filled at ``fill_precision`` (default: ``precision``)."""
-    from bench_model import stream_frames, timed, window_batch
+    from model_timing import stream_frames, timed, window_batch
 
     from admbench.models import SENSOR_SETS, StreamingADMFusion, build_model
     from admbench.train.precision import autocast

@@ -21,7 +21,7 @@ import numpy as np
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.benchmark import conditions
-from admbench.benchmark.methods import Job, Method, Prediction
+from admbench.benchmark.method_base import Job, Method, Prediction
 from admbench.digests import canonical_json_sha256
 
 CELL_FORMAT = 1

@@ -13,7 +13,7 @@ import numpy as np
 from admbench.benchmark import conditions
 from admbench.benchmark.context import context_of
 from admbench.benchmark.lidar_ops import image_points
-from admbench.benchmark.methods import Job
+from admbench.benchmark.method_base import Job
 from admbench.errors import InputError
 
 

@@ -1,12 +1,14 @@
-"""One cell of a learned method: the project's prediction path (`admbench predict`'s model, dataset and
-stitching) with the dataset seen through the condition."""
+"""The learned method (`AdmFusion`, a trained ADM-Fusion row) and one cell of it: the project's prediction path
+(`admbench predict`'s model, dataset and stitching) with the dataset seen through the condition."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from admbench.benchmark.conditioned_data import ConditionedDataset
-from admbench.benchmark.methods import Job, Prediction
+from admbench.benchmark.method_base import Job, Method, Prediction
+from admbench.digests import file_sha256
 
 
 def predict_learned(checkpoint: Path, job: Job) -> Prediction:
@@ -31,3 +33,20 @@ def predict_learned(checkpoint: Path, job: Job) -> Prediction:
         p = predict_sequence(model, data, si, name, window)
         poses[name], gt[name], weights[name], sensors = p.poses, p.gt, p.weights, p.sensors
     return Prediction(poses, gt, weights, sensors)
+
+
+class AdmFusion(Method):
+    """A trained ADM-Fusion model (one or more training seeds of the same configuration)."""
+
+    learned = True
+
+    def __init__(self, label: str, key: str, checkpoints: dict[str, Path], sensors: tuple[str, ...], note: str):
+        self.label, self.key, self.checkpoints, self.sensors, self.note = label, key, checkpoints, sensors, note
+        self.replicates = tuple(checkpoints)
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        path = self.checkpoints[replicate]
+        return {"checkpoint": str(path), "sha256": file_sha256(path)}
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        return predict_learned(self.checkpoints[replicate], job)

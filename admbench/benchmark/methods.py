@@ -2,77 +2,20 @@
 
 A `Method` is one table row: the sensors it reads (a condition on any other sensor leaves it unaffected, and
 the table says so instead of repeating a number), its replicates (training seeds of a learned method; one for
-a classical method) and `predict`, which returns the trajectories of one cell. To add a method, write its
-class and add its factory to `FACTORIES` (one line); `--methods` names factories.
+a classical method) and `predict`, which returns the trajectories of one cell (the base class and the cell's
+`Job` / `Prediction` are in `method_base`; the learned row, `AdmFusion`, in `learned`). To add a method, write
+its class and add its factory to `FACTORIES` (one line); `--methods` names factories.
 """
 
 from __future__ import annotations
 
-import abc
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from admbench.digests import file_sha256
+from admbench.benchmark.method_base import Inputs, Job, Method, Prediction
 from admbench.errors import AdmbenchError, ConfigError
-
-
-@dataclass
-class Job:
-    """What one cell predicts: the store, its sequences, and the condition."""
-
-    store: Path
-    sequences: list[str]
-    condition: str
-    severity: str
-    condition_seed: int
-    device: str = "cpu"
-    scratch: Path | None = None          #: a folder the method may write into (removed after the cell)
-
-
-@dataclass
-class Prediction:
-    """One cell's trajectories (T_world_body per frame), ground truth, and router weights where a model has them."""
-
-    poses: dict[str, np.ndarray]
-    gt: dict[str, np.ndarray]
-    weights: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)   #: seq -> branch -> (N, S)
-    sensors: list[str] = field(default_factory=list)                          #: columns of the weights
-
-
-@dataclass
-class Inputs:
-    """The command's inputs, as the factories read them."""
-
-    store: Path
-    sequences: list[str]
-    runs: list[Path] = field(default_factory=list)
-    raw: Path | None = None
-    seeds: list[int] | None = None
-    prior_store: Path | None = None
-    say: Callable[[str], None] = print
-
-
-class Method(abc.ABC):
-    """One row of the table; subclasses set the attributes and implement `predict` (abstract: the base has none)."""
-
-    key: str = ""                 #: file-safe identity (cell folder name)
-    label: str = ""               #: row name in the tables
-    sensors: tuple[str, ...] = ()
-    learned: bool = False
-    clean_only: bool = False      #: scored on clean data only (its input cannot take the conditions)
-    replicates: tuple[str, ...] = ("-",)
-    note: str = ""
-
-    def fingerprint(self, replicate: str) -> dict[str, Any]:
-        """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
-        return {}
-
-    @abc.abstractmethod
-    def predict(self, job: Job, replicate: str) -> Prediction:
-        """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
 
 
 def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
@@ -202,25 +145,6 @@ class ImuStrapdown(Method):
             gt[q] = view.read("pose")
             poses[q] = strapdown_from_arrays(view, store.attrs.get("dataset"), imu, valid).poses
         return Prediction(poses, gt)
-
-
-class AdmFusion(Method):
-    """A trained ADM-Fusion model (one or more training seeds of the same configuration)."""
-
-    learned = True
-
-    def __init__(self, label: str, key: str, checkpoints: dict[str, Path], sensors: tuple[str, ...], note: str):
-        self.label, self.key, self.checkpoints, self.sensors, self.note = label, key, checkpoints, sensors, note
-        self.replicates = tuple(checkpoints)
-
-    def fingerprint(self, replicate: str) -> dict[str, Any]:
-        path = self.checkpoints[replicate]
-        return {"checkpoint": str(path), "sha256": file_sha256(path)}
-
-    def predict(self, job: Job, replicate: str) -> Prediction:
-        from admbench.benchmark.learned import predict_learned
-
-        return predict_learned(self.checkpoints[replicate], job)
 
 
 def _kiss(inputs: Inputs) -> list[Method]:

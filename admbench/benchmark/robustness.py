@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from admbench.benchmark import conditions, output, render, summary
-from admbench.benchmark.methods import Inputs, Job, build_methods
+from admbench.benchmark.method_base import Inputs, Job
+from admbench.benchmark.methods import build_methods
 from admbench.benchmark.runner import execute, plan_cells
 from admbench.errors import AdmbenchError, ConfigError
 

@@ -17,7 +17,7 @@ from admbench.benchmark.cells import (
     run_cell,
     store_identity,
 )
-from admbench.benchmark.methods import Job, Method
+from admbench.benchmark.method_base import Job, Method
 from admbench.cpus import usable_cpus
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.preprocess.engine import check_engine

@@ -69,7 +69,7 @@ def _identity(cfg: dict) -> str:
 
 
 def learned_methods(runs: list[Path], seeds: list[int] | None, say: Callable[[str], None]) -> list:
-    from admbench.benchmark.methods import AdmFusion
+    from admbench.benchmark.learned import AdmFusion
     from admbench.models.config import ModelConfig
 
     groups: dict[str, list[tuple[int, Path, dict, Path]]] = {}

@@ -1,0 +1,69 @@
+"""What every benchmark method shares: the cell's `Job`, its `Prediction`, the command's `Inputs` and the
+`Method` base class. The methods themselves live in `methods` (the registry), `kiss_images` and `learned`,
+which import this module and nothing of each other's.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+
+@dataclass
+class Job:
+    """What one cell predicts: the store, its sequences, and the condition."""
+
+    store: Path
+    sequences: list[str]
+    condition: str
+    severity: str
+    condition_seed: int
+    device: str = "cpu"
+    scratch: Path | None = None          #: a folder the method may write into (removed after the cell)
+
+
+@dataclass
+class Prediction:
+    """One cell's trajectories (T_world_body per frame), ground truth, and router weights where a model has them."""
+
+    poses: dict[str, np.ndarray]
+    gt: dict[str, np.ndarray]
+    weights: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)   #: seq -> branch -> (N, S)
+    sensors: list[str] = field(default_factory=list)                          #: columns of the weights
+
+
+@dataclass
+class Inputs:
+    """The command's inputs, as the factories read them."""
+
+    store: Path
+    sequences: list[str]
+    runs: list[Path] = field(default_factory=list)
+    raw: Path | None = None
+    seeds: list[int] | None = None
+    prior_store: Path | None = None
+    say: Callable[[str], None] = print
+
+
+class Method(abc.ABC):
+    """One row of the table; subclasses set the attributes and implement `predict` (abstract: the base has none)."""
+
+    key: str = ""                 #: file-safe identity (cell folder name)
+    label: str = ""               #: row name in the tables
+    sensors: tuple[str, ...] = ()
+    learned: bool = False
+    clean_only: bool = False      #: scored on clean data only (its input cannot take the conditions)
+    replicates: tuple[str, ...] = ("-",)
+    note: str = ""
+
+    def fingerprint(self, replicate: str) -> dict[str, Any]:
+        """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
+        return {}
+
+    @abc.abstractmethod
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
