@@ -190,7 +190,8 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     """Run the demo into ``out`` (training and prediction on ``device``, default `train.device`: auto);
     returns the summary also written to ``out/summary.json``."""
     from admbench.config import load_config
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
+    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.preprocess.pipeline import run_preprocess
     from admbench.synth import generate_carla_loc, generate_kitti
     from admbench.synth.carla_loc import CarlaSensors
@@ -240,11 +241,11 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
     if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
         steps.reused()
     if not _store_done(store_carla):
-        run_preprocess(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test), store_carla,
+        run_preprocess(open_carla_loc(raw_carla, test_towns=s.carla_test), store_carla,
                        store_params, workers=s.workers, progress=False)
     for raw, store in ((raw_kitti, store_kitti), (raw_kitti_test, store_kitti_test)):
         if not _store_done(store):
-            run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
+            run_preprocess(open_kitti(raw / "odometry" / "dataset", raw_root=raw / "raw"),
                            store, store_params, workers=s.workers, progress=False)
 
     pre_run = out / "runs" / f"carla_{s.pretrain_sensors.lower()}"

@@ -28,7 +28,7 @@ def main() -> None:
 
     from admbench.baseline import run_kiss_icp
     from admbench.baseline.kiss import kiss_config
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.kitti import open_kitti
 
     with tempfile.TemporaryDirectory() as tmp:
         root = args.root
@@ -39,7 +39,7 @@ def main() -> None:
             from tests.conftest import unpack_real_data
 
             root = unpack_real_data(Path(tmp) / "data") / "kitti_odom_seq00_velodyne"
-        spec = open_dataset("kitti", root, sensors=("lidar",))
+        spec = open_kitti(root, sensors=("lidar",))
         scans = [spec.sources[0].frame(k).points[:, :3].astype(np.float64) for k in range(len(spec.sources[0]))]
         n = len(scans)
         bare, wrapped = [], []

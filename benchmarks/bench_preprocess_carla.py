@@ -71,12 +71,12 @@ def bench_radar(n_det: int, reps: int) -> None:
 
 
 def bench_one(raw: Path, engine: str, workers: int) -> None:
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
     from engine_bench import compare_engines
 
-    spec = open_dataset("carla-loc", raw)
+    spec = open_carla_loc(raw)
     params = {"lidar": spec.attrs["lidar_projection"]}
-    compare_engines(lambda: open_dataset("carla-loc", raw), params,
+    compare_engines(lambda: open_carla_loc(raw), params,
                     f"CARLA-Loc (lidar {params['lidar']['height']}x{params['lidar']['width']}, rgb, imu, radar)",
                     [(engine, workers)])
 

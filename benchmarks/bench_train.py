@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 
 
 def build_store(root: Path) -> Path:
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.preprocess.pipeline import run_preprocess
     from admbench.synth import generate_kitti
 
@@ -30,7 +30,7 @@ def build_store(root: Path) -> Path:
     generate_kitti(raw, sequences=("00",), frames=120, seed=0, image_size=(310, 94), lidar_beams=32,
                    lidar_columns=512)
     store = root / "kitti.zarr"
-    run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"), store,
+    run_preprocess(open_kitti(raw / "odometry" / "dataset", raw_root=raw / "raw"), store,
                    {"lidar": {"height": 32, "width": 256}, "rgb": {"height": 64, "width": 192}}, workers=2,
                    progress=False)
     return store

@@ -16,7 +16,7 @@ import pytest
 
 from admbench.config import load_config
 from admbench.preprocess.pipeline import run_preprocess
-from admbench.preprocess.readers.base import open_dataset
+from admbench.preprocess.readers.kitti import open_kitti
 from admbench.synth import generate_kitti
 from admbench.synth.trajectory import MotionLimits
 from admbench.train.run import run_training
@@ -28,7 +28,7 @@ def test_the_tiny_model_fits_the_drive_it_trains_on(tmp_path):
     generate_kitti(raw, sequences=("00",), frames=250, seed=0, image_size=(310, 94), lidar_beams=32,
                    lidar_columns=512, motion=MotionLimits(stop_probability=0.0), overwrite=True)
     store = tmp_path / "kitti.zarr"
-    run_preprocess(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw", sensors=("lidar", "imu")),
+    run_preprocess(open_kitti(raw / "odometry" / "dataset", raw_root=raw / "raw", sensors=("lidar", "imu")),
                    store, {"lidar": {"height": 32, "width": 256}}, workers=1, progress=False)
     cfg = load_config("tiny", ["model.sensors=LIO", "train.stride=1", "train.schedule=cosine", "train.logger=none"])
     result = run_training(cfg, tmp_path / "run", stores=[store], train_sequences=["00"], val_sequences=[],

@@ -63,16 +63,17 @@ def run_demo_kiss_icp(out: Path, kitti_root: Path, carla_root: Path, kitti_test:
                       carla_test: Sequence[str]) -> KissIcpDemo:
     """Run (or reuse, where config.yaml is there) KISS-ICP into out/predictions/kiss_icp_{kitti,carla}."""
     from admbench.baseline.kiss import run_kiss_icp
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
+    from admbench.preprocess.readers.kitti import open_kitti
 
     kitti, carla = out / "predictions" / "kiss_icp_kitti", out / "predictions" / "kiss_icp_carla"
     t0 = time.perf_counter()
     if not (kitti / "config.yaml").is_file():
-        run_kiss_icp(open_dataset("kitti", kitti_root, list(kitti_test), sensors=("lidar",)), kitti,
+        run_kiss_icp(open_kitti(kitti_root, list(kitti_test), sensors=("lidar",)), kitti,
                      data_path=str(kitti_root), progress=False)
     if not (carla / "config.yaml").is_file():
-        run_kiss_icp(open_dataset("carla-loc", carla_root, towns=list(carla_test), weathers=list(DEMO_WEATHERS),
-                                  sensors=("lidar",), test_towns=tuple(carla_test)), carla, data_path=str(carla_root),
+        run_kiss_icp(open_carla_loc(carla_root, towns=list(carla_test), weathers=list(DEMO_WEATHERS),
+                                    sensors=("lidar",), test_towns=tuple(carla_test)), carla, data_path=str(carla_root),
                      progress=False)
     carla_seqs = sorted(_read_yaml(carla / "config.yaml")["sequences"])
     step = KissIcpDemo(kitti, carla, list(kitti_test), carla_seqs)

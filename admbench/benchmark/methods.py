@@ -104,11 +104,11 @@ class KissIcpRaw(Method):
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.kiss import run_kiss_icp
         from admbench.eval.trajectory_io import prediction_file, read_kitti
-        from admbench.preprocess.readers.base import open_dataset
+        from admbench.preprocess.readers.kitti import open_kitti
 
         if self.dataset != "kitti":
             raise ConfigError(f"--raw: KISS-ICP on raw scans is wired for KITTI stores, this store is {self.dataset}")
-        spec = open_dataset("kitti", self.raw, list(job.sequences), sensors=("lidar",))
+        spec = open_kitti(self.raw, list(job.sequences), sensors=("lidar",))
         out = job.scratch / "kiss_raw"
         run_kiss_icp(spec, out, data_path=str(self.raw), progress=False)
         poses = {q: read_kitti(prediction_file(out / "trajectories", q)).poses for q in job.sequences}

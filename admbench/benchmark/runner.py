@@ -53,17 +53,21 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -
     return plan
 
 
-_WORKER: dict[str, Any] = {}
+#: A forked worker's cells, set by its initializer from its own arguments (never in the parent process).
+_worker_tasks: list[tuple] = []
 
 
-def _init_worker(threads: int) -> None:
+def _init_worker(threads: int, tasks: list[tuple]) -> None:
+    """A forked worker's start: its torch threads, and the cells it may be asked for. ``tasks`` reaches the
+    worker as a fork-inherited argument (methods and jobs need not be picklable); tasks then send an index."""
     import torch
 
     torch.set_num_threads(threads)
+    _worker_tasks[:] = tasks
 
 
 def _run(index: int) -> tuple[int, dict[str, Any]]:
-    cell, job, want, out = _WORKER["tasks"][index]
+    cell, job, want, out = _worker_tasks[index]
     return index, run_cell(cell, job, want, out)
 
 
@@ -118,10 +122,9 @@ def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable
             records[index_of[id(task[0])]] = rec
             report(k, rec)
     else:
-        _WORKER["tasks"] = todo
-        ctx = multiprocessing.get_context("fork")   # methods and jobs are inherited, not pickled
+        ctx = multiprocessing.get_context("fork")   # the initializer's arguments are inherited, not pickled
         with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(max(1, usable_cpus() // n),)) as pool:
+                                 initargs=(max(1, usable_cpus() // n), todo)) as pool:
             futures = [pool.submit(_run, k) for k in range(len(todo))]
             for fut in as_completed(futures):
                 k, rec = fut.result()

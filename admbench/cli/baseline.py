@@ -15,18 +15,20 @@ DATASETS = ("kitti", "carla-loc", "rosbag")
 
 def open_lidar_dataset(dataset: str, data: list[Path], sequences: list[str] | None, **bag_options):
     """The reader's `DatasetSpec` with the LiDAR stream only (no IMU or images are read)."""
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
+    from admbench.preprocess.readers.kitti import open_kitti
+    from admbench.preprocess.readers.rosbag import open_rosbag
 
     if dataset not in DATASETS:
         raise ConfigError(f"--dataset must be one of {', '.join(DATASETS)}, got {dataset!r}")
     if dataset != "rosbag" and len(data) != 1:
         raise ConfigError(f"--dataset {dataset} takes one data folder, got {len(data)}")
     if dataset == "kitti":
-        return open_dataset("kitti", data[0], sequences, sensors=("lidar",))
+        return open_kitti(data[0], sequences, sensors=("lidar",))
     if dataset == "carla-loc":
         towns = sorted({s.split("/")[0] for s in sequences}) if sequences else None
-        return open_dataset("carla-loc", data[0], towns=towns, sensors=("lidar",))
-    return open_dataset("rosbag", data, sensors=("lidar",), **bag_options)
+        return open_carla_loc(data[0], towns=towns, sensors=("lidar",))
+    return open_rosbag(data, sensors=("lidar",), **bag_options)
 
 
 def kiss_icp_command(

@@ -117,15 +117,15 @@ def kitti(
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
     """KITTI odometry (+ raw OXTS for IMU) -> store."""
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.kitti import open_kitti
 
     check_engine(engine, dask_address)
     inputs = [odometry_root, raw, mapping]
     check_out(out, overwrite, inputs)
     streams = comma_list(sensors)
-    spec = open_dataset("kitti", odometry_root, wanted_sequences(sequences, seq, sequence, "00,05"), raw_root=raw,
-                        sensors=streams, mapping=mapping, imu_source=imu_source,
-                        allow_missing_imu=allow_missing_imu, imu_max_gap=imu_max_gap)
+    spec = open_kitti(odometry_root, wanted_sequences(sequences, seq, sequence, "00,05"), raw_root=raw,
+                      sensors=streams, mapping=mapping, imu_source=imu_source,
+                      allow_missing_imu=allow_missing_imu, imu_max_gap=imu_max_gap)
     params: dict[str, Any] = {}
     if "lidar" in streams:
         params["lidar"] = lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range, max_range, depth_jump)
@@ -175,7 +175,7 @@ def carla_loc(
 ) -> None:
     """CARLA-Loc (towns x weathers x dynamics, radar BEV with Doppler) -> store."""
     from admbench.errors import ConfigError
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
 
     check_engine(engine, dask_address)
     check_out(out, overwrite, [root])
@@ -188,13 +188,13 @@ def carla_loc(
         field, name = item.split("=", 1)
         keys[field.strip()] = name.strip()
     streams = comma_list(sensors)
-    spec = open_dataset("carla-loc", root, towns=comma_list(towns) if towns else None,
-                        weathers=comma_list(weathers) if weathers else None,
-                        dynamics=comma_list(dynamics) if dynamics else None, sensors=streams, keys=keys,
-                        test_towns=comma_list(test_towns), input_handedness=input_handedness, flip_gyro=flip_gyro,
-                        handedness_check=handedness_check, imu_warmup=imu_warmup, count_mismatch=count_mismatch,
-                        lidar_channels=lidar_height, lidar_fov_up=fov_up, lidar_fov_down=fov_down,
-                        lidar_width=lidar_width)
+    spec = open_carla_loc(root, towns=comma_list(towns) if towns else None,
+                          weathers=comma_list(weathers) if weathers else None,
+                          dynamics=comma_list(dynamics) if dynamics else None, sensors=streams, keys=keys,
+                          test_towns=comma_list(test_towns), input_handedness=input_handedness, flip_gyro=flip_gyro,
+                          handedness_check=handedness_check, imu_warmup=imu_warmup, count_mismatch=count_mismatch,
+                          lidar_channels=lidar_height, lidar_fov_up=fov_up, lidar_fov_down=fov_down,
+                          lidar_width=lidar_width)
     for town, layout in spec.attrs["common_data_layout"].items():
         typer.echo(f"{town}/common_data.pkl: {layout}", err=True)
     params: dict[str, Any] = {}
@@ -232,13 +232,13 @@ def rosbag(
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
     """ROS bags (LiDAR clock; IMU, camera and ground truth matched by stamp) -> store."""
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.rosbag import open_rosbag
 
     inputs = [*bags, gt, extrinsics]
     check_out(out, overwrite, inputs)
-    spec = open_dataset("rosbag", bags, lidar_topic=lidar_topic, imu_topic=imu_topic, camera_topic=camera_topic,
-                        gt_path=gt, gt_topic=gt_topic, extrinsics=extrinsics,
-                        names=comma_list(names) if names else None, imu_max_gap=imu_max_gap)
+    spec = open_rosbag(bags, lidar_topic=lidar_topic, imu_topic=imu_topic, camera_topic=camera_topic,
+                       gt_path=gt, gt_topic=gt_topic, extrinsics=extrinsics,
+                       names=comma_list(names) if names else None, imu_max_gap=imu_max_gap)
     streams = spec.attrs["params"]["sensors"]
     params: dict[str, Any] = {"lidar": lidar_params(lidar_height, lidar_width, fov_up, fov_down, min_range,
                                                     max_range, depth_jump)}

@@ -153,12 +153,12 @@ STAGE_KIND = "bag-staging"
 def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: str,
                      sequences: Sequence[str] | None = None) -> list[Path]:
     """One bag per sequence in ``out_dir`` (``NN.bag`` for ROS1, folder ``NN`` for ROS2) + extrinsics.yaml."""
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.preprocess.transforms.imu import parse_timestamps
 
     if fmt not in FORMATS:
         raise ConfigError(f"bag format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    spec = open_dataset("kitti", odometry_root, sequences, raw_root=raw_root, sensors=("lidar", "rgb"))
+    spec = open_kitti(odometry_root, sequences, raw_root=raw_root, sensors=("lidar", "rgb"))
     out_dir.mkdir(parents=True, exist_ok=True)
     written, extrinsics = [], {}
     for seq in spec.sources:

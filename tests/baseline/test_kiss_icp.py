@@ -100,9 +100,9 @@ def _scene_bag(path, n=5, step=0.5):
 
 def test_bag_with_per_point_times_is_deskewed(tmp_path):
     bag = _scene_bag(tmp_path / "room.bag", n=6)
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.rosbag import open_rosbag
 
-    frame = open_dataset("rosbag", [bag], lidar_topic="/points", gt_topic="/gt").sources[0].frame(1)
+    frame = open_rosbag([bag], lidar_topic="/points", gt_topic="/gt").sources[0].frame(1)
     assert frame.point_times is not None and 0.0 <= frame.point_times.min() < frame.point_times.max() <= 0.1
     steps = {}
     for deskew in ("--deskew", "--no-deskew"):

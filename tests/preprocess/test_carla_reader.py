@@ -14,7 +14,7 @@ from carla_fake_town import lidar_scan, make_fake_carla  # noqa: E402
 
 from admbench.errors import AdmbenchError, InputError  # noqa: E402
 from admbench.geometry.se3 import matrix_to_euler  # noqa: E402
-from admbench.preprocess.readers.base import open_dataset  # noqa: E402
+from admbench.preprocess.readers.carla_loc import open_carla_loc  # noqa: E402
 from admbench.preprocess.readers.carla_loc.conventions import carla_poses_to_right_handed, carla_rotation_matrix, MIRROR_Y  # noqa: E402
 from admbench.preprocess.readers.carla_loc.geometry import estimate_lidar_geometry  # noqa: E402
 from admbench.preprocess.readers.carla_loc import check_split_leakage  # noqa: E402
@@ -31,7 +31,7 @@ def _pkl(path):
 
 
 def test_groups_conditions_and_split(fake_root):
-    spec = open_dataset("carla-loc", fake_root)
+    spec = open_carla_loc(fake_root)
     names = [s.name for s in spec]
     assert names == [f"{t}/{w}/{d}" for t in ("Town01", "Town05") for w in ("ClearNoon", "FoggyNoon")
                      for d in ("static", "dynamic")]
@@ -51,7 +51,7 @@ def test_leakage_check_flags_a_town_in_both_splits():
 
 
 def test_left_turn_after_conversion_has_positive_gyro_z_and_increasing_yaw(fake_root):
-    seq = open_dataset("carla-loc", fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"]).sources[0]
+    seq = open_carla_loc(fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"]).sources[0]
     raw = _pkl(fake_root / "Town01" / "common_data.pkl")
     assert raw["imu"]["gyro"][-1, 2] < 0  # CARLA: a left turn is a negative yaw rate
     frames = [seq.frame(k) for k in range(len(seq))]
@@ -67,7 +67,7 @@ def test_left_turn_after_conversion_has_positive_gyro_z_and_increasing_yaw(fake_
 
 
 def test_points_radar_and_image_are_converted(fake_root):
-    seq = open_dataset("carla-loc", fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"]).sources[0]
+    seq = open_carla_loc(fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"]).sources[0]
     f = seq.frame(3)
     raw_pts = _pkl(fake_root / "Town01/lidar/static/3.pkl")
     np.testing.assert_array_equal(f.points[:, 1], -raw_pts[:, 1])
@@ -80,7 +80,7 @@ def test_points_radar_and_image_are_converted(fake_root):
 
 
 def test_imu_warmup_dropped_and_windows_span_the_frame_interval(fake_root):
-    spec = open_dataset("carla-loc", fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"])
+    spec = open_carla_loc(fake_root, towns=["Town01"], weathers=["ClearNoon"], dynamics=["static"])
     seq = spec.sources[0]
     assert np.abs(seq.town.imu[:, 3:]).max() < 20  # the 400/900 m/s² spike of sample 1 is gone
     assert seq.town.imu_time[0] == pytest.approx(_pkl(fake_root / "Town01/common_data.pkl")["imu"]["timestamp"][2])
@@ -91,7 +91,7 @@ def test_imu_warmup_dropped_and_windows_span_the_frame_interval(fake_root):
 
 def test_weather_lidar_is_preferred_when_present(tmp_path):
     root = make_fake_carla(tmp_path, towns=("Town02",), weather_lidar=True)
-    seq = open_dataset("carla-loc", root).sources[0]
+    seq = open_carla_loc(root).sources[0]
     assert seq.attrs()["lidar_source"] == "weather"
     assert len(seq.frame(0).points) == len(lidar_scan()[::2])
 
@@ -125,17 +125,17 @@ def test_rotation_conversion_is_the_y_mirror_of_carlas_matrix():
 
 def test_missing_town_folder(fake_root):
     with pytest.raises(InputError, match=r"missing town folder\(s\) Town03; towns present: Town01, Town05"):
-        open_dataset("carla-loc", fake_root, towns=["Town03"])
+        open_carla_loc(fake_root, towns=["Town03"])
 
 
 def test_image_timestamp_count_mismatch(tmp_path):
     root = make_fake_carla(tmp_path, towns=("Town01",))
     (root / "Town01/ClearNoon/static/stereo_l/19.png").unlink()
     with pytest.raises(InputError) as err:
-        open_dataset("carla-loc", root)
+        open_carla_loc(root)
     msg = str(err.value)
     assert "stereo_l" in msg and "19 rgb files but 20 timestamps" in msg and "--count-mismatch trim" in msg
-    spec = open_dataset("carla-loc", root, count_mismatch="trim")
+    spec = open_carla_loc(root, count_mismatch="trim")
     assert len(spec.sources[0]) == 19 and any("trimmed to 19" in w for w in spec.warnings)
 
 
@@ -143,7 +143,7 @@ def test_lidar_with_five_columns_names_file_and_frame(tmp_path):
     root = make_fake_carla(tmp_path, towns=("Town01",))
     bad = root / "Town01/lidar/static/7.pkl"
     bad.write_bytes(pickle.dumps(np.zeros((100, 5), np.float32)))
-    seq = open_dataset("carla-loc", root).sources[0]
+    seq = open_carla_loc(root).sources[0]
     with pytest.raises(InputError) as err:
         seq.frame(7)
     assert str(bad) in str(err.value) and "frame 7" in str(err.value) and "(100, 5)" in str(err.value)
@@ -155,7 +155,7 @@ def test_nan_in_imu(tmp_path):
     common["imu"]["gyro"][57, 1] = np.nan
     (root / "Town01/common_data.pkl").write_bytes(pickle.dumps(common))
     with pytest.raises(InputError, match=r"common_data.pkl: imu.gyro has a non-finite value \(NaN/inf\) at sample 57"):
-        open_dataset("carla-loc", root)
+        open_carla_loc(root)
 
 
 def test_missing_key_lists_keys_and_the_option(tmp_path):
@@ -164,19 +164,19 @@ def test_missing_key_lists_keys_and_the_option(tmp_path):
     common["ground_truth"] = common.pop("gt")
     (root / "Town01/common_data.pkl").write_bytes(pickle.dumps(common))
     with pytest.raises(InputError) as err:
-        open_dataset("carla-loc", root)
+        open_carla_loc(root)
     msg = str(err.value)
     assert "no key 'gt'" in msg and "ground_truth{timestamp" in msg and "--gt-key NAME" in msg
-    assert len(open_dataset("carla-loc", root, keys={"gt": "ground_truth"}).sources) == 1
+    assert len(open_carla_loc(root, keys={"gt": "ground_truth"}).sources) == 1
 
 
 def test_missing_radar_folder_names_the_option(tmp_path):
     root = make_fake_carla(tmp_path, towns=("Town01",))
     (root / "Town01/radar").rename(root / "Town01/radar_points")
     with pytest.raises(InputError, match=r"radar_points.*--radar-dir NAME"):
-        open_dataset("carla-loc", root)
-    assert len(open_dataset("carla-loc", root, keys={"radar_dir": "radar_points"}).sources) == 1
-    assert open_dataset("carla-loc", root, sensors=("lidar", "imu")).sources[0].frame(1).radar is None
+        open_carla_loc(root)
+    assert len(open_carla_loc(root, keys={"radar_dir": "radar_points"}).sources) == 1
+    assert open_carla_loc(root, sensors=("lidar", "imu")).sources[0].frame(1).radar is None
 
 
 def test_handedness_mismatch_is_an_error_with_options(tmp_path):
@@ -185,10 +185,10 @@ def test_handedness_mismatch_is_an_error_with_options(tmp_path):
     common["imu"]["gyro"][:, 2] *= -1  # gyro stored right-handed, ground truth left-handed
     (root / "Town01/common_data.pkl").write_bytes(pickle.dumps(common))
     with pytest.raises(InputError, match=r"disagree in sign.*--flip-gyro.*--handedness-check warn"):
-        open_dataset("carla-loc", root)
-    spec = open_dataset("carla-loc", root, handedness_check="warn")
+        open_carla_loc(root)
+    spec = open_carla_loc(root, handedness_check="warn")
     assert any("disagree in sign" in w for w in spec.warnings)
-    fixed = open_dataset("carla-loc", root, flip_gyro=True).sources[0]
+    fixed = open_carla_loc(root, flip_gyro=True).sources[0]
     assert fixed.attrs()["handedness"]["correlation"] > 0.9
 
 
@@ -201,21 +201,21 @@ def test_malicious_common_data_is_refused(tmp_path):
 
     root = make_fake_carla(tmp_path, towns=("Town01",), common_overrides={"gnss": Evil()})
     with pytest.raises(InputError, match="refusing to unpickle"):
-        open_dataset("carla-loc", root)
+        open_carla_loc(root)
     assert not (tmp_path / "ran").exists()
 
 
 def test_non_increasing_timestamps_and_missing_root(tmp_path):
     with pytest.raises(InputError, match="root folder does not exist"):
-        open_dataset("carla-loc", tmp_path / "nope")
+        open_carla_loc(tmp_path / "nope")
     root = make_fake_carla(tmp_path, towns=("Town01",))
     common = _pkl(root / "Town01/common_data.pkl")
     common["lidar"]["timestamp"][5] = common["lidar"]["timestamp"][4]
     (root / "Town01/common_data.pkl").write_bytes(pickle.dumps(common))
     with pytest.raises(InputError, match="lidar.timestamp does not increase at sample 5"):
-        open_dataset("carla-loc", root)
+        open_carla_loc(root)
     with pytest.raises(AdmbenchError):
-        open_dataset("carla-loc", root, sensors=("lidar", "sonar"))
+        open_carla_loc(root, sensors=("lidar", "sonar"))
 
 
 def test_extrinsics_from_sensor_config_are_converted_and_bad_entries_reported(tmp_path):
@@ -227,7 +227,7 @@ def test_extrinsics_from_sensor_config_are_converted_and_bad_entries_reported(tm
         "extrinsics": {"lidar": {"location": [0.0, 0.5, 2.4], "rotation": [0.0, 90.0, 0.0]},
                        "radar": {"x": 2.3, "y": 0.1, "z": 1.0, "roll": 0.0, "pitch": 0.0, "yaw": 0.0},
                        "cam": {"xyz": [1, 2, 3]}, "height": 0.5}}))
-    spec = open_dataset("carla-loc", root)
+    spec = open_carla_loc(root)
     t = np.array(spec.sources[0].attrs()["extrinsics"]["T_body_lidar"])
     np.testing.assert_allclose(t[:3, 3], [0.0, -0.5, 2.4])
     np.testing.assert_allclose(t[:3, 0], [0.0, -1.0, 0.0], atol=1e-12)  # CARLA yaw +90 (right) = facing -y

@@ -11,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from carla_fake_town import make_fake_carla  # noqa: E402
 
-from admbench.preprocess.readers.base import open_dataset  # noqa: E402
+from admbench.preprocess.readers.carla_loc import open_carla_loc  # noqa: E402
 from admbench.preprocess.pipeline import run_preprocess  # noqa: E402
 from admbench.preprocess.transforms.radar import RadarBEVParams  # noqa: E402
 from admbench.store import check_store, open_store  # noqa: E402
@@ -27,7 +27,7 @@ def _params(spec):
 def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("carla_store")
     raw = make_fake_carla(tmp / "raw", weathers=("ClearNoon", "RainyNight"), speed=SPEED)
-    spec = open_dataset("carla-loc", raw)
+    spec = open_carla_loc(raw)
     summary = run_preprocess(spec, tmp / "c.zarr", _params(spec), workers=2, progress=False)
     return raw, tmp / "c.zarr", summary
 
@@ -63,7 +63,7 @@ def test_stored_doppler_of_static_structure_is_minus_v_cos_azimuth(built):
 
 def test_resumed_run_gives_the_same_store(built, tmp_path):
     raw, store_path, _ = built
-    spec = open_dataset("carla-loc", raw, towns=["Town01"], weathers=["ClearNoon"])
+    spec = open_carla_loc(raw, towns=["Town01"], weathers=["ClearNoon"])
     full = run_preprocess(spec, tmp_path / "a.zarr", _params(spec), progress=False)
     # simulate a crash after the first block: a second run must resume, not restart
     part = tmp_path / "b.zarr"
@@ -96,7 +96,7 @@ def test_resumed_run_gives_the_same_store(built, tmp_path):
 def test_the_pipeline_applies_the_readers_lidar_geometry_under_the_callers_params(tmp_path):
     """A library caller that names no range-image geometry gets the CARLA LiDAR's own, not KITTI's defaults."""
     raw = make_fake_carla(tmp_path / "raw", towns=("Town01",), speed=SPEED)
-    spec = open_dataset("carla-loc", raw, sensors=("lidar", "imu"))
+    spec = open_carla_loc(raw, sensors=("lidar", "imu"))
     geometry = spec.suggested_params["lidar"]
     assert geometry == spec.attrs["lidar_projection"] and geometry["height"] == 16
     run_preprocess(spec, tmp_path / "a.zarr", {"store": {"shard_frames": 8}}, progress=False)

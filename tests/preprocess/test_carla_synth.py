@@ -9,7 +9,7 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.geometry.se3 import matrix_to_euler
-from admbench.preprocess.readers.base import open_dataset
+from admbench.preprocess.readers.carla_loc import open_carla_loc
 from admbench.preprocess.pipeline import run_preprocess
 from admbench.preprocess.transforms.radar import RadarBEVParams
 from admbench.store import check_store, open_store
@@ -89,7 +89,7 @@ def test_doppler_of_static_structure_when_driving_straight(tmp_path):
     straight = MotionLimits(min_radius=1e9, max_grade=0.0, stop_probability=0.0, max_speed=10.0)
     generate_carla_loc(tmp_path / "raw", towns=("Town02",), frames=12, weathers=("ClearNoon",), dynamics=("static",),
                        sensors=sensors, shadows=False, motion=straight)
-    spec = open_dataset("carla-loc", tmp_path / "raw", sensors=("radar",), handedness_check="off")
+    spec = open_carla_loc(tmp_path / "raw", sensors=("radar",), handedness_check="off")
     run_preprocess(spec, tmp_path / "s.zarr", {}, progress=False)
     store = open_store(tmp_path / "s.zarr")
     name = "Town02/ClearNoon/static"

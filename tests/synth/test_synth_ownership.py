@@ -105,15 +105,16 @@ def test_library_overwrite_true_into_fresh_and_earlier_folders(tmp_path):
 
 
 def test_readers_ignore_the_marker_at_the_raw_root(tmp_path):
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
+    from admbench.preprocess.readers.kitti import open_kitti
 
     k, c = tmp_path / "k", tmp_path / "c"
     assert main(["synth", "kitti", str(k), *KITTI]) == 0
     assert main(["synth", "carla-loc", str(c), *CARLA]) == 0
     assert (k / MARKER).is_file() and (c / MARKER).is_file()
-    spec = open_dataset("kitti", k / "odometry" / "dataset", raw_root=k / "raw")
+    spec = open_kitti(k / "odometry" / "dataset", raw_root=k / "raw")
     assert [s.name for s in spec.sources] == ["00"]
-    spec = open_dataset("carla-loc", c, sensors=("lidar", "rgb", "imu"))
+    spec = open_carla_loc(c, sensors=("lidar", "rgb", "imu"))
     assert [s.name for s in spec.sources] == ["Town01/ClearNoon/static"]
     assert main(["preprocess", "carla-loc", str(c), "-o", str(tmp_path / "c.zarr"), "--sensors", "lidar,imu",
                  "--no-progress", "-j", "1"]) == 0

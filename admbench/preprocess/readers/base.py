@@ -5,14 +5,15 @@ A reader (one module or package per raw format, e.g. `kitti.py`, `carla_loc/`) t
 (DESIGN §2: right-handed frames, metres, seconds, radians; LiDAR points in the LiDAR frame, IMU in
 the IMU frame, pose = ground-truth ``T_world_body``). The shared transforms (spherical projection,
 normals, radar BEV, image resize) and the store writer are then the same code for every dataset,
-so a new dataset is one new reader file registered with `register_reader`.
+so a new dataset is one new reader file with a typed `open_<format>(...) -> DatasetSpec` (`kitti.open_kitti`,
+`carla_loc.open_carla_loc`, `rosbag.open_rosbag`), which callers import and call directly.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator, Protocol, Sequence
+from typing import Any, Iterator, Protocol, Sequence
 
 import numpy as np
 
@@ -66,35 +67,3 @@ class DatasetSpec:
 
     def __iter__(self) -> Iterator[SequenceSource]:
         return iter(self.sources)
-
-
-_READERS: dict[str, Callable[..., DatasetSpec]] = {}
-
-
-def register_reader(name: str) -> Callable[[Callable[..., DatasetSpec]], Callable[..., DatasetSpec]]:
-    """Decorator: make ``open_dataset(name, ...)`` call the decorated function."""
-
-    def deco(fn: Callable[..., DatasetSpec]) -> Callable[..., DatasetSpec]:
-        _READERS[name] = fn
-        return fn
-
-    return deco
-
-
-def open_dataset(name: str, *args: Any, **kwargs: Any) -> DatasetSpec:
-    """Open a raw dataset with the reader registered under ``name``."""
-    _load_builtin_readers()
-    if name not in _READERS:
-        from admbench.errors import AdmbenchError
-
-        raise AdmbenchError(f"unknown dataset format {name!r}; known: {', '.join(sorted(_READERS))}")
-    return _READERS[name](*args, **kwargs)
-
-
-def _load_builtin_readers() -> None:
-    import importlib
-    import importlib.util
-
-    for mod in ("kitti", "carla_loc", "rosbag"):
-        if importlib.util.find_spec(f"admbench.preprocess.readers.{mod}") is not None:
-            importlib.import_module(f"admbench.preprocess.readers.{mod}")

@@ -1,4 +1,4 @@
-"""Reader for KITTI odometry + KITTI raw (IMU, frame times), registered as "kitti".
+"""Reader for KITTI odometry + KITTI raw (IMU, frame times): `open_kitti`.
 
 Odometry scans and calib.txt come through pykitti's readers, times.txt and poses through the
 line-checked parsers of `kitti_text` (pykitti.odometry's parsing, with file and line on errors); the
@@ -24,7 +24,7 @@ import numpy as np
 from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams, KittiReader
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
-from admbench.preprocess.readers.base import DatasetSpec, RawFrame, register_reader
+from admbench.preprocess.readers.base import DatasetSpec, RawFrame
 from admbench.preprocess.transforms.imu import imu_windows, parse_timestamps
 from admbench.preprocess.readers.kitti_text import check_oxts_folder, check_poses, check_times
 
@@ -310,7 +310,6 @@ class KittiSequence:
         return {"bytes": total, "names_sizes_sha256": digest.hexdigest()}
 
 
-@register_reader("kitti")
 def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None, *, raw_root: str | Path | None = None,
                sensors: Sequence[str] = KittiReader().sensors, mapping: str | Path | None = None,
                imu_source: str = IMU_DEFAULTS.kitti_source, allow_missing_imu: bool = False,

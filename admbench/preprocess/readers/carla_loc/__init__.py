@@ -10,8 +10,8 @@ matched on the common simulation clock, ground-truth poses rebased so the first 
 One room per job: `keys` (where each stream lives), `common_data` (a town's shared streams, validated and
 converted), `discovery` (towns, sequences, their folders), `frame_files` (per-frame files), `streams`
 (pairing streams to the LiDAR sweeps), `sensor_config` (extrinsics, camera size), `splits`, `geometry`
-(the LiDAR's range-image geometry), `sequence` (one sequence's frames) and `reader` (the registered
-reader). Importing this package registers the reader as "carla-loc".
+(the LiDAR's range-image geometry), `sequence` (one sequence's frames) and `reader` (`open_carla_loc`,
+the entry point).
 """
 
 from admbench.preprocess.readers.carla_loc.common_data import TownData, load_town

@@ -1,4 +1,4 @@
-"""The CARLA-Loc reader, registered as "carla-loc": finds the sequences, validates every town, describes the dataset.
+"""The CARLA-Loc reader, `open_carla_loc`: finds the sequences, validates every town, describes the dataset.
 
 One sequence (store group ``Town/Weather/dynamics``) per town × weather × dynamics found on disk; the
 paper's split (train: every town but Town05, test: Town05) is recorded per group and in the dataset
@@ -14,7 +14,7 @@ from typing import Any, Sequence
 
 from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.errors import AdmbenchError, ConfigError, InputError
-from admbench.preprocess.readers.base import DatasetSpec, register_reader
+from admbench.preprocess.readers.base import DatasetSpec
 from admbench.preprocess.readers.carla_loc.common_data import load_town
 from admbench.preprocess.readers.carla_loc.discovery import find_towns, has_sequence, no_sequence_error
 from admbench.preprocess.readers.carla_loc.geometry import lidar_geometry, lidar_projection_params
@@ -26,7 +26,6 @@ from admbench.preprocess.readers.carla_loc.splits import check_split_leakage, sp
 from admbench.sensor_sets import SENSORS
 
 
-@register_reader("carla-loc")
 def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weathers: Sequence[str] | None = None,
                    dynamics: Sequence[str] | None = None, sensors: Sequence[str] = READER.sensors,
                    keys: CarlaLocKeys | dict[str, str] | None = None, test_towns: Sequence[str] = TEST_TOWNS,

@@ -1,4 +1,4 @@
-"""Reader for ROS bags (ROS1 `.bag`, ROS2 sqlite3 / mcap folders) through `rosbags`, registered as "rosbag".
+"""Reader for ROS bags (ROS1 `.bag`, ROS2 sqlite3 / mcap folders) through `rosbags`: `open_rosbag`.
 
 One bag is one sequence (named after the bag). Frames are the LiDAR messages (sensor_msgs/PointCloud2,
 header stamps must increase); IMU samples (sensor_msgs/Imu) are cut into the same 16-sample windows as
@@ -8,8 +8,8 @@ PoseWithCovarianceStamped) or a TUM / KITTI file; extrinsics from a YAML file (`
 ``T_body_imu``, ``T_body_camera``: 4x4). Messages are read lazily, frame by frame, by their log time.
 
 One room per job: `messages` (decoding each message type), `bag_file` (opening a bag, reading it, naming
-damage), `extrinsics` (the extrinsics file), `sequence` (one bag's frames) and `reader` (the registered
-reader). Importing this package registers the reader as "rosbag".
+damage), `extrinsics` (the extrinsics file), `sequence` (one bag's frames) and `reader` (`open_rosbag`,
+the entry point).
 """
 
 from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics

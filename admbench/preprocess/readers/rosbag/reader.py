@@ -1,4 +1,4 @@
-"""The ROS-bag reader, registered as "rosbag": one sequence per bag, options checked, the dataset described."""
+"""The ROS-bag reader, `open_rosbag`: one sequence per bag, options checked, the dataset described."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Sequence
 
 from admbench.config.preprocess import ImuParams, RosbagReader
 from admbench.errors import ConfigError, InputError
-from admbench.preprocess.readers.base import DatasetSpec, register_reader
+from admbench.preprocess.readers.base import DatasetSpec
 from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics
 from admbench.preprocess.readers.rosbag.sequence import BagSequence
 
@@ -16,7 +16,6 @@ from admbench.preprocess.readers.rosbag.sequence import BagSequence
 IMU_DEFAULTS = ImuParams()
 
 
-@register_reader("rosbag")
 def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = RosbagReader().lidar_topic, imu_topic: str | None = None,
                 camera_topic: str | None = None, gt_path: str | Path | None = None, gt_topic: str | None = None,
                 extrinsics: str | Path | None = None, sensors: Sequence[str] | None = None,
