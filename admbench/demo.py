@@ -26,15 +26,16 @@ from typing import Any, Callable
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.config.preprocess import DYNAMICS, WEATHERS
-from admbench.demo_analyses import (heldout_results, log_undefined_drift, routing_by_condition, split_sequences,
-                                     summarise_routing)
+from admbench.demo_analyses import heldout_results, log_undefined_drift, routing_by_condition, summarise_routing
 from admbench.demo_spec import write_results_spec
 from admbench.errors import AdmbenchError
+from admbench.store.splits import split_sequences
 
 #: The classical IMU reference's name in the summary and tables (`admbench.baseline.imu_strapdown`).
 IMU_REFERENCE = "IMU strapdown (ground-truth start)"
 
-#: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses`.
+#: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses` and
+#: `admbench.store.splits`.
 __all__ = ["DemoSettings", "log_undefined_drift", "routing_by_condition", "run_demo", "split_sequences"]
 
 
@@ -276,7 +277,8 @@ def _synth_kitti(c: _Demo) -> None:
 
 def _preprocess(c: _Demo) -> None:
     from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
+    from admbench.preprocess.readers.kitti import open_kitti
 
     s, raw_carla, store_carla, store_params = c.s, c.raw_carla, c.store_carla, c.store_params
     store_kitti, store_kitti_test = c.store_kitti, c.store_kitti_test
@@ -284,12 +286,12 @@ def _preprocess(c: _Demo) -> None:
     if all(_store_done(p) for p in (store_carla, store_kitti, store_kitti_test)):
         c.steps.reused()
     if not _store_done(store_carla):
-        run_preprocess(store_params, PreprocessRequest(open_dataset("carla-loc", raw_carla, test_towns=s.carla_test),
+        run_preprocess(store_params, PreprocessRequest(open_carla_loc(raw_carla, test_towns=s.carla_test),
                                                        store_carla, workers=s.workers, progress=False))
     for raw, store in ((c.raw_kitti, store_kitti), (c.raw_kitti_test, store_kitti_test)):
         if not _store_done(store):
-            run_preprocess(store_params, PreprocessRequest(open_dataset("kitti", raw / "odometry" / "dataset",
-                                                                        raw_root=raw / "raw"),
+            run_preprocess(store_params, PreprocessRequest(open_kitti(raw / "odometry" / "dataset",
+                                                                      raw_root=raw / "raw"),
                                                            store, workers=s.workers, progress=False))
 
 
@@ -325,7 +327,7 @@ def _predict(c: _Demo) -> None:
 
     s, device, fine_run, pred_carla, pred_kitti = c.s, c.device, c.fine_run, c.pred_carla, c.pred_kitti
     c.start("predicting the held-out sequences (trajectories + router weights per frame)")
-    c.carla_seqs = split_sequences(c.store_carla, "test")
+    c.carla_seqs = split_sequences([c.store_carla], "test")
     todo = [(run, store, folder, seqs) for run, store, folder, seqs in
             ((c.pre_run, c.store_carla, pred_carla, c.carla_seqs),
              (fine_run, c.store_kitti_test, pred_kitti, list(s.kitti_test)))

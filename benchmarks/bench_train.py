@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 
 
 def build_store(root: Path) -> Path:
-    from admbench.preprocess.readers.base import open_dataset
+    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
     from admbench.synth import generate_kitti
 
@@ -31,7 +31,7 @@ def build_store(root: Path) -> Path:
                    lidar_columns=512)
     store = root / "kitti.zarr"
     run_preprocess({"lidar": {"height": 32, "width": 256}, "rgb": {"height": 64, "width": 192}},
-                   PreprocessRequest(open_dataset("kitti", raw / "odometry" / "dataset", raw_root=raw / "raw"),
+                   PreprocessRequest(open_kitti(raw / "odometry" / "dataset", raw_root=raw / "raw"),
                                      store, workers=2, progress=False))
     return store
 

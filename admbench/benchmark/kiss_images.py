@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from admbench.benchmark.methods import Job
+from admbench.benchmark.method_base import Job
 from admbench.degrade import conditions
 from admbench.degrade.context import context_of
 from admbench.degrade.lidar import image_points

@@ -2,86 +2,20 @@
 
 A `Method` is one table row: the sensors it reads (a condition on any other sensor leaves it unaffected, and
 the table says so instead of repeating a number), its replicates (training seeds of a learned method; one for
-a classical method) and `predict`, which returns the trajectories of one cell. To add a method, write its
-class and add its factory to `FACTORIES` (one line); `--methods` names factories.
+a classical method) and `predict`, which returns the trajectories of one cell (the base class and the cell's
+`Job` / `Prediction` are in `method_base`; the learned row, `AdmFusion`, in `learned`). To add a method, write
+its class and add its factory to `FACTORIES` (one line); `--methods` names factories.
 """
 
 from __future__ import annotations
 
-import abc
-import hashlib
-import json
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from admbench.benchmark.method_base import Inputs, Job, Method, Prediction
 from admbench.errors import AdmbenchError, ConfigError
-
-
-@dataclass
-class Job:
-    """What one cell predicts: the store, its sequences, and the condition."""
-
-    store: Path
-    sequences: list[str]
-    condition: str
-    severity: str
-    condition_seed: int
-    device: str = "cpu"
-    scratch: Path | None = None          #: a folder the method may write into (removed after the cell)
-
-
-@dataclass
-class Prediction:
-    """One cell's trajectories (T_world_body per frame), ground truth, and router weights where a model has them."""
-
-    poses: dict[str, np.ndarray]
-    gt: dict[str, np.ndarray]
-    weights: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)   #: seq -> branch -> (N, S)
-    sensors: list[str] = field(default_factory=list)                          #: columns of the weights
-
-
-@dataclass
-class Inputs:
-    """The command's inputs, as the factories read them."""
-
-    store: Path
-    sequences: list[str]
-    runs: list[Path] = field(default_factory=list)
-    raw: Path | None = None
-    seeds: list[int] | None = None
-    prior_store: Path | None = None
-    say: Callable[[str], None] = print
-
-
-class Method(abc.ABC):
-    """One row of the table; subclasses set the attributes and implement `predict` (abstract: the base has none)."""
-
-    key: str = ""                 #: file-safe identity (cell folder name)
-    label: str = ""               #: row name in the tables
-    sensors: tuple[str, ...] = ()
-    learned: bool = False
-    clean_only: bool = False      #: scored on clean data only (its input cannot take the conditions)
-    replicates: tuple[str, ...] = ("-",)
-    note: str = ""
-
-    def fingerprint(self, replicate: str) -> dict[str, Any]:
-        """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
-        return {}
-
-    @abc.abstractmethod
-    def predict(self, job: Job, replicate: str) -> Prediction:
-        """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
-
-
-def file_digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
@@ -170,11 +104,11 @@ class KissIcpRaw(Method):
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.kiss import run_kiss_icp
         from admbench.eval.trajectory_io import prediction_file, read_kitti
-        from admbench.preprocess.readers.base import open_dataset
+        from admbench.preprocess.readers.kitti import open_kitti
 
         if self.dataset != "kitti":
             raise ConfigError(f"--raw: KISS-ICP on raw scans is wired for KITTI stores, this store is {self.dataset}")
-        spec = open_dataset("kitti", self.raw, list(job.sequences), sensors=("lidar",))
+        spec = open_kitti(self.raw, list(job.sequences), sensors=("lidar",))
         out = job.scratch / "kiss_raw"
         run_kiss_icp(spec, out, data_path=str(self.raw), progress=False)
         poses = {q: read_kitti(prediction_file(out / "trajectories", q)).poses for q in job.sequences}
@@ -211,25 +145,6 @@ class ImuStrapdown(Method):
             gt[q] = view.read("pose")
             poses[q] = strapdown_from_arrays(view, store.attrs.get("dataset"), imu, valid).poses
         return Prediction(poses, gt)
-
-
-class AdmFusion(Method):
-    """A trained ADM-Fusion model (one or more training seeds of the same configuration)."""
-
-    learned = True
-
-    def __init__(self, label: str, key: str, checkpoints: dict[str, Path], sensors: tuple[str, ...], note: str):
-        self.label, self.key, self.checkpoints, self.sensors, self.note = label, key, checkpoints, sensors, note
-        self.replicates = tuple(checkpoints)
-
-    def fingerprint(self, replicate: str) -> dict[str, Any]:
-        path = self.checkpoints[replicate]
-        return {"checkpoint": str(path), "sha256": file_digest(path)}
-
-    def predict(self, job: Job, replicate: str) -> Prediction:
-        from admbench.benchmark.learned import predict_learned
-
-        return predict_learned(self.checkpoints[replicate], job)
 
 
 def _kiss(inputs: Inputs) -> list[Method]:
@@ -285,7 +200,3 @@ def build_methods(inputs: Inputs, names: list[str] | None = None) -> list[Method
     if not rows:
         raise ConfigError("no method to run (--methods, --runs)")
     return rows
-
-
-def fingerprint_text(obj: Any) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]

@@ -16,24 +16,27 @@ from admbench.benchmark.cells import (
     run_cell,
     store_identity,
 )
-from admbench.benchmark.methods import Job, Method
+from admbench.benchmark.method_base import Job, Method
+from admbench.cpus import usable_cpus
 from admbench.degrade import conditions
 from admbench.errors import AdmbenchError, ConfigError
-from admbench.preprocess.engine import check_engine, usable_cpus
+from admbench.preprocess.engine import check_engine
 from admbench.sensor_sets import SENSOR_NAMES
 
 
-
 @dataclass
-class Plan:
+class CellPlan:
+    """The benchmark's cells to compute, and the (method, condition) pairs left out as unaffected (the
+    preprocessing's per-sequence plan is `admbench.preprocess.engine.blocks.Plan`, another thing)."""
+
     cells: list[Cell] = field(default_factory=list)
     unaffected: dict[tuple[str, str], str] = field(default_factory=dict)   #: (method key, condition) -> why
 
 
-def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> Plan:
+def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> CellPlan:
     """Every (method, replicate, condition, severity) cell to compute; a condition that changes none of a
     method's sensors is recorded as unaffected (the method's input is exactly the clean one) instead."""
-    plan = Plan()
+    plan = CellPlan()
     for m in methods:
         for name in names:
             cond = conditions.get(name)
@@ -50,21 +53,25 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -
     return plan
 
 
-_WORKER: dict[str, Any] = {}
+#: A forked worker's cells, set by its initializer from its own arguments (never in the parent process).
+_worker_tasks: list[tuple] = []
 
 
-def _init_worker(threads: int) -> None:
+def _init_worker(threads: int, tasks: list[tuple]) -> None:
+    """A forked worker's start: its torch threads, and the cells it may be asked for. ``tasks`` reaches the
+    worker as a fork-inherited argument (methods and jobs need not be picklable); tasks then send an index."""
     import torch
 
     torch.set_num_threads(threads)
+    _worker_tasks[:] = tasks
 
 
 def _run(index: int) -> tuple[int, dict[str, Any]]:
-    cell, job, want, out = _WORKER["tasks"][index]
+    cell, job, want, out = _worker_tasks[index]
     return index, run_cell(cell, job, want, out)
 
 
-def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
+def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable[[str], None] = print,
             scenes: dict[str, Path] | None = None, engine: str = "local",
             dask_address: str | None = None) -> list[dict[str, Any]]:
     """The records of every planned cell: read where finished with the same fingerprint, computed otherwise.
@@ -115,10 +122,9 @@ def execute(plan: Plan, job: Job, out: Path, workers: int = 1, say: Callable[[st
             records[index_of[id(task[0])]] = rec
             report(k, rec)
     else:
-        _WORKER["tasks"] = todo
-        ctx = multiprocessing.get_context("fork")   # methods and jobs are inherited, not pickled
+        ctx = multiprocessing.get_context("fork")   # the initializer's arguments are inherited, not pickled
         with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(max(1, usable_cpus() // n),)) as pool:
+                                 initargs=(max(1, usable_cpus() // n), todo)) as pool:
             futures = [pool.submit(_run, k) for k in range(len(todo))]
             for fut in as_completed(futures):
                 k, rec = fut.result()

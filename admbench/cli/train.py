@@ -9,7 +9,7 @@ from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import split_sequences
+from admbench.cli.vocabulary import split_option
 from admbench.config.options import section_option
 from admbench.config.train import TrainConfig
 
@@ -59,8 +59,8 @@ def train_command(
     from admbench.train.resume_changes import explicit_changes
 
     request = TrainingRequest(run_dir=run_dir, stores=store, val_stores=val_store,
-                              train_sequences=split_sequences(train_sequences),
-                              val_sequences=split_sequences(val_sequences), resume=resume, overwrite=overwrite,
+                              train_sequences=split_option(train_sequences),
+                              val_sequences=split_option(val_sequences), resume=resume, overwrite=overwrite,
                               init_from=init_from, epochs=epochs, device=device, resolved_device=on_device,
                               progress=not quiet, config_name=name,
                               changes=explicit_changes(sections.to_dict(), set_) if resume else None)

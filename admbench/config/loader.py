@@ -19,6 +19,7 @@ import yaml
 
 from admbench.atomic import write_text_atomic
 from admbench.config.sections import (
+    CONFIG_VERSION,
     KNOWN_SECTIONS,
     Sections,
     check_config_types,
@@ -28,7 +29,6 @@ from admbench.config.sections import (
 from admbench.errors import ConfigError
 from admbench.yaml_io import load_yaml
 
-CONFIG_VERSION = 1
 
 
 def bundled_configs() -> list[str]:

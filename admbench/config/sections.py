@@ -19,6 +19,8 @@ from admbench.config.model import LossConfig, ModelConfig
 from admbench.config.train import TrainConfig
 from admbench.errors import ConfigError
 
+#: Version of the config file format this admbench reads and writes.
+CONFIG_VERSION = 1
 #: Section name -> its typed form, in the order a resolved config lists them.
 SECTIONS: dict[str, type] = {"model": ModelConfig, "loss": LossConfig, "train": TrainConfig, "data": DataConfig}
 #: Top-level keys of a config file; any other is refused by name.
@@ -53,8 +55,6 @@ class Sections:
         """The resolved config as it is written (config.yaml, a checkpoint's config): a copy of ``record``."""
         if self.record is not None:
             return copy.deepcopy(self.record)
-        from admbench.config.loader import CONFIG_VERSION
-
         return {"config_version": CONFIG_VERSION,
                 **{name: _plain(dataclasses.asdict(getattr(self, name))) for name in SECTIONS}}
 

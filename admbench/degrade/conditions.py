@@ -29,10 +29,10 @@ from admbench.degrade import camera, imu, lidar
 from admbench.degrade.context import SequenceContext
 from admbench.degrade.grammar import KINDS, split_fault
 from admbench.errors import ConfigError
+from admbench.sensor_sets import SENSORS
 
 SEVERITIES = ("light", "moderate", "heavy")
 CLEAN = "clean"
-ALL_SENSORS = ("lidar", "rgb", "imu", "radar")
 
 #: (raw, frames, level, context, condition name) -> raw; frames first, in the store's units
 Operation = Callable[[np.ndarray, np.ndarray, Any, SequenceContext, str], np.ndarray]
@@ -58,7 +58,7 @@ class Condition:
     @property
     def sensors(self) -> tuple[str, ...]:
         """Sensors whose data this condition changes (a scene: all of them)."""
-        return ALL_SENSORS if self.scene else tuple(dict.fromkeys([*self.operations, *self.masked]))
+        return SENSORS if self.scene else tuple(dict.fromkeys([*self.operations, *self.masked]))
 
     def level(self, severity: str) -> Any:
         return None if self.name == CLEAN or self.scene else self.levels[severity]

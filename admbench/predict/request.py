@@ -3,17 +3,15 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Any, Sequence
 
-from admbench.predict.folder import file_sha256
+from admbench.digests import canonical_json_sha256, file_sha256
 
 
 def config_sha256(cfg: dict[str, Any]) -> str:
     """SHA-256 of a config, independent of key order."""
-    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
+    return canonical_json_sha256(cfg)
 
 
 def checkpoint_identity(path: Path, ckpt: dict[str, Any]) -> dict[str, Any]:

@@ -21,6 +21,7 @@ from admbench.models.build import model_from_config
 from admbench.predict.stitch import SequencePrediction, predict_all
 from admbench.predict.trajectory_plot import trajectory_image
 from admbench.predict.validation_record import write_validation_record
+from admbench.store.splits import split_sequences as _split_sequences
 from admbench.train.request import TrainingRequest
 from admbench.train.trainer import TrainJob, TrainResult, train
 from admbench.windows.dataset import HeldInSplit, WindowDataset
@@ -46,21 +47,6 @@ def warn_validation_on_training(stores: Sequence[Path], val_stores: Sequence[Pat
                     "with --train-sequences / --val-sequences (an empty --val-sequences '' validates on none)",
                     ", ".join(both))
     return both
-
-
-def _split_sequences(paths: Sequence[Path], wanted: str) -> list[str] | None:
-    """Sequences whose `split` attribute is ``wanted``; None (= all) when no sequence has a split."""
-    from admbench.store import open_store
-
-    names, any_split = [], False
-    for p in paths:
-        store = open_store(p)
-        for name in store.sequences():
-            split = store[name].attrs.get("split")
-            any_split |= split is not None
-            if split == wanted:
-                names.append(name)
-    return names if any_split else None
 
 
 
