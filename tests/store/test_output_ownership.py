@@ -66,8 +66,9 @@ def test_overwrite_refuses_an_input(synth, capsys, which):
 def test_overwrite_replaces_a_complete_and_an_interrupted_store(synth, tmp_path, capsys):
     out = tmp_path / "s.zarr"
     assert _preprocess(synth, out) == 0
-    assert _preprocess(synth, out) == 2  # complete: refused without --overwrite, which it names
-    assert "--overwrite" in capsys.readouterr().err
+    capsys.readouterr()
+    assert _preprocess(synth, out) == 0  # complete and the same command: nothing to do, and it says so
+    assert "already complete, made with the same data and parameters; nothing to do" in capsys.readouterr().out
     assert _preprocess(synth, out, "--overwrite") == 0
     assert check_store(out) == []
     other = tmp_path / "interrupted.zarr"
