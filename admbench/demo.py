@@ -19,9 +19,10 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
@@ -84,7 +85,7 @@ class DemoSettings:
     workers: int = 2
 
     @classmethod
-    def quick(cls) -> "DemoSettings":
+    def quick(cls) -> DemoSettings:
         """A much smaller run (smoke tests): one short sequence per split, one epoch each."""
         return cls(kitti_train=("00",), kitti_test=("05",), kitti_train_frames=60, kitti_frames=60, carla_frames=40,
                    pretrain_epochs=1, degrade_span=10,
@@ -303,7 +304,8 @@ def _pretrain(c: _Demo) -> None:
             f"{', '.join(s.carla_train)} for {s.pretrain_epochs} epochs")
     degraded = [f"data.augment.degrade=[{s.pretrain_degrade}]", f"data.augment.degrade_prob={s.pretrain_degrade_prob}"]
     if not _train(load_sections(s.config, base + degraded + [f"model.sensors={s.pretrain_sensors}"]), pre_run,
-                  s.pretrain_epochs, log, stores=[store_carla], val_sequences=[], device=device, config_name=s.config):  # scored once below
+                  s.pretrain_epochs, log, stores=[store_carla], val_sequences=[],  # scored once below
+                  device=device, config_name=s.config):
         c.steps.reused()
 
 
@@ -342,8 +344,8 @@ def _predict(c: _Demo) -> None:
 
 
 def _routing(c: _Demo) -> None:
-    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
     from admbench.checkpoints.files import resolve_checkpoint
+    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
 
     s, out, routing_dir = c.s, c.out, c.routing_dir
     c.start(f"routing experiment: the fine-tuned model continued for {s.routing_epochs} epoch(s) with "

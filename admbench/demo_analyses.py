@@ -7,8 +7,8 @@ Kept apart from the pipeline (`admbench.demo`) so that scripts re-run an analysi
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 

@@ -3,8 +3,8 @@ the demo's sequences by the tables' own layouts (`admbench.eval.tables.layouts`)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import yaml
 

@@ -8,9 +8,9 @@ saying what was being written and what is safe to do next.
 from __future__ import annotations
 
 import errno
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 from admbench.errors import AdmbenchError
 

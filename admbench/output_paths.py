@@ -10,8 +10,9 @@ admbench write there) and a path that is one of the command's inputs (`refuse_in
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from admbench.errors import AdmbenchError, InputError
 

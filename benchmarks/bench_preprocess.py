@@ -41,10 +41,9 @@ def _best(fn, repeat: int) -> float:
 def bench_scan(repeat: int) -> None:
     import open3d as o3d
 
+    from admbench.preprocess.engine.worker_setup import keep_large_blocks
     from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image, spherical_projection
     from admbench.preprocess.transforms.normals import vertex_normals
-
-    from admbench.preprocess.engine.worker_setup import keep_large_blocks
 
     pts = np.fromfile(FIXTURE / "sequences/00/velodyne/000000.bin", dtype=np.float32).reshape(-1, 4)
     plain_best, plain_med = _best(lambda: lidar_image(pts, DEFAULTS), repeat)
@@ -112,8 +111,8 @@ def _scan_cpu_ms(path: str, reps: int, keep: bool) -> float:
 
     import numpy as np
 
-    from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image
     from admbench.preprocess.engine.worker_setup import keep_large_blocks
+    from admbench.preprocess.transforms.lidar import DEFAULTS, lidar_image
 
     if keep:
         keep_large_blocks()
@@ -169,8 +168,9 @@ class Scans:
 
 
 def bench_one(frames: int, engine: str, workers: int) -> None:
-    from admbench.preprocess.readers.base import DatasetSpec
     from engine_bench import compare_engines
+
+    from admbench.preprocess.readers.base import DatasetSpec
 
     compare_engines(lambda: DatasetSpec("bench", [Scans(frames)]), {},
                     "KITTI default (lidar 64x1024, rgb 192x640, imu)", [(engine, workers)])

@@ -71,8 +71,9 @@ def bench_radar(n_det: int, reps: int) -> None:
 
 
 def bench_one(raw: Path, engine: str, workers: int) -> None:
-    from admbench.preprocess.readers.carla_loc import open_carla_loc
     from engine_bench import compare_engines
+
+    from admbench.preprocess.readers.carla_loc import open_carla_loc
 
     spec = open_carla_loc(raw)
     params = {"lidar": spec.attrs["lidar_projection"]}

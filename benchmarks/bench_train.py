@@ -22,8 +22,8 @@ from torch.utils.data import DataLoader
 
 
 def build_store(root: Path) -> Path:
-    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
+    from admbench.preprocess.readers.kitti import open_kitti
     from admbench.synth import generate_kitti
 
     raw = root / "raw"

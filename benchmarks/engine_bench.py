@@ -4,8 +4,8 @@ Prints frames/s for local 1 and 2 workers, Dask LocalCluster 1 and 2 workers and
 a `dask scheduler` + `dask worker` programs deployment on 127.0.0.1 (its start not timed: it runs
 before admbench does), each run in a
 fresh interpreter (as a CLI run is; a fork pool started after this process itself compressed
-blocks can hang), the ratio 2 workers / 1 worker per engine, and where one frame's time goes in the workers: read, transforms,
-compression, write (disk + content hash), measured by the pipeline's own per-stage timers; and
+blocks can hang), the ratio 2 workers / 1 worker per engine, and where one frame's time goes in the workers:
+read, transforms, compression, write (disk + content hash), measured by the pipeline's own per-stage timers; and
 each Dask configuration's rate against the local engine's at the same number of workers.
 """
 
@@ -16,9 +16,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
-
+from typing import Any
 
 CONFIGS = (("local", 1), ("local", 2), ("dask", 1), ("dask", 2))
 

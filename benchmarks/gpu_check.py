@@ -58,13 +58,14 @@ def write_store(path: Path, frames: int, lidar_hw, rgb_hw, radar_hw, sequences=(
 def measure(store: Path, config: str, sensors: str, precision: str, device: torch.device, steps: int,
             workers: int, overrides: list[str]) -> dict:
     """Median time of ``steps`` training steps (after 3 warm-up steps) of one configuration."""
+    from torch.utils.data import DistributedSampler
+
     from admbench.config import load_sections
     from admbench.models.build import model_from_config
     from admbench.train.precision import autocast, grad_scaler, outputs_fp32
     from admbench.train.trainer import make_loader, make_optimizer, to_model_batch
     from admbench.windows.dataset import EpochIndexSampler
     from admbench.windows.from_config import make_dataset
-    from torch.utils.data import DistributedSampler
 
     sections = load_sections(config, [f"model.sensors={sensors}", f"train.precision={precision}",
                                       f"train.num_workers={workers}"] + overrides)
@@ -140,7 +141,8 @@ def main() -> None:
               f"({time.perf_counter() - t0:.1f} s)", flush=True)
     if device.type == "cuda":
         print(f"device: {torch.cuda.get_device_name(device)}, torch {torch.__version__}, "
-              f"mamba-ssm importable: {__import__('admbench.models.temporal').models.temporal.fused_kernel_available()}")
+              "mamba-ssm importable: "
+              f"{__import__('admbench.models.temporal').models.temporal.fused_kernel_available()}")
     rows = []
     for sensors in ("RLVIO", "LVIO"):
         for precision in ("fp32", "bf16"):

@@ -77,8 +77,8 @@ def measure_one(set_name: str, precision: str, device: str, warmup: int, reps: i
             stream_s = timed(lambda: stream.push(frame), reps, device, warmup)
     paths = sorted({m.last_path for m in model.modules() if hasattr(m, "last_path")})
     peak = (torch.cuda.max_memory_allocated(dev) / 2**20 if dev.type == "cuda" else _peak_rss_mib() - rss0)
-    return {"sensors": set_name, "precision": precision, "device": device, "window_fps": 1.0 / window_s if window_s else None,
-            "streaming_fps": 1.0 / stream_s, "peak_mib": peak,
+    return {"sensors": set_name, "precision": precision, "device": device,
+            "window_fps": 1.0 / window_s if window_s else None, "streaming_fps": 1.0 / stream_s, "peak_mib": peak,
             "peak_kind": "cuda max_memory_allocated" if dev.type == "cuda" else "peak RSS growth",
             "params_M": sum(p.numel() for p in model.parameters()) / 1e6, "mamba_path": ",".join(paths),
             "warmup": warmup, "reps": reps, "threads": torch.get_num_threads(),

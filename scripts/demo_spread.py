@@ -97,9 +97,11 @@ def main() -> int:
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--settings", default="native,avx2,default")
     ap.add_argument("--base", type=Path, default=None,
-                    help="A finished demo folder whose shared data and stores every run reuses (default: the first run).")
+                    help="A finished demo folder whose shared data and stores every run reuses "
+                         "(default: the first run).")
     ap.add_argument("--package", action="store_true",
-                    help="Also write the record to admbench/eval/data/demo_spread.json (what the demo's summary cites).")
+                    help="Also write the record to admbench/eval/data/demo_spread.json "
+                         "(what the demo's summary cites).")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     settings = args.settings.split(",")

@@ -5,8 +5,8 @@
     python scripts/fingerprint_outputs.py --compare before.json after.json
 
 Stores are compared file by file (bytes; the provenance record's times and paths excepted), checkpoints tensor
-by tensor, trajectories and tables byte for byte (KISS-ICP's to 1e-9 m), and a freshly built model of each bundled config (seed 0)
-tensor by tensor.
+by tensor, trajectories and tables byte for byte (KISS-ICP's to 1e-9 m), and a freshly built model of each bundled
+config (seed 0) tensor by tensor.
 """
 
 from __future__ import annotations

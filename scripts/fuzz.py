@@ -3,8 +3,9 @@
     python scripts/fuzz.py --budget 600 [--seed 1] [--kinds poses,checkpoint] [--keep failures/]
 
 Each round tries one new seeded mutation of every kind, cycling through the mutations that apply to
-it (see tests/fuzz/kinds.py for the kinds, their mutations and how each judges a result damaged). Exit status 1 when any input ended in a traceback, silent
-damage or an unclear error; --keep saves those workspaces to reproduce them.
+it (see tests/fuzz/kinds.py for the kinds, their mutations and how each judges a result damaged). Exit status 1
+when any input ended in a traceback, silent damage or an unclear error; --keep saves those workspaces to reproduce
+them.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from admbench.cli.main import app, main
 
+
 def _commands(cmd, path=()):
     yield path, cmd
     for name, sub in getattr(cmd, "commands", {}).items():
@@ -64,7 +65,8 @@ def test_help_shows_real_examples(path, cmd):
         problem = example_problem(ROOT, line)
         assert problem is None, f"admbench {path}: {line!r}: {problem}"
         target = _resolve(ROOT, shlex.split(line)[1:])[0]
-        assert target[:len(path.split())] == tuple(path.split()), f"admbench {path}: example of another command: {line!r}"
+        assert target[:len(path.split())] == tuple(path.split()), (f"admbench {path}: example of another command: "
+                                                                   f"{line!r}")
 
 
 def test_the_check_catches_a_missing_option_an_extra_argument_and_a_bad_value():

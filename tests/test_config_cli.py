@@ -62,7 +62,8 @@ def test_config_values_are_type_and_range_checked(tmp_path):
 
 
 def test_unknown_top_level_sections_are_refused_by_name(tmp_path):
-    from admbench.config import KNOWN_SECTIONS, load_config as load
+    from admbench.config import KNOWN_SECTIONS
+    from admbench.config import load_config as load
 
     assert set(KNOWN_SECTIONS) == set(load("paper"))  # a loaded config has every section
     bad = tmp_path / "typo.yaml"

@@ -65,8 +65,8 @@ def test_an_unknown_preprocessing_parameter_is_refused_by_name(stream, key):
 
 
 def test_an_unknown_store_parameter_is_refused_by_name(tmp_path):
-    from admbench.preprocess.readers.base import DatasetSpec
     from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
+    from admbench.preprocess.readers.base import DatasetSpec
 
     with pytest.raises(ConfigError, match=r"^store: unknown key\(s\) store.shard_frame "):
         run_preprocess({"store": {"shard_frame": 8}}, PreprocessRequest(DatasetSpec(dataset="none", sources=[]),

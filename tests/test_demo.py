@@ -187,7 +187,8 @@ def test_claims_state_ranges_and_word_only_what_held_in_every_run():
     assert held["ranges"]["heldout_t_rel_percent"] == [10.0, 12.0]
     assert held["this_run_within_range"]["heldout_t_rel_percent"] is False     # 30 % lies outside 10-12 %
     assert held["this_run_within_range"]["ratio_rotation_degradation_trained"] is True
-    assert "falls on degraded steps in every measured run" in held["statements"][1] and "by x0.40-x0.70" in held["statements"][1]
+    assert ("falls on degraded steps in every measured run" in held["statements"][1]
+            and "by x0.40-x0.70" in held["statements"][1])
     not_held = claims(this, _spread(0.4, 1.2))
     assert not not_held["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
     assert "did not fall in every run" in not_held["statements"][1]

@@ -2,7 +2,8 @@
 
 A block fenced as ```` ```bash demo ```` in README.md or docs/*.md is run line by line (comments stripped)
 in a folder where ``demo-out`` holds the demo's outputs (linked entry by entry, so what the commands write
-lands beside them and the demo folder is left as it was), with this checkout's ``admbench`` (and evo's tools) first on PATH."""
+lands beside them and the demo folder is left as it was), with this checkout's ``admbench`` (and evo's tools) first
+on PATH."""
 
 import os
 import re
@@ -44,7 +45,8 @@ def test_demo_blocks_run_as_written(demo, tmp_path):   # noqa: F811
     (work / "demo-out").mkdir(parents=True)
     for entry in out.iterdir():
         (work / "demo-out" / entry.name).symlink_to(entry.resolve())
-    env = {**os.environ, "MPLBACKEND": "Agg", "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+    env = {**os.environ, "MPLBACKEND": "Agg",
+           "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     for name, commands in demo_blocks():
         for cmd in commands:
             proc = subprocess.run(shlex.split(cmd), cwd=work, env=env, capture_output=True, text=True, timeout=600)

@@ -11,7 +11,6 @@ import pytest
 
 from admbench import json_io
 from admbench.cli.main import main
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -28,8 +28,9 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
 8. `train`: training, validation, run folders and seed sets
 9. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
    `synth`. `synth` sits here because its ROS-bag writer reuses the preprocessing IMU and reader code
-   (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores, predictions and
-   run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a user runs.
+   (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores,
+   predictions and run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a
+   user runs.
 10. `cli`: the command line, over everything
 
 Imports inside functions count too: a lazy import is still an arrow. A dotted name in LAYERS (`predict.folder`,
@@ -109,7 +110,7 @@ def dotted(path: Path, root: Path) -> str:
     return ".".join(parts)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def repo_modules(root: Path = PACKAGE.parent, folders=FOLDERS) -> dict[str, Path]:
     """Dotted name -> file of every module under ``folders`` of ``root``."""
     return {dotted(p, root): p for f in folders for p in sorted((root / f).rglob("*.py"))}
@@ -307,4 +308,5 @@ def test_the_circle_check_sees_packages_submodules_and_script_siblings(tmp_path)
     graph = module_graph(tmp_path, ("pkg", "tools"))
     assert ("pkg.leaf", 1) in graph["pkg.user"] and ("pkg.user", 2) in graph["tools.c"]
     assert sorted(map(sorted, circles(graph))) == [["pkg", "pkg.inner"], ["tools.a", "tools.b"]]
-    assert one_cycle(graph, frozenset({"tools.a", "tools.b"})) == "tools.a (line 1) -> tools.b; tools.b (line 2) -> tools.a"
+    assert one_cycle(graph, frozenset({"tools.a", "tools.b"})) == ("tools.a (line 1) -> tools.b; "
+                                                                   "tools.b (line 2) -> tools.a")

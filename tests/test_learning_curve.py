@@ -7,7 +7,6 @@ import math
 
 from admbench.cli.main import main
 from admbench.experiments.learning_curve import gyro_floor
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -48,8 +48,9 @@ res = evaluate({"00": est}, {"00": gt})
 q = res.sequences["00"]
 metrics = [q.ate_raw["rmse"], q.ate_aligned["rmse"], q.rpe["translation"]["rmse"], q.rpe["rotation"]["rmse"],
            res.pooled_drift.t_rel_percent, res.pooled_drift.r_rel_deg_per_100m, res.pooled_drift.count]
-print(json.dumps({"capability": torch.backends.cpu.get_cpu_capability(), "raw_files": files.hexdigest(), "store": content,
-                  "statistics": s.attrs.get("statistics"), "metrics": [repr(float(v)) for v in metrics]}))
+print(json.dumps({"capability": torch.backends.cpu.get_cpu_capability(), "raw_files": files.hexdigest(),
+                  "store": content, "statistics": s.attrs.get("statistics"),
+                  "metrics": [repr(float(v)) for v in metrics]}))
 """
 
 

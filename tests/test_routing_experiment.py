@@ -71,7 +71,8 @@ def _fake_result(ratio_rot: float, gap_trained: float, gap_clean: float) -> dict
     drift = {"clean": {"t_rel_percent": 10.0}, "degraded": {"t_rel_percent": 12.0}}
     return {"models": {m: {"weights": {"rotation": w(ratio_rot), "translation": w(0.9)}, "drift": drift}
                        for m in ("degradation-trained", "clean-trained")},
-            "headline": {"sensor": "rgb", "t_rel_gap_percent": {"degradation-trained": gap_trained, "clean-trained": gap_clean}}}
+            "headline": {"sensor": "rgb", "t_rel_gap_percent": {"degradation-trained": gap_trained,
+                                                                "clean-trained": gap_clean}}}
 
 
 def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():

@@ -4,9 +4,10 @@ CARLA-Loc test town (LiDAR only), its row in the results spec, and its numbers f
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import yaml
 

@@ -10,9 +10,10 @@ dataset's body frame: ``T_k = T_gt0 · T_body_lidar · L_k · T_body_lidar⁻¹`
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 import yaml

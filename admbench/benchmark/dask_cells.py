@@ -7,7 +7,8 @@ finished. Workers on other machines must see the stores, the runs and OUT at the
 
 from __future__ import annotations
 
-from typing import Any, Callable, Iterator
+from collections.abc import Callable, Iterator
+from typing import Any
 
 
 def _cell_task(cell, job, want, out, torch_threads: int | None) -> dict[str, Any]:

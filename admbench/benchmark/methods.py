@@ -9,8 +9,9 @@ its class and add its factory to `FACTORIES` (one line); `--methods` names facto
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

@@ -9,8 +9,8 @@ tables are written, so a second run, or an ``overwrite`` of a folder in use, is 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from admbench.errors import AdmbenchError
 from admbench.ownership import (

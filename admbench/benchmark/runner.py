@@ -4,10 +4,11 @@ or as tasks of a Dask cluster (``engine="dask"``, `dask_cells`)."""
 from __future__ import annotations
 
 import multiprocessing
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from admbench.benchmark.cells import (
     Cell,
@@ -45,7 +46,8 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -
                     plan.unaffected[(m.key, name)] = "clean data only"
                     continue
                 if not set(cond.sensors) & set(m.sensors):
-                    plan.unaffected[(m.key, name)] = "n/a (no " + "/".join(SENSOR_NAMES.get(s, s) for s in cond.sensors) + ")"
+                    plan.unaffected[(m.key, name)] = "n/a (no " + "/".join(SENSOR_NAMES.get(s, s)
+                                                                           for s in cond.sensors) + ")"
                     continue
             for rep in m.replicates:
                 for sev in conditions.severities_of(name, severities):

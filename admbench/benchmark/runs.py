@@ -9,8 +9,8 @@ not trained is reported, not invented); a row left with none is an error.
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from admbench.digests import canonical_json_sha256
 from admbench.errors import AdmbenchError

@@ -16,7 +16,8 @@ the rule of every aggregate over seeds), where the tables show none.
 
 from __future__ import annotations
 
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import seq_alias, sequence_alias, sequences_option, wanted_sequences
 from admbench.errors import ConfigError
 
 DATASETS = ("kitti", "carla-loc", "rosbag")
@@ -36,24 +35,24 @@ def kiss_icp_command(
                                       "or ROS bag file(s) / folder(s)."),
     out: Path = typer.Option(..., "--out", "-o", help="Output folder (trajectories/, ground_truth/, config.yaml)."),
     dataset: str = typer.Option("kitti", "--dataset", help="kitti, carla-loc or rosbag."),
-    sequences: Optional[List[str]] = sequences_option("Comma list, e.g. 05,07,10 or Town05 (a CARLA-Loc town "
+    sequences: list[str] | None = sequences_option("Comma list, e.g. 05,07,10 or Town05 (a CARLA-Loc town "
                                                       "selects all its conditions); default: all."),
-    seq: Optional[List[str]] = seq_alias(),
-    sequence: Optional[List[str]] = sequence_alias(),
-    config: Optional[Path] = typer.Option(None, "--config", help="KISS-ICP YAML configuration file."),
-    max_range: Optional[float] = typer.Option(None, "--max-range", help="KISS-ICP data.max_range (m)."),
-    min_range: Optional[float] = typer.Option(None, "--min-range", help="KISS-ICP data.min_range (m)."),
-    voxel_size: Optional[float] = typer.Option(None, "--voxel-size", help="KISS-ICP mapping.voxel_size (m; "
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
+    config: Path | None = typer.Option(None, "--config", help="KISS-ICP YAML configuration file."),
+    max_range: float | None = typer.Option(None, "--max-range", help="KISS-ICP data.max_range (m)."),
+    min_range: float | None = typer.Option(None, "--min-range", help="KISS-ICP data.min_range (m)."),
+    voxel_size: float | None = typer.Option(None, "--voxel-size", help="KISS-ICP mapping.voxel_size (m; "
                                                "default max_range / 100)."),
     deskew: bool = typer.Option(True, "--deskew/--no-deskew", help="Deskew with per-point times where the reader "
                                 "has them."),
-    kitti_correction: Optional[bool] = typer.Option(None, "--kitti-correction/--no-kitti-correction",
+    kitti_correction: bool | None = typer.Option(None, "--kitti-correction/--no-kitti-correction",
                                                     help="KISS-ICP's KITTI vertical-angle scan correction "
                                                     "(default: on for --dataset kitti only)."),
-    lidar_topic: Optional[str] = typer.Option(None, "--lidar-topic", help="rosbag: PointCloud2 topic."),
-    gt: Optional[Path] = typer.Option(None, "--gt", help="rosbag: ground-truth TUM/KITTI file."),
-    gt_topic: Optional[str] = typer.Option(None, "--gt-topic", help="rosbag: ground-truth odometry/pose topic."),
-    extrinsics: Optional[Path] = typer.Option(None, "--extrinsics", help="rosbag: YAML with T_body_lidar (4x4)."),
+    lidar_topic: str | None = typer.Option(None, "--lidar-topic", help="rosbag: PointCloud2 topic."),
+    gt: Path | None = typer.Option(None, "--gt", help="rosbag: ground-truth TUM/KITTI file."),
+    gt_topic: str | None = typer.Option(None, "--gt-topic", help="rosbag: ground-truth odometry/pose topic."),
+    extrinsics: Path | None = typer.Option(None, "--extrinsics", help="rosbag: YAML with T_body_lidar (4x4)."),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s."),
 ) -> None:
     """Run KISS-ICP over the raw LiDAR scans; the result is scored by `admbench eval` like any prediction."""

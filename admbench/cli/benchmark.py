@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -21,28 +20,28 @@ def robustness_command(
                                "LiDAR method registers)."),
     out: Path = typer.Option(..., "--out", "-o", help="Output folder: robustness.md/.tex/.csv/.json, a heatmap, "
                              "cells/ (one file per finished cell; a rerun keeps them)."),
-    runs: Optional[List[str]] = typer.Option(None, "--runs", help="Training runs or seed sets, comma list; runs "
+    runs: list[str] | None = typer.Option(None, "--runs", help="Training runs or seed sets, comma list; runs "
                                              "whose configs differ only in the seed are one method."),
-    raw: Optional[Path] = typer.Option(None, "--raw", help="Raw KITTI odometry 'dataset' folder of the store: adds "
+    raw: Path | None = typer.Option(None, "--raw", help="Raw KITTI odometry 'dataset' folder of the store: adds "
                                        "KISS-ICP's clean row on the raw scans."),
-    seeds: Optional[str] = typer.Option(None, "--seeds", help="Training seeds of the learned methods to use, e.g. "
+    seeds: str | None = typer.Option(None, "--seeds", help="Training seeds of the learned methods to use, e.g. "
                                         "0,1,2 (default: every finished seed)."),
-    sequences: Optional[List[str]] = sequences_option("Sequences to score, comma list (default: all)."),
-    seq: Optional[List[str]] = seq_alias(),
-    sequence: Optional[List[str]] = sequence_alias(),
+    sequences: list[str] | None = sequences_option("Sequences to score, comma list (default: all)."),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
     severities: str = typer.Option("moderate", "--severities", help="Comma list of light, moderate, heavy."),
-    condition_list: Optional[List[str]] = typer.Option(None, "--conditions", help="Conditions, comma list "
+    condition_list: list[str] | None = typer.Option(None, "--conditions", help="Conditions, comma list "
                                                        "of names or SENSOR=KIND faults (default: all; clean is "
                                                        "always included)."),
-    methods: Optional[List[str]] = typer.Option(None, "--methods", help="Methods, comma list of adm-fusion, "
+    methods: list[str] | None = typer.Option(None, "--methods", help="Methods, comma list of adm-fusion, "
                                                 "kiss-icp, kiss-icp-raw, constant-velocity, zero-motion "
                                                 "(default: all that the inputs allow)."),
-    reference: Optional[str] = typer.Option(None, "--reference", help="Method the corruption error is relative "
+    reference: str | None = typer.Option(None, "--reference", help="Method the corruption error is relative "
                                             "to (default: kiss-icp)."),
-    prior_store: Optional[Path] = typer.Option(None, "--prior-store", help="Store whose training ground truth "
+    prior_store: Path | None = typer.Option(None, "--prior-store", help="Store whose training ground truth "
                                                "gives the constant-velocity step (default: the benchmarked "
                                                "store itself, marked as an oracle prior)."),
-    scene: Optional[List[str]] = typer.Option(None, "--scene", help="A scene condition's store, NAME=STORE "
+    scene: list[str] | None = typer.Option(None, "--scene", help="A scene condition's store, NAME=STORE "
                                               "(repeatable), e.g. tunnel=tunnel_test.zarr: the same sequences "
                                               "driven through another world (admbench synth kitti --scene tunnel)."),
     condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
@@ -50,7 +49,7 @@ def robustness_command(
                                 "Dask: size of the local cluster started)."),
     engine: str = typer.Option("local", "--engine", help="local: forked processes on this machine; dask: tasks of "
                                "a Dask cluster (--dask-address, else a LocalCluster of --workers processes)."),
-    dask_address: Optional[str] = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, "
+    dask_address: str | None = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, "
                                                "tcp://HOST:PORT (workers need the stores, runs and OUT at the same "
                                                "paths)."),
     device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N "
@@ -60,8 +59,8 @@ def robustness_command(
                                    "folder); without it a rerun resumes."),
 ) -> None:
     """Run every method under every degradation on the same frames: t_rel, ATE*, mRR, mCE, router weights."""
-    from admbench.degrade.conditions import parse_scenes
     from admbench.benchmark.robustness import Options, run_robustness
+    from admbench.degrade.conditions import parse_scenes
     from admbench.seed_sets import parse_seeds
 
     opts = Options(store=store, out=out, runs=[Path(r) for r in comma_list(runs)], raw=raw,

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
 
 def demo_command(
     out: Path = typer.Argument(Path("demo-out"), help="Output folder for data, stores, runs, tables and plots."),
-    quick: bool = typer.Option(False, "--quick", help="An even smaller run (fewer frames and epochs), for smoke tests."),
+    quick: bool = typer.Option(False, "--quick", help="An even smaller run (fewer frames and epochs), for smoke "
+                               "tests."),
     seed: int = typer.Option(0, "--seed", help="Seed of the synthetic world and of training."),
-    device: Optional[str] = typer.Option(None, "--device", help="Training and prediction device: auto, cpu, cuda, "
+    device: str | None = typer.Option(None, "--device", help="Training and prediction device: auto, cpu, cuda, "
                                          "cuda:N (default: the config's train.device, auto)."),
 ) -> None:
     """Synthesise CARLA-Loc and KITTI layouts, preprocess, pretrain + fine-tune tiny ADM-Fusion, predict, write tables.

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
 from admbench import json_io
-from admbench.output_paths import refuse_input
-from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias
 from admbench.atomic import write_text_atomic
+from admbench.cli.vocabulary import comma_list, seq_alias, sequence_alias
 from admbench.errors import ConfigError
+from admbench.output_paths import refuse_input
 
 
 def _fmt(v) -> str:
@@ -93,18 +92,18 @@ def write_output_file(path: Path, text: str, option: str) -> None:
 
 
 def eval_command(
-    predictions: Optional[list[Path]] = typer.Argument(None, help="Prediction folder(s): one file per sequence "
+    predictions: list[Path] | None = typer.Argument(None, help="Prediction folder(s): one file per sequence "
                                                        "(05.txt), an `admbench predict` output folder (or its "
                                                        "trajectories/), or a prediction seed set; several "
                                                        "folders or a seed set are reported per run and as "
                                                        "mean ± std (n)."),
-    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
+    gt: Path | None = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
                                       "(KITTI or TUM) or an admbench store (default for `admbench predict` "
                                       "folders: their ground_truth/)."),
-    sequences: Optional[list[str]] = typer.Option(None, "--sequences", "-s", help="Sequences to score, comma list "
+    sequences: list[str] | None = typer.Option(None, "--sequences", "-s", help="Sequences to score, comma list "
                                                   "(default: every prediction file)."),
-    seq: Optional[list[str]] = seq_alias(),
-    sequence: Optional[list[str]] = sequence_alias(),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
     align: str = typer.Option("se3", "--align", help="Aligned ATE: se3 (the paper's *), sim3, or none."),
     rpe_delta: float = typer.Option(1, "--rpe-delta", help="RPE pair distance."),
     rpe_unit: str = typer.Option("frames", "--rpe-unit", help="Unit of --rpe-delta: frames or m."),
@@ -113,26 +112,26 @@ def eval_command(
                                      "many seconds (as evo_ape tum); otherwise frame by frame."),
     t_offset: float = typer.Option(0.0, "--t-offset", help="Seconds added to the prediction's timestamps for "
                                    "that pairing (evo's --t_offset)."),
-    gt_times: Optional[Path] = typer.Option(None, "--gt-times", help="Frame times of KITTI-format ground truth "
+    gt_times: Path | None = typer.Option(None, "--gt-times", help="Frame times of KITTI-format ground truth "
                                             "(KITTI times.txt, or a folder with <seq>.txt / <seq>/times.txt), so "
                                             "a TUM estimate with dropped poses pairs by time."),
-    est_times: Optional[Path] = typer.Option(None, "--est-times", help="Frame times of KITTI-format estimates, "
+    est_times: Path | None = typer.Option(None, "--est-times", help="Frame times of KITTI-format estimates, "
                                              "as --gt-times."),
-    json_path: Optional[Path] = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
-    table: Optional[Path] = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
-    out: Optional[Path] = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
+    json_path: Path | None = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
+    table: Path | None = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
+    out: Path | None = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
     fmt: str = typer.Option("all", "--format", help="With --table: md, latex, csv or all."),
     no_reported: bool = typer.Option(False, "--no-reported", help="With --table: leave out the paper's rows."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Folder for plots (trajectories, coloured by error, "
+    plot: Path | None = typer.Option(None, "--plot", help="Folder for plots (trajectories, coloured by error, "
                                         "drift)."),
     plot_format: str = typer.Option("png", "--plot-format", help="Plot file format: png, pdf or svg."),
-    plot_mode: Optional[str] = typer.Option(None, "--plot-mode", help="Plane of the trajectory plots: xy, xz or "
+    plot_mode: str | None = typer.Option(None, "--plot-mode", help="Plane of the trajectory plots: xy, xz or "
                                             "yz (default: the dataset's ground plane, KITTI x-z, CARLA-Loc and "
                                             "bags x-y)."),
-    name: Optional[list[str]] = typer.Option(None, "--name", help="Name of the run in evo result files "
+    name: list[str] | None = typer.Option(None, "--name", help="Name of the run in evo result files "
                                              "(est_name) and plot legends, one per prediction folder, comma "
                                              "list (default: the training run's name, else the folder's)."),
-    save_results: Optional[Path] = typer.Option(None, "--save-results", help="Folder for evo result zips, one per "
+    save_results: Path | None = typer.Option(None, "--save-results", help="Folder for evo result zips, one per "
                                                 "sequence and metric (compare with evo_res); written complete or "
                                                 "not at all."),
 ) -> None:
@@ -159,8 +158,8 @@ def eval_command(
     _report(report, plot, plot_format, plot_mode, save_results, json_path)
 
 
-def _report(report, plot: Optional[Path], plot_format: str, plot_mode: Optional[str],
-            save_results: Optional[Path], json_path: Optional[Path]) -> None:
+def _report(report, plot: Path | None, plot_format: str, plot_mode: str | None,
+            save_results: Path | None, json_path: Path | None) -> None:
     """Print the results, then write the plots, the evo result zips and the JSON that were asked for."""
     from admbench.eval.scoring import plot_report, save_evo_results
 
@@ -185,8 +184,8 @@ def plural(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
-def _tables(spec_path: Path, out: Optional[Path], fmt: str, reported: bool, plot: Optional[Path],
-            plot_format: str = "png", plot_mode: Optional[str] = None) -> None:
+def _tables(spec_path: Path, out: Path | None, fmt: str, reported: bool, plot: Path | None,
+            plot_format: str = "png", plot_mode: str | None = None) -> None:
     from admbench.eval import tables as tb
 
     plots: list = []

@@ -4,14 +4,13 @@ with the training budget?)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
 experiment_app = typer.Typer(help="Controlled experiments on a store.", no_args_is_help=True)
 
 
-def _names(option: str, *values: Optional[List[str]]) -> list[str]:
+def _names(option: str, *values: list[str] | None) -> list[str]:
     """The sequences of a split given under its name or its older spelling; none at all is one error naming it."""
     from admbench.cli.vocabulary import parse_sequences
 
@@ -25,15 +24,16 @@ def _names(option: str, *values: Optional[List[str]]) -> list[str]:
 
 @experiment_app.command("routing")
 def routing_command(
-    store: Path = typer.Argument(..., help="Store holding the training (and, without --test-store, held-out) sequences."),
+    store: Path = typer.Argument(..., help="Store holding the training (and, without --test-store, held-out) "
+                                 "sequences."),
     out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
-    train_sequences: Optional[List[str]] = typer.Option(None, "--train-sequences", help="Training sequences, "
+    train_sequences: list[str] | None = typer.Option(None, "--train-sequences", help="Training sequences, "
                                                         "comma list (required)."),
-    test_sequences: Optional[List[str]] = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
+    test_sequences: list[str] | None = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
                                                        "list (required)."),
-    train: Optional[List[str]] = typer.Option(None, "--train", hidden=True, help="Older spelling of "
+    train: list[str] | None = typer.Option(None, "--train", hidden=True, help="Older spelling of "
                                               "--train-sequences."),
-    test: Optional[List[str]] = typer.Option(None, "--test", hidden=True, help="Older spelling of --test-sequences."),
+    test: list[str] | None = typer.Option(None, "--test", hidden=True, help="Older spelling of --test-sequences."),
     degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.degrade.window)."),
     prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
     epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
@@ -41,19 +41,19 @@ def routing_command(
     sensors: str = typer.Option("LVIO", "--sensors", help="Sensor set of both models."),
     config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
     seed: int = typer.Option(0, "--seed", help="Training seed of both models (one experiment)."),
-    seeds: Optional[str] = typer.Option(None, "--seeds", help="Several training seeds, e.g. 0,1,2: one experiment "
+    seeds: str | None = typer.Option(None, "--seeds", help="Several training seeds, e.g. 0,1,2: one experiment "
                                         "per seed in OUT/seed-N and their spread in OUT/routing_seeds.json."),
-    set_: List[str] = typer.Option([], "--set", help="Config override for both models: section.key=value."),
-    init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise both models from this run."),
-    clean_run: Optional[Path] = typer.Option(None, "--clean-run",
+    set_: list[str] = typer.Option([], "--set", help="Config override for both models: section.key=value."),
+    init_from: Path | None = typer.Option(None, "--init-from", help="Initialise both models from this run."),
+    clean_run: Path | None = typer.Option(None, "--clean-run",
                                              help="Use this trained run as the clean-trained model."),
-    test_store: Optional[Path] = typer.Option(None, "--test-store",
+    test_store: Path | None = typer.Option(None, "--test-store",
                                               help="Store of the held-out sequences (default: STORE)."),
 ) -> None:
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
     from admbench.cli.vocabulary import legacy_notice
-    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
     from admbench.degrade.window import Degradation
+    from admbench.experiments.routing import RoutingSetup, run_routing_experiment
 
     for old, new, given in (("--train", "--train-sequences", train), ("--test", "--test-sequences", test)):
         if given:
@@ -88,17 +88,17 @@ def learning_curve_command(
     test_store: Path = typer.Argument(..., help="Store of the held-out sequences."),
     out: Path = typer.Option(..., "--out", "-o", help="Output folder: runs/, predictions/, learning_curve.json "
                              "and learning_curve.png."),
-    test_sequences: Optional[List[str]] = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
+    test_sequences: list[str] | None = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
                                                        "list (required)."),
-    train_sequences: Optional[List[str]] = typer.Option(None, "--train-sequences", help="Training sequences, "
+    train_sequences: list[str] | None = typer.Option(None, "--train-sequences", help="Training sequences, "
                                                         "comma list (default: the store's train split, or all)."),
     budgets: str = typer.Option("1,2,4", "--budgets", help="Training budgets in epochs, comma list (log-spaced "
                                 "is best, e.g. 1,2,4,8)."),
     seeds: str = typer.Option("0", "--seeds", help="Training seeds, e.g. 0,1,2 or 0-2."),
     config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
-    set_: List[str] = typer.Option([], "--set", help="Config override of every run: section.key=value."),
-    init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise every run from this run."),
-    reference: List[str] = typer.Option([], "--reference", help="NAME=PREDICTIONS: another method's prediction "
+    set_: list[str] = typer.Option([], "--set", help="Config override of every run: section.key=value."),
+    init_from: Path | None = typer.Option(None, "--init-from", help="Initialise every run from this run."),
+    reference: list[str] = typer.Option([], "--reference", help="NAME=PREDICTIONS: another method's prediction "
                                         "folder of the same held-out drives (e.g. KISS-ICP's), drawn as a line."),
 ) -> None:
     """Train the same recipe at several budgets and seeds; plot held-out t_rel / r_rel against samples and time,

@@ -24,8 +24,8 @@ from admbench import __version__
 from admbench.cli import examples
 from admbench.errors import AdmbenchError
 
-STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval", "experiment", "view",
-          "demo"]
+STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval", "experiment",
+          "view", "demo"]
 
 _app = typer.Typer(
     name="admbench",
@@ -44,7 +44,8 @@ def _version(value: bool) -> None:
 
 @_app.callback()
 def _root(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Print the version and exit."),
 ) -> None:
     """admbench: preprocess, train, predict and evaluate multi-sensor odometry."""
 

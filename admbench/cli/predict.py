@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option
+from admbench.cli.vocabulary import seq_alias, sequence_alias, sequences_option
 from admbench.config.options import section_option
 from admbench.config.train import TrainConfig
 
@@ -21,17 +20,17 @@ def predict_command(
     store: Path = typer.Argument(..., help="Store to predict."),
     out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, "
                                "router_weights/, predict_summary.json (written last: the folder is complete)."),
-    sequences: Optional[List[str]] = sequences_option("Sequences to predict, comma list (default: all)."),
-    seq: Optional[List[str]] = seq_alias(),
-    sequence: Optional[List[str]] = sequence_alias(),
+    sequences: list[str] | None = sequences_option("Sequences to predict, comma list (default: all)."),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="Plot router weights along each sequence."),
     checkpoint_name: str = typer.Option("latest", "--checkpoint", help="Of a run folder: latest, best (lowest "
                                         "validation metric, see train.best_metric), an epoch number (2 is "
                                         "checkpoints/epoch_0002.pt), or a checkpoint file."),
     device: str = section_option(TrainConfig, "device", "--device", more="Where the model predicts."),
-    degrade: List[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
+    degrade: list[str] = typer.Option([], "--degrade", help="Feed a degraded sensor: SENSOR=KIND[:LEVEL], e.g. "
                                       "rgb=noise:60, lidar=range:10 (repeatable; see admbench.degrade.window)."),
-    degrade_span: Optional[int] = typer.Option(None, "--degrade-span", help="Degrade every other span of this "
+    degrade_span: int | None = typer.Option(None, "--degrade-span", help="Degrade every other span of this "
                                                "many frames instead of the whole sequence."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench predictions already in OUT "
                                    "(made from another checkpoint or for other sequences); anything else in OUT "

@@ -11,14 +11,24 @@ from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, List, Optional
+from typing import Any
 
 import typer
 
-from admbench.cli.vocabulary import comma_list, sequence_alias, seq_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import comma_list, seq_alias, sequence_alias, sequences_option, wanted_sequences
 from admbench.config.options import section_option
-from admbench.config.preprocess import (DYNAMICS, WEATHERS, CarlaLocReader, ImuParams, KittiReader, LidarParams,
-                                        RadarGrid, RgbParams, RosbagReader, StoreParams)
+from admbench.config.preprocess import (
+    DYNAMICS,
+    WEATHERS,
+    CarlaLocReader,
+    ImuParams,
+    KittiReader,
+    LidarParams,
+    RadarGrid,
+    RgbParams,
+    RosbagReader,
+    StoreParams,
+)
 
 OUT = typer.Option(..., "--out", "-o", help="Output Zarr store directory.")
 WORKERS = typer.Option(2, "--workers", "-j", min=1,
@@ -62,14 +72,14 @@ def rgb_params(height: int, width: int) -> dict[str, Any]:
     return asdict(RgbParams(height=height, width=width))
 
 
-def check_engine(engine: str, dask_address: Optional[str]) -> None:
+def check_engine(engine: str, dask_address: str | None) -> None:
     """Refuse engine options that cannot work, before any data is read."""
     from admbench.preprocess.engine import check_engine as check
 
     check(engine, dask_address)
 
 
-def check_out(out: Path, overwrite: bool, inputs: list[Optional[Path]]) -> None:
+def check_out(out: Path, overwrite: bool, inputs: list[Path | None]) -> None:
     """Refuse an unusable --out (not a store, an input, a link) before any input is read."""
     from admbench.store.writer import check_output
 
@@ -78,7 +88,7 @@ def check_out(out: Path, overwrite: bool, inputs: list[Optional[Path]]) -> None:
 
 def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: bool, overwrite: bool,
               skip_bad: bool, shard_frames: int, progress: bool, engine: str = "local",
-              dask_address: Optional[str] = None, inputs: list[Optional[Path]] = ()) -> None:
+              dask_address: str | None = None, inputs: list[Path | None] = ()) -> None:
     """Run the shared pipeline and print the summary; ``inputs``: every path given on the command line."""
     from admbench.disk_full import reporting_disk_full
     from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
@@ -105,18 +115,19 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
 def kitti(
     odometry_root: Path = typer.Argument(..., help="KITTI odometry 'dataset' folder (sequences/, poses/)."),
     out: Path = OUT,
-    raw: Optional[Path] = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_XXXX_{sync,extract})."),
-    sequences: Optional[List[str]] = sequences_option("Comma list, e.g. 00,05 (default: all with poses)."),
-    seq: Optional[List[str]] = seq_alias(),
-    sequence: Optional[List[str]] = sequence_alias(),
+    raw: Path | None = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_XXXX_{sync,extract})."),
+    sequences: list[str] | None = sequences_option("Comma list, e.g. 00,05 (default: all with poses)."),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
     sensors: str = section_option(KittiReader, "sensors", "--sensors"),
-    mapping: Optional[Path] = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
+    mapping: Path | None = typer.Option(None, "--mapping", help="Odometry->raw table (devkit format); default: "
                                            "mapping.txt beside the odometry root, else the devkit table."),
     imu_source: str = section_option(ImuParams, "kitti_source", "--imu-source"),
     allow_missing_imu: bool = typer.Option(False, "--allow-missing-imu",
                                            help="Store all-invalid IMU windows for sequences without raw data."),
     imu_max_gap: float = IMU_MAX_GAP,
-    workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    workers: int = WORKERS, engine: str = ENGINE, dask_address: str | None = DASK_ADDRESS,
+    resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
@@ -141,7 +152,7 @@ def kitti(
               shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=inputs)
 
 
-def carla_keys(named: dict[str, Optional[str]], key: Optional[list[str]]) -> dict[str, str]:
+def carla_keys(named: dict[str, str | None], key: list[str] | None) -> dict[str, str]:
     """The common_data.pkl keys and folder names given: the named options, then every --key FIELD=NAME."""
     from admbench.errors import ConfigError
 
@@ -157,37 +168,45 @@ def carla_keys(named: dict[str, Optional[str]], key: Optional[list[str]]) -> dic
 def carla_loc(
     root: Path = typer.Argument(..., help="CARLA-Loc root holding <Town>/common_data.pkl folders."),
     out: Path = OUT,
-    towns: Optional[str] = typer.Option(None, "--towns", help="Comma list (default: every town folder found)."),
-    weathers: Optional[str] = typer.Option(None, "--weathers", help=f"Comma list (default: {','.join(WEATHERS)} found)."),
-    dynamics: Optional[str] = typer.Option(None, "--dynamics", help=f"Comma list of {','.join(DYNAMICS)} (default: "
+    towns: str | None = typer.Option(None, "--towns", help="Comma list (default: every town folder found)."),
+    weathers: str | None = typer.Option(None, "--weathers", help=f"Comma list (default: {','.join(WEATHERS)} found)."),
+    dynamics: str | None = typer.Option(None, "--dynamics", help=f"Comma list of {','.join(DYNAMICS)} (default: "
                                            "both found)."),
     sensors: str = section_option(CarlaLocReader, "sensors", "--sensors"),
     test_towns: str = section_option(CarlaLocReader, "test_towns", "--test-towns"),
-    gt_key: Optional[str] = typer.Option(None, "--gt-key", help="common_data.pkl key of the ground truth (default gt)."),
-    imu_key: Optional[str] = typer.Option(None, "--imu-key", help="common_data.pkl key of the IMU (default imu)."),
-    lidar_key: Optional[str] = typer.Option(None, "--lidar-key", help="common_data.pkl key of the LiDAR stamps (default lidar)."),
-    cam_key: Optional[str] = typer.Option(None, "--cam-key", help="common_data.pkl key of the left camera stamps (default cam_left)."),
-    radar_key: Optional[str] = typer.Option(None, "--radar-key", help="common_data.pkl key of the radar stamps (default radar)."),
-    lidar_dir: Optional[str] = typer.Option(None, "--lidar-dir", help="LiDAR folder name (default lidar)."),
-    radar_dir: Optional[str] = typer.Option(None, "--radar-dir", help="Radar folder name (default radar)."),
-    camera_dir: Optional[str] = typer.Option(None, "--camera-dir", help="Left camera folder name (default stereo_l)."),
-    key: Optional[list[str]] = typer.Option(None, "--key", help="Any key as FIELD=NAME, e.g. gt_location=loc (repeatable)."),
+    gt_key: str | None = typer.Option(None, "--gt-key", help="common_data.pkl key of the ground truth (default gt)."),
+    imu_key: str | None = typer.Option(None, "--imu-key", help="common_data.pkl key of the IMU (default imu)."),
+    lidar_key: str | None = typer.Option(None, "--lidar-key", help="common_data.pkl key of the LiDAR stamps "
+                                         "(default lidar)."),
+    cam_key: str | None = typer.Option(None, "--cam-key", help="common_data.pkl key of the left camera stamps "
+                                       "(default cam_left)."),
+    radar_key: str | None = typer.Option(None, "--radar-key", help="common_data.pkl key of the radar stamps (default "
+                                         "radar)."),
+    lidar_dir: str | None = typer.Option(None, "--lidar-dir", help="LiDAR folder name (default lidar)."),
+    radar_dir: str | None = typer.Option(None, "--radar-dir", help="Radar folder name (default radar)."),
+    camera_dir: str | None = typer.Option(None, "--camera-dir", help="Left camera folder name (default stereo_l)."),
+    key: list[str] | None = typer.Option(None, "--key", help="Any key as FIELD=NAME, e.g. gt_location=loc "
+                                         "(repeatable)."),
     input_handedness: str = section_option(CarlaLocReader, "input_handedness", "--input-handedness"),
-    flip_gyro: bool = typer.Option(False, "--flip-gyro", help="Flip the gyro (x, z) when it alone is in the other handedness."),
+    flip_gyro: bool = typer.Option(False, "--flip-gyro", help="Flip the gyro (x, z) when it alone is in the other "
+                                   "handedness."),
     handedness_check: str = section_option(CarlaLocReader, "handedness_check", "--handedness-check"),
     imu_warmup: int = section_option(CarlaLocReader, "imu_warmup", "--imu-warmup", min=0),
     count_mismatch: str = section_option(CarlaLocReader, "count_mismatch", "--count-mismatch"),
-    lidar_height: Optional[int] = typer.Option(None, "--lidar-height", help="Range-image rows = channels (default: estimated)."),
-    lidar_width: Optional[int] = typer.Option(None, "--lidar-width", help="Range-image columns (default: estimated)."),
-    fov_up: Optional[float] = typer.Option(None, "--fov-up", help="Range-image upper FOV, degrees (default: estimated)."),
-    fov_down: Optional[float] = typer.Option(None, "--fov-down", help="Range-image lower FOV, degrees (default: estimated)."),
+    lidar_height: int | None = typer.Option(None, "--lidar-height", help="Range-image rows = channels (default: "
+                                            "estimated)."),
+    lidar_width: int | None = typer.Option(None, "--lidar-width", help="Range-image columns (default: estimated)."),
+    fov_up: float | None = typer.Option(None, "--fov-up", help="Range-image upper FOV, degrees (default: estimated)."),
+    fov_down: float | None = typer.Option(None, "--fov-down", help="Range-image lower FOV, degrees (default: "
+                                          "estimated)."),
     radar_x_min: float = section_option(RadarGrid, "x_min", "--radar-x-min"),
     radar_x_max: float = section_option(RadarGrid, "x_max", "--radar-x-max"),
     radar_y_min: float = section_option(RadarGrid, "y_min", "--radar-y-min"),
     radar_y_max: float = section_option(RadarGrid, "y_max", "--radar-y-max"),
     radar_resolution: float = section_option(RadarGrid, "resolution", "--radar-resolution"),
     radar_density: str = section_option(RadarGrid, "density", "--radar-density"),
-    workers: int = WORKERS, engine: str = ENGINE, dask_address: Optional[str] = DASK_ADDRESS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
+    workers: int = WORKERS, engine: str = ENGINE, dask_address: str | None = DASK_ADDRESS,
+    resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
     shard_frames: int = SHARD, progress: bool = PROGRESS,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
@@ -226,15 +245,16 @@ def rosbag(
                                       "sequence each, named after the bag."),
     out: Path = OUT,
     lidar_topic: str = section_option(RosbagReader, "lidar_topic", "--lidar-topic"),
-    imu_topic: Optional[str] = typer.Option(None, "--imu-topic", help="sensor_msgs/Imu topic."),
-    camera_topic: Optional[str] = typer.Option(None, "--camera-topic", help="sensor_msgs/Image topic (mono8, rgb8, bgr8)."),
-    gt: Optional[Path] = typer.Option(None, "--gt", help="Ground truth: TUM file (matched by stamp) or KITTI file "
+    imu_topic: str | None = typer.Option(None, "--imu-topic", help="sensor_msgs/Imu topic."),
+    camera_topic: str | None = typer.Option(None, "--camera-topic", help="sensor_msgs/Image topic (mono8, rgb8, "
+                                            "bgr8)."),
+    gt: Path | None = typer.Option(None, "--gt", help="Ground truth: TUM file (matched by stamp) or KITTI file "
                                       "(one pose per sweep)."),
-    gt_topic: Optional[str] = typer.Option(None, "--gt-topic", help="Ground-truth topic: nav_msgs/Odometry, "
+    gt_topic: str | None = typer.Option(None, "--gt-topic", help="Ground-truth topic: nav_msgs/Odometry, "
                                            "geometry_msgs/PoseStamped or PoseWithCovarianceStamped."),
-    extrinsics: Optional[Path] = typer.Option(None, "--extrinsics", help="YAML with T_body_lidar, T_body_imu, "
+    extrinsics: Path | None = typer.Option(None, "--extrinsics", help="YAML with T_body_lidar, T_body_imu, "
                                               "T_body_camera (4x4 each)."),
-    names: Optional[str] = typer.Option(None, "--names", help="Comma list of sequence names, one per bag "
+    names: str | None = typer.Option(None, "--names", help="Comma list of sequence names, one per bag "
                                         "(default: the bag names)."),
     imu_max_gap: float = IMU_MAX_GAP,
     workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,

@@ -7,7 +7,7 @@ as plain lines; the full table is always in `--json` / `--csv`.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 #: Narrowest terminal a block (`header  value`, the longest header is ~25 characters) is drawn in.
 MIN_BLOCK_WIDTH = 40

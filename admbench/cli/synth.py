@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -50,7 +49,7 @@ class _Bar:
             self.bar.close()
             self.bar = None
 
-    def __enter__(self) -> "_Bar":
+    def __enter__(self) -> _Bar:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:
@@ -85,10 +84,10 @@ def _world(scene: str, moving_per_km: float):
 
 def kitti(
     out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets odometry/ and raw/."),
-    sequences: List[str] = typer.Option([], "--sequences", "-s", help="Odometry sequence ids, two digits, comma "
+    sequences: list[str] = typer.Option([], "--sequences", "-s", help="Odometry sequence ids, two digits, comma "
                                         "list (default 00)."),
-    seq: List[str] = typer.Option([], "--seq", hidden=True, help="Older spelling of --sequences."),
-    sequence: List[str] = typer.Option([], "--sequence", hidden=True, help="Older spelling of --sequences."),
+    seq: list[str] = typer.Option([], "--seq", hidden=True, help="Older spelling of --sequences."),
+    sequence: list[str] = typer.Option([], "--sequence", hidden=True, help="Older spelling of --sequences."),
     frames: int = typer.Option(300, help="Frames per sequence (10 Hz LiDAR sweeps)."),
     seed: int = typer.Option(0, help="Seed of world, trajectory and noise; same seed -> byte-identical output."),
     image_size: str = typer.Option("x".join(map(str, KITTI_IMAGE_SIZE)), help="image_2 size WIDTHxHEIGHT; "
@@ -97,20 +96,20 @@ def kitti(
                                     "deg resampled."),
     lidar_columns: int = typer.Option(d.HDL64E_COLUMNS, help="Firings per beam per revolution (HDL-64E at 10 Hz: "
                                       "2083)."),
-    trajectory: Optional[Path] = typer.Option(None, help="KITTI poses file to follow (e.g. real GT 05.txt) instead of a procedural drive."),
+    trajectory: Path | None = typer.Option(None, help="KITTI poses file to follow (e.g. real GT 05.txt) "
+                                           "instead of a procedural drive."),
     frame_period: float = typer.Option(d.KITTI_FRAME_PERIOD, help="Seconds between frames (KITTI times.txt spacing)."),
     date: str = typer.Option(d.KITTI_RAW_DATE, help="Raw drive date folder YYYY_MM_DD."),
     first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
     shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
-    workers: Optional[int] = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
+    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
     fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
                             "rosbag2 (sqlite3) or rosbag2-mcap."),
 ) -> None:
     """KITTI odometry tree (velodyne, image_2, calib.txt, times.txt, poses) + matching raw sync/extract drives."""
+    from admbench.cli.vocabulary import wanted_sequences
     from admbench.synth.kitti import generate_kitti
     from admbench.synth.rosbag_writer import FORMATS
-
-    from admbench.cli.vocabulary import wanted_sequences
 
     sequences = wanted_sequences(sequences, seq, sequence, example="00,05") or ["00"]
     if fmt not in ("native", *FORMATS):
@@ -130,22 +129,26 @@ def kitti(
 
 def carla_loc(
     out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets one folder per town."),
-    towns: List[str] = typer.Option(["Town01"], "--town", "-t", help="Town folder name(s) like Town01; repeat for more."),
+    towns: list[str] = typer.Option(["Town01"], "--town", "-t",
+                                    help="Town folder name(s) like Town01; repeat for more."),
     frames: int = typer.Option(300, help="Frames per town (10 Hz LiDAR / cameras / radar; IMU and GT at 100 Hz)."),
-    weathers: List[str] = typer.Option(list(WEATHERS), "--weather", "-w",
+    weathers: list[str] = typer.Option(list(WEATHERS), "--weather", "-w",
                                        help=f"Weathers to write ({', '.join(WEATHERS)}); repeat."),
-    dynamics: List[str] = typer.Option(["static", "dynamic"], "--dynamics", "-d", help="static and/or dynamic; repeat."),
-    seed: int = typer.Option(0, help="Seed of worlds, drives, noise and degradations; same seed -> byte-identical output."),
+    dynamics: list[str] = typer.Option(["static", "dynamic"], "--dynamics", "-d",
+                                       help="static and/or dynamic; repeat."),
+    seed: int = typer.Option(0, help="Seed of worlds, drives, noise and degradations; same seed -> "
+                             "byte-identical output."),
     camera_size: str = typer.Option("x".join(map(str, d.CARLA_CAMERA_SIZE)),
                                     help="Stereo camera size WIDTHxHEIGHT (CARLA default 800x600)."),
     camera_fov: float = typer.Option(d.CARLA_CAMERA_FOV, help="Horizontal camera FOV in degrees (CARLA default 90)."),
-    lidar_channels: int = typer.Option(d.CARLA_LIDAR_CHANNELS, help="LiDAR channels (uniform from upper to lower FOV)."),
+    lidar_channels: int = typer.Option(d.CARLA_LIDAR_CHANNELS,
+                                       help="LiDAR channels (uniform from upper to lower FOV)."),
     lidar_points_per_second: int = typer.Option(d.CARLA_LIDAR_POINTS_PER_SECOND,
                                                 help="LiDAR points per second (2048 per channel at 64 ch, 10 Hz)."),
     lidar_upper_fov: float = typer.Option(d.CARLA_LIDAR_UPPER_FOV, help="LiDAR upper FOV, degrees."),
     lidar_lower_fov: float = typer.Option(d.CARLA_LIDAR_LOWER_FOV, help="LiDAR lower FOV, degrees."),
     shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
-    workers: Optional[int] = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
+    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
 ) -> None:
     """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
     from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc

@@ -5,7 +5,6 @@ from __future__ import annotations
 import logging
 from datetime import datetime
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -16,15 +15,15 @@ from admbench.config.train import TrainConfig
 
 def train_command(
     config: str = typer.Argument(..., help="Bundled config name (tiny, paper) or a YAML file."),
-    store: List[Path] = typer.Option(..., "--store", help="Training store(s); repeat for several."),
-    val_store: List[Path] = typer.Option([], "--val-store", help="Validation store(s): all their sequences "
+    store: list[Path] = typer.Option(..., "--store", help="Training store(s); repeat for several."),
+    val_store: list[Path] = typer.Option([], "--val-store", help="Validation store(s): all their sequences "
                                          "(default: held-in validation on the training stores)."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
-    set_: List[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),
-    epochs: Optional[int] = section_option(TrainConfig, "epochs", "--epochs", override=True),
-    train_sequences: Optional[str] = typer.Option(None, help="Comma-separated training sequences "
+    out: Path | None = typer.Option(None, "--out", "-o", help="Run folder (default runs/<config>-<time>)."),
+    set_: list[str] = typer.Option([], "--set", help="Override a config key: section.key=value (repeatable)."),
+    epochs: int | None = section_option(TrainConfig, "epochs", "--epochs", override=True),
+    train_sequences: str | None = typer.Option(None, help="Comma-separated training sequences "
                                                   "(default: split=train, or all)."),
-    val_sequences: Optional[str] = typer.Option(None, help="Comma-separated validation sequences, whole "
+    val_sequences: str | None = typer.Option(None, help="Comma-separated validation sequences, whole "
                                                 "(default: held in, the last train.val_fraction of every training "
                                                 "sequence; '' for none). Never the test drives by default."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out where it stopped, with its own "
@@ -33,11 +32,11 @@ def train_command(
                                 "unfinished seeds, skip the finished ones)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench run (or seed set) in --out: "
                                    "checkpoints, metrics, TensorBoard events, config. Refuses any other folder."),
-    seeds: Optional[str] = typer.Option(None, "--seeds", help="Train one run per seed into --out/seed-N "
+    seeds: str | None = typer.Option(None, "--seeds", help="Train one run per seed into --out/seed-N "
                                         "(e.g. 0,1,2 or 0-4), indexed by --out/seeds.json with the aggregate."),
-    init_from: Optional[Path] = typer.Option(None, "--init-from", help="Initialise from a checkpoint of another "
+    init_from: Path | None = typer.Option(None, "--init-from", help="Initialise from a checkpoint of another "
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
-    device: Optional[str] = section_option(TrainConfig, "device", "--device", override=True,
+    device: str | None = section_option(TrainConfig, "device", "--device", override=True,
                                            more="Also moves a resumed run. Under torchrun: cuda:LOCAL_RANK."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
@@ -79,8 +78,8 @@ def train_command(
         _print_run(result)
 
 
-def _checked_options(out: Optional[Path], resume: bool, overwrite: bool, seeds: Optional[str],
-                     set_: List[str]) -> Optional[list[int]]:
+def _checked_options(out: Path | None, resume: bool, overwrite: bool, seeds: str | None,
+                     set_: list[str]) -> list[int] | None:
     """Refuse option combinations that cannot work, before any config is read; the --seeds list (None without)."""
     from admbench.errors import AdmbenchError
 

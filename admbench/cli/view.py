@@ -3,24 +3,24 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
-from admbench.cli.vocabulary import sequence_alias, seq_alias, sequences_option
+from admbench.cli.vocabulary import seq_alias, sequence_alias, sequences_option
+
 
 def view_command(
     source: Path = typer.Argument(..., help="A store (admbench preprocess), a prediction folder (admbench predict) "
                                   "or a run folder (its newest predictions, found beside it)."),
-    sequences: Optional[List[str]] = sequences_option("Sequences to record, comma list (default: the first)."),
-    seq: Optional[List[str]] = seq_alias(),
-    sequence: Optional[List[str]] = sequence_alias(),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="The .rrd file to write (default view.rrd; with "
+    sequences: list[str] | None = sequences_option("Sequences to record, comma list (default: the first)."),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
+    out: Path | None = typer.Option(None, "--out", "-o", help="The .rrd file to write (default view.rrd; with "
                                        "--spawn none unless given). Open it with `rerun view.rrd`."),
     spawn: bool = typer.Option(False, "--spawn", help="Open the rerun viewer and stream to it (needs a display)."),
     every: int = typer.Option(1, "--every", min=1, help="Record every N-th frame (trajectories stay whole)."),
     max_points: int = typer.Option(20000, "--max-points", min=1, help="At most this many LiDAR points per frame."),
-    store: Optional[Path] = typer.Option(None, "--store", help="The store to show the sensors from (default: the "
+    store: Path | None = typer.Option(None, "--store", help="The store to show the sensors from (default: the "
                                          "one the predictions were made from)."),
 ) -> None:
     """Record LiDAR points (placed by the ground-truth pose), camera frames, radar grid, trajectories, router

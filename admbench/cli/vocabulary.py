@@ -9,7 +9,7 @@ read with `split_option`; every other comma-list option is read with `comma_list
 
 from __future__ import annotations
 
-from typing import Iterable, Optional
+from collections.abc import Iterable
 
 import typer
 
@@ -34,7 +34,7 @@ def sequence_alias():
     return typer.Option(None, "--sequence", hidden=True, help=_OLDER)
 
 
-def comma_list(*values: Optional[Iterable[str] | str]) -> list[str]:
+def comma_list(*values: Iterable[str] | str | None) -> list[str]:
     """Every item of comma lists and repeated options, in order, repeats kept (where the count matters: one
     name per bag, one per run)."""
     out: list[str] = []
@@ -46,13 +46,13 @@ def comma_list(*values: Optional[Iterable[str] | str]) -> list[str]:
     return out
 
 
-def parse_sequences(*values: Optional[Iterable[str] | str]) -> list[str] | None:
+def parse_sequences(*values: Iterable[str] | str | None) -> list[str] | None:
     """Flatten comma lists and repeated options into one ordered list without repeats; None when nothing given.
     Each name is checked where it enters (it becomes a path: `../x` is refused, `output_paths.check_name`)."""
     return [check_name(name) for name in dict.fromkeys(comma_list(*values))] or None
 
 
-def split_option(value: Optional[str]) -> list[str] | None:
+def split_option(value: str | None) -> list[str] | None:
     """A split's sequences (`--val-sequences 05,07`): None when the option is not given (the stores' split
     decides), an empty list when it is given empty (`--val-sequences ''`: none)."""
     return None if value is None else parse_sequences(value) or []

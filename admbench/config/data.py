@@ -7,12 +7,13 @@ its robustness setting is explicit and reproducible.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from admbench.config.checks import check_choices, refuse_unknown
-from admbench.degrade.grammar import normalise_degradations
 from admbench.config.fields import setting
+from admbench.degrade.grammar import normalise_degradations
 from admbench.errors import ConfigError
 
 #: `data.motion_frame`: body = one x-fwd/y-left/z-up convention for every dataset; native = as stored.
@@ -53,7 +54,7 @@ class Augment:
             raise ConfigError(f"data.augment.lidar_max_range: {self.lidar_max_range!r} must be > 0 metres or null")
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any] | None) -> "Augment":
+    def from_config(cls, cfg: Mapping[str, Any] | None) -> Augment:
         """From `data.augment`; unknown options and bad degradation specs are refused by name."""
         if cfg is None:
             cfg = {}
@@ -83,7 +84,7 @@ class DataConfig:
         check_choices(self, "data")
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | "DataConfig" | None) -> "DataConfig":
+    def from_dict(cls, data: Mapping[str, Any] | DataConfig | None) -> DataConfig:
         if isinstance(data, DataConfig):
             return data
         refuse_unknown(cls, "data", {} if data is None else data)

@@ -11,9 +11,10 @@ language. Files and values are read by `admbench.yaml_io.load_yaml` (anchors/ali
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import yaml
 
@@ -28,7 +29,6 @@ from admbench.config.sections import (
 )
 from admbench.errors import ConfigError
 from admbench.yaml_io import load_yaml
-
 
 
 def bundled_configs() -> list[str]:
@@ -93,7 +93,7 @@ def apply_overrides(cfg: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
     return out
 
 
-def dump_config(cfg: "dict[str, Any] | Sections", path: Path) -> None:
+def dump_config(cfg: dict[str, Any] | Sections, path: Path) -> None:
     """Write a resolved config (a mapping, or sections as `Sections.to_dict` gives them) next to a run's results
     (atomically), so the run can be reproduced."""
     if isinstance(cfg, Sections):

@@ -1,9 +1,9 @@
 """Command-line options made from typed config fields: one declaration gives the option its default and help.
 
 `section_option(LidarParams, "height", "--lidar-height")` is a Typer option whose default and help are the
-field's (plus what ``more`` adds); ``override=True`` makes an option that defaults to None, "take the config's value" (``--epochs``
-over ``train.epochs``). Each option remembers the field it came from (`SETTING`), so a test can check every
-command's defaults against the sections.
+field's (plus what ``more`` adds); ``override=True`` makes an option that defaults to None, "take the config's value"
+(``--epochs`` over ``train.epochs``). Each option remembers the field it came from (`SETTING`), so a test can check
+every command's defaults against the sections.
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from admbench.config.checks import coerce_floats, problem, refuse_unknown
 from admbench.config.data import DataConfig
@@ -43,11 +44,12 @@ class Sections:
     record: dict[str, Any] | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @classmethod
-    def from_config(cls, cfg: "Mapping[str, Any] | Sections") -> "Sections":
+    def from_config(cls, cfg: Mapping[str, Any] | Sections) -> Sections:
         """The typed sections of a config mapping (sections already parsed are returned as they are)."""
         if isinstance(cfg, Sections):
             return cfg
-        return cls(model=ModelConfig.from_dict(cfg.get("model") or {}), loss=LossConfig.from_dict(cfg.get("loss") or {}),
+        return cls(model=ModelConfig.from_dict(cfg.get("model") or {}),
+                   loss=LossConfig.from_dict(cfg.get("loss") or {}),
                    train=TrainConfig.from_dict(cfg.get("train")), data=DataConfig.from_dict(cfg.get("data")),
                    record=copy.deepcopy(dict(cfg)))
 
@@ -58,7 +60,7 @@ class Sections:
         return {"config_version": CONFIG_VERSION,
                 **{name: _plain(dataclasses.asdict(getattr(self, name))) for name in SECTIONS}}
 
-    def with_values(self, values: Mapping[str, Any]) -> "Sections":
+    def with_values(self, values: Mapping[str, Any]) -> Sections:
         """These sections with ``section.key`` -> value set, typed (checked by the section) and in the record."""
         if not values:
             return self

@@ -20,8 +20,9 @@ sees it, it has one level (severity ``-``, like clean), and it is run only when 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

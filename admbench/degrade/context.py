@@ -8,8 +8,9 @@ degraded the same way whichever window (or method) reads it: the learned model a
 from __future__ import annotations
 
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

@@ -9,7 +9,8 @@ benchmark's conditions name their faults in the same ``SENSOR=KIND`` spelling (`
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 from admbench.errors import ConfigError
 

@@ -12,7 +12,7 @@ the point cloud KISS-ICP registers, so both kinds of method see the same degrade
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -19,8 +19,8 @@ window's generator. Training draws one per window with a probability (``data.aug
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class Degradation:
     level: float | None = None
 
     @classmethod
-    def parse(cls, text: str) -> "Degradation":
+    def parse(cls, text: str) -> Degradation:
         """``rgb=noise:60`` -> Degradation('rgb', 'noise', 60.0); a bad spec is a ConfigError saying why."""
         return cls(*parse_degradation(text))
 

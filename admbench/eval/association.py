@@ -49,7 +49,7 @@ def match(pred, gt, *, max_diff_s: float = DEFAULT_MAX_DIFF_S, offset_s: float =
         return Matched(p, g, "index", 0, 0)
     if not max_diff_s > 0:
         raise ValueError(f"max_diff_s must be positive, got {max_diff_s}")
-    from evo.core.sync import matching_time_indices   # evo (and scipy) only where there are stamps to pair
+    from evo.core.sync import matching_time_indices  # evo (and scipy) only where there are stamps to pair
 
     # As evo's associate_trajectories(gt, pred): walk the shorter one (the prediction on a tie) and take each
     # stamp's nearest partner in the other.

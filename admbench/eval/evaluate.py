@@ -50,8 +50,8 @@ class EvalResult:
     def to_dict(self) -> dict:
         """JSON-ready results with units; NaN (no segment) becomes null."""
         seqs = {name: {"n_poses": s.n_poses, "matched_by": s.matched_by, "unmatched_pred_poses": s.unmatched_pred,
-                       "unmatched_gt_poses": s.unmatched_gt, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned, "rpe": s.rpe,
-                       "kitti_drift": _drift_dict(s.drift)} for name, s in self.sequences.items()}
+                       "unmatched_gt_poses": s.unmatched_gt, "ate_raw": s.ate_raw, "ate_aligned": s.ate_aligned,
+                       "rpe": s.rpe, "kitti_drift": _drift_dict(s.drift)} for name, s in self.sequences.items()}
         pooled = {"kitti_drift": _drift_dict(self.pooled_drift),
                   **{m.key: pooled_value(m, self) for m in METRICS.values() if m.stats is not None},
                   "note": "drift pooled over all segments (devkit); RMSEs pooled over all frames / pairs"}
@@ -97,7 +97,8 @@ def evaluate(pred: dict, gt: dict, *, rpe_delta: float = 1, rpe_unit: str = "fra
             )
         except pose_errors.RotationRefused as exc:  # our reader admits 1e-4 of rounding; evo's SO(3) check is stricter
             raise InputError(f"sequence {name!r}: evo refuses a rotation ({exc}); write the poses with more "
-                             f"significant digits (KITTI files use 9-10)", path=p_path or f"prediction {name}") from None
+                             f"significant digits (KITTI files use 9-10)",
+                             path=p_path or f"prediction {name}") from None
     params = {"align": align, "ate": "evo APE translation part; raw = both rebased at their first pose",
               "rpe": {"delta": rpe_delta, "delta_unit": rpe_unit, "pairs": "consecutive", "library": "evo"},
               "kitti_drift": protocol_params(frame_period_s=frame_period_s),

@@ -71,7 +71,8 @@ def _bins(key: np.ndarray, t_err: np.ndarray, r_err: np.ndarray, centres, half_w
     return out
 
 
-def protocol_params(lengths_m=LENGTHS_M, step_frames: int = STEP_FRAMES, frame_period_s: float = FRAME_PERIOD_S) -> dict:
+def protocol_params(lengths_m=LENGTHS_M, step_frames: int = STEP_FRAMES,
+                    frame_period_s: float = FRAME_PERIOD_S) -> dict:
     """Every parameter of the protocol, for the results file."""
     return {"protocol": "KITTI odometry devkit (evaluate_odometry.cpp)",
             "lengths_m": [float(x) for x in lengths_m], "step_frames": int(step_frames),

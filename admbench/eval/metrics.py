@@ -26,8 +26,9 @@ Light on purpose (numpy only): `admbench eval` imports it on every run.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 

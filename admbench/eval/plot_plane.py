@@ -9,8 +9,8 @@ is shown in the plane of its two widest axes, which is the ground plane of any g
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 

@@ -8,8 +8,8 @@ of its seeds), else the folder's own name (`X` for `X/trajectories`). `eval --na
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from admbench.errors import ConfigError
 from admbench.output_paths import check_label

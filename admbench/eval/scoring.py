@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -34,17 +35,17 @@ class EvalRequest:
     """What to score and how (the options of `admbench eval` without its outputs)."""
 
     predictions: tuple[Path, ...]           #: prediction folder(s), `admbench predict` folders or seed sets
-    gt: Optional[Path] = None               #: ground truth; None: the `admbench predict` folders' own
+    gt: Path | None = None               #: ground truth; None: the `admbench predict` folders' own
     sequences: tuple[str, ...] = ()         #: sequences to score; empty: every prediction file
     align: str = "se3"                      #: aligned ATE: se3, sim3 or none
     rpe_delta: float = 1                    #: RPE pair distance ...
     rpe_unit: str = "frames"                #: ... in frames or m
     max_diff_s: float = 0.01                #: timestamp pairing tolerance (evo's --t_max_diff)
     offset_s: float = 0.0                   #: added to the predictions' timestamps (evo's --t_offset)
-    gt_times: Optional[Path] = None         #: frame times of KITTI-format ground truth
-    est_times: Optional[Path] = None        #: frame times of KITTI-format estimates
+    gt_times: Path | None = None         #: frame times of KITTI-format ground truth
+    est_times: Path | None = None        #: frame times of KITTI-format estimates
     names: tuple[str, ...] = ()             #: run names (evo `est_name`, plot legends); empty: the defaults
-    save_results: Optional[Path] = None     #: a folder `save_evo_results` will fill: refused before any work
+    save_results: Path | None = None     #: a folder `save_evo_results` will fill: refused before any work
     #: unless it is empty, absent or an earlier `--save-results` folder
 
 
@@ -80,9 +81,9 @@ class EvalReport:
 def evaluate_folders(request: EvalRequest) -> EvalReport:
     """Resolve, check and score ``request`` (see the module docstring); nothing is written."""
     from admbench.eval import load_ground_truth, load_predictions
-    from admbench.predict import folder as pf
     from admbench.eval.frame_times import with_times
     from admbench.eval.run_names import run_names
+    from admbench.predict import folder as pf
 
     sources = pf.resolve_sources(request.predictions)
     names_given = run_names(sources, list(request.names))
@@ -120,7 +121,7 @@ def _flag_diverged(source, trajectories: dict) -> None:
                         "predicted", source.given, name, int(np.argmax(far)), MAX_POSITION_M)
 
 
-def _ground_truth_path(sources: Sequence, gt: Optional[Path]) -> Path:
+def _ground_truth_path(sources: Sequence, gt: Path | None) -> Path:
     """``gt`` as given, else the `admbench predict` folders' own (refused unless every run has one)."""
     if gt is None:
         gt = sources[0].ground_truth
@@ -217,7 +218,7 @@ def _score(request: EvalRequest, loaded: dict, gt: dict, rpe_delta: float | int)
     return results
 
 
-def plot_report(report: EvalReport, folder: Path, fmt: str = "png", mode: Optional[str] = None) -> list:
+def plot_report(report: EvalReport, folder: Path, fmt: str = "png", mode: str | None = None) -> list:
     """Every plot of one eval (trajectories, coloured by error, drift), each in its sequence's ground plane
     (``mode``: xy, xz or yz for all); returns the `PlotFile`s written."""
     from admbench.eval.plot_plane import choose_planes, record_datasets, store_dataset
@@ -245,8 +246,8 @@ def save_evo_results(report: EvalReport, target: Path) -> int:
     import tempfile
 
     from admbench.eval.evo_results import save_results as write_zips
-    from admbench.predict.folder import replace_folder
     from admbench.ownership import write_marker
+    from admbench.predict.folder import replace_folder
 
     r = report.request
     options = dict(align=r.align, rpe_delta=report.rpe_delta, rpe_unit=r.rpe_unit, max_diff_s=r.max_diff_s,

@@ -125,7 +125,7 @@ def read_tum(path: str | Path, bounded: bool = True) -> Trajectory:
     bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_ATOL)
     if bad.size:
         raise InputError(f"quaternion norm {norms[bad[0]]:.6g} is not 1", path=path, line=linenos[bad[0]])
-    from scipy.spatial.transform import Rotation   # scipy.spatial for TUM files only (KITTI files need none)
+    from scipy.spatial.transform import Rotation  # scipy.spatial for TUM files only (KITTI files need none)
 
     rotations = Rotation.from_quat(quats / norms[:, None]).as_matrix()  # scipy order: x, y, z, w
     stamps = data[:, 0]

@@ -11,9 +11,10 @@ its latest checkpoint; ``OUT/learning_curve.json`` is the record, ``OUT/learning
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 

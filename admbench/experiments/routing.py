@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -75,7 +75,8 @@ def _drift(folder: Path, sequences: Sequence[str]) -> dict[str, float]:
     from admbench.eval.metrics import ROUTING_SUMMARY, summary
     from admbench.eval.trajectory_io import load_ground_truth, load_predictions
 
-    res = evaluate(load_predictions(folder / "trajectories", list(sequences)), load_ground_truth(folder / "ground_truth"))
+    res = evaluate(load_predictions(folder / "trajectories", list(sequences)),
+                   load_ground_truth(folder / "ground_truth"))
     return summary(res, ROUTING_SUMMARY)
 
 
@@ -171,7 +172,8 @@ def run_routing_experiment(store: Path, out: Path, *, train_sequences: Sequence[
             if not (folder / "predict_summary.json").is_file():
                 run_prediction(run_dir, [test_store], folder, sequences=list(test_sequences), plots=False,
                                which=clean_checkpoint if name == "clean-trained" and clean_run else "latest",
-                               device=device or default_of(TrainConfig, "device"), degrade=spec, degrade_span=setup.span if spec else None)
+                               device=device or default_of(TrainConfig, "device"),
+                               degrade=spec, degrade_span=setup.span if spec else None)
             folders[condition] = folder
         result["models"][name] = {
             "run": str(run_dir),

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 MIRROR_Y = np.diag([1.0, -1.0, 1.0])
 """Reflection in the x-z plane: y-right <-> y-left axes (CARLA's frames) and the left-right mirror augmentation."""
 

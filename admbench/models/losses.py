@@ -7,7 +7,8 @@ s_t and s_r are learnable: the trainer must optimise this module's parameters wi
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -41,7 +42,7 @@ class ADMFusionLoss(nn.Module):
         self.s_r = nn.Parameter(torch.tensor(float(s_r_init)))
 
     @classmethod
-    def from_config(cls, loss_cfg: Mapping[str, Any] | LossConfig) -> "ADMFusionLoss":
+    def from_config(cls, loss_cfg: Mapping[str, Any] | LossConfig) -> ADMFusionLoss:
         c = LossConfig.from_dict(loss_cfg)
         return cls(c.lambda_bal, c.huber_delta, c.s_t_init, c.s_r_init, c.balance)
 

@@ -6,7 +6,8 @@ translation (x, y, z) and Euler angles (φ, θ, ψ), with the router weights of 
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 from torch import nn
@@ -14,7 +15,7 @@ from torch import nn
 from admbench.errors import InputError
 from admbench.geometry import torch_se3
 from admbench.models.config import ModelConfig
-from admbench.models.encoders import IMUEncoder, ImageEncoder, LidarEncoder, RadarEncoder
+from admbench.models.encoders import ImageEncoder, IMUEncoder, LidarEncoder, RadarEncoder
 from admbench.models.fusion import Branch, CrossTaskAttention, Head
 from admbench.models.temporal import GRUTemporal, MambaTemporal
 from admbench.store.schema import IMU_SHAPE

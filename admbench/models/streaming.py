@@ -8,15 +8,16 @@ The outputs equal window inference on the same T+1 frames (the model must be in 
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import torch
 
-from admbench.errors import InputError
-from admbench.models.model import ADMFusion, lookup_valid
 from admbench.config.fields import default_of
 from admbench.config.train import TrainConfig
 from admbench.device import batch_to_device, model_device
+from admbench.errors import InputError
+from admbench.models.model import ADMFusion, lookup_valid
 
 
 class StreamingADMFusion:

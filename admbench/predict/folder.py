@@ -25,16 +25,25 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
 from admbench.digests import file_sha256
 from admbench.errors import AdmbenchError, InputError
-from admbench.ownership import (MARKER, OwnershipError, check_replaceable, output_kind, overlapping_input,
-                                read_marker, remove_owned, write_marker)
+from admbench.ownership import (
+    MARKER,
+    OwnershipError,
+    check_replaceable,
+    output_kind,
+    overlapping_input,
+    read_marker,
+    remove_owned,
+    write_marker,
+)
 from admbench.seed_sets import SEEDS_FILE, read_seed_set, seed_folders
 
 #: Marker kind of one prediction folder, and of a folder of per-seed prediction folders.

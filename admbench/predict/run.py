@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 from admbench.checkpoints.files import BEST, LATEST, resolve_checkpoint
 from admbench.config.fields import default_of
@@ -78,7 +78,8 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                "seconds": seconds, "frames_per_s": frames / seconds if seconds else None,
                "checkpoint_selection": {"which": str(which) if Path(given).is_dir() else "named file",
                                         "validation": validation_rule(run_dir) if run_dir is not None else None},
-               "training_augment": (sections.to_dict().get("data") or {}).get("augment") or {}, "test_degradation": degradation,
+               "training_augment": (sections.to_dict().get("data") or {}).get("augment") or {},
+               "test_degradation": degradation,
                "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
     pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds

@@ -7,8 +7,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from admbench.checkpoints.files import resolve_checkpoint
 from admbench.config.fields import default_of

@@ -8,8 +8,8 @@ relative motions form one consistent trajectory starting at the ground-truth pos
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import torch

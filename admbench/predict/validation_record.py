@@ -14,8 +14,8 @@ VALIDATION_RECORD = "validation.json"
 def write_validation_record(run_dir: Path, val_set: WindowDataset | None) -> dict[str, Any]:
     """RUN/validation.json: what `best` was chosen on (the rule, each store's sequences and frame ranges), so
     that a prediction can refuse `best` on the frames it was selected with."""
-    from admbench.atomic import write_text_atomic
     from admbench import json_io
+    from admbench.atomic import write_text_atomic
 
     if val_set is None or not val_set.sequence_names:
         record: dict[str, Any] = {"rule": "none: no validation, `best` is not chosen", "sequences": []}

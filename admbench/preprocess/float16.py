@@ -45,7 +45,8 @@ def to_float32(src: np.ndarray) -> np.ndarray:
 
 
 def nonzero_float16(src: np.ndarray) -> np.ndarray:
-    """``src != 0`` for float16 (-0.0 counts as zero, NaN as non-zero), on the bits: numpy's float16 compare is scalar."""
+    """``src != 0`` for float16 (-0.0 counts as zero, NaN as non-zero), on the bits: numpy's float16 compare is
+    scalar."""
     return (src.view(np.uint16) & np.uint16(0x7FFF)) != 0
 
 

@@ -13,18 +13,19 @@ from __future__ import annotations
 
 import sys
 import time as _time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from admbench import __version__
 from admbench.config.checks import refuse_unknown
 from admbench.config.preprocess import StoreParams
-from admbench.preprocess.readers.base import DatasetSpec, SequenceSource
-from admbench.preprocess.engine.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
 from admbench.preprocess.engine import ENGINES, cap_workers, run_dask, run_local
+from admbench.preprocess.engine.blocks import Plan, _add_sums, process_frame  # noqa: F401 - process_frame re-exported
+from admbench.preprocess.readers.base import DatasetSpec, SequenceSource
 from admbench.preprocess.summary import PreprocessSummary
 from admbench.preprocess.transforms import get_transform, resolve_params
 from admbench.store.format import DEFAULT_SHARD_FRAMES, ArraySpec

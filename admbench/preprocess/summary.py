@@ -38,7 +38,8 @@ class PreprocessSummary:
                                               dict(sensor_invalid or {})))
         empty = int(counters.get("lidar.empty_scans", 0))
         if empty:
-            frames_list = [k for k, why in (sensor_invalid or {}).get("lidar", {}).items() if why.startswith("no LiDAR")]
+            frames_list = [k for k, why in (sensor_invalid or {}).get("lidar", {}).items()
+                           if why.startswith("no LiDAR")]
             self.warnings.append(f"{name}: {empty} LiDAR scan(s) with no point in the range filter, stored as "
                                  f"invalid LiDAR frames (frames {', '.join(frames_list[:10])}"
                                  f"{', ...' if len(frames_list) > 10 else ''})")
@@ -62,8 +63,10 @@ class PreprocessSummary:
         imu = [s.imu_invalid for s in self.sequences if s.imu_invalid is not None]
         out: dict[str, Any] = {"frames": self.frames,
                                "invalid_frames": sum(len(s.invalid_frames) for s in self.sequences),
-                               "invalid_sensor_frames": {st: sum(len(s.sensor_invalid.get(st, {})) for s in self.sequences)
-                                                         for st in sorted({k for s in self.sequences for k in s.sensor_invalid})},
+                               "invalid_sensor_frames": {st: sum(len(s.sensor_invalid.get(st, {}))
+                                                                 for s in self.sequences)
+                                                         for st in sorted({k for s in self.sequences
+                                                                           for k in s.sensor_invalid})},
                                "empty_lidar_scans": int(self.counter("lidar.empty_scans")),
                                "imu_invalid_windows": sum(imu) if imu else None,
                                "time_gaps": sum(s.time_gaps for s in self.sequences), "warnings": self.warnings}

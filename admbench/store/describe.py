@@ -26,7 +26,8 @@ def describe_store(path: str | Path) -> str:
         lines.append(f"sequence {name}: {len(seq)} frames")
         for arr_name, arr in sorted(seq.arrays.items()):
             shards = f", shards {arr.shards}" if arr.shards else ""
-            lines.append(f"  {arr_name:12s} {str(tuple(arr.shape)):22s} {str(arr.dtype):8s} chunks {arr.chunks}{shards}")
+            lines.append(f"  {arr_name:12s} {str(tuple(arr.shape)):22s} {str(arr.dtype):8s} "
+                         f"chunks {arr.chunks}{shards}")
         try:
             valid = seq.read("frame_valid")
             line = f"  valid frames {int(valid.sum())}/{len(valid)}"

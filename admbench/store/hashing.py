@@ -8,7 +8,7 @@ cover the decoded values (dtype, shape and bytes), so they do not depend on the 
 from __future__ import annotations
 
 import hashlib
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -23,7 +23,8 @@ def array_hash(values: np.ndarray) -> str:
 
 def block_hash(array_hashes: Mapping[str, str]) -> str:
     """Hash of one block of every array, from the per-array hashes (in name order)."""
-    return hashlib.sha256("".join(f"{name}:{array_hashes[name]};" for name in sorted(array_hashes)).encode()).hexdigest()
+    return hashlib.sha256("".join(f"{name}:{array_hashes[name]};"
+                                  for name in sorted(array_hashes)).encode()).hexdigest()
 
 
 def sequence_hash(block_hashes: Iterable[str]) -> str:

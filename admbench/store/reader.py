@@ -10,8 +10,9 @@ used (a missing shard would otherwise read as zeros). Otherwise nothing is loade
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 import zarr
@@ -69,7 +70,8 @@ class SequenceView:
             bounds.check_array_frames(self.store_path, self.name, name, tuple(arr.shape), len(self))
             gone = integrity.missing_shards(self.store_path, self.name, arr, len(self), self.shard_frames)
             if gone:
-                raise StoreError(f"{self.store_path}: {integrity.where(self.name, name, gone[0], self.shard_frames, len(self))}"
+                raise StoreError(f"{self.store_path}: "
+                                 f"{integrity.where(self.name, name, gone[0], self.shard_frames, len(self))}"
                                  f": shard file missing ({len(gone)} missing in this array); the store is damaged, "
                                  "rebuild it with `admbench preprocess --overwrite`")
 

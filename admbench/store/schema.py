@@ -8,8 +8,9 @@ and the model all read these tables instead of restating them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from admbench.config.preprocess import RadarGrid
 

@@ -15,16 +15,24 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 import zarr
 
 from admbench import json_io
 from admbench.atomic import write_atomic
-from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
-                                   StoreError, compressor)
+from admbench.store.format import (
+    DEFAULT_SHARD_FRAMES,
+    FORMAT_KEY,
+    FORMAT_VERSION,
+    PROGRESS_FILE,
+    ArraySpec,
+    StoreError,
+    compressor,
+)
 from admbench.store.hashing import array_hash, block_hash, sequence_hash
 from admbench.store.lock import LOCK_FILE, StoreLock
 
@@ -163,7 +171,8 @@ class StoreWriter:
         try:
             self.root = zarr.open_group(where, mode="r+", zarr_format=3)
         except Exception as exc:  # noqa: BLE001 - any failure means: not a store we can resume
-            raise StoreError(f"{where}: exists and is not a Zarr v3 store ({exc}); choose another output folder")
+            raise StoreError(f"{where}: exists and is not a Zarr v3 store ({exc}); "
+                             "choose another output folder") from None
         attrs = dict(self.root.attrs)
         if attrs.get(FORMAT_KEY) != FORMAT_VERSION:
             raise StoreError(f"{where}: exists with {FORMAT_KEY}={attrs.get(FORMAT_KEY)!r} (this admbench writes "

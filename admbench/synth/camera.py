@@ -23,7 +23,8 @@ class Render:
 
 
 def pixel_rays(K: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Unit ray directions (H*W, 3) in the OpenCV camera frame (x right, y down, z forward), pixel centres at integers."""
+    """Unit ray directions (H*W, 3) in the OpenCV camera frame (x right, y down, z forward), pixel centres at
+    integers."""
     u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
     d = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], axis=-1).reshape(-1, 3)
     return d / np.linalg.norm(d, axis=1, keepdims=True)

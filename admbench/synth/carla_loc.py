@@ -3,9 +3,9 @@
   OUT/<Town>/common_data.pkl                       imu / gt at 100 Hz, sensor timestamps (CARLA sim time)
   OUT/<Town>/lidar/<dyn>/<k>.pkl                   (N, 4) float32 x, y, z, intensity, CARLA left-handed, channel-major
   OUT/<Town>/seg_lidar/<dyn>/<k>.pkl               (N,) uint32 CARLA tags (pre-0.9.14 table)
-  OUT/<Town>/radar/<dyn>/<k>.pkl                   (M, 4) float32 velocity, azimuth, altitude, depth   [admbench addition]
+  OUT/<Town>/radar/<dyn>/<k>.pkl                   (M, 4) float32 velocity, azimuth, altitude, depth [admbench addition]
   OUT/<Town>/<Weather>/<dyn>/stereo_{l,r}/<k>.png  8-bit BGR
-  OUT/<Town>/sensor_config.yaml                    sensors, extrinsics, seeded degradations         [admbench addition]
+  OUT/<Town>/sensor_config.yaml                    sensors, extrinsics, seeded degradations       [admbench addition]
 
 Conventions: CARLA/UE is left-handed (x forward, y right, z up); the generator works right-handed
 (x forward, y left, z up) and converts on write: points and accelerations (x, -y, z), gyro
@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import pickle
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -34,9 +34,15 @@ from admbench.synth.imu import ImuNoise, measure
 from admbench.synth.lidar import LidarNoise, sweep, uniform_elevations
 from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
 from admbench.synth.radar import RadarModel, detect
-from admbench.synth.sensor_defaults import (CARLA_CAMERA_FOV, CARLA_CAMERA_SIZE, CARLA_LIDAR_CHANNELS,
-                                           CARLA_LIDAR_LOWER_FOV, CARLA_LIDAR_POINTS_PER_SECOND,
-                                           CARLA_LIDAR_UPPER_FOV, SHADOWS)
+from admbench.synth.sensor_defaults import (
+    CARLA_CAMERA_FOV,
+    CARLA_CAMERA_SIZE,
+    CARLA_LIDAR_CHANNELS,
+    CARLA_LIDAR_LOWER_FOV,
+    CARLA_LIDAR_POINTS_PER_SECOND,
+    CARLA_LIDAR_UPPER_FOV,
+    SHADOWS,
+)
 from admbench.synth.trajectory import MotionLimits, procedural_trajectory
 from admbench.synth.weather import WEATHERS, degradation_parameters, degrade_image
 from admbench.synth.world import World, WorldOptions
@@ -165,7 +171,8 @@ class _TownJob:
 
 def _town_scene(job: _TownJob):
     """The seeded ego drive and world of a town: rebuilt identically in every process."""
-    traj = procedural_trajectory((job.n - 1) * SENSOR_EVERY * TICK, stream(job.seed, "carla-trajectory", job.town), job.motion)
+    traj = procedural_trajectory((job.n - 1) * SENSOR_EVERY * TICK, stream(job.seed, "carla-trajectory", job.town),
+                                 job.motion)
     world = World(traj, stream(job.seed, "carla-world", job.town), job.sensors.vehicle_origin_height, job.world_opts)
     degr = {w: degradation_parameters(w, stream(job.seed, "carla-weather", job.town, w)) for w in job.weathers}
     return traj, world, degr
@@ -237,8 +244,10 @@ class _TownFrameWriter:
             T[:3, :3] = R_body_cv
             self.cams[name] = T
         self.T_lidar, self.T_radar = _mount(sensors.lidar_xyz), _mount(sensors.radar_xyz)
-        per_channel = int(round(sensors.lidar_points_per_second / (sensors.lidar_channels * sensors.lidar_rotation_frequency)))
-        self.az_ue = -np.pi + 2 * np.pi * (np.arange(per_channel) + 0.5) / per_channel   # increasing, clockwise from above
+        per_channel = int(round(sensors.lidar_points_per_second
+                                / (sensors.lidar_channels * sensors.lidar_rotation_frequency)))
+        # increasing, clockwise from above
+        self.az_ue = -np.pi + 2 * np.pi * (np.arange(per_channel) + 0.5) / per_channel
         self.elev = uniform_elevations(sensors.lidar_channels, sensors.lidar_upper_fov, sensors.lidar_lower_fov)
         self.lidar_noise = LidarNoise(range_sigma=0.0, intensity_sigma=0.0, min_range=0.0,
                                       max_range=sensors.lidar_range, dropout=0.0)
@@ -306,12 +315,14 @@ def _sensor_config(town: str, seed: int, frames: int, s: CarlaSensors, imu_noise
         "radar": {"horizontal_fov": s.radar.horizontal_fov, "vertical_fov": s.radar.vertical_fov,
                   "range": s.radar.range, "points_per_second": s.radar.points_per_second,
                   "columns": ["velocity", "azimuth", "altitude", "depth"],
-                  "convention": "velocity m/s positive receding; azimuth rad positive to the right; altitude rad; depth m"},
+                  "convention": "velocity m/s positive receding; azimuth rad positive to the right; "
+                                "altitude rad; depth m"},
         "imu": {"noise": imu_noise.as_dict(), "frame": "vehicle (= ground-truth body)"},
         "extrinsics": {"imu": xyz((0.0, 0.0, 0.0)), "lidar": xyz(s.lidar_xyz), "radar": xyz(s.radar_xyz),
                        "cam_left": xyz((cx, cy - s.stereo_baseline / 2, cz)),
                        "cam_right": xyz((cx, cy + s.stereo_baseline / 2, cz)),
                        "vehicle_origin_height_above_road": s.vehicle_origin_height},
-        "ground_truth": "common_data.pkl gt: vehicle (= IMU) pose, location m in the UE world, rotation [pitch, yaw, roll] deg",
+        "ground_truth": "common_data.pkl gt: vehicle (= IMU) pose, location m in the UE world, "
+                        "rotation [pitch, yaw, roll] deg",
         "degradations": degr,
     }

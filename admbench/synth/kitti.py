@@ -13,10 +13,10 @@ Layout (both read unchanged by pykitti.odometry / pykitti.raw):
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timedelta
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -30,8 +30,20 @@ from admbench.synth.kitti_calib import KITTI_IMAGE_SIZE, VELO_HEIGHT, KittiCalib
 from admbench.synth.lidar import LidarNoise, hdl64e_elevations, spinning_columns, sweep
 from admbench.synth.oxts import DATAFORMAT, format_packet, oxts_packets
 from admbench.synth.parallel import FramePool, WorkerProcesses, auto_workers
-from admbench.synth.sensor_defaults import HDL64E_COLUMNS, KITTI_FRAME_PERIOD, KITTI_LIDAR_BEAMS, KITTI_RAW_DATE, SHADOWS
-from admbench.synth.trajectory import MotionLimits, Trajectory, procedural_trajectory, read_kitti_poses, trajectory_from_poses
+from admbench.synth.sensor_defaults import (
+    HDL64E_COLUMNS,
+    KITTI_FRAME_PERIOD,
+    KITTI_LIDAR_BEAMS,
+    KITTI_RAW_DATE,
+    SHADOWS,
+)
+from admbench.synth.trajectory import (
+    MotionLimits,
+    Trajectory,
+    procedural_trajectory,
+    read_kitti_poses,
+    trajectory_from_poses,
+)
 from admbench.synth.world import World, WorldOptions
 
 KIND = "synth-kitti"
@@ -200,7 +212,8 @@ class _FrameWriter:
         v = sw.valid
         inten = sw.intensity[v, None]
         np.hstack([sw.points_ref[v], inten]).astype("<f4").tofile(job.seq_dir / "velodyne" / f"{k:06d}.bin")
-        np.hstack([sw.points_raw[v], inten]).astype("<f4").tofile(job.sync / "velodyne_points" / "data" / f"{k:010d}.bin")
+        np.hstack([sw.points_raw[v], inten]).astype("<f4").tofile(job.sync / "velodyne_points" / "data"
+                                                                  / f"{k:010d}.bin")
         T_w_cam2 = self.T_w_cam0[k].copy()
         T_w_cam2[:3, 3] = self.T_w_cam0[k, :3, :3] @ calib.cam_offset(2) + self.T_w_cam0[k, :3, 3]
         w, h = opts.image_size
@@ -241,7 +254,8 @@ def _sequence_tables(odo: Path, seq_dir: Path, sync: Path, extract: Path, seq: s
     # IMU / OXTS at 100 Hz on its own clock phase, covering every sweep.
     phase = stream(opts.seed, "oxts-phase", seq).uniform(0.0, 1.0 / OXTS_RATE)
     t_lo, t_hi = -period / 2 - 0.05, t_frames[-1] + period / 2 + 0.05
-    t_oxts = np.arange(np.ceil((t_lo - phase) * OXTS_RATE), np.floor((t_hi - phase) * OXTS_RATE) + 1) / OXTS_RATE + phase
+    t_oxts = np.arange(np.ceil((t_lo - phase) * OXTS_RATE),
+                       np.floor((t_hi - phase) * OXTS_RATE) + 1) / OXTS_RATE + phase
     imu = measure(traj, t_oxts, stream(opts.seed, "imu", seq), opts.imu_noise)
     packets = oxts_packets(traj, imu, stream(opts.seed, "oxts", seq), origin=traj.pos(np.array([0.0]))[0])
     nearest = np.clip(np.searchsorted(t_oxts, t_frames), 1, len(t_oxts) - 1)

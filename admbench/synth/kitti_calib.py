@@ -15,7 +15,6 @@ import numpy as np
 
 from admbench.geometry.se3 import make_pose
 
-
 KITTI_IMAGE_SIZE = (1241, 376)
 """(width, height) of odometry sequences 00-02."""
 

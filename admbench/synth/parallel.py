@@ -18,8 +18,8 @@ import queue
 import subprocess
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
@@ -32,7 +32,8 @@ _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def auto_workers(frames: int, workers: int | None) -> int:
-    """``workers`` if given (>= 1), else one process per usable core, each with at least MIN_FRAMES_PER_WORKER frames."""
+    """``workers`` if given (>= 1), else one process per usable core, each with at least MIN_FRAMES_PER_WORKER
+    frames."""
     if workers is not None:
         if int(workers) < 1:
             raise InputError(f"workers must be at least 1, got {workers}")
@@ -83,7 +84,7 @@ class WorkerProcesses:
             child.wait()
         self._children = []
 
-    def __enter__(self) -> "WorkerProcesses":
+    def __enter__(self) -> WorkerProcesses:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:
@@ -168,7 +169,7 @@ class FramePool:
             self._processes.close(failed)
         self._children = []
 
-    def __enter__(self) -> "FramePool":
+    def __enter__(self) -> FramePool:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:

@@ -19,7 +19,6 @@ from functools import cached_property
 import numpy as np
 import open3d as o3d
 
-
 THREADS = int(os.environ.get("ADMBENCH_RAYCAST_THREADS", "0"))
 """Threads per ray-casting call (0: all cores). Frame workers use 1: N workers then use N cores, not N x all."""
 

@@ -3,9 +3,10 @@
 Each bag holds ``/velodyne`` (PointCloud2 x, y, z, intensity float32, the odometry scans stamped with the raw
 sync velodyne times), ``/imu`` (Imu, the 100 Hz extract OXTS wx, wy, wz, ax, ay, az), ``/image_2``
 (Image rgb8) and ``/gt`` (PoseStamped, poses/NN.txt). MCAP bags carry the CRC-32 of every chunk (rosbags
-writes 0, "no checksum"; `fill_chunk_crcs` puts the real ones in), so a reader can tell a damaged chunk. ``extrinsics.yaml`` beside the bags holds
-``T_body_lidar`` (= Tr) and ``T_body_imu`` (= Tr · T_velo_imu), so `preprocess rosbag` rebuilds the store
-that `preprocess kitti` builds. Serialisation is rosbags' typestore (ROS1 Noetic / ROS2 latest).
+writes 0, "no checksum"; `fill_chunk_crcs` puts the real ones in), so a reader can tell a damaged chunk.
+``extrinsics.yaml`` beside the bags holds ``T_body_lidar`` (= Tr) and ``T_body_imu`` (= Tr · T_velo_imu), so
+`preprocess rosbag` rebuilds the store that `preprocess kitti` builds. Serialisation is rosbags' typestore (ROS1
+Noetic / ROS2 latest).
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from __future__ import annotations
 import shutil
 import struct
 import zlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import yaml
@@ -165,7 +166,8 @@ def write_kitti_bags(odometry_root: Path, raw_root: Path, out_dir: Path, fmt: st
         if seq.raw is None:
             raise InputError(f"sequence {seq.name} has no raw drive: a bag needs its stamps and IMU", path=raw_root)
         r = seq.raw
-        frame_ns = parse_timestamps(raw_root / r["sync"] / "velodyne_points" / "timestamps.txt")[r["start"]:r["end"] + 1]
+        frame_ns = parse_timestamps(raw_root / r["sync"] / "velodyne_points" / "timestamps.txt")[
+            r["start"]:r["end"] + 1]
         imu_ns, imu, t_velo_imu = _raw_imu(seq, raw_root)
         tr = np.asarray(seq.attrs()["T_cam0_velo"], dtype=np.float64)
         ext = {"T_body_lidar": tr.tolist(), "T_body_imu": (tr @ t_velo_imu).tolist()}

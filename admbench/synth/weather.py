@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from admbench.config.preprocess import WEATHERS
+
 AIR_LIGHT = np.array([0.80, 0.81, 0.83])
 
 

@@ -15,13 +15,14 @@ from scipy.spatial import cKDTree
 
 from admbench.synth.raycast import CastScene, build_scene
 from admbench.synth.sensor_defaults import MOVING_PER_KM
+from admbench.synth.street_detail import Buildings, facade_relief, kerb_objects
 from admbench.synth.trajectory import Trajectory
 from admbench.synth.tunnel import tunnel_shell
-from admbench.synth.street_detail import Buildings, facade_relief, kerb_objects
 from admbench.synth.world_meshes import BOX, PRISM, SPHERE, MeshParts, instances
 
 # CARLA semantic tags, pre-0.9.14 table (what CARLA-Loc's seg_lidar uses).
-TAG_UNLABELED, TAG_BUILDING, TAG_OTHER, TAG_POLE, TAG_ROAD, TAG_SIDEWALK, TAG_VEGETATION, TAG_CAR = 0, 1, 3, 5, 7, 8, 9, 10
+(TAG_UNLABELED, TAG_BUILDING, TAG_OTHER, TAG_POLE, TAG_ROAD, TAG_SIDEWALK, TAG_VEGETATION,
+ TAG_CAR) = 0, 1, 3, 5, 7, 8, 9, 10
 
 ROAD_HALF_WIDTH = 7.5   # m: ego lane at 0, oncoming lane at +3.5 m, overtaking lane at -3.5 m
 SIDEWALK_EDGE = 9.5     # m from the path
@@ -61,7 +62,7 @@ class WorldOptions:
     kerb_object_probability: float = 0.8
 
     @classmethod
-    def plain(cls, **overrides) -> "WorldOptions":
+    def plain(cls, **overrides) -> WorldOptions:
         """The street without its detail: flat facades, a valley terrain, sparse kerbs (degenerate for LiDAR)."""
         base = dict(building_probability=0.85, tree_spacing=8.0, tree_probability=0.6, pole_spacing=30.0,
                     parked_spacing=10.0, parked_probability=0.35, terrain_slope=0.04, ground_roughness=0.0,
@@ -173,7 +174,8 @@ class World:
         quads = quads[ok]
         tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
         centroid_d = self.path.clearance(verts[tris].mean(axis=1)[:, :2])
-        tag = np.where(centroid_d < ROAD_HALF_WIDTH, TAG_ROAD, np.where(centroid_d < SIDEWALK_EDGE, TAG_SIDEWALK, TAG_OTHER))
+        tag = np.where(centroid_d < ROAD_HALF_WIDTH, TAG_ROAD,
+                       np.where(centroid_d < SIDEWALK_EDGE, TAG_SIDEWALK, TAG_OTHER))
         albedo = np.array([[0.30, 0.42, 0.20], [0.23, 0.23, 0.24], [0.56, 0.54, 0.50]])[
             np.where(tag == TAG_ROAD, 1, np.where(tag == TAG_SIDEWALK, 2, 0))]
         albedo = albedo * rng.uniform(0.85, 1.15, (len(tris), 1))
@@ -234,7 +236,8 @@ class World:
             base = np.c_[c[:, :2], self.path.road_height(c[:, :2])]
             trunk_h = rng.uniform(2.0, 3.5, n)
             v, f = instances(PRISM, np.c_[np.full(n, 0.2), np.full(n, 0.2), trunk_h + 0.5], h, base)
-            parts.add(v, f, np.tile([0.33, 0.24, 0.15], (n, 1)), np.full(n, 0.4), TAG_VEGETATION, per_instance=len(PRISM[1]))
+            parts.add(v, f, np.tile([0.33, 0.24, 0.15], (n, 1)), np.full(n, 0.4),
+                      TAG_VEGETATION, per_instance=len(PRISM[1]))
             r = rng.uniform(1.5, 3.0, n)
             crown = np.c_[base[:, :2], base[:, 2] + trunk_h + 0.8 * r]
             v, f = instances(SPHERE, np.c_[r, r, 0.9 * r], h, crown)
@@ -262,7 +265,8 @@ class World:
             colour = rng.uniform(0.1, 0.9, (n, 3))
         road = self.path.road_height(centre_xy[:, :2])
         body_h = 0.55 * size[:, 2]
-        v, f = instances(BOX, np.c_[size[:, 0], size[:, 1], body_h], heading, np.c_[centre_xy[:, :2], road + 0.2 + body_h / 2])
+        v, f = instances(BOX, np.c_[size[:, 0], size[:, 1], body_h], heading,
+                         np.c_[centre_xy[:, :2], road + 0.2 + body_h / 2])
         parts.add(v, f, colour, np.full(n, 0.7), TAG_CAR, per_instance=12)
         cab_h = size[:, 2] - body_h - 0.2
         v, f = instances(BOX, np.c_[0.55 * size[:, 0], 0.9 * size[:, 1], cab_h], heading,

@@ -80,7 +80,7 @@ class MeshParts:
         self.tag.append(np.full(nt, tag, dtype=np.uint32) if np.ndim(tag) == 0 else np.asarray(tag, np.uint32))
         self.texture.append(np.full(nt, texture, dtype=np.uint8))
 
-    def mesh(self) -> "SceneMesh":
+    def mesh(self) -> SceneMesh:
         return SceneMesh(np.concatenate(self.vertices), np.concatenate(self.triangles).astype(np.uint32),
                          np.ascontiguousarray(np.concatenate(self.albedo)), np.concatenate(self.reflectivity),
                          np.concatenate(self.tag), np.concatenate(self.texture))

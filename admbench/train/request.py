@@ -7,9 +7,10 @@ or a library caller names it.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import torch
@@ -37,7 +38,7 @@ class TrainingRequest:
     init_from: Path | None = None
     epochs: int | None = None
     device: str | None = None
-    resolved_device: "torch.device | None" = None
+    resolved_device: torch.device | None = None
     progress: bool = True
     on_epoch: Callable[[dict[str, Any]], None] | None = None
     changes: Mapping[str, Any] | None = None

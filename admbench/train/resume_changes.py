@@ -13,8 +13,9 @@ from __future__ import annotations
 import copy
 import json
 import time
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic

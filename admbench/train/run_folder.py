@@ -17,8 +17,9 @@ from __future__ import annotations
 import errno
 import logging
 import shutil
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any, Callable, Iterable, TypeVar
+from typing import Any, TypeVar
 
 from admbench.errors import AdmbenchError
 from admbench.ownership import MARKER, check_replaceable, read_marker, write_marker
@@ -93,7 +94,7 @@ class RunFolder:
         self.existed = False
 
     # -- the steps -------------------------------------------------------------------------------------
-    def prepare(self) -> "RunFolder":
+    def prepare(self) -> RunFolder:
         """Check, lock, clear (``overwrite``) and mark the folder; raises `RunFolderError` saying why not."""
         if not self.enabled or self.prepared:
             return self
@@ -160,7 +161,7 @@ class RunFolder:
         if self.enabled:
             self.lock.release()
 
-    def __enter__(self) -> "RunFolder":
+    def __enter__(self) -> RunFolder:
         return self.prepare()
 
     def __exit__(self, *exc: Any) -> None:

@@ -24,14 +24,23 @@ import math
 import re
 import shutil
 import time
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from admbench.errors import AdmbenchError
 from admbench.ownership import check_replaceable, output_kind, read_marker, write_marker
 from admbench.seed_sets import aggregate, parse_seeds, read_seed_set, seed_folder, write_seed_set
-from admbench.train.run_folder import (RUN, SEED_SET, RunFolderError, contents, folder_lock, has_checkpoint,
-                                       on_rank0, unwritable)
+from admbench.train.run_folder import (
+    RUN,
+    SEED_SET,
+    RunFolderError,
+    contents,
+    folder_lock,
+    has_checkpoint,
+    on_rank0,
+    unwritable,
+)
 
 if TYPE_CHECKING:
     from admbench.config.sections import Sections
@@ -46,7 +55,7 @@ INDEX_WAIT_S = 60.0
 _EPOCH_FILE = re.compile(r"^epoch_(\d+)\.pt$")
 
 
-def seed_config(sections: "Sections", seed: int) -> "Sections":
+def seed_config(sections: Sections, seed: int) -> Sections:
     """``sections`` with ``train.seed`` set to ``seed`` (everything else as given)."""
     return sections.with_values({"train.seed": int(seed)})
 
@@ -264,7 +273,7 @@ def _prepare_root(root: Path, seeds: list[int], cfg: dict[str, Any], epochs: int
     return status
 
 
-def train_seeds(sections: "Sections", request: "TrainingRequest", seeds: str | Sequence[int],
+def train_seeds(sections: Sections, request: TrainingRequest, seeds: str | Sequence[int],
                 on_seed: Callable[[int, dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Train one run per seed into ``request.run_dir/seed-N`` (one after another) and return the seed set's index.
 
@@ -302,7 +311,7 @@ def train_seeds(sections: "Sections", request: "TrainingRequest", seeds: str | S
             log.info("seed %d: already trained (%s), skipped", seed, run)
             skipped.append(seed)
         else:
-            on_rank0(lambda: index.update(undone=[seed]), rank, world)
+            on_rank0(lambda seed=seed: index.update(undone=[seed]), rank, world)
             log.info("seed %d: %s %s", seed, {"partial": "resuming", "restart": "restarting"}.get(state, "training"),
                      run)
             run_training(seed_config(sections, seed),
@@ -310,7 +319,7 @@ def train_seeds(sections: "Sections", request: "TrainingRequest", seeds: str | S
                                              overwrite=state == "restart"))
             trained.append(seed)
         result = seed_result(run) if rank == 0 else {}
-        on_rank0(lambda: index.update(done=[seed], results={seed: result}), rank, world)
+        on_rank0(lambda seed=seed, result=result: index.update(done=[seed], results={seed: result}), rank, world)
         if on_seed is not None and rank == 0:
             on_seed(seed, result)
     record = (read_seed_set(root) or {}) if rank == 0 else {}

@@ -15,9 +15,10 @@ import math
 import os
 import re
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import torch
 import torch.distributed as dist
@@ -25,21 +26,21 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
 from admbench import json_io
 from admbench.atomic import write_text_atomic
+from admbench.checkpoints.files import load_checkpoint, save_checkpoint, set_rng_state
+from admbench.checkpoints.keeping import BestTracker, prune_checkpoints
 from admbench.config import dump_config
 from admbench.config.data import DataConfig
 from admbench.config.fields import default_of
 from admbench.config.sections import Sections
-from admbench.errors import AdmbenchError, ConfigError
-from admbench.checkpoints.files import load_checkpoint, save_checkpoint, set_rng_state
-from admbench.train.config import TrainConfig
-from admbench.windows.dataset import EpochIndexSampler
 from admbench.device import resolve_device, to_model_batch
-from admbench.checkpoints.keeping import BestTracker, prune_checkpoints
+from admbench.errors import AdmbenchError, ConfigError
+from admbench.train.config import TrainConfig
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0
 from admbench.train.schedule import lr_factor, make_scheduler
 from admbench.train.step_tally import StepTally
 from admbench.train.tensorboard_log import RunLogger
+from admbench.windows.dataset import EpochIndexSampler
 
 log = logging.getLogger(__name__)
 _EXPERT = re.compile(r"\.experts\.(\d+)\.")

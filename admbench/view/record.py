@@ -8,9 +8,9 @@ truncated `view.rrd` looking finished. Sequences default to the first one (a rec
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 from admbench.view.sdk import ViewerError, open_recording
 from admbench.view.source import classify

@@ -48,7 +48,7 @@ class Recording:
 
     def __init__(self, rr, stream):
         self.rr, self.stream = rr, stream
-        self._scalar = getattr(rr, "Scalars", None) or getattr(rr, "Scalar")
+        self._scalar = getattr(rr, "Scalars", None) or rr.Scalar
 
     def at(self, frame: int, seconds: float | None = None) -> None:
         """Put what follows at `frame` (and at `time` = seconds, when given and finite)."""

@@ -87,7 +87,8 @@ def log_store_sequence(rec: Recording, prefix: str, store, name: str, *, every: 
             rec.log(f"{prefix}/world/lidar", rr.Points3D(to_world(local, pose, T_body_lidar),
                                                           colors=height_colours(local), radii=0.05))
         if "rgb" in seq and valid["rgb"][k]:
-            rec.log(f"{prefix}/camera/rgb", rr.Image(np.ascontiguousarray(seq.read("rgb", k, k + 1)[0].transpose(1, 2, 0))))
+            rec.log(f"{prefix}/camera/rgb",
+                    rr.Image(np.ascontiguousarray(seq.read("rgb", k, k + 1)[0].transpose(1, 2, 0))))
         if "radar_bev" in seq and valid["radar_bev"][k]:
             density, doppler = radar_images(seq.read("radar_bev", k, k + 1)[0])
             rec.log(f"{prefix}/radar/density", rr.Image(density, color_model="L"))

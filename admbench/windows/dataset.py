@@ -9,9 +9,10 @@ recorded in the run config, so a run is reproducible and its robustness setting 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -27,7 +28,6 @@ from admbench.windows.finite_inputs import require_finite
 from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
 from admbench.windows.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
 from admbench.windows.motion_frame import pose_frame_rotation, to_body
-
 
 #: The sections' defaults, for datasets made without a config (tests, tools).
 TRAIN, DATA = TrainConfig(), DataConfig()

@@ -3,8 +3,9 @@ augmented as its `data:` section says (training) or not (validation, prediction)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from admbench.config.sections import Sections
 from admbench.windows.dataset import HeldInSplit, WindowDataset

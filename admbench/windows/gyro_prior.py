@@ -10,7 +10,8 @@ what the gyro misses (its bias and noise, the calibration's error) instead of th
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation

@@ -19,7 +19,7 @@ def scan(frame: int) -> np.ndarray:
     return _scan(frame).copy()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _scan(frame: int) -> np.ndarray:
     """(6, 16, 128) LiDAR frame: a street (walls at y = ±6 m, ground at z = -1.7 m, a far wall), moving in x."""
     rng = np.random.default_rng(frame)

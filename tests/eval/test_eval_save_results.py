@@ -59,7 +59,8 @@ def test_plot_format_and_error_coloured_trajectory(runs, fmt):
     names = sorted(p.name for p in out.iterdir())
     assert names == [f"drift_by_length.{fmt}", f"trajectory_00.{fmt}", f"trajectory_error_orb_00.{fmt}"]
     head = (out / f"trajectory_error_orb_00.{fmt}").read_bytes()[:200]
-    assert head.startswith(b"%PDF") if fmt == "pdf" else b"<svg" in (out / f"trajectory_error_orb_00.{fmt}").read_bytes()
+    assert (head.startswith(b"%PDF") if fmt == "pdf"
+            else b"<svg" in (out / f"trajectory_error_orb_00.{fmt}").read_bytes())
 
 
 def test_unknown_plot_format_is_one_line_error(runs, capsys):

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from admbench.errors import InputError
-from admbench.eval.trajectory_io import (load_ground_truth, read_kitti, read_trajectory, read_tum, write_kitti,
-                                         write_tum)
+from admbench.eval.trajectory_io import load_ground_truth, read_kitti, read_trajectory, read_tum, write_kitti, write_tum
 from admbench.geometry.se3 import euler_to_matrix, make_pose
 
 

@@ -13,7 +13,6 @@ from admbench.cli.main import main
 from admbench.errors import ConfigError, InputError
 from admbench.eval.scoring import EvalRequest, evaluate_folders, save_evo_results
 from admbench.eval.trajectory_io import write_kitti
-
 from tests.train.fake_store import curving_poses
 
 

@@ -22,9 +22,9 @@ import socket
 import struct
 import zlib
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import yaml
@@ -527,7 +527,8 @@ def _resume_damage(ws: Path) -> str | None:
     if ckpt["config"] != good["config"]:
         theirs, ours = dict(_leaves(good["config"])), dict(_leaves(ckpt["config"]))
         key = next(k for k in sorted(set(theirs) | set(ours)) if theirs.get(k) != ours.get(k))
-        return f"resumed with {key}={ours.get(key, '<missing>')!r}, the original run has {theirs.get(key, '<missing>')!r}"
+        return (f"resumed with {key}={ours.get(key, '<missing>')!r}, "
+                f"the original run has {theirs.get(key, '<missing>')!r}")
     for name, tensor in good["model"].items():
         other = ckpt["model"].get(name)
         if other is None or other.shape != tensor.shape or not torch.allclose(other, tensor, rtol=1e-4, atol=1e-6):
@@ -654,7 +655,8 @@ def _spec_text_damage(ws: Path) -> str | None:
         width = _unescaped(lines[0], "|") if lines else 0
         for line in lines:
             if _unescaped(line, "|") != width:
-                return f"{table}.md row of {_unescaped(line, '|') - 1} cells under a header of {width - 1}: {line[:80]!r}"
+                return (f"{table}.md row of {_unescaped(line, '|') - 1} cells under a header of {width - 1}: "
+                        f"{line[:80]!r}")
             if _RAW_CONTROL.search(line):
                 return f"{table}.md row holds a raw control character: {line[:80]!r}"
         measured = [_split_md_row(line) for line in lines if len(_split_md_row(line)) > 1

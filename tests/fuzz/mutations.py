@@ -14,7 +14,7 @@ import random
 import re
 import struct
 import zlib
-from typing import Callable
+from collections.abc import Callable
 
 NUMBER = re.compile(rb"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 Mutation = Callable[[bytes, random.Random, bool], bytes]

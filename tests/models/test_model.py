@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from admbench.errors import ConfigError, InputError
-from admbench.models import ROUTERS, SENSOR_SETS, ADMFusion, ADMFusionLoss
 from admbench.geometry import torch_se3
+from admbench.models import ROUTERS, SENSOR_SETS, ADMFusion, ADMFusionLoss
 
 
 def _check_weights(w: torch.Tensor, valid: torch.Tensor) -> None:

@@ -14,10 +14,16 @@ from carla_fake_town import lidar_scan, make_fake_carla  # noqa: E402
 
 from admbench.errors import AdmbenchError, InputError  # noqa: E402
 from admbench.geometry.se3 import matrix_to_euler  # noqa: E402
-from admbench.preprocess.readers.carla_loc import open_carla_loc  # noqa: E402
-from admbench.preprocess.readers.carla_loc.conventions import carla_poses_to_right_handed, carla_rotation_matrix, MIRROR_Y  # noqa: E402
+from admbench.preprocess.readers.carla_loc import (
+    check_split_leakage,  # noqa: E402
+    open_carla_loc,  # noqa: E402
+)
+from admbench.preprocess.readers.carla_loc.conventions import (  # noqa: E402
+    MIRROR_Y,
+    carla_poses_to_right_handed,
+    carla_rotation_matrix,
+)
 from admbench.preprocess.readers.carla_loc.geometry import estimate_lidar_geometry  # noqa: E402
-from admbench.preprocess.readers.carla_loc import check_split_leakage  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +108,8 @@ def test_lidar_geometry_is_estimated_from_elevations_even_with_silent_beams():
     assert est["beam_fov_up"] == pytest.approx(10.0, abs=0.01)
     assert est["beam_fov_down"] == pytest.approx(-30.0, abs=0.01)
     half = 40.0 / 31 / 2  # projection FOV: beams in the middle of their rows
-    assert est["fov_up"] == pytest.approx(10.0 + half, abs=0.01) and est["fov_down"] == pytest.approx(-30 - half, abs=0.01)
+    assert (est["fov_up"] == pytest.approx(10.0 + half, abs=0.01)
+            and est["fov_down"] == pytest.approx(-30 - half, abs=0.01))
 
 
 def test_rotation_conversion_is_the_y_mirror_of_carlas_matrix():

@@ -11,8 +11,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from carla_fake_town import make_fake_carla  # noqa: E402
 
-from admbench.preprocess.readers.carla_loc import open_carla_loc  # noqa: E402
 from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess  # noqa: E402
+from admbench.preprocess.readers.carla_loc import open_carla_loc  # noqa: E402
 from admbench.preprocess.transforms.radar import RadarBEVParams  # noqa: E402
 from admbench.store import check_store, open_store  # noqa: E402
 

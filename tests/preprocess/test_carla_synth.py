@@ -9,8 +9,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.geometry.se3 import matrix_to_euler
-from admbench.preprocess.readers.carla_loc import open_carla_loc
 from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
+from admbench.preprocess.readers.carla_loc import open_carla_loc
 from admbench.preprocess.transforms.radar import RadarBEVParams
 from admbench.store import check_store, open_store
 

@@ -7,8 +7,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.geometry.se3 import so3_geodesic
-from admbench.preprocess.transforms.imu import integrate_gyro
 from admbench.preprocess.readers.kitti import load_scan
+from admbench.preprocess.transforms.imu import integrate_gyro
 from admbench.preprocess.transforms.lidar import DEFAULTS, spherical_projection
 from admbench.store import check_store, open_store
 from tests.preprocess.kitti_tree import odometry_tree, raw_tree

@@ -63,7 +63,7 @@ def test_missing_image(real_fixtures, tmp_path, capsys):
 
 def test_calib_without_tr(tree, tmp_path, capsys):
     calib = tree / "sequences/00/calib.txt"
-    calib.write_text("\n".join(l for l in calib.read_text().splitlines() if not l.startswith("Tr")) + "\n")
+    calib.write_text("\n".join(line for line in calib.read_text().splitlines() if not line.startswith("Tr")) + "\n")
     assert _run(tree, tmp_path / "s.zarr") == 2
     err = capsys.readouterr().err
     assert "calib.txt: no Tr in calib.txt" in err

@@ -13,9 +13,9 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.geometry.se3 import so3_geodesic
+from admbench.preprocess.readers.kitti import load_image
 from admbench.preprocess.transforms.camera import resize_rgb
 from admbench.preprocess.transforms.imu import N_SAMPLES, integrate_gyro
-from admbench.preprocess.readers.kitti import load_image
 from admbench.store import open_store
 from admbench.synth import generate_kitti
 from admbench.synth.imu import ImuNoise

@@ -33,10 +33,10 @@ def tree(real_fixtures, tmp_path):
 
 
 @pytest.mark.parametrize("edit, problem", [
-    (lambda l: " ".join(["nan", *l.split()[1:]]), "line 3: NaN or infinite value"),
-    (lambda l: " ".join(l.split()[:11]), "line 3: 11 numbers, expected 12"),
-    (lambda l: " ".join(["x1.0", *l.split()[1:]]), "line 3: not a number: 'x1.0'"),
-    (lambda l: " ".join(["2.0", *l.split()[1:]]), "line 3: rotation is not orthonormal"),
+    (lambda line: " ".join(["nan", *line.split()[1:]]), "line 3: NaN or infinite value"),
+    (lambda line: " ".join(line.split()[:11]), "line 3: 11 numbers, expected 12"),
+    (lambda line: " ".join(["x1.0", *line.split()[1:]]), "line 3: not a number: 'x1.0'"),
+    (lambda line: " ".join(["2.0", *line.split()[1:]]), "line 3: rotation is not orthonormal"),
 ])
 def test_bad_pose_line_named_and_no_store(tree, tmp_path, capsys, edit, problem):
     _edit_line(tree / "poses/00.txt", 2, edit)
@@ -57,11 +57,13 @@ def test_bad_times_line_named(tree, tmp_path, capsys, text, problem):
 
 
 @pytest.mark.parametrize("edit, problem", [
-    (lambda l: " ".join(l.split()[:29]), "line 1: 29 fields, expected 30"),
-    (lambda l: l + " 7", "line 1: 31 fields, expected 30"),
-    (lambda l: " ".join([*l.split()[:17], "fast", *l.split()[18:]]), "line 1: field 18 is not a number: 'fast'"),
-    (lambda l: " ".join([*l.split()[:18], "nan", *l.split()[19:]]), "line 1: field 19 is NaN or infinite"),
-    (lambda l: " ".join([*l.split()[:17], "3e38", *l.split()[18:]]), "line 1: field 18 (3e38) is not a plausible"),
+    (lambda line: " ".join(line.split()[:29]), "line 1: 29 fields, expected 30"),
+    (lambda line: line + " 7", "line 1: 31 fields, expected 30"),
+    (lambda line: " ".join([*line.split()[:17], "fast", *line.split()[18:]]),
+     "line 1: field 18 is not a number: 'fast'"),
+    (lambda line: " ".join([*line.split()[:18], "nan", *line.split()[19:]]), "line 1: field 19 is NaN or infinite"),
+    (lambda line: " ".join([*line.split()[:17], "3e38", *line.split()[18:]]),
+     "line 1: field 18 (3e38) is not a plausible"),
 ])
 def test_bad_oxts_packet_named(real_fixtures, tmp_path, capsys, edit, problem):
     root = odometry_tree(real_fixtures, tmp_path)
@@ -81,10 +83,10 @@ def test_clean_tree_still_builds(real_fixtures, tmp_path, capsys):
 
 
 def test_pose_jump_and_far_position_named(tree, tmp_path, capsys):
-    _edit_line(tree / "poses/00.txt", 4, lambda l: " ".join([*l.split()[:3], "25.0", *l.split()[4:]]))
+    _edit_line(tree / "poses/00.txt", 4, lambda line: " ".join([*line.split()[:3], "25.0", *line.split()[4:]]))
     assert _preprocess(tree, tmp_path / "a.zarr") == 2
     assert "poses/00.txt, line 5: pose moves" in _one_error_line(capsys)
-    _edit_line(tree / "poses/00.txt", 4, lambda l: " ".join([*l.split()[:3], "1e308", *l.split()[4:]]))
+    _edit_line(tree / "poses/00.txt", 4, lambda line: " ".join([*line.split()[:3], "1e308", *line.split()[4:]]))
     assert _preprocess(tree, tmp_path / "b.zarr") == 2
     assert "poses/00.txt, line 5: position 1e+308 m is beyond 1e+07 m" in _one_error_line(capsys)
 
@@ -96,8 +98,8 @@ def test_pose_jump_and_far_position_named(tree, tmp_path, capsys):
 ])
 def test_bad_calibration_values(tree, tmp_path, capsys, key, edit, problem):
     calib = tree / "sequences/00/calib.txt"
-    lines = [f"{key}: {' '.join(edit(l.split()[1:]))}" if l.startswith(f"{key}:") else l
-             for l in calib.read_text().splitlines()]
+    lines = [f"{key}: {' '.join(edit(line.split()[1:]))}" if line.startswith(f"{key}:") else line
+             for line in calib.read_text().splitlines()]
     calib.write_text("\n".join(lines) + "\n")
     assert _preprocess(tree, tmp_path / "s.zarr") == 2
     assert f"calib.txt: {problem}" in _one_error_line(capsys)

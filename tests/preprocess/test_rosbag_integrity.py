@@ -126,7 +126,7 @@ def _cloud_bag(path, mutate):
     """A ROS1 bag of 4 sweeps whose PointCloud2 messages `mutate(msg)` edits (layout fields)."""
     bag = _BagOut(path, "rosbag1")
     pts = _ring()
-    for i, ns in enumerate(STAMPS):
+    for _i, ns in enumerate(STAMPS):
         msg = bag.pointcloud(ns, pts)
         mutate(msg, bag)
         bag.write("/velodyne", "sensor_msgs/msg/PointCloud2", ns, msg)

@@ -24,7 +24,8 @@ class ToySource:
 
     def __init__(self, name: str, n: int, sensors=("lidar", "imu"), bad=(), delay: float = 0.0, seed: int = 0,
                  bad_lidar=(), near=(), log=None, die_once=None):
-        self.name, self.n, self.sensors, self.bad, self.delay, self.seed = name, n, tuple(sensors), set(bad), delay, seed
+        self.name, self.n, self.sensors, self.bad, self.delay, self.seed = (name, n, tuple(sensors), set(bad), delay,
+                                                                            seed)
         self.bad_lidar, self.near, self.log, self.die_once = set(bad_lidar), set(near), log, die_once
 
     def __len__(self) -> int:

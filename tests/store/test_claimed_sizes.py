@@ -9,8 +9,8 @@ import time
 import pytest
 
 from admbench.cli.main import main
-from admbench.store import StoreError, open_store
 from admbench.output_paths import name_problem
+from admbench.store import StoreError, open_store
 from admbench.store.bounds import MAX_FRAMES
 from tests.train.fake_store import make_fake_store
 
@@ -39,7 +39,8 @@ def test_a_claimed_trillion_frames_is_refused_at_once(intact, tmp_path, capsys):
     for array in ("pose", "time", "frame_valid"):
         _edit(store / "a", array, lambda d: d.__setitem__("shape", [10**12, *d["shape"][1:]]))
     t0 = time.perf_counter()
-    with pytest.raises(StoreError, match=rf"sequence a: frame count 1000000000000 is not an integer in 0..{MAX_FRAMES}"):
+    with pytest.raises(StoreError,
+                       match=rf"sequence a: frame count 1000000000000 is not an integer in 0..{MAX_FRAMES}"):
         open_store(store)["a"]
     assert main(["inspect", str(store), "--check"]) != 0
     err = capsys.readouterr().err

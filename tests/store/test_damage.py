@@ -62,9 +62,9 @@ def test_train_predict_and_check_stop_on_damage(built, tmp_path, capsys, how):
     captured = capsys.readouterr()
     assert code == 1 and "Traceback" not in captured.err
     want = "shard file missing" if how == "deleted" else ("cannot be decoded", "differs from the hash")
-    lines = [l for l in captured.err.splitlines() if "array lidar, shard 1 (frames 16-23)" in l]
-    assert {l.split("sequence ")[1][0] for l in lines} == {"a", "b", "c"}
-    assert all(any(w in l for w in ([want] if isinstance(want, str) else want)) for l in lines), lines
+    lines = [line for line in captured.err.splitlines() if "array lidar, shard 1 (frames 16-23)" in line]
+    assert {line.split("sequence ")[1][0] for line in lines} == {"a", "b", "c"}
+    assert all(any(w in line for w in ([want] if isinstance(want, str) else want)) for line in lines), lines
 
 
 def test_eval_gt_store_stops_on_damaged_pose(built, tmp_path, capsys):

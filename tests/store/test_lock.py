@@ -11,6 +11,7 @@ import sys
 import pytest
 
 from admbench.cli.main import main
+from admbench.errors import InputError
 from admbench.preprocess.pipeline import PreprocessRequest, run_preprocess
 from admbench.store import StoreError, StoreWriter, check_store, open_store
 from admbench.store.lock import LOCK_FILE
@@ -54,7 +55,7 @@ def test_cli_second_writer_exits_2(real_fixtures, tmp_path, capsys):
 
 def test_stale_lock_of_dead_process_is_taken_over(tmp_path):
     out = tmp_path / "s.zarr"
-    with pytest.raises(Exception):
+    with pytest.raises(InputError):
         # leaves an interrupted store
         run_preprocess(SMALL, PreprocessRequest(toy_spec(10, bad={6}), out, progress=False))
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
@@ -77,8 +78,7 @@ def test_lock_of_other_host_is_respected(tmp_path):
 def test_a_lock_naming_a_pid_beyond_any_process_is_stale(tmp_path):
     from admbench.store.lock import StoreLock
 
-    (tmp_path / LOCK_FILE).write_text('{"pid": %s, "host": "%s", "started": "then"}' % ("9" * 400,
-                                                                                       socket.gethostname()))
+    (tmp_path / LOCK_FILE).write_text(f'{{"pid": {"9" * 400}, "host": "{socket.gethostname()}", "started": "then"}}')
     lock = StoreLock(tmp_path)
     lock.acquire()  # a damaged pid is no running process: taken over, not a traceback
     assert "took over the lock of a run that no longer runs" in lock.notice

@@ -9,7 +9,8 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.store import StoreWriter, check_store, open_store
-from tests.cli_output import one_error_line as _one_error_line, snapshot as _snapshot
+from tests.cli_output import one_error_line as _one_error_line
+from tests.cli_output import snapshot as _snapshot
 
 LIDAR = ["--lidar-height", "8", "--lidar-width", "64", "--sensors", "lidar,rgb", "--rgb-height", "8",
          "--rgb-width", "16"]

@@ -19,8 +19,8 @@ from admbench.synth import generate_carla_loc
 from admbench.synth.carla_loc import CarlaSensors
 from admbench.synth.common import stream
 from admbench.synth.trajectory import procedural_trajectory
-from admbench.synth.world import World
 from admbench.synth.weather import degradation_parameters, degrade_image
+from admbench.synth.world import World
 
 SENSORS = CarlaSensors(camera_width=64, camera_height=48, lidar_channels=16, lidar_points_per_second=16 * 256 * 10)
 N = 14
@@ -83,7 +83,8 @@ def test_layout_keys_and_types(town):
         assert set(np.unique(tags)) <= {0, 1, 3, 5, 7, 8, 9, 10}
         # Channel-major, channel 0 the highest beam: elevation never increases along the buffer.
         elev = np.degrees(np.arctan2(pts[:, 2], np.hypot(pts[:, 0], pts[:, 1])))
-        ring = np.round((cfg["lidar"]["upper_fov"] - elev) / ((cfg["lidar"]["upper_fov"] - cfg["lidar"]["lower_fov"]) / 15))
+        ring = np.round((cfg["lidar"]["upper_fov"] - elev)
+                        / ((cfg["lidar"]["upper_fov"] - cfg["lidar"]["lower_fov"]) / 15))
         assert np.all(np.diff(ring) >= 0)
         rad = _load(radar[3])
         assert rad.dtype == np.float32 and rad.shape[1] == 4 and len(rad) > 0
@@ -190,7 +191,8 @@ def test_same_seed_identical_whatever_the_worker_count_other_seed_differs_and_ba
     other = tmp_path / "other"
     generate_carla_loc(other, towns=("Town05",), frames=3, seed=12, sensors=SENSORS, weathers=("ClearNoon",),
                        dynamics=("static",))
-    assert not np.array_equal(_load(other / "Town05" / "lidar" / "static" / "0.pkl"), _load(town / "lidar" / "static" / "0.pkl"))
+    assert not np.array_equal(_load(other / "Town05" / "lidar" / "static" / "0.pkl"),
+                              _load(town / "lidar" / "static" / "0.pkl"))
     with pytest.raises(InputError, match="unknown weather"):
         generate_carla_loc(tmp_path / "bad", weathers=("Sunny",), frames=3)
     assert not (tmp_path / "bad").exists()

@@ -13,7 +13,8 @@ from admbench.cli.main import main
 def test_help_documents_options_and_defaults():
     out = subprocess.run([sys.executable, "-m", "admbench.cli.main", "synth", "kitti", "--help"],
                          capture_output=True, text=True, check=True, env={"COLUMNS": "200", "PATH": ""}).stdout
-    for opt in ("--frames", "--seed", "--image-size", "--lidar-beams", "--lidar-columns", "--trajectory", "1241x376", "2083"):
+    for opt in ("--frames", "--seed", "--image-size", "--lidar-beams", "--lidar-columns", "--trajectory", "1241x376",
+                "2083"):
         assert opt in out
 
 

@@ -58,7 +58,8 @@ def test_sync_oxts_is_nearest_extract_sample_and_frame_time_is_velodyne_time(dri
     start = (d / "2011_10_03_drive_0001_sync" / "velodyne_points" / "timestamps_start.txt").read_text().splitlines()
     sec = lambda s: float(s[11:13]) * 3600 + float(s[14:16]) * 60 + float(s[17:])  # noqa: E731
     t_velo = np.array([sec(s) for s in velo])
-    t_ext = np.array([sec(s) for s in (d / "2011_10_03_drive_0001_extract/oxts/timestamps.txt").read_text().splitlines()])
+    t_ext = np.array([sec(s)
+                      for s in (d / "2011_10_03_drive_0001_extract/oxts/timestamps.txt").read_text().splitlines()])
     t_sync = np.array([sec(s) for s in (d / "2011_10_03_drive_0001_sync/oxts/timestamps.txt").read_text().splitlines()])
     assert np.allclose(np.diff(t_velo), 0.1036, atol=1e-9)
     assert np.allclose(t_velo - np.array([sec(s) for s in start]), 0.1036 / 2, atol=1e-9)
@@ -80,7 +81,8 @@ def test_same_seed_is_byte_identical_whatever_the_worker_count_and_other_seed_di
     a = np.fromfile(drive / "odometry/dataset/sequences/00/velodyne/000000.bin", np.float32)
     b = np.fromfile(other / "odometry/dataset/sequences/00/velodyne/000000.bin", np.float32)
     assert a.shape != b.shape or not np.array_equal(a, b)
-    assert (drive / "odometry/dataset/poses/00.txt").read_text() != (other / "odometry/dataset/poses/00.txt").read_text()
+    assert ((drive / "odometry/dataset/poses/00.txt").read_text()
+            != (other / "odometry/dataset/poses/00.txt").read_text())
 
 
 def _extract(drive):
@@ -119,7 +121,8 @@ def _integrate_window(pk, j0: int, n: int):
         wm = 0.5 * (w0 + w1) * dt
         ang = np.linalg.norm(wm)
         K = np.array([[0, -wm[2], wm[1]], [wm[2], 0, -wm[0]], [-wm[1], wm[0], 0]])
-        dR = np.eye(3) + (np.sin(ang) / ang if ang > 0 else 1) * K + ((1 - np.cos(ang)) / ang**2 if ang > 0 else 0.5) * K @ K
+        dR = (np.eye(3) + (np.sin(ang) / ang if ang > 0 else 1) * K
+              + ((1 - np.cos(ang)) / ang**2 if ang > 0 else 0.5) * K @ K)
         R1 = R @ dR
         acc0, acc1 = R @ a0 + g, R1 @ a1 + g
         p = p + v * dt + (2 * acc0 + acc1) / 6 * dt**2

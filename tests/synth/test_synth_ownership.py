@@ -11,7 +11,8 @@ from admbench.cli.main import main
 from admbench.ownership import MARKER, output_kind
 from admbench.synth import generate_carla_loc, generate_kitti
 from admbench.synth.carla_loc import CarlaSensors
-from tests.cli_output import one_error_line as _one_error_line, snapshot as _snapshot
+from tests.cli_output import one_error_line as _one_error_line
+from tests.cli_output import snapshot as _snapshot
 
 KITTI = ["--frames", "2", "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "64", "--workers", "1",
          "--no-progress"]

@@ -13,7 +13,6 @@ from admbench.errors import AdmbenchError
 from admbench.seed_sets import write_seed_set
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 
@@ -48,7 +47,8 @@ def test_best_is_refused_on_the_frames_it_was_chosen_on(run, tmp_path, capsys):
     folder, store = run
     record = json.loads((folder / "validation.json").read_text())
     assert record["rule"].startswith("held-in") and [v["sequence"] for v in record["sequences"]] == ["a", "b"]
-    assert [v["frames"] for v in record["sequences"]] == [[19, 24], [19, 24]]   # 24 frames: at least T+1 (T = 4), 10 %: 3
+    # 24 frames: at least T+1 (T = 4), 10 %: 3
+    assert [v["frames"] for v in record["sequences"]] == [[19, 24], [19, 24]]
     assert main(["predict", str(folder), str(store), str(tmp_path / "x"), "--no-plots", "--checkpoint", "best",
                  "-s", "a"]) == 2
     assert "chosen on validation frames of a" in capsys.readouterr().err and not (tmp_path / "x").exists()

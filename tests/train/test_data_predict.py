@@ -8,7 +8,6 @@ from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import relative_motions
 from admbench.predict.stitch import predict_sequence, window_starts
 from admbench.windows.dataset import Augment, WindowDataset
-
 from tests.train.fake_store import make_fake_store
 
 

@@ -14,7 +14,6 @@ import torch.multiprocessing as mp
 from admbench.config import load_sections
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -4,13 +4,12 @@ import numpy as np
 import pytest
 import zarr
 
+from admbench.degrade.window import Degradation, for_prediction, parse_all
 from admbench.errors import ConfigError
 from admbench.geometry.se3 import relative_motions
-from admbench.degrade.window import Degradation, parse_all, for_prediction
 from admbench.predict.stitch import predict_sequence
 from admbench.windows.dataset import Augment, WindowDataset
 from admbench.windows.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
-
 from tests.train.fake_store import curving_poses, make_fake_store
 from tests.train.test_data_predict import _Oracle
 

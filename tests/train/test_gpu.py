@@ -14,7 +14,6 @@ from admbench.models.temporal import FUSED, PURE, MambaTemporal, fused_kernel_av
 from admbench.predict.run import run_prediction
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

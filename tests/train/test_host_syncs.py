@@ -19,7 +19,6 @@ from admbench.models.build import model_from_config
 from admbench.train import trainer
 from admbench.train.step_tally import StepTally
 from admbench.windows.from_config import make_dataset
-
 from tests.train.fake_store import make_fake_store
 
 SMALL = ["model.d_model=16", "model.expert_hidden=16", "model.ffn_hidden=16", "model.head_hidden=16",

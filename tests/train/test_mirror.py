@@ -10,7 +10,6 @@ from admbench.preprocess.transforms.lidar import lidar_image
 from admbench.windows.dataset import Augment, WindowDataset
 from admbench.windows.mirror import mirror_motions, mirror_sensor
 from admbench.windows.motion_frame import POSE_FRAME_ROTATION, from_body, to_body
-
 from tests.train.fake_store import make_fake_store
 
 LIDAR = {"height": 64, "width": 1024, "fov_up_deg": 3.0, "fov_down_deg": -25.0, "min_range": 0.5,
@@ -86,7 +85,8 @@ def test_mirror_is_drawn_per_window_and_epoch_and_leaves_other_draws_alone(store
     plain = WindowDataset([store], ["imu"], window=10, stride=2)
 
     def flipped(data, epoch):
-        return [not np.allclose(data[(epoch, i)]["target"][:, 1, 3], plain[i]["target"][:, 1, 3]) for i in range(len(data))]
+        return [not np.allclose(data[(epoch, i)]["target"][:, 1, 3], plain[i]["target"][:, 1, 3])
+                for i in range(len(data))]
 
     first = flipped(half, 0)
     assert first == flipped(again, 0) and 0.2 < np.mean(first) < 0.8 and first != flipped(half, 1)

@@ -5,14 +5,13 @@ import inspect
 import pytest
 import torch
 
+from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.config import Sections, load_sections
 from admbench.preprocess.pipeline import run_preprocess
-from admbench.checkpoints.files import load_checkpoint
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.trainer import train
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

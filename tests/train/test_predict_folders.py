@@ -11,12 +11,11 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.config import load_sections
-from admbench.predict import folder as pf
 from admbench.ownership import read_marker
+from admbench.predict import folder as pf
 from admbench.seed_sets import read_seed_set, write_seed_set
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -13,7 +13,6 @@ from admbench.checkpoints.files import load_checkpoint
 from admbench.cli.main import main
 from admbench.errors import ConfigError
 from admbench.train.resume_changes import RECORD, apply_changes, explicit_changes
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -18,7 +18,6 @@ from admbench.store.lock import LOCK_FILE
 from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.run_folder import RunFolderError, folder_lock
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

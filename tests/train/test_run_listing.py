@@ -7,7 +7,6 @@ import pytest
 
 from admbench.cli.main import main
 from admbench.train.run_listing import compare_runs, find_runs, summarise_run
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 

@@ -15,7 +15,6 @@ from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.run_folder import folder_lock
 from admbench.train.seeds import train_seeds
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_run_folders import FAST, one_line
 

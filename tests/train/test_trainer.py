@@ -17,7 +17,6 @@ from admbench.train.request import TrainingRequest
 from admbench.train.run import run_training
 from admbench.train.trainer import TrainJob, train
 from admbench.windows.from_config import make_dataset
-
 from tests.train.fake_store import make_fake_store
 
 SMALL = ["model.d_model=16", "model.expert_hidden=16", "model.ffn_hidden=16", "model.head_hidden=16",

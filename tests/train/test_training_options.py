@@ -21,7 +21,6 @@ from admbench.train.run import run_training
 from admbench.train.schedule import lr_factor
 from admbench.train.trainer import TrainJob, train
 from admbench.windows.from_config import make_dataset
-
 from tests.train.fake_store import make_fake_store
 from tests.train.test_trainer import SMALL
 
@@ -108,7 +107,8 @@ def test_best_checkpoint_kept_while_older_ones_are_pruned(store, tmp_path):
     for which in ("best", "latest"):   # `best` was chosen on the tails of the training sequences: name the file
         source = tmp_path / "run" / ("checkpoints/best" if which == "best" else "")
         assert main(["predict", str(source), str(store), str(tmp_path / which), "--no-plots", "--device", "cpu"]) == 0
-    used = {w: json.loads((tmp_path / w / "predict_summary.json").read_text())["checkpoint"] for w in ("best", "latest")}
+    used = {w: json.loads((tmp_path / w / "predict_summary.json").read_text())["checkpoint"]
+            for w in ("best", "latest")}
     assert used["best"].endswith(best["checkpoint"]) and used["latest"].endswith("epoch_0003.pt")
 
 
@@ -236,4 +236,5 @@ def test_compile_option_wraps_the_training_model(store, tmp_path, monkeypatch):
                             TrainingRequest(tmp_path / "compiled", stores=[store], val_sequences=[], progress=False))
     assert calls == ["ADMFusion"]
     assert compiled.history[0]["loss"] == pytest.approx(plain.history[0]["loss"], rel=1e-4)
-    assert load_checkpoint(compiled.last_checkpoint)["model"].keys() == load_checkpoint(plain.last_checkpoint)["model"].keys()
+    assert (load_checkpoint(compiled.last_checkpoint)["model"].keys()
+            == load_checkpoint(plain.last_checkpoint)["model"].keys())

@@ -19,12 +19,28 @@ measured and multi-run rows), `build` (a spec's tables), `cells` (best values, c
 from admbench.eval.tables.build import build_tables, row_sources
 from admbench.eval.tables.csv_file import csv_text, to_csv
 from admbench.eval.tables.latex import tex_escape, to_latex
-from admbench.eval.tables.layouts import (ABLATION_OVERRIDES, FREE_PRESETS, LAYOUTS, TOWN_COLUMNS, Layout,
-                                          carla_sequence, free_layout)
+from admbench.eval.tables.layouts import (
+                                          ABLATION_OVERRIDES,
+                                          FREE_PRESETS,
+                                          LAYOUTS,
+                                          TOWN_COLUMNS,
+                                          Layout,
+                                          carla_sequence,
+                                          free_layout,
+)
 from admbench.eval.tables.markdown import md_escape, to_markdown
 from admbench.eval.tables.render import RENDERERS, render_tables
-from admbench.eval.tables.rows import (RPE_METRICS, Row, SeedCell, Table, combine_runs, measured_rows,
-                                       reported_numbers, reported_rows, row_group)
+from admbench.eval.tables.rows import (
+                                          RPE_METRICS,
+                                          Row,
+                                          SeedCell,
+                                          Table,
+                                          combine_runs,
+                                          measured_rows,
+                                          reported_numbers,
+                                          reported_rows,
+                                          row_group,
+)
 from admbench.eval.tables.spec import CONFIG_GROUPS, SPEC_VERSION, column_sequences, load_spec, spec_layouts
 
 __all__ = [

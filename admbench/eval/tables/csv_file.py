@@ -8,7 +8,6 @@ import io
 
 from admbench.eval.tables.rows import SeedCell, Table, is_number
 
-
 #: A CSV text cell starting with one of these is run as a formula by spreadsheets: it gets a leading quote.
 _CSV_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
 

@@ -26,7 +26,8 @@ def to_latex(table: Table) -> str:
     if lay.paired:
         n = len(lay.pair_tex)   # the quantities of each column, side by side under its name
         out.append(r"\textbf{Method} & \textbf{Source} & " + " & ".join(
-            rf"\multicolumn{{{n}}}{{c}}{{\textbf{{{_tex('Avg.' if c == 'avg' else c)}}}}}" for c in lay.columns) + r" \\")
+            rf"\multicolumn{{{n}}}{{c}}{{\textbf{{{_tex('Avg.' if c == 'avg' else c)}}}}}"
+            for c in lay.columns) + r" \\")
         out.append("".join(rf"\cmidrule(lr){{{3 + n * k}-{2 + n * (k + 1)}}}" for k in range(len(lay.columns))))
         out.append("& & " + " & ".join([" & ".join(lay.pair_tex)] * len(lay.columns)) + r" \\")
     else:

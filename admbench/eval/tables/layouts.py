@@ -90,7 +90,8 @@ LAYOUTS = {
     "lio_ate": Layout("lio_ate", "ATE (m) on CARLA-Loc Map05 using the LiDAR-IMU configuration; * = SE(3)-aligned",
                       ("static", "dynamic", "avg"), ATE_ROWS,
                       {"static": "Town05/ClearNoon/static", "dynamic": "Town05/ClearNoon/dynamic"},
-                      note="Avg. = mean of the columns. * = SE(3)-aligned ATE, otherwise raw (rebased at the first pose)."),
+                      note="Avg. = mean of the columns. * = SE(3)-aligned ATE, otherwise raw "
+                           "(rebased at the first pose)."),
     "carla_ate": Layout("carla_ate", "ATE (m) on CARLA-Loc Town05; CN/FN/RN = Clear Noon/Foggy Noon/Rainy Night, "
                         "S/D = static/dynamic; * = SE(3)-aligned", TOWN_COLUMNS + ("avg",), ATE_ROWS,
                         {c: carla_sequence(c) for c in TOWN_COLUMNS},

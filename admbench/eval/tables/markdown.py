@@ -5,7 +5,6 @@ from __future__ import annotations
 from admbench.eval.tables.cells import LINE_BREAKING, best_cells, cell_text
 from admbench.eval.tables.rows import Row, Table
 
-
 #: Markdown characters that a table cell shows literally only when backslash-escaped (CommonMark lets any
 #: ASCII punctuation be escaped, so the escape never shows).
 _MD_SPECIALS = set("\\`*_{}[]<>#|$~^&")

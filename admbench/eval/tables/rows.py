@@ -29,7 +29,7 @@ class SeedCell:
     values: tuple = ()
 
     @classmethod
-    def of(cls, values) -> "SeedCell":
+    def of(cls, values) -> SeedCell:
         vals = tuple(float(v) if is_number(v) else math.nan for v in values)
         agg = over_runs(vals)
         if not agg["n"]:

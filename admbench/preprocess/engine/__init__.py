@@ -9,8 +9,9 @@ lives in `dask_cluster.py`.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from admbench.cpus import usable_cpus
 from admbench.preprocess.engine.blocks import Plan, run_block

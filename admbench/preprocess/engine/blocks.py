@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from admbench.errors import InputError
+from admbench.preprocess.engine.worker_setup import frame_worker
 from admbench.preprocess.float16 import to_float32
 from admbench.preprocess.readers.base import SequenceSource
 from admbench.preprocess.transforms import SensorTransform
-from admbench.preprocess.engine.worker_setup import frame_worker
 from admbench.store.format import ArraySpec
 from admbench.store.schema import VALID_ARRAY
 from admbench.store.writer import write_block_arrays

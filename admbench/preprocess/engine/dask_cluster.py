@@ -9,9 +9,10 @@ do not depend on who ran which block.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from admbench.errors import AdmbenchError
 from admbench.preprocess.engine.blocks import Plan, run_block
@@ -138,7 +139,8 @@ class _ClusterRun:
             params, on_error
         self.echo = echo
         self.futures: list = []
-        self.shared = {si: client.scatter(plans[si], broadcast=True, hash=False) for si in sorted({t[0] for t in tasks})}
+        self.shared = {si: client.scatter(plans[si], broadcast=True, hash=False)
+                       for si in sorted({t[0] for t in tasks})}
         self.block_of = {}
         for si, start, stop in tasks:
             self.block_of[self._submit(si, start, stop).key] = (si, start, stop, 0)

@@ -11,8 +11,9 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import signal
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from admbench.preprocess.engine.blocks import Plan, run_block
 from admbench.preprocess.engine.worker_setup import keep_large_blocks

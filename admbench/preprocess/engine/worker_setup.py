@@ -6,7 +6,8 @@ float32). glibc serves blocks above its mmap threshold (128 kB until the first s
 fixed at 128 kB where ``MALLOC_TRIM_THRESHOLD_`` is set, as Dask's nanny does for its workers) with a
 fresh mapping each time, so every temporary costs page faults: a scan's projection + normals takes
 about 20 ms of CPU in a Dask worker against 7 ms with large blocks kept (bench_preprocess.py
---dask-allocator). Raising the mmap and trim thresholds keeps them in the heap for reuse. The bytes written do not depend on it.
+--dask-allocator). Raising the mmap and trim thresholds keeps them in the heap for reuse. The bytes written do not
+depend on it.
 """
 
 from __future__ import annotations

@@ -11,11 +11,13 @@ so a new dataset is one new reader file with a typed `open_<format>(...) -> Data
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Protocol, Sequence
+from typing import Any, Protocol
 
 import numpy as np
+
 
 @dataclass
 class RawFrame:

@@ -13,10 +13,11 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import timedelta
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -25,8 +26,8 @@ from admbench.config.preprocess import KITTI_IMU_SOURCES, ImuParams, KittiReader
 from admbench.errors import InputError
 from admbench.geometry.se3 import is_rotation
 from admbench.preprocess.readers.base import DatasetSpec, RawFrame
-from admbench.preprocess.transforms.imu import imu_windows, parse_timestamps
 from admbench.preprocess.readers.kitti_text import check_oxts_folder, check_poses, check_times
+from admbench.preprocess.transforms.imu import imu_windows, parse_timestamps
 
 #: The devkit readme's "Mapping to Raw Data" table: sequence -> (raw drive, first, last sync frame).
 DEVKIT_MAPPING: dict[str, tuple[str, int, int]] = {

@@ -23,8 +23,9 @@ ALLOWED_GLOBALS: frozenset[tuple[str, str]] = frozenset(
     + [(mod, "scalar") for mod in ("numpy.core.multiarray", "numpy._core.multiarray")]
     + [(mod, "_frombuffer") for mod in ("numpy.core.numeric", "numpy._core.numeric")]
     + [("numpy", "ndarray"), ("numpy", "dtype")]
-    + [(mod, n) for mod in ("builtins", "__builtin__") for n in ("set", "frozenset", "list", "dict", "tuple", "int", "float",
-                                  "complex", "bool", "str", "bytes", "bytearray")]
+    + [(mod, n) for mod in ("builtins", "__builtin__")
+       for n in ("set", "frozenset", "list", "dict", "tuple", "int", "float", "complex", "bool", "str", "bytes",
+                 "bytearray")]
     + [("collections", "OrderedDict"), ("_codecs", "encode")]
 )
 

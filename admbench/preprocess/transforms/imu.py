@@ -32,7 +32,8 @@ def parse_timestamps(path: str | Path) -> np.ndarray:
     try:
         lines = path.read_bytes().decode("ascii").splitlines()
     except UnicodeDecodeError as exc:
-        raise InputError(f"not ASCII text (byte {exc.start} is {path.read_bytes()[exc.start]:#04x})", path=path) from None
+        raise InputError(f"not ASCII text (byte {exc.start} is {path.read_bytes()[exc.start]:#04x})",
+                         path=path) from None
     out = np.empty(len(lines), dtype=np.int64)
     for i, line in enumerate(lines):
         try:

@@ -24,8 +24,8 @@ import numpy as np
 from admbench.config.fields import section_defaults
 from admbench.config.preprocess import LidarParams
 from admbench.preprocess.float16 import nonzero_float16, to_float16
-from admbench.preprocess.transforms.normals import vertex_normals
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
+from admbench.preprocess.transforms.normals import vertex_normals
 from admbench.store.schema import SENSOR_DATA
 
 #: KITTI HDL-64E defaults; every one is a CLI option and recorded in the store.

@@ -28,9 +28,10 @@ from admbench.errors import ConfigError
 from admbench.preprocess.transforms import OutputSpec, SensorTransform, register_transform
 from admbench.store.schema import SENSOR_DATA
 
-
 #: The grid's parameters (store `params.radar`), declared in `admbench.config.preprocess`.
 RadarBEVParams = RadarGrid
+#: The default grid (frozen, so one shared instance is safe as a default argument).
+DEFAULT_BEV_PARAMS = RadarBEVParams()
 
 
 def radar_to_xyz(detections: np.ndarray) -> np.ndarray:
@@ -40,11 +41,12 @@ def radar_to_xyz(detections: np.ndarray) -> np.ndarray:
     return np.stack([horiz * np.cos(az), horiz * np.sin(az), depth * np.sin(alt)], axis=1)
 
 
-def radar_bev(detections: np.ndarray, params: RadarBEVParams = RadarBEVParams()) -> np.ndarray:
+def radar_bev(detections: np.ndarray, params: RadarBEVParams = DEFAULT_BEV_PARAMS) -> np.ndarray:
     """Bin (M, 4) radar detections into a (3, Hb, Wb) float16 BEV grid (see the module docstring)."""
     detections = np.asarray(detections)
     if detections.ndim != 2 or detections.shape[1] != 4:
-        raise ValueError(f"radar detections must be (M, 4) (velocity, azimuth, altitude, depth), got {detections.shape}")
+        raise ValueError("radar detections must be (M, 4) (velocity, azimuth, altitude, depth), "
+                         f"got {detections.shape}")
     hb, wb = params.shape
     out = np.zeros((3, hb, wb), dtype=np.float16)
     if len(detections) == 0:

@@ -7,16 +7,21 @@ are dropped, vectors and poses turned right-handed (`conventions`), rates measur
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from admbench.errors import ConfigError, InputError
-from admbench.preprocess.readers.carla_loc.conventions import (carla_poses_to_right_handed, gyro_to_right_handed,
-                                                       poses_passthrough, vectors_to_right_handed,
-                                                       yaw_rate_agreement)
+from admbench.preprocess.readers.carla_loc.conventions import (
+    carla_poses_to_right_handed,
+    gyro_to_right_handed,
+    poses_passthrough,
+    vectors_to_right_handed,
+    yaw_rate_agreement,
+)
 from admbench.preprocess.readers.carla_loc.keys import CarlaLocKeys, describe_keys
 from admbench.preprocess.readers.carla_loc.options import READER
 from admbench.preprocess.readers.carla_loc.timing import estimate_rate, first_non_increasing

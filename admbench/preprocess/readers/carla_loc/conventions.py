@@ -25,7 +25,6 @@ from scipy.spatial.transform import Rotation
 from admbench.geometry.se3 import MIRROR_Y, euler_to_matrix, invert, make_pose  # noqa: F401  (MIRROR_Y re-exported: the mirror these conventions use)
 
 
-
 def vectors_to_right_handed(v: np.ndarray) -> np.ndarray:
     """Points / locations / accelerations (..., >=3): negate y, keep the other columns."""
     out = np.array(v, copy=True)

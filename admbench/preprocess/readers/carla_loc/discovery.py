@@ -8,9 +8,9 @@ an error that lists what is there.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 from admbench.config.preprocess import WEATHERS
 from admbench.errors import InputError

@@ -7,8 +7,8 @@ frame is checked for shape and finite values and turned right-handed on read (`c
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

@@ -9,7 +9,8 @@ of view, and the azimuth step within a beam the image width.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Iterable
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -87,7 +88,7 @@ def lidar_projection_params(geometry: dict[str, Any]) -> dict[str, Any]:
             "fov_up_deg": float(geometry["fov_up"]), "fov_down_deg": float(geometry["fov_down"])}
 
 
-def lidar_geometry(sources: list["CarlaLocSequence"], configs: dict[str, Any], channels: int | None,
+def lidar_geometry(sources: list[CarlaLocSequence], configs: dict[str, Any], channels: int | None,
                    fov_up: float | None, fov_down: float | None, width: int | None,
                    warnings: list[str]) -> dict[str, Any]:
     """Range-image H / W / FOV: CLI values win, the rest is estimated from a few clear-weather scans."""

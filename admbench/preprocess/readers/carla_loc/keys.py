@@ -39,7 +39,7 @@ class CarlaLocKeys:
                "camera_dir": "--camera-dir"}
 
     @classmethod
-    def from_mapping(cls, mapping: dict[str, str]) -> "CarlaLocKeys":
+    def from_mapping(cls, mapping: dict[str, str]) -> CarlaLocKeys:
         names = {f.name for f in fields(cls)}
         bad = sorted(set(mapping) - names)
         if bad:

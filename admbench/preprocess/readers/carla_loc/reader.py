@@ -8,9 +8,10 @@ attributes, and checked for leakage.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from admbench.config.preprocess import DYNAMICS, WEATHERS
 from admbench.errors import AdmbenchError, ConfigError, InputError
@@ -80,7 +81,8 @@ def open_carla_loc(root: str | Path, *, towns: Sequence[str] | None = None, weat
               "lidar_options": {"channels": lidar_channels, "fov_up": lidar_fov_up, "fov_down": lidar_fov_down,
                                 "width": lidar_width}}
     attrs = {"params": params, "root": str(root),
-             "licence": "CARLA-Loc: not stated in its public sources (check the dataset page); synthetic data: admbench",
+             "licence": "CARLA-Loc: not stated in its public sources (check the dataset page); "
+                        "synthetic data: admbench",
              "inputs": _input_digest(root, sources),
              "towns": town_list, "splits": splits, "lidar_projection": lidar_projection_params(lidar),
              "split_rule": f"test: {', '.join(test_towns)} (all its conditions); train: every other town",

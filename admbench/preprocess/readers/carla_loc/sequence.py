@@ -7,8 +7,9 @@ into the shared 16-sample windows. Frames are read lazily, one at a time.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import cv2
 

@@ -13,8 +13,16 @@ the entry point).
 """
 
 from admbench.preprocess.readers.rosbag.extrinsics import read_extrinsics
-from admbench.preprocess.readers.rosbag.messages import (ABSURD_NEAR, ABSURD_RANGE, GT_TYPES, IMAGE, IMU, POINTCLOUD,
-                                                 image_to_rgb, pointcloud_to_points)
+from admbench.preprocess.readers.rosbag.messages import (
+                                                 ABSURD_NEAR,
+                                                 ABSURD_RANGE,
+                                                 GT_TYPES,
+                                                 IMAGE,
+                                                 IMU,
+                                                 POINTCLOUD,
+                                                 image_to_rgb,
+                                                 pointcloud_to_points,
+)
 from admbench.preprocess.readers.rosbag.reader import IMU_DEFAULTS, open_rosbag
 from admbench.preprocess.readers.rosbag.sequence import BagSequence
 

@@ -7,8 +7,9 @@ failure becomes one `InputError` that names the bag, what was being read and the
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any
 
 from admbench.errors import InputError
 from admbench.preprocess.readers.rosbag.chunk_bounds import check_chunk_sizes

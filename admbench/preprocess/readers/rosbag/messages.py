@@ -6,8 +6,9 @@ is one `InputError` naming the bag and frame, never a garbled array.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation

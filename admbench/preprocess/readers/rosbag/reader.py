@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from admbench.config.preprocess import ImuParams, RosbagReader
 from admbench.errors import ConfigError, InputError
@@ -17,9 +17,9 @@ from admbench.preprocess.readers.rosbag.sequence import BagSequence
 IMU_DEFAULTS = ImuParams()
 
 
-def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = RosbagReader().lidar_topic, imu_topic: str | None = None,
-                camera_topic: str | None = None, gt_path: str | Path | None = None, gt_topic: str | None = None,
-                extrinsics: str | Path | None = None, sensors: Sequence[str] | None = None,
+def open_rosbag(bags: Sequence[str | Path], *, lidar_topic: str = RosbagReader().lidar_topic,
+                imu_topic: str | None = None, camera_topic: str | None = None, gt_path: str | Path | None = None,
+                gt_topic: str | None = None, extrinsics: str | Path | None = None, sensors: Sequence[str] | None = None,
                 names: Sequence[str] | None = None, imu_max_gap: float = IMU_DEFAULTS.max_gap) -> DatasetSpec:
     """Open ROS1 / ROS2 bags, one sequence each; ``sensors`` default: lidar plus what has a topic."""
     paths = [Path(b) for b in ([bags] if isinstance(bags, (str, Path)) else bags)]

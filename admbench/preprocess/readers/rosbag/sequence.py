@@ -7,17 +7,27 @@ the message nearest each sweep's stamp within half a LiDAR period (`admbench.tim
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from admbench.errors import ConfigError, InputError
 from admbench.preprocess.readers.base import RawFrame
-from admbench.preprocess.transforms.imu import imu_windows
 from admbench.preprocess.readers.rosbag.bag_file import open_bag, read_messages, topic_connections
-from admbench.preprocess.readers.rosbag.messages import (GT_TYPES, IMAGE, IMU, POINTCLOUD, gt_pose, image_to_rgb,
-                                                 imu_sample, pointcloud_to_points, stamp_ns)
+from admbench.preprocess.readers.rosbag.messages import (
+    GT_TYPES,
+    IMAGE,
+    IMU,
+    POINTCLOUD,
+    gt_pose,
+    image_to_rgb,
+    imu_sample,
+    pointcloud_to_points,
+    stamp_ns,
+)
+from admbench.preprocess.transforms.imu import imu_windows
 from admbench.time_match import match_nearest
 
 
