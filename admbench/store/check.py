@@ -17,7 +17,7 @@ from admbench.geometry.se3 import is_rotation
 from admbench.store import integrity
 from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_VERSION, PROGRESS_FILE, StoreError
 from admbench.store.hashing import array_hash, block_hash, sequence_hash
-from admbench.store.reader import SequenceView, open_store
+from admbench.store.reader import SequenceView, metadata_problem, open_store
 from admbench.store.schema import DTYPES, SENSOR_ARRAYS, VALID_ARRAY, expected_shapes
 
 #: Largest plausible translation between consecutive frames (m); 10 m at 10 Hz is 360 km/h.
@@ -54,6 +54,10 @@ def check_store(path: str | Path, max_step_m: float = MAX_STEP_M) -> list[str]:
                 problems.append(f"{path}: statistics of {stream}: {key} is not finite")
     if store.complete and not store.statistics:
         problems.append(f"{path}: complete store without statistics")
+    if store.complete:
+        problem = metadata_problem(store)
+        if problem:
+            problems.append(f"{path}: {problem}")
     return problems
 
 

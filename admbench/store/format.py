@@ -14,8 +14,9 @@ from admbench.errors import AdmbenchError
 
 #: Root attribute holding the integer format version.
 FORMAT_KEY = "admbench_format"
-#: Version written by this admbench; readers refuse every other version.
-FORMAT_VERSION = 2
+#: Version written by this admbench; readers refuse every other version. 3: the root's `metadata_hash` covers the
+#: statistics, splits, calibration and parameters (format 2 had no hash over them).
+FORMAT_VERSION = 3
 #: Progress journal kept in the store directory while it is being written (deleted on completion).
 PROGRESS_FILE = "admbench_progress.json"
 #: Default frames per shard (and per write block): one shard is one file per array.

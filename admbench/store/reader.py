@@ -18,6 +18,7 @@ import zarr
 
 from admbench.store import bounds, integrity
 from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, StoreError
+from admbench.store.hashing import metadata_hash
 
 
 class ReadCache:
@@ -167,6 +168,21 @@ class Store:
         return self[seq].read(name, start, stop)
 
 
+def metadata_problem(store: Store) -> str | None:
+    """Why a complete store's attributes are not the ones it was written with (an edited `zarr.json`: statistics,
+    a split, a calibration, a parameter), or None when its metadata hash matches."""
+    recorded = store.attrs.get("metadata_hash")
+    if recorded is None:
+        return "complete store without its metadata hash; rebuild it with `admbench preprocess --overwrite`"
+    names = store.attrs.get("sequences", [])
+    got = metadata_hash(store.attrs, {name: dict(store.root[name].attrs) for name in names if name in store.root})
+    if got != recorded:
+        return ("its metadata (statistics, splits, calibration or parameters in a zarr.json) differs from what was "
+                f"written (hash {got[:12]}…, recorded {str(recorded)[:12]}…): edited after preprocessing; rebuild it "
+                "with `admbench preprocess --overwrite`")
+    return None
+
+
 def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = True,
                cache_bytes: int = 0) -> Store:
     """Open a store read-only; refuses other format versions and (unless allowed) incomplete stores.
@@ -194,6 +210,9 @@ def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = 
                          "`admbench preprocess` command to resume it, or open with allow_incomplete=True")
     if verify and store.complete:
         store.verify = True
-        for name in store.sequences():
+        for name in store.sequences():   # sizes bounded, files present
             store[name].check_files()
+        problem = metadata_problem(store)
+        if problem:
+            raise StoreError(f"{path}: {problem}")
     return store

@@ -25,7 +25,7 @@ from admbench import json_io
 from admbench.atomic import write_atomic
 from admbench.store.format import (DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, PROGRESS_FILE, ArraySpec,
                                    StoreError, compressor)
-from admbench.store.hashing import array_hash, block_hash, sequence_hash
+from admbench.store.hashing import array_hash, block_hash, metadata_hash, sequence_hash
 from admbench.store.lock import LOCK_FILE, StoreLock
 
 
@@ -269,8 +269,9 @@ class StoreWriter:
             attrs = {"block_hashes": per_array, "content_hash": sequence_hash(block_hash(b["hashes"]) for b in blocks),
                      **sequence_attrs.get(name, {})}
             self.root[name].attrs.update(_jsonable(attrs))
-        self.root.attrs.update(_jsonable(root_attrs))
-        self.root.attrs["complete"] = True
+        final = {**dict(self.root.attrs), **_jsonable(root_attrs), "complete": True}
+        digest = metadata_hash(final, {name: dict(self.root[name].attrs) for name in final.get("sequences", [])})
+        self.root.attrs.update({**_jsonable(root_attrs), "complete": True, "metadata_hash": digest})   # one write
         self._progress_path.unlink()
         self.lock.release()
 

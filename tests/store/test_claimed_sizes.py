@@ -102,3 +102,33 @@ def test_a_shard_that_may_not_be_read_is_not_called_damaged(intact, monkeypatch)
     assert "damaged, rebuild" not in str(caught.value) and "a/pose/c/0/0/0" in str(caught.value)
     problems = check_store(intact)
     assert any("permission denied" in p for p in problems) and not any("corrupt" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("edit", ["statistics", "split", "params", "calibration"])
+def test_edited_metadata_is_refused_by_open_and_by_check(intact, tmp_path, capsys, edit):
+    """Everything a result depends on is hashed: statistics, a split, the parameters, a sequence's attributes."""
+    from admbench.store import check_store
+
+    store = _copy(intact, tmp_path)
+    if edit == "statistics":
+        _edit(store, "", lambda d: d["attributes"]["statistics"]["imu"]["std"].__setitem__(0, 2.0))
+    elif edit == "split":
+        _edit(store, "c", lambda d: d["attributes"].__setitem__("split", "train"))
+    elif edit == "params":
+        _edit(store, "", lambda d: d["attributes"]["params"].__setitem__("lidar_hw", [8, 33]))
+    else:
+        _edit(store, "a", lambda d: d["attributes"].__setitem__("T_cam0_imu", [[1.0]]))
+    with pytest.raises(StoreError, match="differs from what was written"):
+        open_store(store)
+    assert any("edited after preprocessing" in p for p in check_store(store))
+    assert main(["inspect", str(store), "--check"]) != 0
+    assert "differs from what was written" in capsys.readouterr().err + capsys.readouterr().out
+
+
+def test_an_intact_store_passes_its_metadata_hash(intact):
+    from admbench.store import check_store
+    from admbench.store.reader import metadata_problem
+
+    store = open_store(intact)
+    assert store.attrs["metadata_hash"] and metadata_problem(store) is None
+    assert not any("metadata" in p for p in check_store(intact))
