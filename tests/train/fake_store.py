@@ -33,14 +33,17 @@ def curving_poses(n: int, seed: int, dt: float = 0.1) -> tuple[np.ndarray, np.nd
 
 def make_fake_store(path: Path, sequences: dict[str, str] | None = None, frames: int = 36,
                     lidar_hw: tuple[int, int] = (8, 32), seed: int = 0, shard: int = 16,
-                    fmt_version: int | None = None, nan_lidar: tuple[str, int] | None = None) -> Path:
+                    fmt_version: int | None = None, nan_lidar: tuple[str, int] | None = None,
+                    dataset: str = "fake", params: dict | None = None, statistics: dict | None = None) -> Path:
     """A complete store with `lidar`, `imu`, `imu_valid`, `pose`, `time` for each sequence -> split.
 
     ``nan_lidar=(sequence, frame)`` writes one NaN into that LiDAR frame through the writer, so the
-    store is consistent (its hashes match) and only its content is bad.
+    store is consistent (its hashes match) and only its content is bad. ``dataset`` and ``params`` are recorded
+    as a reader would (the metadata hash covers them, so a store is never edited after it is written).
     """
     sequences = sequences or {"a": "train", "b": "train", "c": "test"}
-    writer = StoreWriter(path, dataset="fake", params={"lidar_hw": list(lidar_hw)}, shard_frames=shard)
+    writer = StoreWriter(path, dataset=dataset, params={"lidar_hw": list(lidar_hw), **(params or {})},
+                         shard_frames=shard)
     arrays = [ArraySpec("time", (), "float64"), ArraySpec("pose", (4, 4), "float64"),
               ArraySpec("frame_valid", (), "bool"), ArraySpec("imu", (16, 6), "float32"),
               ArraySpec("imu_valid", (), "bool"), ArraySpec("lidar", (6, *lidar_hw), "float16", image=True)]
@@ -62,7 +65,7 @@ def make_fake_store(path: Path, sequences: dict[str, str] | None = None, frames:
                                          "frame_valid": np.ones(e - s, bool), "imu": imu[s:e],
                                          "imu_valid": imu_valid[s:e], "lidar": lidar[s:e]}, {"n": e - s})
     stats = {"imu": {"mean": [0.0] * 6, "std": [1.0] * 6}, "lidar": {"mean": [0.0] * 6, "std": [1.0] * 6}}
-    writer.finish({"statistics": stats}, {})
+    writer.finish({"statistics": {**stats, **(statistics or {})}}, {})
     if fmt_version is not None:
         import zarr
 

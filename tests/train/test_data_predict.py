@@ -116,14 +116,9 @@ def test_eval_takes_ground_truth_from_a_store(store, tmp_path):
 def test_prediction_normalises_with_the_training_statistics(tmp_path):
     """A held-out store built separately has its own statistics; a model's inputs must be normalised with
     the ones it was trained with (recorded in its checkpoints), else every input is shifted."""
-    import zarr
-
     train = make_fake_store(tmp_path / "train.zarr", frames=24)
-    held_out = make_fake_store(tmp_path / "held_out.zarr", frames=24, seed=5)
-    attrs = zarr.open_group(str(held_out), mode="r+").attrs
-    stats = dict(attrs["statistics"])
-    stats["imu"] = {"mean": [0.5] * 6, "std": [2.0] * 6}
-    attrs["statistics"] = stats
+    held_out = make_fake_store(tmp_path / "held_out.zarr", frames=24, seed=5,
+                               statistics={"imu": {"mean": [0.5] * 6, "std": [2.0] * 6}})
     recorded = WindowDataset([train], ["imu"], window=4).statistics()
     assert recorded["dataset"] == "fake" and recorded["channels"]["imu"][0] == [0.0] * 6
     own = WindowDataset([held_out], ["imu"], window=4).load(0, "a", 0, 4)["inputs"]["imu"]

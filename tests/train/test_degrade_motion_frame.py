@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import zarr
 
 from admbench.errors import ConfigError
 from admbench.geometry.se3 import relative_motions
@@ -78,8 +77,7 @@ def test_targets_are_body_frame_for_kitti_and_predictions_return_to_cam0(tmp_pat
     assert relative_motions(cam0)[:, 2, 3].mean() > 0.3 and abs(relative_motions(cam0)[:, 0, 3]).mean() < 0.05
     np.testing.assert_allclose(to_body(relative_motions(cam0), C), relative_motions(body), atol=1e-12)
     np.testing.assert_allclose(from_body(relative_motions(body), C), relative_motions(cam0), atol=1e-12)
-    path = make_fake_store(tmp_path / "k.zarr", {"c": "test"}, frames=40)
-    zarr.open_group(str(path), mode="r+").attrs["dataset"] = "kitti"
+    path = make_fake_store(tmp_path / "k.zarr", {"c": "test"}, frames=40, dataset="kitti")
     kitti = WindowDataset([path], ["imu"], window=10)
     native = WindowDataset([path], ["imu"], window=10, motion_frame="native")
     t_body, t_native = kitti[0]["target"].double().numpy(), native[0]["target"].double().numpy()

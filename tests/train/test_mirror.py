@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import zarr
 from scipy.spatial.transform import Rotation
 
 from admbench.errors import AdmbenchError
@@ -47,9 +46,7 @@ def store(tmp_path_factory):
 @pytest.fixture(scope="module")
 def kitti_store(tmp_path_factory):
     """The same kind of store labelled KITTI: its poses are read as cam0 axes, converted for training."""
-    path = make_fake_store(tmp_path_factory.mktemp("k") / "k.zarr", {"c": "train"}, frames=60)
-    zarr.open_group(str(path), mode="r+").attrs["dataset"] = "kitti"
-    return path
+    return make_fake_store(tmp_path_factory.mktemp("k") / "k.zarr", {"c": "train"}, frames=60, dataset="kitti")
 
 
 def _gyro_and_target_rotation(item):
@@ -111,8 +108,7 @@ def test_motions_mirror_in_their_own_axes():
 
 
 def test_radar_mirror_needs_a_symmetric_grid(tmp_path):
-    path = make_fake_store(tmp_path / "r.zarr", {"c": "train"}, frames=20)
-    group = zarr.open_group(str(path), mode="r+")
-    group.attrs["params"] = {"radar": {"y_min": -20.0, "y_max": 40.0}}
+    path = make_fake_store(tmp_path / "r.zarr", {"c": "train"}, frames=20,
+                           params={"radar": {"y_min": -20.0, "y_max": 40.0}})
     with pytest.raises(AdmbenchError, match="symmetric in y"):
         WindowDataset([path], ["radar"], window=5, augment=Augment(mirror_prob=0.5))
