@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 
 import pytest
 
@@ -143,3 +144,35 @@ def test_rerunning_a_finished_preprocess_is_a_no_op(tmp_path, capsys):
     assert "already complete, made with the same data and parameters; nothing to do" in capsys.readouterr().out
     assert main([*args[:-1], "32"]) == 2
     assert "made with other parameters (lidar.width: 64 then, 32 now)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("link", ["ground_truth", "trajectories", "router_weights"])
+def test_predict_never_writes_through_a_link_inside_its_folder(tmp_path, capsys, link):
+    """A prediction folder whose subfolder is a link into a dataset: refused, the dataset untouched."""
+    from admbench.cli.main import main as admbench
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", {"a": "train", "c": "test"}, frames=24)
+    run = tmp_path / "run"
+    tiny = ["model.d_model=16", "model.expert_hidden=16", "model.ffn_hidden=16", "model.head_hidden=16",
+            "model.router_hidden=16", "model.imu_hidden=16", "model.lidar_channels=[4,8,8]",
+            "model.lidar_motion_channels=[8,8]", "train.window=4", "train.stride=2", "model.sensors=LIO"]
+    args = ["train", "tiny", "--store", str(store), "--out", str(run), "--epochs", "1", "--quiet"]
+    for s in tiny:
+        args += ["--set", s]
+    assert admbench(args) == 0
+    dataset = tmp_path / "dataset"
+    dataset.mkdir()
+    (dataset / "c.txt").write_text("the dataset's own poses\n")
+    out = tmp_path / "pred"
+    predict = ["predict", str(run), str(store), str(out), "-s", "c", "--checkpoint", "latest"]
+    assert admbench(predict) == 0                      # a prediction folder of this very request ...
+    shutil.rmtree(out / link)
+    (out / "predict_summary.json").unlink()            # ... left incomplete, its subfolder now a link out
+    os.symlink(dataset, out / link)
+    capsys.readouterr()
+    code = admbench(predict)
+    err = capsys.readouterr().err
+    assert code == 2 and "symbolic link" in err and "Traceback" not in err, err
+    assert (dataset / "c.txt").read_text() == "the dataset's own poses\n" and sorted(dataset.iterdir()) == [
+        dataset / "c.txt"]

@@ -19,6 +19,7 @@ import yaml
 
 from admbench import __version__
 from admbench.atomic import write_text_atomic
+from admbench.output_paths import output_file
 from admbench.errors import ConfigError, InputError
 
 
@@ -140,8 +141,8 @@ def run_kiss_icp(spec, out: Path, *, sequences: Sequence[str] | None = None, ove
         bar.close()
         seconds = time.perf_counter() - t0
         poses = to_body_frame(lidar, t_body_lidar, gt[0])
-        write_kitti(prediction_file(out / "trajectories", src.name), poses)
-        write_kitti(prediction_file(out / "ground_truth", src.name), gt)
+        write_kitti(output_file(out, prediction_file("trajectories", src.name)), poses)   # never through a link
+        write_kitti(output_file(out, prediction_file("ground_truth", src.name)), gt)
         result.sequences[src.name] = {"frames": n, "seconds": seconds, "frames_per_second": n / seconds}
         per_seq[src.name] = {"frames": n, "seconds": round(seconds, 3), "frames_per_second": round(n / seconds, 2),
                              "T_body_lidar": t_body_lidar.tolist(), "extrinsic_source": ext_source,

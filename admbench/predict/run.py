@@ -11,6 +11,7 @@ from admbench.config.fields import default_of
 from admbench.config.train import TrainConfig
 from admbench.device import resolve_device
 from admbench.errors import AdmbenchError
+from admbench.output_paths import output_file
 from admbench.eval.trajectory_io import prediction_file, write_kitti
 from admbench.predict import folder as pf
 from admbench.predict.model import check_input_shapes, load_model
@@ -63,10 +64,11 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
     request = prediction_request(checkpoint, ckpt, data, degrade, degrade_span)
     out_dir = pf.prepare(out_dir, request, overwrite=overwrite, inputs=[checkpoint, *stores])
     preds = predict_all(model, data, sections.train.window, say=say or log.info)
+    targets = {p.name: _outputs(out_dir, p.name, plots) for p in preds}   # every path checked before any write
     for p in preds:
-        write_kitti(prediction_file(out_dir / pf.TRAJECTORIES, p.name), p.poses)
-        write_kitti(prediction_file(out_dir / pf.GROUND_TRUTH, p.name), p.gt)
-        weights = (out_dir / "router_weights" / p.name).with_suffix(".parquet")
+        traj, gt, weights = targets[p.name][:3]
+        write_kitti(traj, p.poses)
+        write_kitti(gt, p.gt)
         write_router_weights(weights, p)
         if plots:
             plot_router_weights(weights.with_suffix(".png"), p)
@@ -82,6 +84,15 @@ def run_prediction(checkpoint: Path, stores: Sequence[Path], out_dir: Path, *,
                "request": request["identity"], "sha256": pf.content_digests(out_dir, [p.name for p in preds])}
     pf.write_record(out_dir, summary)   # last: the folder is complete from here on
     return preds
+
+
+def _outputs(out_dir: Path, sequence: str, plots: bool) -> list[Path]:
+    """The files a sequence's prediction writes inside ``out_dir`` (trajectory, ground truth, router weights
+    .parquet, then .csv and .png), each refused when a link inside the folder would lead it elsewhere."""
+    weights = (Path("router_weights") / sequence).with_suffix(".parquet")
+    relative = [prediction_file(pf.TRAJECTORIES, sequence), prediction_file(pf.GROUND_TRUTH, sequence), weights,
+                weights.with_suffix(".csv"), *([weights.with_suffix(".png")] if plots else [])]
+    return [output_file(out_dir, r) for r in relative]
 
 
 def _run_of(path: Path) -> Path | None:
