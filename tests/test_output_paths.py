@@ -176,3 +176,35 @@ def test_predict_never_writes_through_a_link_inside_its_folder(tmp_path, capsys,
     assert code == 2 and "symbolic link" in err and "Traceback" not in err, err
     assert (dataset / "c.txt").read_text() == "the dataset's own poses\n" and sorted(dataset.iterdir()) == [
         dataset / "c.txt"]
+
+
+def test_an_empty_sequence_option_is_refused_not_read_as_all(tmp_path, capsys):
+    data = tmp_path / "data"
+    data.mkdir()
+    code = main(["preprocess", "kitti", str(data), "-o", str(tmp_path / "s.zarr"), "-s", ""])
+    err = capsys.readouterr().err
+    assert code == 2 and "give at least one sequence name" in err, err
+
+
+def test_outputs_inside_their_inputs_are_refused(tmp_path, capsys):
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", frames=24)
+    before = sorted(p.relative_to(store) for p in store.rglob("*"))
+    assert main(["train", "tiny", "--store", str(store), "--out", str(store / "run"), "--epochs", "1", "-q"]) == 2
+    assert "lies inside the store" in capsys.readouterr().err
+    data = tmp_path / "dataset"
+    (data / "sequences").mkdir(parents=True)
+    assert main(["preprocess", "kitti", str(data), "-o", str(data / "s.zarr")]) == 2
+    assert "lies inside the input" in capsys.readouterr().err
+    assert sorted(p.relative_to(store) for p in store.rglob("*")) == before and not (data / "s.zarr").exists()
+
+
+def test_a_store_whose_sequence_metadata_is_not_json_is_one_line(tmp_path, capsys):
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", frames=24)
+    (store / "a" / "pose" / "zarr.json").write_bytes(b"\xff\xfe{not json")
+    assert main(["inspect", str(store), "--check"]) != 0
+    err = capsys.readouterr().err
+    assert "sequence a: its metadata" in err and "Traceback" not in err, err

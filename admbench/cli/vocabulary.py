@@ -13,6 +13,7 @@ from typing import Iterable, Optional
 
 import typer
 
+from admbench.errors import InputError
 from admbench.output_paths import check_name
 
 SEQUENCES_HELP = "Comma list of sequences, e.g. 05,07,10 (may be repeated)."
@@ -64,7 +65,11 @@ def wanted_sequences(sequences, seq=None, sequence=None, example: str = "05,07")
         legacy_notice("--seq", f"--sequences {example}")
     if sequence:
         legacy_notice("--sequence", f"--sequences {example}")
-    return parse_sequences(sequences, seq, sequence)
+    wanted = parse_sequences(sequences, seq, sequence)
+    given = [v for v in (sequences, seq, sequence) if v is not None and v != []]
+    if wanted is None and given:   # `-s ''` is a typo, not "every sequence"
+        raise InputError("-s/--sequences: give at least one sequence name (the value given is empty)")
+    return wanted
 
 
 def legacy_notice(old: str, new: str) -> None:

@@ -159,8 +159,15 @@ class Store:
         if name not in self.attrs.get("sequences", []):
             raise StoreError(f"{self.path}: no sequence {name!r}; it has {', '.join(self.sequences()) or 'none'}")
         if name not in self._views:  # one view per sequence, so each block is verified once
-            self._views[name] = SequenceView(name, self.root[name], self.path, self.shard_frames, self.verify,
-                                             self.cache)
+            try:
+                group = self.root[name]
+                self._views[name] = SequenceView(name, group, self.path, self.shard_frames, self.verify, self.cache)
+            except StoreError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - zarr's JSON, Unicode, type and validation errors alike
+                raise StoreError(f"{self.path}: sequence {name}: its metadata (zarr.json of the group or an array) "
+                                 f"cannot be read ({type(exc).__name__}: {str(exc).splitlines()[0][:120] if str(exc) else ''}); "
+                                 "the store is damaged, rebuild it with `admbench preprocess --overwrite`") from None
         return self._views[name]
 
     def read(self, seq: str, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:

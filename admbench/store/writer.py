@@ -84,6 +84,9 @@ def check_output(path: str | Path, *, overwrite: bool = False, inputs: Iterable[
     if path.is_symlink() and not path.exists():
         raise StoreError(f"{path}: is a symbolic link to {os.readlink(path)}, which does not exist; remove the link "
                          "or choose another output folder")
+    for item in inputs:   # a store inside its own input (a dataset, a bag folder) would be read as data next time
+        if item is not None and Path(item).resolve() in path.resolve().parents:
+            raise StoreError(f"{path}: lies inside the input {item}; write the store outside the data it is made from")
     if overwrite:
         if path.is_dir() and not path.is_symlink() and not _entries(path):
             return  # an empty folder (or one holding only a dead run's lock): nothing to delete

@@ -17,6 +17,7 @@ import torch
 from admbench.checkpoints.files import load_checkpoint
 from admbench.config.sections import Sections
 from admbench.device import resolve_device
+from admbench.errors import AdmbenchError
 from admbench.models.build import model_from_config
 from admbench.predict.stitch import SequencePrediction, predict_all
 from admbench.predict.trajectory_plot import trajectory_image
@@ -94,6 +95,9 @@ def run_training(sections: Sections, request: TrainingRequest) -> TrainResult:
     if request.init_from is not None and not request.resume:
         init_ckpt = load_init_checkpoint(request.init_from, sections)
     rank, world = _dist_info()
+    for store in [*request.stores, *request.val_stores]:   # a run inside a store would be written into its input
+        if Path(store).resolve() in Path(request.run_dir).resolve().parents:
+            raise AdmbenchError(f"{request.run_dir}: lies inside the store {store}; choose an --out outside it")
     folder = RunFolder(request.run_dir, resume=request.resume, overwrite=request.overwrite, enabled=rank == 0,
                        inputs=[*stores, *val_stores, request.init_from, init_ckpt["path"] if init_ckpt else None],
                        marker_info={"config": request.config_name} if request.config_name else None)

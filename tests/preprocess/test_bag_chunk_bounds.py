@@ -115,3 +115,30 @@ def test_a_bz2_chunk_is_inflated_only_up_to_the_limit(tmp_path, monkeypatch):
         chunk_bounds._check_bz2(io.BytesIO(blob), tmp_path / "x.bag", 13, len(blob))
     small = bz2.compress(bytes(1000))
     chunk_bounds._check_bz2(io.BytesIO(small), tmp_path / "x.bag", 13, len(small))
+
+
+def test_concatenated_bz2_streams_are_all_counted(tmp_path, monkeypatch):
+    import bz2
+    import io
+
+    monkeypatch.setattr(chunk_bounds, "MAX_CHUNK_BYTES", 1 << 20)
+    monkeypatch.setattr(chunk_bounds, "_PIECE", 1 << 16)
+    blob = b"".join(bz2.compress(bytes(300_000)) for _ in range(8))   # each stream alone is under the limit
+    with pytest.raises(Exception, match="inflates to more than 1048576 bytes"):
+        chunk_bounds._check_bz2(io.BytesIO(blob), tmp_path / "x.bag", 13, len(blob))
+
+
+def test_a_zstd_frame_without_a_size_is_inflated_in_pieces_up_to_the_limit(mcap, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(chunk_bounds, "MAX_CHUNK_BYTES", 1 << 20)
+    (f,) = mcap.glob("*.mcap")
+    data = f.read_bytes()
+    at = _first_chunk(data)
+    (length,) = struct.unpack_from("<Q", data, at + 1)
+    start, end = struct.unpack_from("<QQ", data, at + 9)
+    frame = zstandard.ZstdCompressor(write_content_size=False).compress(bytes(8 << 20))
+    assert zstandard.frame_content_size(frame) == -1
+    body = struct.pack("<QQQI", start, end, 1000, 0) + struct.pack("<I", 4) + b"zstd" + struct.pack(
+        "<Q", len(frame)) + frame
+    f.write_bytes(data[:at] + struct.pack("<BQ", 0x06, len(body)) + body + data[at + 9 + length:])
+    code, err = _preprocess(mcap, tmp_path / "s.zarr", capsys)
+    assert code == 2 and "inflates to more than 1048576 bytes" in err, err

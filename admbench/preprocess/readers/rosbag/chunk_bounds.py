@@ -62,15 +62,18 @@ def _check_mcap(fh: BinaryIO, f: Path) -> None:
             if claimed > MAX_CHUNK_BYTES:
                 raise _too_big(f, offset, "claims to inflate to", claimed)
             compression = fh.read(min(name_len, 64))
-            fh.seek(body + 32 + name_len + 8)
+            fh.seek(body + 32 + name_len)
+            (records_len,) = struct.unpack("<Q", fh.read(8) or bytes(8))
+            start = fh.tell()
             frame_head = fh.read(32)
-            _check_frame(f, offset, compression, frame_head, claimed)
+            _check_frame(f, offset, compression, frame_head, claimed, _Records(fh, start, records_len))
         elif op == 0x0F:   # DataEnd: the summary section holds no chunk
             return
         fh.seek(body + length)
 
 
-def _check_frame(f: Path, offset: int, compression: bytes, head: bytes, claimed: int) -> None:
+def _check_frame(f: Path, offset: int, compression: bytes, head: bytes, claimed: int,
+                 compression_body=None) -> None:
     """The compressed frame's own content size: what the decompressor allocates, whatever the chunk said."""
     size = None
     if compression == b"zstd":
@@ -80,8 +83,8 @@ def _check_frame(f: Path, offset: int, compression: bytes, head: bytes, claimed:
             size = zstandard.frame_content_size(head)
         except zstandard.ZstdError:
             return   # not a zstd frame: rosbags reports the damage
-        if size == -1:   # no content size in the frame: rosbags' decompress refuses it
-            return
+        if size == -1:   # no content size in the frame: inflate it here, streaming, up to the limit
+            return _stream_zstd(f, offset, compression_body)
     elif compression == b"lz4":
         import lz4.frame
 
@@ -94,6 +97,39 @@ def _check_frame(f: Path, offset: int, compression: bytes, head: bytes, claimed:
     if size and size != claimed:
         raise InputError(f"the chunk at byte {offset} says it inflates to {claimed} bytes, its {compression.decode()} "
                          f"frame to {size}: the file is damaged", path=f)
+
+
+class _Records:
+    """The compressed records of one chunk, read in pieces from the open file."""
+
+    def __init__(self, fh: BinaryIO, start: int, length: int):
+        self.fh, self.start, self.length = fh, start, length
+
+    def pieces(self, size: int = 1 << 20):
+        self.fh.seek(self.start)
+        left = self.length
+        while left > 0:
+            piece = self.fh.read(min(left, size))
+            if not piece:
+                return
+            left -= len(piece)
+            yield piece
+
+
+def _stream_zstd(f: Path, offset: int, records: "_Records | None") -> None:
+    """A zstd frame that does not say its size: inflate it in pieces (never holding more than one), up to the limit."""
+    import zstandard
+
+    if records is None:
+        return
+    inflate, out = zstandard.ZstdDecompressor().decompressobj(), 0
+    try:
+        for piece in records.pieces():
+            out += len(inflate.decompress(piece))
+            if out > MAX_CHUNK_BYTES:
+                raise _too_big(f, offset, "inflates to more than", MAX_CHUNK_BYTES)
+    except zstandard.ZstdError:
+        return   # damaged: rosbags reports it
 
 
 def _ros1_fields(data: bytes) -> dict[bytes, bytes]:
@@ -133,19 +169,29 @@ def _check_ros1(fh: BinaryIO, f: Path) -> None:
         fh.seek(data_start + data_len)
 
 
+#: Bytes inflated at a time while counting a bz2 chunk's size (memory stays at this, not at the limit).
+_PIECE = 16 << 20
+
+
 def _check_bz2(fh: BinaryIO, f: Path, offset: int, data_len: int) -> None:
+    """Count what a bz2 chunk inflates to, in pieces of `_PIECE`, over every concatenated stream, up to the limit."""
     left, out = data_len, 0
     inflate = bz2.BZ2Decompressor()
-    while left > 0 and not inflate.eof:
-        piece = fh.read(min(left, 1 << 20))
-        if not piece:
-            break
-        left -= len(piece)
+    pending = b""
+    while left > 0 or pending:
+        if not pending:
+            pending = fh.read(min(left, 1 << 20))
+            if not pending:
+                break
+            left -= len(pending)
         try:
-            out += len(inflate.decompress(piece, max_length=MAX_CHUNK_BYTES + 1 - out))
-            while not inflate.needs_input and out <= MAX_CHUNK_BYTES and not inflate.eof:
-                out += len(inflate.decompress(b"", max_length=MAX_CHUNK_BYTES + 1 - out))
+            out += len(inflate.decompress(pending, max_length=_PIECE))
+            pending = b""
+            while not inflate.needs_input and not inflate.eof and out <= MAX_CHUNK_BYTES:
+                out += len(inflate.decompress(b"", max_length=_PIECE))
         except (OSError, ValueError):
-            break   # damaged: rosbags reports it
+            return   # damaged: rosbags reports it
         if out > MAX_CHUNK_BYTES:
             raise _too_big(f, offset, "inflates to more than", MAX_CHUNK_BYTES)
+        if inflate.eof:   # a stream ended: what follows may be another one (bz2 files concatenate)
+            pending, inflate = inflate.unused_data, bz2.BZ2Decompressor()
