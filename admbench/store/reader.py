@@ -19,6 +19,7 @@ import zarr
 
 from admbench.store import bounds, integrity
 from admbench.store.format import DEFAULT_SHARD_FRAMES, FORMAT_KEY, FORMAT_VERSION, StoreError
+from admbench.store.hashing import metadata_hash
 
 
 class ReadCache:
@@ -160,13 +161,36 @@ class Store:
         if name not in self.attrs.get("sequences", []):
             raise StoreError(f"{self.path}: no sequence {name!r}; it has {', '.join(self.sequences()) or 'none'}")
         if name not in self._views:  # one view per sequence, so each block is verified once
-            self._views[name] = SequenceView(name, self.root[name], self.path, self.shard_frames, self.verify,
-                                             self.cache)
+            try:
+                group = self.root[name]
+                self._views[name] = SequenceView(name, group, self.path, self.shard_frames, self.verify, self.cache)
+            except StoreError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - zarr's JSON, Unicode, type and validation errors alike
+                why = (str(exc).splitlines() or [""])[0][:120]
+                raise StoreError(f"{self.path}: sequence {name}: its metadata (zarr.json of the group or an array) "
+                                 f"cannot be read ({type(exc).__name__}: {why}); the store is damaged, rebuild it "
+                                 "with `admbench preprocess --overwrite`") from None
         return self._views[name]
 
     def read(self, seq: str, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Frames [start, stop) of array `name` of sequence `seq`."""
         return self[seq].read(name, start, stop)
+
+
+def metadata_problem(store: Store) -> str | None:
+    """Why a complete store's attributes are not the ones it was written with (an edited `zarr.json`: statistics,
+    a split, a calibration, a parameter), or None when its metadata hash matches."""
+    recorded = store.attrs.get("metadata_hash")
+    if recorded is None:
+        return "complete store without its metadata hash; rebuild it with `admbench preprocess --overwrite`"
+    names = store.attrs.get("sequences", [])
+    got = metadata_hash(store.attrs, {name: dict(store.root[name].attrs) for name in names if name in store.root})
+    if got != recorded:
+        return ("its metadata (statistics, splits, calibration or parameters in a zarr.json) differs from what was "
+                f"written (hash {got[:12]}…, recorded {str(recorded)[:12]}…): edited after preprocessing; rebuild it "
+                "with `admbench preprocess --overwrite`")
+    return None
 
 
 def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = True,
@@ -196,6 +220,9 @@ def open_store(path: str | Path, allow_incomplete: bool = False, verify: bool = 
                          "`admbench preprocess` command to resume it, or open with allow_incomplete=True")
     if verify and store.complete:
         store.verify = True
-        for name in store.sequences():
+        for name in store.sequences():   # sizes bounded, files present
             store[name].check_files()
+        problem = metadata_problem(store)
+        if problem:
+            raise StoreError(f"{path}: {problem}")
     return store

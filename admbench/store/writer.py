@@ -33,7 +33,7 @@ from admbench.store.format import (
     StoreError,
     compressor,
 )
-from admbench.store.hashing import array_hash, block_hash, sequence_hash
+from admbench.store.hashing import array_hash, block_hash, metadata_hash, sequence_hash
 from admbench.store.lock import LOCK_FILE, StoreLock
 
 
@@ -92,6 +92,9 @@ def check_output(path: str | Path, *, overwrite: bool = False, inputs: Iterable[
     if path.is_symlink() and not path.exists():
         raise StoreError(f"{path}: is a symbolic link to {os.readlink(path)}, which does not exist; remove the link "
                          "or choose another output folder")
+    for item in inputs:   # a store inside its own input (a dataset, a bag folder) would be read as data next time
+        if item is not None and Path(item).resolve() in path.resolve().parents:
+            raise StoreError(f"{path}: lies inside the input {item}; write the store outside the data it is made from")
     if overwrite:
         if path.is_dir() and not path.is_symlink() and not _entries(path):
             return  # an empty folder (or one holding only a dead run's lock): nothing to delete
@@ -278,8 +281,9 @@ class StoreWriter:
             attrs = {"block_hashes": per_array, "content_hash": sequence_hash(block_hash(b["hashes"]) for b in blocks),
                      **sequence_attrs.get(name, {})}
             self.root[name].attrs.update(_jsonable(attrs))
-        self.root.attrs.update(_jsonable(root_attrs))
-        self.root.attrs["complete"] = True
+        final = {**dict(self.root.attrs), **_jsonable(root_attrs), "complete": True}
+        digest = metadata_hash(final, {name: dict(self.root[name].attrs) for name in final.get("sequences", [])})
+        self.root.attrs.update({**_jsonable(root_attrs), "complete": True, "metadata_hash": digest})   # one write
         self._progress_path.unlink()
         self.lock.release()
 
