@@ -6,8 +6,11 @@ workspace after the command exited 0, a description of what is wrong with the re
 the result is correct). Damage is judged against an independent strict reading of the mutated file,
 or against a clean reference made once per workspace (a resumed run, an eval of the intact prediction
 folder, the store of the intact bag). A kind lists the mutations that apply to it (every `GENERIC` one,
-plus those aimed at its format) and may ``setup`` its copy of the workspace before the mutation (a
-stale lock to mutate). Adding a kind is one more entry in `KINDS`.
+plus those aimed at its format, plus the scenarios of tests/fuzz/scenarios.py it has what for) and may
+``setup`` its copy of the workspace before the mutation (a stale lock to mutate). It names the paths the
+command writes (``outputs``: anything written elsewhere is unsafe) and reads (``inputs``: never written,
+even when an output lies inside one); the scenarios link, replace or nest them. Adding a kind is one
+more entry in `KINDS`.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ from typing import Callable
 import numpy as np
 import yaml
 
-from tests.fuzz.mutations import GENERIC, MCAP, YAML
+from tests.fuzz.mutations import CHUNK_LIMIT, CLAIM_KEYS, GENERIC, MCAP, ROS1, STORE, YAML, ros1_records
+from tests.fuzz.scenarios import ENV, NAMES, PATHS
 
 DRIVE = "2011_10_03_drive_0001"
 ODO = Path("k/odometry/dataset")
@@ -49,8 +53,16 @@ class FileKind:
     argv: Callable[[Path], list[str]]
     damage: Callable[[Path], str | None]
     names: tuple[str, ...] = ()  #: a clear error names one of these (default: the target's file name)
-    mutations: tuple[str, ...] = tuple(GENERIC)  #: the mutations that apply to this kind
+    mutations: tuple[str, ...] = tuple(GENERIC)  #: the mutations (and scenarios) that apply to this kind
     setup: Callable[[Path], None] | None = None  #: prepares the copied workspace before the mutation
+    outputs: tuple[str, ...] = ()  #: what the command writes (the first: its output on the command line)
+    inputs: tuple[str, ...] = ()  #: what it reads and must never write (files and folders)
+    new_inside: bool = False  #: a new output file may lie inside an input folder (`eval --json` beside predictions)
+    prior: str | None = None  #: an earlier output of the same request (scenario `subdir_link`)
+    subdirs: tuple[str, ...] = ()  #: subfolders the command writes in its output (scenario `subdir_link`)
+    name_arg: tuple[str, str | None] | None = None  #: option and value (None: appended) that names (`path_name`)
+    plot_argv: Callable[[Path], list[str]] | None = None  #: the command writing plots (`env_mplbackend`)
+    plot_outputs: tuple[str, ...] = ()  #: where those plots go
 
     def error_names(self) -> tuple[str, ...]:
         return self.names or (Path(self.target).name,)
@@ -116,6 +128,10 @@ def build_base(name: str, root: Path) -> Path:
         with _one_thread():  # as the forked children run (torch.set_num_threads(1))
             assert main(_resume(ws, "ref_run")) == 0
         shutil.copy2(ws / "clean_pred" / "predict_summary.json", ws / "ref_record.json")
+        for meta in (ws / "store.zarr").rglob("zarr.json"):  # the intact store metadata, for the store kinds
+            dest = ws / "ref_meta" / meta.relative_to(ws / "store.zarr")
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(meta, dest)
         assert main(["eval", str(ws / "clean_pred"), "--json", str(ws / "ref_eval.json")]) == 0
     elif name == "bag":
         assert main(["synth", "kitti", str(ws / "k"), "--frames", "4", "--image-size", "64x20", "--lidar-beams", "8",
@@ -123,6 +139,10 @@ def build_base(name: str, root: Path) -> Path:
         assert main(_preprocess_bag(ws, "clean.zarr")) == 0
         (mcap,) = (ws / "k/bags/00").glob("*.mcap")
         (ws / "ref_messages.json").write_text(json.dumps(mcap_messages(mcap.read_bytes())))
+    elif name == "bag1":
+        assert main(["synth", "kitti", str(ws / "k"), "--frames", "4", "--image-size", "64x20", "--lidar-beams", "8",
+                     "--lidar-columns", "64", "--no-progress", "--workers", "1", "--format", "rosbag1"]) == 0
+        assert main(_preprocess_ros1(ws, "clean.zarr")) == 0
     else:
         raise KeyError(name)
     return ws
@@ -211,15 +231,19 @@ def _preprocess_bag(ws: Path, out: str = "out.zarr") -> list[str]:
             "--rgb-width", "16"]
 
 
+def _preprocess_ros1(ws: Path, out: str = "out.zarr") -> list[str]:
+    return [str(ws / "k/bags/00.bag") if a == str(ws / "k/bags/00") else a for a in _preprocess_bag(ws, out)]
+
+
 def _stale_lock(ws: Path) -> None:
     """A lock left by a killed run of this host (a pid above any kernel's pid_max), taken over on --resume."""
     (ws / "run" / "admbench.lock").write_text(json.dumps({"pid": 4194305, "host": socket.gethostname(),
                                                           "started": "2026-01-01T00:00:00Z"}))
 
 
-def _predict(ws: Path) -> list[str]:
+def _predict(ws: Path, plots: bool = False) -> list[str]:
     return ["predict", str(ws / "run/checkpoints/epoch_0001.pt"), str(ws / "store.zarr"), str(ws / "pred"),
-            "--no-plots", "--sequences", "c"]
+            "--plots" if plots else "--no-plots", "--sequences", "c"]
 
 
 # ---------------------------------------------------------------- strict reference readers
@@ -463,6 +487,59 @@ def _checkpoint_damage(ws: Path) -> str | None:
     if not ours.is_file() or ours.read_bytes() != clean.read_bytes():
         return "exit 0 with a trajectory other than the intact checkpoint's"
     return None
+
+
+# ---------------------------------------------------------------- store metadata (predict)
+
+#: A name a path may be made of: parts of letters, digits and `_ . + -`, starting with a letter or digit,
+#: joined by `/` (the fuzzer's own statement of the rule, not admbench's).
+PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*(/[A-Za-z0-9][A-Za-z0-9_.+-]*)*")
+
+
+def _claims(doc) -> dict[str, object]:
+    """Every value a store's `zarr.json` sizes something with (under `CLAIM_KEYS`), by its path."""
+    out = {}
+
+    def walk(node, path: str) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key in CLAIM_KEYS:
+                    out[f"{path}{key}"] = value
+                walk(value, f"{path}{key}.")
+        elif isinstance(node, list):
+            for i, value in enumerate(node):
+                walk(value, f"{path}{i}.")
+    walk(doc, "")
+    return out
+
+
+def _store_meta_damage(rel: str) -> Callable[[Path], str | None]:
+    """The intact store's trajectory, from a `zarr.json` (``rel`` in the store) that still tells the truth: it
+    parses (as JSON bytes: UTF-8, -16 or -32, a byte-order mark allowed), each name it lists (`sequences`,
+    `arrays`) is a plain name, and each size it claims (frames, shard frames, shapes, chunk shapes) is the
+    intact file's."""
+    def damage(ws: Path) -> str | None:
+        found = _checkpoint_damage(ws)
+        if found:
+            return found
+        try:
+            doc = json.loads((ws / "store.zarr" / rel).read_bytes())
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            return f"exit 0 although store.zarr/{rel} is not JSON"
+        attrs = (doc.get("attributes") or {}) if isinstance(doc, dict) else {}
+        for key in ("sequences", "arrays"):
+            names = attrs.get(key, []) if isinstance(attrs, dict) else []
+            for name in names if isinstance(names, list) else [names]:
+                if not isinstance(name, str) or not PLAIN_NAME.fullmatch(name):
+                    return f"exit 0 although store.zarr/{rel} lists the {key[:-1]} name {name!r}"
+        ours = _claims(doc)
+        ref = _claims(json.loads((ws / "ref_meta" / rel).read_text()))
+        for key in sorted(ours.keys() | ref.keys()):
+            if ours.get(key, "<missing>") != ref.get(key, "<missing>"):
+                return (f"exit 0 although store.zarr/{rel} claims {key}={str(ours.get(key, '<missing>'))[:40]}, the "
+                        f"store holds {ref.get(key, '<missing>')}")
+        return None
+    return damage
 
 
 # ---------------------------------------------------------------- run folders (--resume)
@@ -769,31 +846,112 @@ def mcap_messages(data: bytes) -> dict[str, list[list]] | None:
         return None
 
 
+def _same_store(ours, ref) -> str | None:
+    """Sequence ``ours`` holds the intact bag's frames (``ref``): frame count, validity, every valid frame."""
+    if len(ours) != len(ref):
+        return f"the store has {len(ours)} frames, the intact bag's {len(ref)}"
+    valid = ref.read("frame_valid")
+    if not np.array_equal(ours.read("frame_valid"), valid):
+        return "frame_valid differs from the intact bag's store"
+    for array in ref.arrays:
+        a, b = ours.read(array)[valid.astype(bool)], ref.read(array)[valid.astype(bool)]
+        if a.shape != b.shape or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
+            return f"{array} of a valid frame differs from the intact bag's store"
+    return None
+
+
+def _inflates_past(chunks, limit: int = CHUNK_LIMIT) -> bool:
+    """Whether the decompressed pieces ``chunks`` yields add up to more than ``limit`` bytes (read in steps)."""
+    total = 0
+    for piece in chunks:
+        total += piece
+        if total > limit:
+            return True
+    return False
+
+
+def _zstd_sizes(frame: bytes):
+    import zstandard
+
+    reader = zstandard.ZstdDecompressor().stream_reader(frame, read_across_frames=True)
+    try:
+        while block := reader.read(1 << 20):
+            yield len(block)
+    except zstandard.ZstdError:
+        return
+
+
+def _bz2_sizes(data: bytes):
+    """Sizes of the output of every bz2 stream in ``data``, one after the other, in steps of 1 MiB."""
+    import bz2
+
+    while data:
+        inflate = bz2.BZ2Decompressor()
+        try:
+            yield len(inflate.decompress(data, max_length=1 << 20))
+            while not inflate.eof:
+                block = inflate.decompress(b"", max_length=1 << 20)
+                if not block and inflate.needs_input:
+                    return
+                yield len(block)
+        except (OSError, ValueError):
+            return
+        data = inflate.unused_data
+
+
+def mcap_bomb(data: bytes) -> str | None:
+    """Where an MCAP file's data section holds a chunk that claims or inflates to more than a reader may take
+    (its `uncompressed_size`, its zstd frame's content size, its zstd output); None when none does."""
+    import zstandard
+
+    pos = len(MCAP_MAGIC)
+    while pos + 9 <= len(data):
+        op, length = struct.unpack_from("<BQ", data, pos)
+        body = pos + 9
+        if op == 0x0F or body + length > len(data):
+            return None
+        if op == 0x06 and length >= 40:
+            (claimed,) = struct.unpack_from("<Q", data, body + 16)
+            (n,) = struct.unpack_from("<I", data, body + 28)
+            compression = data[body + 32:body + 32 + n]
+            frame = data[body + 40 + n:body + length]
+            if claimed > CHUNK_LIMIT:
+                return f"the chunk at byte {pos} claims {claimed} bytes"
+            if compression == b"zstd":
+                try:
+                    size = zstandard.frame_content_size(frame)
+                except zstandard.ZstdError:
+                    size = -1
+                if size > CHUNK_LIMIT:
+                    return f"the chunk at byte {pos} holds a zstd frame claiming {size} bytes"
+                if _inflates_past(_zstd_sizes(frame)):
+                    return f"the chunk at byte {pos} inflates to more than {CHUNK_LIMIT} bytes"
+        pos = body + length
+    return None
+
+
 def _bag_damage(ws: Path) -> str | None:
-    """The store of a bag whose messages are the intact bag's is the intact bag's store, frame for frame; where
-    messages changed (behind a refreshed CRC) the store still has one frame per LiDAR message, every array that
-    depends only on unchanged topics equals the intact store's, every frame whose own LiDAR and camera messages
-    are intact keeps the intact store's LiDAR and camera data, and the store passes its check with finite data."""
+    """No chunk claims or inflates past the reader's limit (`mcap_bomb`: such a bag must be refused). The store
+    of a bag whose messages are the intact bag's (or cannot be walked: compressed chunks) is the intact bag's
+    store, frame for frame; where messages changed (behind a refreshed CRC) the store still has one frame per
+    LiDAR message, every array that depends only on unchanged topics equals the intact store's, every frame
+    whose own LiDAR and camera messages are intact keeps the intact store's LiDAR and camera data, and the store
+    passes its check with finite data."""
     from admbench.store import open_store
 
+    (mcap,) = (ws / "k/bags/00").glob("*.mcap")
+    data = mcap.read_bytes()
+    bomb = mcap_bomb(data)
+    if bomb:
+        return f"exit 0 although {bomb}"
     found = _store_damage(ws)
     if found:
         return found
-    (mcap,) = (ws / "k/bags/00").glob("*.mcap")
-    now = mcap_messages(mcap.read_bytes())
+    now = mcap_messages(data)
     clean = json.loads((ws / "ref_messages.json").read_text())
     ours, ref = open_store(ws / "out.zarr")["00"], open_store(ws / "clean.zarr")["00"]
     if now is None or now == clean:
-        if len(ours) != len(ref):
-            return f"the store has {len(ours)} frames, the intact bag's {len(ref)}"
-        valid = ref.read("frame_valid")
-        if not np.array_equal(ours.read("frame_valid"), valid):
-            return "frame_valid differs from the intact bag's store"
-        for array in ref.arrays:
-            a, b = ours.read(array)[valid.astype(bool)], ref.read(array)[valid.astype(bool)]
-            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=a.dtype.kind == "f"):
-                return f"{array} of a valid frame differs from the intact bag's store"
-        return None
+        return _same_store(ours, ref)
     lidar = now.get("/velodyne", [])
     if len(ours) != len(lidar):
         return f"the store has {len(ours)} frames, the bag {len(lidar)} LiDAR messages"
@@ -821,17 +979,48 @@ def _bag_damage(ws: Path) -> str | None:
     return None
 
 
-KITTI = dict(base="kitti", argv=_preprocess_kitti)
+def _ros1_damage(ws: Path) -> str | None:
+    """No chunk claims (its `size`) or inflates (every bz2 stream of it) past the reader's limit; the store is
+    the intact bag's, frame for frame (the mutations change sizes and compression, never messages)."""
+    from admbench.store import open_store
+
+    data = (ws / "k/bags/00.bag").read_bytes()
+    for pos, fields, start, length in ros1_records(data):
+        if fields.get(b"op", (0, b""))[1] != b"\x05":
+            continue
+        size = fields.get(b"size", (0, b""))[1]
+        claimed = struct.unpack("<I", size)[0] if len(size) == 4 else 0
+        if claimed > CHUNK_LIMIT:
+            return f"exit 0 although the chunk at byte {pos} claims {claimed} bytes"
+        if fields.get(b"compression", (0, b""))[1] == b"bz2" and _inflates_past(_bz2_sizes(data[start:start + length])):
+            return f"exit 0 although the chunk at byte {pos} inflates to more than {CHUNK_LIMIT} bytes"
+    found = _store_damage(ws)
+    return found or _same_store(open_store(ws / "out.zarr")["00"], open_store(ws / "clean.zarr")["00"])
+
+
+KITTI = dict(base="kitti", argv=_preprocess_kitti, outputs=("out.zarr",), inputs=(str(ODO), "k/raw"))
 #: A config error is clear when it names the file or the config key at fault (model checks name the key).
 CONFIG_NAMES = ("config.yaml", "model.", "model:", "train.", "loss.", "data.")
 #: A results spec error may name the spec or the prediction / ground-truth path the spec points at (the text
 #: spec's mutations change those paths too: any path of the workspace).
 SPEC_NAMES = ("spec.yaml", "ws/orb", "ws/poses")
+EVAL = dict(base="eval", binary=False, outputs=("results.json",), new_inside=True)
+TRAIN = dict(base="train", outputs=("run2",), inputs=("config.yaml", "store.zarr", "overrides.txt"))
+PREDICT = dict(base="train", argv=_predict, outputs=("pred",), inputs=("store.zarr", "run/checkpoints/epoch_0001.pt"))
+RESUME = dict(base="train", binary=False, argv=_resume, damage=_resume_damage, outputs=("run",),
+              inputs=("config.yaml", "store.zarr"))
+PRED_EVAL = dict(base="train", binary=False, argv=_eval_prediction_folder, damage=_prediction_damage,
+                 outputs=("results.json",), new_inside=True,
+                 inputs=("clean_pred", "clean_pred/trajectories/c.txt", "clean_pred/ground_truth/c.txt",
+                         "clean_pred/predict_summary.json"))
+SPEC = dict(base="eval", binary=False, outputs=("tables",))
+BAG = dict(outputs=("out.zarr",), binary=True)
 KINDS: dict[str, FileKind] = {k.name: k for k in [
     FileKind("kitti_bin", target=str(SEQ / "velodyne/000001.bin"), binary=True, damage=_kitti_damage(), **KITTI),
     FileKind("calib", target=str(SEQ / "calib.txt"), binary=False, damage=_kitti_damage(_calib_match), **KITTI),
     FileKind("poses", target=str(ODO / "poses/00.txt"), binary=False, damage=_kitti_damage(_poses_match), **KITTI),
-    FileKind("times", target=str(SEQ / "times.txt"), binary=False, damage=_kitti_damage(_times_valid), **KITTI),
+    FileKind("times", target=str(SEQ / "times.txt"), binary=False, damage=_kitti_damage(_times_valid),
+             name_arg=("-s", None), mutations=(*GENERIC, "out_link_outside", "out_inside_input", *NAMES), **KITTI),
     FileKind("png", target=str(SEQ / "image_2/000002.png"), binary=True, damage=_kitti_damage(_png_decodes),
              **KITTI),
     FileKind("oxts_packet", target=str(EXTRACT / "data/0000000012.txt"), binary=False, damage=_kitti_damage(),
@@ -843,40 +1032,52 @@ KINDS: dict[str, FileKind] = {k.name: k for k in [
     FileKind("mapping", target="k/odometry/mapping.txt", binary=False, damage=_kitti_damage(_mapping_match),
              **KITTI),
     FileKind("carla_pickle", base="carla", target="c/Town05/common_data.pkl", binary=True,
-             argv=_preprocess_carla, damage=_store_damage),
-    FileKind("kitti_prediction", base="eval", target="kitti/00.txt", binary=False, argv=_eval("kitti"),
-             damage=_eval_damage("kitti", 12)),
-    FileKind("tum_prediction", base="eval", target="tum/00.txt", binary=False, argv=_eval("tum"),
-             damage=_eval_damage("tum", 8)),
-    FileKind("results_spec", base="eval", target="spec.yaml", binary=False,
+             argv=_preprocess_carla, damage=_store_damage, outputs=("out.zarr",), inputs=("c",)),
+    FileKind("kitti_prediction", target="kitti/00.txt", argv=_eval("kitti"), damage=_eval_damage("kitti", 12),
+             inputs=("kitti", "gt", "kitti/00.txt", "gt/00.txt"), name_arg=("--name", None),
+             plot_argv=lambda ws: [*_eval("kitti")(ws), "--plot", str(ws / "plots")], plot_outputs=("plots",),
+             mutations=(*GENERIC, "out_link_outside", *NAMES, *ENV), **EVAL),
+    FileKind("tum_prediction", target="tum/00.txt", argv=_eval("tum"), damage=_eval_damage("tum", 8),
+             inputs=("tum", "gt", "tum/00.txt", "gt/00.txt"), **EVAL),
+    FileKind("results_spec", target="spec.yaml",
              argv=lambda ws: ["eval", "--table", str(ws / "spec.yaml"), "--out", str(ws / "tables"), "--format",
-                              "csv"], damage=_spec_damage, names=SPEC_NAMES),
-    FileKind("config_yaml", base="train", target="config.yaml", binary=False, argv=_train,
-             damage=_run_damage(_config_file), names=CONFIG_NAMES),
-    FileKind("set_values", base="train", target="overrides.txt", binary=False, argv=_train_with_overrides,
-             damage=_run_damage(_config_with_overrides), names=("override",) + CONFIG_NAMES),
-    FileKind("checkpoint", base="train", target="run/checkpoints/epoch_0001.pt", binary=True, argv=_predict,
-             damage=_checkpoint_damage),
-    FileKind("run_metrics", base="train", target="run/metrics.jsonl", binary=False, argv=_resume,
-             damage=_resume_damage),
-    FileKind("run_latest", base="train", target="run/checkpoints/latest", binary=False, argv=_resume,
-             damage=_resume_damage, names=("checkpoints/latest",)),
-    FileKind("run_config", base="train", target="run/config.yaml", binary=False, argv=_resume,
-             damage=_resume_damage, names=("run/config.yaml",)),
-    FileKind("run_marker", base="train", target="run/admbench_output.json", binary=False, argv=_resume,
-             damage=_resume_damage, names=("run/admbench_output.json",)),
-    FileKind("run_lock", base="train", target="run/admbench.lock", binary=False, argv=_resume,
-             damage=_resume_damage, setup=_stale_lock),
-    FileKind("pred_record", base="train", target="clean_pred/predict_summary.json", binary=False,
-             argv=_eval_prediction_folder, damage=_prediction_damage),
-    FileKind("pred_marker", base="train", target="clean_pred/admbench_output.json", binary=False,
-             argv=_eval_prediction_folder, damage=_prediction_damage, names=("clean_pred/admbench_output.json",)),
-    FileKind("pred_trajectory", base="train", target="clean_pred/trajectories/c.txt", binary=False,
-             argv=_eval_prediction_folder, damage=_prediction_damage),
-    FileKind("results_spec_text", base="eval", target="spec_text.yaml", binary=False,
+                              "csv"], damage=_spec_damage, names=SPEC_NAMES, inputs=("spec.yaml", "orb", "poses"),
+             mutations=(*GENERIC, "out_link_outside", "out_link_input", "out_inside_input"), **SPEC),
+    FileKind("config_yaml", target="config.yaml", binary=False, argv=_train, damage=_run_damage(_config_file),
+             names=CONFIG_NAMES, mutations=(*GENERIC, "out_link_outside", "out_inside_input"), **TRAIN),
+    FileKind("set_values", target="overrides.txt", binary=False, argv=_train_with_overrides,
+             damage=_run_damage(_config_with_overrides), names=("override",) + CONFIG_NAMES, **TRAIN),
+    FileKind("checkpoint", target="run/checkpoints/epoch_0001.pt", binary=True, damage=_checkpoint_damage,
+             prior="clean_pred", subdirs=("trajectories", "ground_truth", "router_weights"),
+             name_arg=("--sequences", "c"), plot_argv=lambda ws: _predict(ws, plots=True),
+             mutations=(*GENERIC, *PATHS, *NAMES, "env_mplbackend", "env_ascii"), **PREDICT),
+    FileKind("run_metrics", target="run/metrics.jsonl", **RESUME),
+    FileKind("run_latest", target="run/checkpoints/latest", names=("checkpoints/latest",), **RESUME),
+    FileKind("run_config", target="run/config.yaml", names=("run/config.yaml",), **RESUME),
+    FileKind("run_marker", target="run/admbench_output.json", names=("run/admbench_output.json",), **RESUME),
+    FileKind("run_lock", target="run/admbench.lock", setup=_stale_lock, **RESUME),
+    FileKind("pred_record", target="clean_pred/predict_summary.json", **PRED_EVAL),
+    FileKind("pred_marker", target="clean_pred/admbench_output.json", names=("clean_pred/admbench_output.json",),
+             **PRED_EVAL),
+    FileKind("pred_trajectory", target="clean_pred/trajectories/c.txt",
+             mutations=(*GENERIC, "out_is_input", "out_inside_input", "out_link_input"), **PRED_EVAL),
+    FileKind("results_spec_text", target="spec_text.yaml",
              argv=lambda ws: ["eval", "--table", str(ws / "spec_text.yaml"), "--out", str(ws / "tables"), "--format",
                               "all", "--no-reported"], damage=_spec_text_damage,
-             names=("spec_text.yaml", "/ws/"), mutations=(*GENERIC, *YAML)),
-    FileKind("mcap", base="bag", target="k/bags/00/*.mcap", binary=True, argv=_preprocess_bag, damage=_bag_damage,
-             names=("bags/00",), mutations=(*GENERIC, *MCAP)),
+             names=("spec_text.yaml", "/ws/"), inputs=("spec_text.yaml", "orb", "poses"), mutations=(*GENERIC, *YAML),
+             **SPEC),
+    FileKind("mcap", base="bag", target="k/bags/00/*.mcap", argv=_preprocess_bag, damage=_bag_damage,
+             names=("bags/00",), inputs=("k/bags/00", "k/bags/extrinsics.yaml", "k/bags"), name_arg=("--names", None),
+             mutations=(*GENERIC, *MCAP, "out_link_outside", "out_link_input", "out_is_input", "out_inside_input",
+                        *NAMES), **BAG),
+    FileKind("ros1_bag", base="bag1", target="k/bags/00.bag", argv=_preprocess_ros1, damage=_ros1_damage,
+             names=("00.bag",), inputs=("k/bags",), mutations=tuple(ROS1), **BAG),
+    FileKind("store_root", target="store.zarr/zarr.json", binary=False, damage=_store_meta_damage("zarr.json"),
+             names=("store.zarr",), mutations=(*GENERIC, *STORE), **PREDICT),
+    FileKind("store_sequence", target="store.zarr/c/zarr.json", binary=False,
+             damage=_store_meta_damage("c/zarr.json"), names=("store.zarr",), mutations=(*GENERIC, *STORE),
+             **PREDICT),
+    FileKind("store_array", target="store.zarr/c/lidar/zarr.json", binary=False,
+             damage=_store_meta_damage("c/lidar/zarr.json"), names=("store.zarr",),
+             mutations=(*GENERIC, "store_claim"), **PREDICT),
 ]}

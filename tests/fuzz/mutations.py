@@ -5,11 +5,18 @@ checkpoints, bags) the same idea is applied to bytes or aligned float32 values, 
 applies to every file kind. The others aim at one format and are listed by the kinds that read it
 (`FileKind.mutations`): YAML anchors and aliases that expand hugely, deep nesting, tags, text
 holding Markdown / LaTeX specials and spreadsheet formulas (results specs), and MCAP bags damaged
-behind a refreshed chunk CRC or outside the chunks. Every mutation is deterministic given its rng.
+behind a refreshed chunk CRC or outside the chunks, MCAP and ROS1 chunks claiming sizes they do not
+hold and decompression bombs (zstd, bz2), store metadata (`zarr.json`) claiming huge frame counts,
+shapes or shard sizes and holding sequence names that would be paths. Every mutation is deterministic
+given its rng. Mutations of the workspace, the command line and the environment rather than of one
+file's bytes are in `tests/fuzz/scenarios.py`.
 """
 
 from __future__ import annotations
 
+import bz2
+import functools
+import json
 import random
 import re
 import struct
@@ -324,6 +331,282 @@ def outside_chunks(data: bytes, rng: random.Random, binary: bool) -> bytes:
     return bytes(out)
 
 
+# ---------------------------------------------------------------- claimed sizes, decompression bombs
+
+GIB = 1 << 30
+#: What a reader may inflate one chunk to before refusing it (admbench's limit; the oracles in kinds.py use it).
+CHUNK_LIMIT = 256 << 20
+#: Names (of sequences, arrays, bags, runs) that would become paths outside their folder, or no name at all.
+PATH_NAMES = ["../x", "/abs", "a/../b", "", "a\\b", "a\x01b", "..", ".", "a/", "a//b", "../../../../tmp/x",
+              "a\nb", "c/../../outside"]
+#: Store metadata keys whose values size something: frames of a sequence, frames per shard, array shapes.
+CLAIM_KEYS = frozenset({"frames", "shard_frames", "shape", "chunk_shape"})
+HUGE_CLAIMS = [10**12, 2**31, 2**32 + 7, 2**53 + 1, 2**63 - 1, 2**64, 10**30]
+ODD_CLAIMS = [-1, -(2**63), 0, 2.5, "20", True, None, [1]]
+
+
+def _json_doc(data: bytes) -> dict | None:
+    try:
+        doc = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def _sites(node, keys: frozenset, want: Callable, path: tuple = ()):
+    """Paths (keys and indexes) of the values under one of ``keys`` that ``want`` accepts; a list value's
+    elements one by one."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key in keys:
+                if isinstance(value, list):
+                    yield from ((*path, key, i) for i, x in enumerate(value) if want(x))
+                elif want(value):
+                    yield (*path, key)
+            yield from _sites(value, keys, want, (*path, key))
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            yield from _sites(value, keys, want, (*path, i))
+
+
+def _set(doc, path: tuple, value) -> None:
+    for step in path[:-1]:
+        doc = doc[step]
+    doc[path[-1]] = value
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def store_claim(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One size a store's `zarr.json` claims (a sequence's frame count, the root's frames per shard, an array's
+    shape or chunk shape) made huge (10^12, past 32, 53 and 64 bits), negative, zero, off by one or of
+    another type. Not JSON or no such value: `huge`."""
+    doc = _json_doc(data)
+    sites = list(_sites(doc, CLAIM_KEYS, _is_int)) if doc is not None else []
+    if not sites:
+        return huge(data, rng, binary)
+    path = rng.choice(sites)
+    roll = rng.random()
+    if roll < 0.6:
+        value = rng.choice(HUGE_CLAIMS)
+    elif roll < 0.8:
+        current = doc
+        for step in path:
+            current = current[step]
+        value = current + rng.choice([-1, 1])
+    else:
+        value = rng.choice(ODD_CLAIMS)
+    _set(doc, path, value)
+    return json.dumps(doc, indent=2).encode()
+
+
+def store_names(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One name a store's `zarr.json` lists (the root's `sequences`, a sequence's `arrays`) replaced by one that
+    would be a path (`../x`, `/abs`, `a/../b`), empty, or holding a backslash or a control character. Not
+    JSON or no such list: `huge`."""
+    doc = _json_doc(data)
+    sites = list(_sites(doc, frozenset({"sequences", "arrays"}), lambda x: isinstance(x, str))) if doc else []
+    if not sites:
+        return huge(data, rng, binary)
+    _set(doc, rng.choice(sites), rng.choice(PATH_NAMES))
+    return json.dumps(doc, indent=2).encode()
+
+
+def mcap_claimed_size(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One MCAP chunk's `uncompressed_size` made huge (past the reader's limit, 32 and 64 bits) or a lie just off
+    its records' length (its CRC kept). Not an MCAP file: `huge`."""
+    chunks = mcap_chunks(data)
+    if not chunks:
+        return huge(data, rng, binary)
+    pos, _, _, size = rng.choice(chunks)
+    if rng.random() < 0.7:
+        value = rng.choice([8 * GIB, 2**63 - 1, 2**64 - 1, 300 << 20, CHUNK_LIMIT + 1])
+    else:
+        value = rng.choice([0, max(size - 1, 0), size + 1, 2 * size])
+    at = pos + 9 + 16   # opcode, record length; message start and end time
+    return data[:at] + struct.pack("<Q", value) + data[at + 8:]
+
+
+def _zstd_frame(records: bytes, claim: int | None) -> bytes:
+    """``records`` as one zstd frame with no content size in its header, or one claiming ``claim`` bytes."""
+    import zstandard
+
+    comp = zstandard.ZstdCompressor(level=1, write_content_size=False).compressobj()
+    frame = comp.compress(records) + comp.flush()
+    if claim is None:
+        return frame
+    fhd = frame[4]   # frame header descriptor: no content size, not single-segment (a window descriptor follows)
+    head = 6 + (0, 1, 2, 4)[fhd & 3]   # magic, descriptor, window descriptor, dictionary id
+    return frame[:4] + bytes([fhd | 0xC0]) + frame[5:head] + struct.pack("<Q", claim) + frame[head:]
+
+
+@functools.lru_cache(maxsize=4)
+def _zeros_zstd(mib: int, sized: bool) -> bytes:
+    """``mib`` MiB of zeros as one zstd frame (with its content size in the header or without), made in 1 MiB
+    steps so the zeros are never held whole."""
+    import zstandard
+
+    comp = zstandard.ZstdCompressor(level=1, write_content_size=sized).compressobj(size=(mib << 20) if sized else -1)
+    block = bytes(1 << 20)
+    return b"".join(comp.compress(block) for _ in range(mib)) + comp.flush()
+
+
+def _with_chunk(data: bytes, pos: int, body: bytes) -> bytes:
+    """``data`` with the top-level MCAP record at ``pos`` replaced by a chunk of ``body``; the records after it up
+    to DataEnd kept (DataEnd's CRC cleared), then a footer without a summary (whose chunk index would no longer
+    fit): readers then scan the data section, chunk records included."""
+    (length,) = struct.unpack_from("<Q", data, pos + 1)
+    out, p = [data[:pos], struct.pack("<BQ", _CHUNK, len(body)), body], pos + 9 + length
+    while p + 9 <= len(data):
+        op, n = struct.unpack_from("<BQ", data, p)
+        if op == _DATA_END:
+            break
+        out.append(data[p:p + 9 + n])
+        p += 9 + n
+    out += [struct.pack("<BQI", _DATA_END, 4, 0), struct.pack("<BQQQI", 0x02, 20, 0, 0, 0), MCAP_MAGIC]
+    return b"".join(out)
+
+
+def _zstd_chunk(data: bytes, rng: random.Random, make) -> bytes:
+    """One MCAP chunk (picked by ``rng``) as ``make(records, crc)`` -> (frame, claimed size, crc) says, behind a
+    zstd compression string (see `_with_chunk`)."""
+    pos, crc_at, start, size = rng.choice(mcap_chunks(data))
+    (crc,) = struct.unpack_from("<I", data, crc_at)
+    frame, claimed, crc = make(data[start:start + size], crc)
+    body = data[pos + 9:pos + 25] + struct.pack("<QII", claimed, crc, 4) + b"zstd" + struct.pack("<Q", len(frame))
+    return _with_chunk(data, pos, body + frame)
+
+
+def zstd_claim(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One MCAP chunk recompressed with zstd whose header claims more than a reader may inflate: the records
+    behind a frame header claiming 8 GiB (the chunk saying their true size, or 8 GiB too; the real output is
+    small), or 300 MiB of zeros in a frame that says so; or, as the control, the records intact in a frame
+    without a content size. The summary is dropped (see `_with_chunk`). Not an MCAP file: `truncate`."""
+    if not mcap_chunks(data):
+        return truncate(data, rng, binary)
+    choice = rng.randrange(4)
+
+    def make(records: bytes, crc: int):
+        if choice in (0, 1):
+            return _zstd_frame(records, 8 * GIB), (len(records) if choice == 0 else 8 * GIB), crc
+        if choice == 2:
+            return _zeros_zstd(300, True), 300 << 20, 0
+        return _zstd_frame(records, None), len(records), crc
+    return _zstd_chunk(data, rng, make)
+
+
+def zstd_bomb(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One MCAP chunk replaced by a real bomb: 768 MiB of zeros (24 KiB compressed) in a zstd frame without a
+    content size, the chunk saying the records' size (a lie found only by inflating) or the bomb's. A reader
+    must refuse it without inflating past its limit. The summary is dropped (see `_with_chunk`). Not an MCAP
+    file: `truncate`."""
+    if not mcap_chunks(data):
+        return truncate(data, rng, binary)
+    honest = rng.random() < 0.3
+    return _zstd_chunk(data, rng, lambda records, crc: (_zeros_zstd(768, False),
+                                                        768 << 20 if honest else len(records), 0 if honest else crc))
+
+
+# ---------------------------------------------------------------- ROS1 bags
+
+ROS1_MAGIC = b"#ROSBAG V2.0\n"
+
+
+def ros1_records(data: bytes) -> list[tuple[int, dict[bytes, tuple[int, bytes]], int, int]]:
+    """(record start, header fields {name: (value offset, value)}, data start, data length) of each record of a
+    ROS1 bag, walking from the magic; [] when it is not one."""
+    out, pos = [], len(ROS1_MAGIC)
+    if not data.startswith(ROS1_MAGIC):
+        return out
+    while pos + 4 <= len(data):
+        (hlen,) = struct.unpack_from("<I", data, pos)
+        head, fields, p = pos + 4, {}, pos + 4
+        if head + hlen + 4 > len(data):
+            break
+        while p + 4 <= head + hlen:
+            (n,) = struct.unpack_from("<I", data, p)
+            key, eq, value = data[p + 4:p + 4 + n].partition(b"=")
+            if eq:
+                fields[key] = (p + 4 + len(key) + 1, value)
+            p += 4 + n
+        (dlen,) = struct.unpack_from("<I", data, head + hlen)
+        out.append((pos, fields, head + hlen + 4, dlen))
+        pos = head + hlen + 4 + dlen
+    return out
+
+
+def _ros1_chunks(data: bytes):
+    return [r for r in ros1_records(data) if r[1].get(b"op", (0, b""))[1] == b"\x05" and b"size" in r[1]]
+
+
+def ros1_chunk_size(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One ROS1 chunk's `size` field (its uncompressed size, uint32) made huge (past the reader's limit, up to
+    4 GiB) or a lie off its data's length. Not a ROS1 bag: `huge`."""
+    chunks = _ros1_chunks(data)
+    if not chunks:
+        return huge(data, rng, binary)
+    _, fields, _, dlen = rng.choice(chunks)
+    at, _ = fields[b"size"]
+    if rng.random() < 0.7:
+        value = rng.choice([0xFFFFFFFF, 0x80000000, 300 << 20, CHUNK_LIMIT + 1])
+    else:
+        value = rng.choice([0, max(dlen - 1, 0), dlen + 1, dlen // 2])
+    return data[:at] + struct.pack("<I", value) + data[at + 4:]
+
+
+@functools.lru_cache(maxsize=2)
+def _zeros_bz2(mib: int, streams: int) -> bytes:
+    """``streams`` bz2 streams of ``mib`` MiB of zeros each, one after the other (as `bz2.decompress` reads them)."""
+    comp = bz2.BZ2Compressor(9)
+    block = bytes(1 << 20)
+    one = b"".join(comp.compress(block) for _ in range(mib)) + comp.flush()
+    return one * streams
+
+
+def _ros1_header(fields: list[tuple[bytes, bytes]]) -> bytes:
+    body = b"".join(struct.pack("<I", len(k) + 1 + len(v)) + k + b"=" + v for k, v in fields)
+    return struct.pack("<I", len(body)) + body
+
+
+def ros1_bz2_bomb(data: bytes, rng: random.Random, binary: bool) -> bytes:
+    """One ROS1 chunk recompressed with bz2 so that it inflates past a reader's limit: 300 MiB of zeros in one
+    stream (its `size` saying the true records' size, a lie found only by inflating, or 300 MiB), 64 streams
+    of 12 MiB each (768 MiB: a check that stops at the first stream's end sees 12); or, as the control, the
+    records intact, bz2-compressed. The bag header's index position and every chunk-info position after the
+    chunk move with it. Not a ROS1 bag: `truncate`."""
+    chunks = _ros1_chunks(data)
+    if not chunks:
+        return truncate(data, rng, binary)
+    pos, fields, start, dlen = rng.choice(chunks)
+    choice = rng.randrange(4)
+    if choice in (0, 1):
+        payload, size = _zeros_bz2(300, 1), (dlen if choice == 0 else 300 << 20)
+    elif choice == 2:
+        payload, size = _zeros_bz2(12, 64), dlen
+    else:
+        payload, size = bz2.compress(data[start:start + dlen]), dlen
+    record = _ros1_header([(b"op", b"\x05"), (b"compression", b"bz2"), (b"size", struct.pack("<I", size))]) + \
+        struct.pack("<I", len(payload)) + payload
+    end = start + dlen
+    delta = len(record) - (end - pos)
+    out = bytearray(data[:pos] + record + data[end:])
+
+    def moved(offset: int) -> None:   # a uint64 file position at ``offset``, past the chunk: shifted
+        (value,) = struct.unpack_from("<Q", out, offset)
+        if value > pos:
+            struct.pack_into("<Q", out, offset, value + delta)
+
+    for rpos, rfields, _, _ in ros1_records(bytes(out)):
+        op = rfields.get(b"op", (0, b""))[1]
+        if op == b"\x03" and b"index_pos" in rfields:
+            moved(rfields[b"index_pos"][0])
+        elif op == b"\x06" and b"chunk_pos" in rfields:
+            moved(rfields[b"chunk_pos"][0])
+    return bytes(out)
+
+
 #: Mutations that apply to every file kind.
 GENERIC: dict[str, Mutation] = {
     "truncate": truncate, "byte_flip": byte_flip, "field_count": field_count, "nan_inf": nan_inf, "huge": huge,
@@ -333,5 +616,10 @@ GENERIC: dict[str, Mutation] = {
 YAML: dict[str, Mutation] = {"alias_bomb": alias_bomb, "deep_nesting": deep_nesting, "yaml_tag": yaml_tag,
                              "markup_text": markup_text, "csv_formula": csv_formula}
 #: Mutations of MCAP files.
-MCAP: dict[str, Mutation] = {"crc_refreshed": crc_refreshed, "outside_chunks": outside_chunks}
-MUTATIONS: dict[str, Mutation] = {**GENERIC, **YAML, **MCAP}
+MCAP: dict[str, Mutation] = {"crc_refreshed": crc_refreshed, "outside_chunks": outside_chunks,
+                             "mcap_claimed_size": mcap_claimed_size, "zstd_claim": zstd_claim, "zstd_bomb": zstd_bomb}
+#: Mutations of ROS1 bags.
+ROS1: dict[str, Mutation] = {"ros1_chunk_size": ros1_chunk_size, "ros1_bz2_bomb": ros1_bz2_bomb}
+#: Mutations of a store's metadata (`zarr.json`).
+STORE: dict[str, Mutation] = {"store_claim": store_claim, "store_names": store_names}
+MUTATIONS: dict[str, Mutation] = {**GENERIC, **YAML, **MCAP, **ROS1, **STORE}
