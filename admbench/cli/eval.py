@@ -187,7 +187,11 @@ def plural(n: int, noun: str) -> str:
 def _tables(spec_path: Path, out: Path | None, fmt: str, reported: bool, plot: Path | None,
             plot_format: str = "png", plot_mode: str | None = None) -> None:
     from admbench.eval import tables as tb
+    from admbench.output_paths import refuse_overlap
 
+    for folder in (out, plot):   # never written through a link, never onto the spec
+        if folder is not None:
+            refuse_overlap(folder, [spec_path])
     plots: list = []
     built, rendered = tb.render_tables(spec_path, out, fmt, include_reported=reported, plot_dir=plot,
                                        plot_format=plot_format, plot_mode=plot_mode, plots=plots)

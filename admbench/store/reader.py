@@ -152,7 +152,17 @@ class Store:
 
     def sequences(self) -> list[str]:
         """Sequence names in the order they were written."""
-        return [name for name in self.attrs.get("sequences", []) if name in self.root]
+        return [name for name in self.attrs.get("sequences", []) if self._has_group(name)]
+
+    def _has_group(self, name: str) -> bool:
+        """Whether the root holds the group ``name``; a group whose zarr.json cannot be read is a StoreError."""
+        try:
+            return name in self.root
+        except Exception as exc:  # noqa: BLE001 - zarr's JSON, Unicode, type and validation errors alike
+            why = (str(exc).splitlines() or [""])[0][:120]
+            raise StoreError(f"{self.path}: sequence {name}: its zarr.json cannot be read ({type(exc).__name__}: "
+                             f"{why}); the store is damaged, rebuild it with `admbench preprocess "
+                             "--overwrite`") from None
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.sequences())

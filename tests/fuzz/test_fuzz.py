@@ -23,26 +23,8 @@ CASES = plan(seed=0, per_kind=2, every_mutation=True)
 
 #: (kind, mutation) of the subset that fails today, and how (fixes belong in admbench/, then the entry goes).
 KNOWN: dict[tuple[str, str], str] = {
-    ("checkpoint", "subdir_link"): "unsafe: predict reuses an output folder whose trajectories/ (ground_truth/, "
-                                   "router_weights/) is a symbolic link and writes through it (outside/c.txt)",
-    ("times", "out_inside_input"): "unsafe: preprocess kitti -o inside the odometry dataset folder writes the store "
-                                   "there instead of refusing an output inside an input",
-    ("mcap", "out_inside_input"): "unsafe: preprocess rosbag -o inside the bag folder it reads writes the store there",
-    ("config_yaml", "out_inside_input"): "unsafe: train --out inside the input store writes the run folder into "
-                                         "store.zarr/",
-    ("results_spec", "out_link_input"): "unsafe: eval --table --out follows a link to an input folder and writes "
-                                        "the tables into poses/",
     ("results_spec", "out_inside_input"): "unsafe: eval --table --out inside an input folder (poses/) is written; "
                                           "if that is intended, give the kind new_inside",
-    ("store_sequence", "byte_flip"): "traceback: a sequence zarr.json that is not JSON escapes as JSONDecodeError",
-    ("store_sequence", "field_count"): "traceback: a sequence zarr.json that is not JSON escapes as JSONDecodeError",
-    ("store_array", "field_count"): "traceback: an array zarr.json whose chunk_shape has another rank than its "
-                                    "shape escapes as zarr's ValueError",
-    ("store_array", "nan_inf"): "traceback: an array zarr.json that is not JSON escapes as JSONDecodeError",
-    ("mcap", "zstd_bomb"): "traceback (memory): a zstd frame without a content size passes the chunk check and "
-                           "rosbags inflates all 768 MiB before the chunk's size is compared",
-    ("ros1_bag", "ros1_bz2_bomb"): "traceback (memory): a chunk of 64 concatenated bz2 streams passes the bz2 check "
-                                   "(it stops at the first stream's end) and rosbags inflates all 768 MiB",
 }
 
 

@@ -21,6 +21,8 @@ from admbench.errors import InputError
 MAX_CHUNK_BYTES = 256 * 2**20
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _ROS1_MAGIC = b"#ROSBAG V2.0\n"
+#: Bytes inflated at a time while counting a chunk's size (memory stays at this, not at the limit).
+_PIECE = 16 << 20
 #: Bytes of a record header field list read from a ROS1 bag (real headers are under 200 bytes).
 _MAX_ROS1_HEADER = 1 << 16
 
@@ -115,19 +117,41 @@ class _Records:
             left -= len(piece)
             yield piece
 
+    def reader(self):
+        """A file-like object over the records (what zstandard's stream reader reads from)."""
+        pieces, buffer = self.pieces(), [b""]
+
+        class _Reader:
+            def read(self, size: int = -1) -> bytes:
+                while size < 0 or len(buffer[0]) < size:
+                    more = next(pieces, None)
+                    if more is None:
+                        break
+                    buffer[0] += more
+                take = buffer[0] if size < 0 else buffer[0][:size]
+                buffer[0] = buffer[0][len(take):]
+                return take
+
+        return _Reader()
+
 
 def _stream_zstd(f: Path, offset: int, records: _Records | None) -> None:
-    """A zstd frame that does not say its size: inflate it in pieces (never holding more than one), up to the limit."""
+    """A zstd frame that does not say its size: inflate it in pieces of `_PIECE` (never more in memory), up to
+    the limit."""
     import zstandard
 
     if records is None:
         return
-    inflate, out = zstandard.ZstdDecompressor().decompressobj(), 0
+    out = 0
     try:
-        for piece in records.pieces():
-            out += len(inflate.decompress(piece))
-            if out > MAX_CHUNK_BYTES:
-                raise _too_big(f, offset, "inflates to more than", MAX_CHUNK_BYTES)
+        with zstandard.ZstdDecompressor().stream_reader(records.reader(), read_across_frames=True) as inflate:
+            while True:
+                piece = inflate.read(_PIECE)
+                if not piece:
+                    return
+                out += len(piece)
+                if out > MAX_CHUNK_BYTES:
+                    raise _too_big(f, offset, "inflates to more than", MAX_CHUNK_BYTES)
     except zstandard.ZstdError:
         return   # damaged: rosbags reports it
 
@@ -167,10 +191,6 @@ def _check_ros1(fh: BinaryIO, f: Path) -> None:
             if fields.get(b"compression") == b"bz2":   # bz2 has no size in its header: inflate up to the limit
                 _check_bz2(fh, f, offset, data_len)
         fh.seek(data_start + data_len)
-
-
-#: Bytes inflated at a time while counting a bz2 chunk's size (memory stays at this, not at the limit).
-_PIECE = 16 << 20
 
 
 def _check_bz2(fh: BinaryIO, f: Path, offset: int, data_len: int) -> None:
