@@ -111,7 +111,8 @@ def test_sequence_03_without_raw_data(real_fixtures, tmp_path, capsys):
     root = odometry_tree(real_fixtures, tmp_path)
     (root / "sequences/00").rename(root / "sequences/03")
     (root / "poses/00.txt").rename(root / "poses/03.txt")
-    args = ["preprocess", "kitti", str(root), "-s", "03", "--raw", str(tmp_path), "--no-progress"]
+    (tmp_path / "raw").mkdir()   # a raw root without the drive of 03 (the stores are written beside it, not in it)
+    args = ["preprocess", "kitti", str(root), "-s", "03", "--raw", str(tmp_path / "raw"), "--no-progress"]
     assert main([*args, "-o", str(tmp_path / "a.zarr")]) == 2
     err = capsys.readouterr().err
     assert "sequence 03 has no raw data" in err and "--allow-missing-imu" in err
