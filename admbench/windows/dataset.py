@@ -298,11 +298,12 @@ class WindowDataset(Dataset):
         aug = self.augment
         if rng is None:
             return raw
+        from admbench.degrade import camera, lidar  # every fault lives in the degradation package
+
         if sensor == "lidar" and aug.lidar_max_range and rng.random() < aug.lidar_attenuation_prob:
-            far = np.linalg.norm(raw[:, 3:6], axis=1, keepdims=True) > aug.lidar_max_range
-            raw = np.where(far, 0.0, raw).astype(np.float32)
+            raw = lidar.range_limit(raw, aug.lidar_max_range)
         if sensor == "rgb" and aug.image_darken_prob and rng.random() < aug.image_darken_prob:
-            raw = raw * np.float32(aug.image_darken)
+            raw = camera.dark(raw, aug.image_darken)
         return raw
 
     def _degrade_normalised(self, sensor: str, x: np.ndarray, flag: np.ndarray,
@@ -313,8 +314,10 @@ class WindowDataset(Dataset):
             return x, flag
         if aug.sensor_dropout and len(self.sensors) > 1 and rng.random() < aug.sensor_dropout:
             return np.zeros_like(x), np.zeros_like(flag)
-        if sensor == "imu" and aug.imu_noise:
-            x = x + rng.normal(0.0, aug.imu_noise, size=x.shape).astype(np.float32)
+        if sensor == "imu" and aug.imu_noise:   # on the normalised samples, as `data.augment.imu_noise` says
+            from admbench.degrade.imu import noise_all_axes
+
+            x = noise_all_axes(x, aug.imu_noise, rng)
         return x, flag
 
 
