@@ -118,6 +118,8 @@ def eval_command(
     est_times: Path | None = typer.Option(None, "--est-times", help="Frame times of KITTI-format estimates, "
                                              "as --gt-times."),
     json_path: Path | None = typer.Option(None, "--json", help="Write results as JSON (atomically)."),
+    trust_unhashed: bool = typer.Option(False, "--trust-unhashed", help="Score admbench prediction folders whose "
+                                        "completion record has no file hashes (an older admbench; not verified)."),
     table: Path | None = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
     out: Path | None = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
     fmt: str = typer.Option("all", "--format", help="With --table: md, latex, csv or all."),
@@ -154,7 +156,7 @@ def eval_command(
     report = evaluate_folders(EvalRequest(
         predictions=tuple(predictions), gt=gt, sequences=tuple(wanted or ()), align=align, rpe_delta=rpe_delta,
         rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset, gt_times=gt_times, est_times=est_times,
-        names=tuple(comma_list(name)), save_results=save_results))
+        names=tuple(comma_list(name)), save_results=save_results, trust_unhashed=trust_unhashed))
     _report(report, plot, plot_format, plot_mode, save_results, json_path)
 
 

@@ -46,6 +46,7 @@ class EvalRequest:
     est_times: Path | None = None        #: frame times of KITTI-format estimates
     names: tuple[str, ...] = ()             #: run names (evo `est_name`, plot legends); empty: the defaults
     save_results: Path | None = None     #: a folder `save_evo_results` will fill: refused before any work
+    trust_unhashed: bool = False            #: score prediction folders whose record has no file hashes
     #: unless it is empty, absent or an earlier `--save-results` folder
 
 
@@ -85,7 +86,7 @@ def evaluate_folders(request: EvalRequest) -> EvalReport:
     from admbench.eval.run_names import run_names
     from admbench.predict import folder as pf
 
-    sources = pf.resolve_sources(request.predictions)
+    sources = pf.resolve_sources(request.predictions, trust_unhashed=request.trust_unhashed)
     names_given = run_names(sources, list(request.names))
     gt = _ground_truth_path(sources, request.gt)
     inputs = [s.given for s in sources] + [gt]

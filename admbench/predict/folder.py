@@ -208,13 +208,19 @@ def trajectory_names(folder: str | Path) -> list[str]:
                   if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts))
 
 
-def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int | None = None) -> PredictionSource:
-    """A prediction folder's trajectories, refused unless its completion record is there and matches the files."""
+def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int | None = None,
+                               trust_unhashed: bool = False) -> PredictionSource:
+    """A prediction folder's trajectories, refused unless its completion record is there and matches the files
+    (a record without file hashes only with ``trust_unhashed``: its files cannot be verified)."""
     record = read_record(folder)
     if record is None:
         raise PredictionFolderError(f"{folder}: incomplete prediction folder (no completion record {RECORD}: "
                                     "`admbench predict` was interrupted or is still running); rerun the same "
                                     "predict command")
+    if not record.get("sha256") and not trust_unhashed:
+        raise PredictionFolderError(f"{folder / RECORD}: the completion record holds no file hashes (written by an "
+                                    "older admbench, or edited), so its trajectories cannot be verified; rerun the "
+                                    "predict command, or pass --trust-unhashed to score them as they are")
     traj = folder / TRAJECTORIES
     listed = [str(s) for s in record["sequences"]]
     present = trajectory_names(traj) if traj.is_dir() else []
@@ -225,7 +231,7 @@ def _checked_prediction_folder(folder: Path, given: Path, label: str, seed: int 
             [f"not predicted by its run: {', '.join(extra)}"] if extra else [])
         raise PredictionFolderError(f"{traj}: does not match its completion record {folder / RECORD} (sequences "
                                     f"{', '.join(listed)}): {'; '.join(parts)}")
-    for relative, digest in (record.get("sha256") or {}).items():  # records written before hashes have none
+    for relative, digest in (record.get("sha256") or {}).items():
         path = folder / relative
         if not path.is_file() or file_sha256(path) != digest:
             raise PredictionFolderError(f"{path}: {'differs from' if path.is_file() else 'missing, unlike'} the "
@@ -240,7 +246,7 @@ def _is_seed_set(path: Path) -> bool:
     return kind == SET_KIND or (kind is None and (path / SEEDS_FILE).is_file())
 
 
-def resolve_source(path: str | Path, label: str | None = None) -> list[PredictionSource]:
+def resolve_source(path: str | Path, label: str | None = None, trust_unhashed: bool = False) -> list[PredictionSource]:
     """The runs behind one path: one for a prediction folder / trajectory folder, one per seed for a seed set."""
     path = Path(path)
     if not path.is_dir():
@@ -259,14 +265,14 @@ def resolve_source(path: str | Path, label: str | None = None) -> list[Predictio
             name = f"seed-{seed}" if label is None else f"{label}/seed-{seed}"
             if output_kind(folder) != KIND:
                 raise PredictionFolderError(f"{folder}: seed {seed} of {path} is not a prediction folder")
-            out.append(_checked_prediction_folder(folder, path, name, seed))
+            out.append(_checked_prediction_folder(folder, path, name, seed, trust_unhashed))
         return out
     name = label if label is not None else (
         (path.parent.name if path.name == TRAJECTORIES else path.name) or "prediction")
     if output_kind(path) == KIND:
-        return [_checked_prediction_folder(path, path, name)]
+        return [_checked_prediction_folder(path, path, name, trust_unhashed=trust_unhashed)]
     if path.name == TRAJECTORIES and output_kind(path.parent) == KIND:
-        return [_checked_prediction_folder(path.parent, path, name)]
+        return [_checked_prediction_folder(path.parent, path, name, trust_unhashed=trust_unhashed)]
     for folder in (path, path.parent) if path.name == TRAJECTORIES else (path,):
         if _holds_admbench_record(folder):
             raise PredictionFolderError(f"{folder / MARKER}: missing or damaged (or of another kind), though "
@@ -284,7 +290,7 @@ def _holds_admbench_record(folder: Path) -> bool:
     return isinstance(record, dict) and "admbench_predictions" in record
 
 
-def resolve_sources(paths: Sequence[str | Path]) -> list[PredictionSource]:
+def resolve_sources(paths: Sequence[str | Path], trust_unhashed: bool = False) -> list[PredictionSource]:
     """Every run behind ``paths`` (labels made unique); one path that is a seed set gives `seed-N` labels."""
     paths = [Path(p) for p in paths]
     if not paths:
@@ -292,7 +298,7 @@ def resolve_sources(paths: Sequence[str | Path]) -> list[PredictionSource]:
     sources: list[PredictionSource] = []
     for path in paths:
         sources += resolve_source(path, None if len(paths) == 1 or not _is_seed_set(path) else
-                                  (path.name or str(path)))
+                                  (path.name or str(path)), trust_unhashed=trust_unhashed)
     seen: dict[str, int] = {}
     unique = []
     for s in sources:

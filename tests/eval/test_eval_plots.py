@@ -39,7 +39,7 @@ def prediction_folder(root, name: str, poses: dict, dataset: str, run: str = "ru
                           "poses": {s: len(p) for s, p in poses.items()},
                           "stores": [{"path": "/gone.zarr", "dataset": dataset,
                                       "content_hash": dict.fromkeys(poses, "h")}],
-                          "request": {"degrade": []}})
+                          "request": {"degrade": []}, "sha256": pf.content_digests(out, list(poses))})
     return out
 
 

@@ -33,7 +33,8 @@ def make_prediction_folder(out, seed: int = 1, sequences=tuple(SEQS), record: bo
     if record:
         pf.write_record(out, {"checkpoint": request["checkpoint"]["path"], "checkpoint_identity": request["checkpoint"],
                               "sequences": list(sequences), "poses": {s: SEQS[s] for s in sequences},
-                              "frames": sum(SEQS[s] - 1 for s in sequences)})
+                              "frames": sum(SEQS[s] - 1 for s in sequences),
+                              "sha256": pf.content_digests(out, list(sequences))})
     return out
 
 
@@ -78,7 +79,12 @@ def test_files_other_than_the_record_lists_are_refused(tmp_path, capsys):
     lines = (out / "trajectories" / "05.txt").read_text().splitlines()
     (out / "trajectories" / "05.txt").write_text("\n".join(lines[:-5]) + "\n")
     assert main(["eval", str(out)]) == 2
-    assert "295 poses, its completion record" in _one_line(capsys)
+    assert "05.txt: differs from the file its completion record" in _one_line(capsys)   # its hash, first
+    record = json.loads((out / "predict_summary.json").read_text())
+    del record["sha256"]
+    (out / "predict_summary.json").write_text(json.dumps(record))
+    assert main(["eval", str(out), "--trust-unhashed"]) == 2
+    assert "295 poses, its completion record" in _one_line(capsys)   # the pose count, without hashes
 
 
 def test_sequences_not_in_the_record_are_named(tmp_path, capsys):
@@ -268,3 +274,17 @@ def test_a_damaged_marker_beside_an_admbench_record_is_named(tmp_path, capsys):
         for given in (out, out / "trajectories"):
             assert main(["eval", str(given), "--gt", str(out / "ground_truth")]) == 2
             assert f"{out / 'admbench_output.json'}: missing or damaged" in _one_line(capsys)
+
+
+def test_a_record_without_file_hashes_is_refused_unless_trusted(tmp_path, capsys):
+    """An admbench prediction whose record lost its hashes cannot be verified: refused, or scored when trusted."""
+    import json
+
+    out = make_prediction_folder(tmp_path / "p")
+    record = json.loads((out / "predict_summary.json").read_text())
+    del record["sha256"]
+    (out / "predict_summary.json").write_text(json.dumps(record))
+    assert main(["eval", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "holds no file hashes" in err and "--trust-unhashed" in err, err
+    assert main(["eval", str(out), "--trust-unhashed"]) == 0

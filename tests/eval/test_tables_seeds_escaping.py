@@ -36,7 +36,7 @@ def _prediction(out, scale: float):
     for seq, n in SEQS.items():
         write_kitti(out / "trajectories" / f"{seq}.txt", _drive(n, scale))
         write_kitti(out / "ground_truth" / f"{seq}.txt", _drive(n))
-    pf.write_record(out, {"sequences": list(SEQS), "poses": dict(SEQS)})
+    pf.write_record(out, {"sequences": list(SEQS), "poses": dict(SEQS), "sha256": pf.content_digests(out, list(SEQS))})
     return out
 
 
