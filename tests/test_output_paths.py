@@ -208,3 +208,14 @@ def test_a_store_whose_sequence_metadata_is_not_json_is_one_line(tmp_path, capsy
     assert main(["inspect", str(store), "--check"]) != 0
     err = capsys.readouterr().err
     assert "sequence a: its metadata" in err and "Traceback" not in err, err
+
+
+def test_an_empty_eval_name_is_refused(tmp_path, capsys):
+    from admbench.eval import write_kitti
+    from tests.curves import curve
+
+    gt, pred = tmp_path / "poses", tmp_path / "pred"
+    write_kitti(gt / "05.txt", curve(120))
+    write_kitti(pred / "05.txt", curve(120, seed=1, noise=0.05))
+    assert main(["eval", str(pred), "--gt", str(gt), "--name", ""]) == 2
+    assert "--name: give one non-empty name per run" in capsys.readouterr().err

@@ -156,7 +156,7 @@ def eval_command(
     report = evaluate_folders(EvalRequest(
         predictions=tuple(predictions), gt=gt, sequences=tuple(wanted or ()), align=align, rpe_delta=rpe_delta,
         rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset, gt_times=gt_times, est_times=est_times,
-        names=tuple(comma_list(name)), save_results=save_results, trust_unhashed=trust_unhashed))
+        names=_names(name), save_results=save_results, trust_unhashed=trust_unhashed))
     _report(report, plot, plot_format, plot_mode, save_results, json_path)
 
 
@@ -179,6 +179,15 @@ def _report(report, plot: Path | None, plot_format: str, plot_mode: str | None,
     if json_path is not None:
         write_output_file(json_path, json_io.dumps(document, indent=2) + "\n", "--json")
         typer.echo(f"wrote {json_path}")
+
+
+def _names(name) -> tuple[str, ...]:
+    """`--name` values; one that is given but empty is an error (it would silently mean: the default names)."""
+    given = [name] if isinstance(name, str) else list(name or [])
+    names = tuple(comma_list(name)) if given else ()
+    if given and (not names or any(not part.strip() for g in given for part in str(g).split(","))):
+        raise ConfigError("--name: give one non-empty name per run (comma list); the value given is empty")
+    return names
 
 
 def plural(n: int, noun: str) -> str:

@@ -48,6 +48,7 @@ def _too_big(f: Path, offset: int, what: str, size: int) -> InputError:
 
 
 def _check_mcap(fh: BinaryIO, f: Path) -> None:
+    size = fh.seek(0, 2)
     fh.seek(8)
     while True:
         offset = fh.tell()
@@ -56,6 +57,8 @@ def _check_mcap(fh: BinaryIO, f: Path) -> None:
             return
         op, length = struct.unpack("<BQ", head)
         body = offset + 9
+        if body + length > size:
+            return   # a record running past the end: truncated or damaged, which rosbags reports
         if op == 0x06:   # Chunk: start, end (uint64), uncompressed size (uint64), CRC (uint32), compression, records
             fixed = fh.read(32)
             if len(fixed) < 32:
@@ -167,6 +170,7 @@ def _ros1_fields(data: bytes) -> dict[bytes, bytes]:
 
 
 def _check_ros1(fh: BinaryIO, f: Path) -> None:
+    size = fh.seek(0, 2)
     fh.seek(13)
     while True:
         offset = fh.tell()
@@ -183,6 +187,8 @@ def _check_ros1(fh: BinaryIO, f: Path) -> None:
             return
         (data_len,) = struct.unpack("<I", raw)
         data_start = fh.tell()
+        if data_start + data_len > size:
+            return   # a record running past the end: rosbags reports it
         if fields.get(b"op") == b"\x05":   # Chunk: `size` is the uncompressed size
             size_field = fields.get(b"size", b"")
             claimed = struct.unpack("<I", size_field)[0] if len(size_field) == 4 else 0
