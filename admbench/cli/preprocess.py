@@ -115,7 +115,8 @@ def run_store(spec, out: Path, params: dict[str, Any], *, workers: int, resume: 
 def kitti(
     odometry_root: Path = typer.Argument(..., help="KITTI odometry 'dataset' folder (sequences/, poses/)."),
     out: Path = OUT,
-    raw: Path | None = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_XXXX_{sync,extract})."),
+    raw: Path | None = typer.Option(None, "--raw", help="KITTI raw root (DATE/DATE_drive_NNNN_{sync,extract}, NNNN "
+                                     "the drive number)."),
     sequences: list[str] | None = sequences_option("Comma list, e.g. 00,05 (default: all with poses)."),
     seq: list[str] | None = seq_alias(),
     sequence: list[str] | None = sequence_alias(),
