@@ -34,6 +34,8 @@ from admbench.store.splits import split_sequences
 
 #: The classical IMU reference's name in the summary and tables (`admbench.baseline.imu_strapdown`).
 IMU_REFERENCE = "IMU strapdown (ground-truth start)"
+#: The model's priors alone (`admbench.baseline.gyro_scan`): what the learned row starts from.
+PRIORS_REFERENCE = "gyro + scan alignment (no learning)"
 
 #: Importable from here as ever (scripts and tests use them); they live in `admbench.demo_analyses` and
 #: `admbench.store.splits`.
@@ -376,9 +378,10 @@ def _baselines(c: _Demo) -> None:
     from admbench.baseline.demo_step import run_demo_kiss_icp
 
     s, out = c.s, c.out
-    c.start("zero-motion, constant-velocity and IMU strapdown baselines; KISS-ICP on the held-out LiDAR scans")
+    c.start("zero-motion, constant-velocity, IMU strapdown and gyro + scan alignment baselines; KISS-ICP on the "
+            "held-out LiDAR scans")
     if all((out / "predictions" / f"kiss_icp_{d}" / "config.yaml").is_file() for d in ("kitti", "carla")):
-        c.steps.reused()  # KISS-ICP is the step's cost; the two analytic baselines are recomputed in milliseconds
+        c.steps.reused()  # KISS-ICP is the step's cost; the other baselines are recomputed in seconds
     _write_baselines(out, c.store_kitti, c.store_kitti_test, s.kitti_train, s.kitti_test)
     c.kiss_icp = run_demo_kiss_icp(out, c.raw_kitti_test / "odometry" / "dataset", c.raw_carla, s.kitti_test,
                                    s.carla_test)
@@ -404,7 +407,8 @@ def _summary(c: _Demo) -> None:
     results = heldout_results({f"ADM-Fusion {s.finetune_sensors}": pred_kitti / "trajectories",
                                "zero motion": out / "predictions" / "zero_motion",
                                "constant velocity": out / "predictions" / "constant_velocity",
-                               IMU_REFERENCE: out / "predictions" / "imu_strapdown"},
+                               IMU_REFERENCE: out / "predictions" / "imu_strapdown",
+                               PRIORS_REFERENCE: out / "predictions" / "gyro_scan"},
                               pred_kitti / "ground_truth", s.kitti_test)
     camera_weights = routing_by_condition(c.pred_carla / "router_weights", c.carla_seqs, "rgb")
     c.summary = summary = _summary_record(c, results, camera_weights)
@@ -495,6 +499,7 @@ def run_demo(out: Path, settings: DemoSettings | None = None, log: Callable[[str
 
 def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tuple[str, ...],
                      test: tuple[str, ...]) -> None:
+    from admbench.baseline.gyro_scan import gyro_scan_sequence
     from admbench.baseline.imu_strapdown import strapdown_sequence
     from admbench.eval.trajectory_io import prediction_file, write_kitti
     from admbench.store import open_store
@@ -510,3 +515,4 @@ def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tupl
                     baselines.constant_velocity(gt, step))
         write_kitti(prediction_file(out / "predictions" / "imu_strapdown", q),
                     strapdown_sequence(store[q], store.attrs.get("dataset")).poses)
+        write_kitti(prediction_file(out / "predictions" / "gyro_scan", q), gyro_scan_sequence(store[q], store.attrs).poses)

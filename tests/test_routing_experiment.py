@@ -9,9 +9,9 @@ the ratio below 1 (2.6x margin over the worst seed) rather than the seed-0 value
 IMU weight needs a model that relies on the IMU; it is asserted on the demo's pretrained and fine-tuned model
 (tests/test_demo.py, from the spread over seeds and CPU kernel settings in docs/model.md).
 
-These figures were measured without the gyro prior (`model.imu_prior: none`, tiny's form before it took the
-prior), and the test runs that form: with the prior the degraded gyro is the rotation itself, a different
-experiment, not measured over seeds here."""
+These figures were measured without the gyro and scan priors (`model.imu_prior: none`, `model.lidar_prior: none`,
+tiny's form before it took them), and the test runs that form: with the priors the degraded gyro is the rotation
+itself, a different experiment, not measured over seeds here."""
 
 import json
 
@@ -51,7 +51,7 @@ def test_degradation_trained_twin_is_the_robust_one(store, tmp_path):
     out = tmp_path / "exp"
     assert main(["experiment", "routing", str(store), str(out), "--train-sequences", "00,01,02",
                  "--test-sequences", "05", "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12",
-                 "--set", "model.imu_prior=none"]) == 0   # the form the figures above were measured with
+                 "--set", "model.imu_prior=none", "--set", "model.lidar_prior=none"]) == 0   # the form measured above
     res = json.loads((out / "routing.json").read_text())
     head = res["headline"]
     # measured gap ratio 0.02-0.38 over seeds 0-2 (module docstring): the twin moves less, with margin

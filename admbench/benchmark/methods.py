@@ -148,6 +148,49 @@ class ImuStrapdown(Method):
         return Prediction(poses, gt)
 
 
+class GyroScan(Method):
+    """The model's two priors alone (`admbench.baseline.gyro_scan`): gyro rotation, scan-alignment translation, on
+    the store's LiDAR images and IMU windows degraded as the learned model's inputs are."""
+
+    key, label, sensors = "gyro-scan", "gyro + scan alignment (no learning)", ("lidar", "imu")
+    note = ("each step: the gyro's integrated rotation and the translation of a point-to-plane alignment of its two "
+            "scans (the learned model's priors), chained from the ground truth's frame 0; degraded as the model's "
+            "inputs")
+
+    def predict(self, job: Job, replicate: str) -> Prediction:
+        from admbench.baseline.gyro_scan import gyro_scan_from_arrays
+        from admbench.degrade import conditions
+        from admbench.degrade.context import context_of
+        from admbench.store import open_store
+
+        store = open_store(job.store, verify=False)
+        poses, gt = {}, {}
+        for q in job.sequences:
+            view = store[q]
+            params = (store.attrs.get("params") or {}).get("lidar") or {}
+            ctx = context_of(view, job.condition_seed, params)
+            frames = np.arange(len(view))
+            flags = {}
+            for sensor, valid_name in (("lidar", "lidar_valid"), ("imu", "imu_valid")):
+                ok = view.read(valid_name).astype(bool) if valid_name in view else np.ones(len(view), bool)
+                gone = conditions.masked_frames(job.condition, job.severity, sensor, ctx)
+                flags[sensor] = ok if gone is None else ok & ~gone
+            lidar = conditions.apply(job.condition, job.severity, "lidar", view.read("lidar").astype(np.float32),
+                                     frames, ctx)
+            imu = conditions.apply(job.condition, job.severity, "imu", view.read("imu").astype(np.float32), frames,
+                                   ctx)
+            gt[q] = view.read("pose")
+            poses[q] = gyro_scan_from_arrays(view, store.attrs, lidar, flags["lidar"], imu, flags["imu"]).poses
+        return Prediction(poses, gt)
+
+
+def _has(store: Path, *arrays: str) -> bool:
+    from admbench.store import open_store
+
+    s = open_store(store, verify=False)
+    return all(a in s[q] for q in s.sequences() for a in arrays)
+
+
 def _kiss(inputs: Inputs) -> list[Method]:
     return [KissIcpImages()]
 
@@ -182,6 +225,7 @@ FACTORIES: dict[str, Callable[[Inputs], list[Method]]] = {
     "kiss-icp": _kiss,
     "kiss-icp-raw": _kiss_raw,
     "imu-strapdown": lambda inputs: [ImuStrapdown()] if _has_imu(inputs.store) else [],
+    "gyro-scan": lambda inputs: [GyroScan()] if _has(inputs.store, "lidar", "imu") else [],
     "constant-velocity": lambda inputs: [ConstantVelocity(inputs.prior_store, inputs.store)],
     "zero-motion": lambda inputs: [ZeroMotion()],
 }

@@ -23,6 +23,9 @@ RESNET_DEPTHS = (18, 34)
 #: `model.imu_prior`: none = the heads predict the whole motion (the paper); gyro = the rotation head predicts a
 #: correction to the step's integrated gyro rotation (`admbench.windows.gyro_prior`), a physics prior.
 IMU_PRIORS = ("none", "gyro")
+#: `model.lidar_prior`: none = the translation head predicts the whole translation (the paper); scan = a correction to
+#: the translation that aligning the step's two scans gives (`admbench.windows.scan_alignment`), a geometric prior.
+LIDAR_PRIORS = ("none", "scan")
 #: A model size is at most this (the paper's widest layer is 1024).
 MODEL_INT_MAX = 8192
 
@@ -87,6 +90,10 @@ class ModelConfig(MappingSection):
                              "correction to the step's integrated gyro rotation (a physics prior; where the IMU is "
                              "among the sensors)",
                              choices=IMU_PRIORS)
+    lidar_prior: str = setting("none", "none: the translation head predicts the whole translation (the paper); scan: "
+                               "a correction to the translation that aligning the step's two LiDAR scans gives "
+                               "(point-to-plane ICP on the stored images; a geometric prior; where the LiDAR is "
+                               "among the sensors)", choices=LIDAR_PRIORS)
     translation_unit: float = setting(1.0, "The translation head predicts motion / this (metres).")
     rotation_unit: float = setting(1.0, "The rotation head predicts motion / this (radians).")
 

@@ -27,3 +27,6 @@ model:
   # (admbench.windows.gyro_prior). Measured on the demo (seed 0): held-out r_rel 11.2 -> 0.23 deg/100 m, the gyro's
   # own floor 0.22; t_rel 12.0 -> 7.6 % (docs/model.md, "What the model learns")
   imu_prior: gyro
+  # a geometric prior, admbench's not the paper's: the translation head corrects the translation that aligning the
+  # step's two LiDAR scans gives (admbench.windows.scan_alignment; docs/model.md, "What the model learns")
+  lidar_prior: scan

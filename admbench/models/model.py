@@ -135,9 +135,11 @@ class ADMFusion(nn.Module):
 
     # ---- temporal + fusion ----------------------------------------------------------------------
     def forward_features(self, feats: torch.Tensor, valid: torch.Tensor,
-                         gyro_rotation: torch.Tensor | None = None) -> dict[str, Any]:
+                         gyro_rotation: torch.Tensor | None = None,
+                         scan_translation: torch.Tensor | None = None) -> dict[str, Any]:
         """Step features (B, T, S, d) and validity (B, T, S) -> the model's outputs; with `model.imu_prior: gyro`
-        also the steps' integrated gyro rotations (B, T, 3, 3), which the rotation head corrects."""
+        also the steps' integrated gyro rotations (B, T, 3, 3), which the rotation head corrects, with
+        `model.lidar_prior: scan` the steps' scan translations (B, T, 3), which the translation head corrects."""
         feats = torch.where(valid.unsqueeze(-1), feats, self.missing.to(feats.dtype))
         feats = torch.stack([self.temporal[name](feats[:, :, s]) for s, name in enumerate(self.sensors)], dim=2)
         z_t, w_t = self.branch_translation(feats, valid)
@@ -147,8 +149,11 @@ class ADMFusion(nn.Module):
         euler = self.head_rotation(h_r) * self.config.rotation_unit
         if self.config.imu_prior == "gyro" and "imu" in self.sensors:
             euler = self.apply_gyro_prior(euler, gyro_rotation, valid[..., self.sensors.index("imu")])
+        translation = self.head_translation(h_t) * self.config.translation_unit
+        if self.config.lidar_prior == "scan" and "lidar" in self.sensors:
+            translation = self.apply_scan_prior(translation, scan_translation, valid[..., self.sensors.index("lidar")])
         return {
-            "translation": self.head_translation(h_t) * self.config.translation_unit,
+            "translation": translation,
             "euler": euler,
             "weights": {"translation": w_t, "rotation": w_r},
             "sensors": list(self.sensors),
@@ -168,6 +173,19 @@ class ADMFusion(nn.Module):
         prior = torch.where(imu_valid[..., None, None], gyro_rotation.to(correction.dtype), eye)
         return torch_se3.matrix_to_euler(prior @ torch_se3.euler_to_matrix(correction))
 
+    @staticmethod
+    def apply_scan_prior(correction: torch.Tensor, scan_translation: torch.Tensor | None,
+                         lidar_valid: torch.Tensor) -> torch.Tensor:
+        """Translation (B, T, 3) = t_scan + correction; an invalid LiDAR step's prior is zero."""
+        if scan_translation is None:
+            raise InputError("model.lidar_prior is scan, but the batch has no 'scan_translation' (B, T, 3) "
+                             "(admbench.windows.scan_alignment; the store needs the LiDAR's extrinsic)")
+        if tuple(scan_translation.shape) != tuple(correction.shape):
+            raise InputError(f"scan_translation has shape {tuple(scan_translation.shape)}, "
+                             f"expected {tuple(correction.shape)}")
+        prior = torch.where(lidar_valid[..., None], scan_translation.to(correction.dtype), 0.0)
+        return prior + correction
+
     def forward(self, batch: Mapping[str, Any]) -> dict[str, Any]:
         feats, valid = self.encode_window(batch)
-        return self.forward_features(feats, valid, batch.get("gyro_rotation"))
+        return self.forward_features(feats, valid, batch.get("gyro_rotation"), batch.get("scan_translation"))

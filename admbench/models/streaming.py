@@ -32,14 +32,14 @@ class StreamingADMFusion:
     def reset(self) -> None:
         """Forget all cached frames (start of a new sequence)."""
         self._prev: dict[str, torch.Tensor] = {}
-        self._steps: deque[tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]] = deque(maxlen=self.window)
+        self._steps: deque[tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor | None]] = deque(maxlen=self.window)
         self.frames_seen = 0
 
     @torch.no_grad()
     def push(self, frame: Mapping[str, Any]) -> dict[str, Any] | None:
         """Add one frame: sensor tensors without the time axis (`lidar` (B, 6, H, W), `imu` (B, 16, 6): the
         window ending at this frame), optional `valid` {sensor: (B,) bool} and `gyro_rotation` (B, 3, 3) (needed by
-        `model.imu_prior: gyro`). Returns the model outputs for
+        `model.imu_prior: gyro`) and `scan_translation` (B, 3) (needed by `model.lidar_prior: scan`). Returns the model outputs for
         the cached steps (newest last), or None for the first frame, which has no step yet."""
         model = self.model
         missing = [s for s in model.sensors if s not in frame]
@@ -54,17 +54,18 @@ class StreamingADMFusion:
             feats = torch.stack(feats, dim=1)
             b = feats.shape[0]
             valid = torch.stack([self._flags(frame.get("valid"), s, b, feats.device) for s in model.sensors], dim=1)
-            self._steps.append((feats, valid, frame.get("gyro_rotation")))
+            self._steps.append((feats, valid, frame.get("gyro_rotation"), frame.get("scan_translation")))
         self._prev = cur
         self.frames_seen += 1
         if first:
             return None
-        feats = torch.stack([f for f, _, _ in self._steps], dim=1)
-        valid = torch.stack([v for _, v, _ in self._steps], dim=1)
-        gyro = None
-        if all(g is not None for _, _, g in self._steps):
-            gyro = torch.stack([g for _, _, g in self._steps], dim=1)
-        return model.forward_features(feats, valid, gyro)
+        feats = torch.stack([step[0] for step in self._steps], dim=1)
+        valid = torch.stack([step[1] for step in self._steps], dim=1)
+        priors = []
+        for i in (2, 3):   # the gyro's rotations, the scans' translations: only where every cached step has one
+            given = [step[i] for step in self._steps]
+            priors.append(torch.stack(given, dim=1) if all(g is not None for g in given) else None)
+        return model.forward_features(feats, valid, *priors)
 
     @staticmethod
     def _flags(valid: Mapping[str, Any] | None, sensor: str, b: int, device: torch.device) -> torch.Tensor:

@@ -104,24 +104,31 @@ def _motion_frame(cfg: dict[str, Any] | None) -> str:
     return str(((cfg or {}).get("data") or {}).get("motion_frame", default_of(DataConfig, "motion_frame")))
 
 
-def _imu_prior(cfg: dict[str, Any] | None) -> str:
-    """A checkpoint's recorded `model.imu_prior` (none where it records none)."""
-    return str(((cfg or {}).get("model") or {}).get("imu_prior", "none"))
+def _prior(cfg: dict[str, Any] | None, key: str) -> str:
+    """A checkpoint's recorded `model.imu_prior` or `model.lidar_prior` (none where it records none)."""
+    return str(((cfg or {}).get("model") or {}).get(key, "none"))
 
 
 def check_init_compatible(sections: Sections, ckpt: dict[str, Any]) -> None:
-    """Refuse a fine-tuning whose outputs would change meaning: another `data.motion_frame` or `model.imu_prior`."""
+    """Refuse a fine-tuning whose outputs would change meaning: another `data.motion_frame`, `model.imu_prior` or
+    `model.lidar_prior`."""
     old, new = _motion_frame(ckpt.get("config")), str(sections.data.motion_frame)
     if old != new:
         raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with data.motion_frame "
                           f"{old!r}, this config has {new!r}; its heads predict motion in other axes, so fine-tune "
                           f"with --set data.motion_frame={old} or train from scratch")
-    old, new = _imu_prior(ckpt.get("config")), str(sections.model.imu_prior)
+    old, new = _prior(ckpt.get("config"), "imu_prior"), str(sections.model.imu_prior)
     if old != new:
         raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with model.imu_prior "
                           f"{old!r}, this config has {new!r}; its rotation head predicts "
                           f"{'a correction to the gyro' if old == 'gyro' else 'the whole rotation'}, so fine-tune "
                           f"with --set model.imu_prior={old} or train from scratch")
+    old, new = _prior(ckpt.get("config"), "lidar_prior"), str(sections.model.lidar_prior)
+    if old != new:
+        raise ConfigError(f"--init-from {ckpt.get('path', '')}: the checkpoint was trained with model.lidar_prior "
+                          f"{old!r}, this config has {new!r}; its translation head predicts "
+                          f"{'a correction to the scans' if old == 'scan' else 'the whole translation'}, so "
+                          f"fine-tune with --set model.lidar_prior={old} or train from scratch")
 
 
 #: The heads' output layers (`Head.net[-1][-1]`), whose outputs are multiplied by the unit of the branch.

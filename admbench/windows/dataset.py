@@ -21,13 +21,14 @@ from torch.utils.data import Dataset, DistributedSampler, Sampler
 from admbench.config.data import Augment, DataConfig
 from admbench.config.train import TrainConfig
 from admbench.errors import AdmbenchError, ConfigError
-from admbench.geometry.se3 import make_pose, relative_motions
+from admbench.geometry.se3 import MIRROR_Y, make_pose, relative_motions
 from admbench.store import open_store
 from admbench.store.schema import FRAME_STREAMS, SENSOR_ARRAYS, VALID_ARRAY  # noqa: F401 - re-exported
 from admbench.windows.finite_inputs import require_finite
 from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
 from admbench.windows.mirror import mirror_motions, mirror_sensor, symmetric_radar_grid
 from admbench.windows.motion_frame import pose_frame_rotation, to_body
+from admbench.windows.scan_alignment import Projection, ScanPriors, lidar_pose_in_pose_frame
 
 #: The sections' defaults, for datasets made without a config (tests, tools).
 TRAIN, DATA = TrainConfig(), DataConfig()
@@ -77,8 +78,11 @@ class WindowDataset(Dataset):
                  sequences: Sequence[str] | None = None, split: str | None = None,
                  augment: Augment | None = None, seed: int = TRAIN.seed, allow_incomplete: bool = False,
                  motion_frame: str = DATA.motion_frame, statistics: dict[str, Any] | None = None, cache_mb: int = 0,
-                 held_in: HeldInSplit | None = None):
+                 held_in: HeldInSplit | None = None, scan_prior: bool = False):
         self.paths = [Path(p) for p in stores]
+        #: `model.lidar_prior: scan`: each window carries its steps' scan translations (`scan_translation`)
+        self.scan_prior = bool(scan_prior) and "lidar" in sensors
+        self._scan_priors = ScanPriors()
         self.sensors = list(sensors)
         self.window, self.stride = int(window), int(stride)
         self.augment = augment or Augment()
@@ -143,6 +147,7 @@ class WindowDataset(Dataset):
         self._target_axes = [pose_frame_rotation(store.attrs.get("dataset")) @ p.T
                              for store, p in zip(self._stores, self.pose_frames)]
         self._gyro_axes: dict[tuple[int, str], np.ndarray | None] = {}
+        self._lidar_axes: dict[tuple[int, str], np.ndarray | None] = {}
 
     def gyro_axes(self, store_index: int, sequence: str) -> np.ndarray | None:
         """A = C^T R_pose_imu: IMU axes -> the targets' axes (`admbench.windows.gyro_prior`); None where the store
@@ -157,6 +162,18 @@ class WindowDataset(Dataset):
             else:
                 self._gyro_axes[key] = self.pose_frames[store_index].T @ r
         return self._gyro_axes[key]
+
+    def lidar_axes(self, store_index: int, sequence: str) -> np.ndarray | None:
+        """E (4, 4): the LiDAR's pose in the targets' axes (`admbench.windows.scan_alignment`); None where the store
+        does not say where its LiDAR is."""
+        key = (store_index, sequence)
+        if key not in self._lidar_axes:
+            store = self._stores[store_index]
+            mount = lidar_pose_in_pose_frame(store.attrs.get("dataset"), dict(store[sequence].attrs))
+            axes = np.eye(4)
+            axes[:3, :3] = self.pose_frames[store_index]
+            self._lidar_axes[key] = None if mount is None else np.linalg.inv(axes) @ mount
+        return self._lidar_axes[key]
 
     def frame_range(self, store_index: int, sequence: str) -> tuple[int, int]:
         """[lo, hi): the frames of a sequence this dataset uses (all of them, unless it is a held-in part)."""
@@ -224,6 +241,7 @@ class WindowDataset(Dataset):
                 if VALID_ARRAY[sensor] in view:  # this sensor's own frames (a bad scan or image)
                     ok &= view.read(VALID_ARRAY[sensor], start, stop).astype(bool)
                 flag = ok[:-1] & ok[1:]  # a step needs both of its frames
+            clean = raw
             if mirrored:
                 raw = mirror_sensor(sensor, raw)
             raw = self._degrade_raw(sensor, raw, rng)
@@ -234,6 +252,17 @@ class WindowDataset(Dataset):
             elif sensor in FRAME_STREAMS:
                 x[~ok] = 0.0  # an invalid sensor frame is masked, not fed as data
             x, flag = self._degrade_normalised(sensor, x, flag, rng)
+            if sensor == "lidar" and self.scan_prior and (axes := self.lidar_axes(store_index, sequence)) is not None:
+                # the scans' translation per step (`model.lidar_prior`), aligned from the scans as fed (degraded
+                # included) before mirroring, then mirrored as the targets are (exact, like the gyro's rotation)
+                fed = mirror_sensor(sensor, raw) if mirrored else raw
+                key = (str(self.paths[store_index].resolve()), str(view.attrs.get("content_hash", "")), sequence)
+                moved = self._scan_priors.window(key, start, clean, fed, flag,
+                                                 Projection.of_store(self._stores[store_index].attrs, raw.shape), axes)
+                if mirrored:
+                    m = self._target_axes[store_index] @ MIRROR_Y @ self._target_axes[store_index].T
+                    moved = (moved @ m.T).astype(np.float32)
+                inputs["scan_translation"] = torch.from_numpy(np.ascontiguousarray(moved))
             inputs[sensor] = torch.from_numpy(np.ascontiguousarray(x))
             valid[sensor] = torch.from_numpy(flag)
             if sensor == "imu" and (axes := self.gyro_axes(store_index, sequence)) is not None:

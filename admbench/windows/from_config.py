@@ -20,4 +20,4 @@ def make_dataset(sections: Sections, stores: Sequence[Path], sequences: Sequence
     return WindowDataset(stores, list(sections.model.sensors), window=train_cfg.window, stride=train_cfg.stride,
                          sequences=sequences, augment=data_cfg.augment if augment else None, seed=train_cfg.seed,
                          motion_frame=data_cfg.motion_frame, statistics=statistics, cache_mb=train_cfg.cache_mb,
-                         held_in=held_in)
+                         held_in=held_in, scan_prior=sections.model.lidar_prior == "scan")
