@@ -421,7 +421,7 @@ def _summary(c: _Demo) -> None:
 def _summary_record(c: _Demo, results: dict, camera_weights: dict) -> dict[str, Any]:
     """summary.json: the settings, the held-out results, routing, timings (the summary step's closed here),
     paths, and the claims the measured spread supports."""
-    from admbench.demo_claims import claims, figures_of, measured_spread
+    from admbench.demo_claims import claims, code_fingerprint, figures_of, measured_spread
 
     s, out = c.s, c.out
     summary = {"settings": asdict(s), "kitti_test": results, "carla_camera_weights": camera_weights,
@@ -430,6 +430,7 @@ def _summary_record(c: _Demo, results: dict, camera_weights: dict) -> dict[str, 
                "paths": {"raw": str(out / "raw"), "stores": str(out / "stores"), "runs": str(out / "runs"),
                          "predictions": str(out / "predictions"), "tables": str(out / "tables"),
                          "plots": str(out / "plots")}}
+    summary["code_fingerprint"] = code_fingerprint()   # the code these figures were measured with
     summary["claims"] = claims(figures_of(summary), measured_spread(), asdict(s))
     return summary
 
@@ -459,7 +460,7 @@ def _log_routing(log: Callable[[str], None], s: DemoSettings, camera_weights: di
 
 def _log_paths(log: Callable[[str], None], out: Path, statements: list[str]) -> None:
     for line in statements:
-        log(f"      measured spread: {line}")
+        log(f"      packaged spread (measured before, not by this run): {line}")
     n_plots = sum(1 for p in (out / "plots").iterdir() if p.is_file())
     log(f"tables: {out / 'tables'}   plots: {out / 'plots'} ({n_plots} file{'' if n_plots == 1 else 's'})   "
         f"summary: {out / 'summary.json'}")
@@ -515,4 +516,5 @@ def _write_baselines(out: Path, train_store: Path, test_store: Path, train: tupl
                     baselines.constant_velocity(gt, step))
         write_kitti(prediction_file(out / "predictions" / "imu_strapdown", q),
                     strapdown_sequence(store[q], store.attrs.get("dataset")).poses)
-        write_kitti(prediction_file(out / "predictions" / "gyro_scan", q), gyro_scan_sequence(store[q], store.attrs).poses)
+        write_kitti(prediction_file(out / "predictions" / "gyro_scan", q),
+                    gyro_scan_sequence(store[q], store.attrs).poses)

@@ -8,9 +8,47 @@ machine), places this run's value in it, and words only what held in every measu
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import json
 from importlib import resources
+from pathlib import Path
 from typing import Any
+
+#: What a learned figure of the demo depends on: the model, what it is fed, how it is trained and predicted, its
+#: configs and the demo's own recipe. A spread measured with other code here is not cited.
+LEARNED_PATH = ("models", "windows", "train", "predict", "checkpoints", "config", "configs", "degrade", "geometry",
+                "eval/evaluate.py", "eval/kitti_drift.py", "eval/evo_metrics.py", "eval/metrics.py",
+                "eval/association.py", "eval/pose_errors.py", "eval/trajectory_io.py", "demo.py")
+
+
+def code_fingerprint(root: Path | None = None) -> str:
+    """sha256 of the learned path's code (`LEARNED_PATH`), docstrings and comments left out (Python files as their
+    syntax tree, YAML files as their parsed content), so that rewording a docstring keeps a measurement cited and
+    changing a line of code does not."""
+    import yaml
+
+    root = Path(root) if root is not None else Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    files: list[Path] = []
+    for entry in LEARNED_PATH:
+        path = root / entry
+        files.extend(sorted(p for p in path.rglob("*") if p.suffix in (".py", ".yaml")) if path.is_dir() else [path])
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        if path.suffix == ".py":
+            tree = ast.parse(text)
+            for node in ast.walk(tree):
+                body = getattr(node, "body", None)
+                if isinstance(body, list) and body and isinstance(body[0], ast.Expr) \
+                        and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                        and isinstance(body[0].value.value, str):
+                    node.body = body[1:] or [ast.Pass()]
+            canonical = ast.dump(tree)
+        else:
+            canonical = json.dumps(yaml.safe_load(text), sort_keys=True)
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + canonical.encode() + b"\0")
+    return digest.hexdigest()
 
 #: The headline figures of `scripts/demo_spread.py`, with how each reads in a sentence.
 FIGURES = {
@@ -70,15 +108,23 @@ def comparable_settings(settings: dict[str, Any]) -> dict[str, Any]:
 
 def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
            settings: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The summary's `claims`: ranges over the measured runs, this run's place in them, and sentences.
+    """The summary's `claims`: ranges over the packaged runs, this run's place in them, and sentences.
 
-    ``settings``: this run's demo settings; a spread measured with other settings is not cited."""
+    The ranges are not this run's: they are read from the packaged record (`measured_spread`), measured on the
+    machine it names; ``cited_from`` says so. ``settings``: this run's demo settings; a spread measured with other
+    settings, or with other code (`code_fingerprint`), is not cited."""
     if spread is None:
-        return {"measured": False, "statements": ["no spread measurement is packaged: every figure is one run"]}
+        return {"cited": False, "statements": ["no spread measurement is packaged: every figure is one run"]}
     if settings is not None and spread.get("demo_settings") is not None \
             and comparable_settings(settings) != comparable_settings(spread["demo_settings"]):
-        return {"measured": False, "statements": ["the packaged spread was measured with other demo settings: "
-                                                  "every figure of this run is one run"]}
+        return {"cited": False, "statements": ["the packaged spread was measured with other demo settings: "
+                                               "every figure of this run is one run"]}
+    fingerprint = code_fingerprint()
+    if spread.get("code_fingerprint") != fingerprint:
+        return {"cited": False, "code_fingerprint": fingerprint,
+                "statements": [f"the packaged spread was measured with other code (fingerprint "
+                               f"{str(spread.get('code_fingerprint'))[:12]}, this code {fingerprint[:12]}): every "
+                               "figure of this run is one run"]}
     runs = list(spread["runs"].values())
     where = (f"{len(runs)} runs (training seed, CPU kernel setting): "
              + ", ".join(f"{r['seed']}/{r['setting']}" for r in runs))
@@ -101,5 +147,6 @@ def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
                       f"and the clean-trained model's by {clo:.1f}-{chi:.1f} ({verb} the smaller of the two)")
     rlo_r, rhi_r = ranges["heldout_r_rel_deg_per_100m"]
     statements.append(f"held-out pooled r_rel of the fine-tuned model: {rlo_r:.2f}-{rhi_r:.2f} deg/100 m over {where}")
-    return {"measured": True, "over": where, "machine": spread.get("machine"), "ranges": ranges,
+    return {"cited": True, "cited_from": "admbench/eval/data/demo_spread.json (packaged; not this run's)",
+            "over": where, "machine": spread.get("machine"), "code_fingerprint": fingerprint, "ranges": ranges,
             "held_in_every_run": held, "this_run_within_range": within, "statements": statements}

@@ -125,11 +125,22 @@ def main() -> int:
             record["machine"] = machine()
             record["demo_settings"] = asdict(DemoSettings())
             record["runs"][key] = {"setting": name, "env": SETTINGS[name], "seed": seed, **headline(summary)}
-            figures = [k for k in next(iter(record["runs"].values())) if k not in ("setting", "env", "seed")]
+            if summary.get("code_fingerprint"):
+                record["runs"][key]["code_fingerprint"] = summary["code_fingerprint"]
+            figures = [k for k in next(iter(record["runs"].values()))
+                       if k not in ("setting", "env", "seed", "code_fingerprint")]
             record["range"] = {f: [min(r[f] for r in record["runs"].values()),
                                    max(r[f] for r in record["runs"].values())] for f in figures}
             record_path.write_text(json.dumps(record, indent=2))
     if args.package:
+        from admbench.demo_claims import code_fingerprint
+
+        # the code every run was measured with (each run's summary records it; a run without one was measured
+        # by the code that packages it: the script refuses to package runs of different code)
+        prints = {r.get("code_fingerprint") or code_fingerprint() for r in record["runs"].values()}
+        if len(prints) != 1:
+            raise SystemExit(f"the runs were measured with different code ({sorted(prints)}): rerun them")
+        record["code_fingerprint"] = prints.pop()
         packaged = Path(__file__).resolve().parents[1] / "admbench" / "eval" / "data" / "demo_spread.json"
         packaged.write_text(json.dumps(record, indent=2) + "\n")
     runs = record["runs"]

@@ -117,18 +117,22 @@ def test_routing_experiment_compares_the_imu_weight_on_the_same_steps_for_both_t
     for key in ("drift", "drift_clean_trained"):
         for condition in ("clean", "degraded"):
             assert head[key][condition]["t_rel_percent"] > 0
-    # the paper's claim (the degradation-trained model lowers the IMU's rotation weight on degraded steps) did not
-    # hold in every measured run (x0.80-x1.02, module docstring): not asserted on this run; the summary must say so
-    claims = summary["claims"]   # the summary states the measured ranges, and words only what held in all runs
+    # the paper's claim (the degradation-trained model lowers the IMU's rotation weight on degraded steps) is not
+    # asserted on this run (it did not hold in every measured run, module docstring); the summary must word only
+    # what held in every packaged run, and say that the ranges are the packaged record's, not this run's
+    claims = summary["claims"]
     from admbench.demo_claims import held_in_every_run, measured_spread
 
-    assert claims["measured"]
-    assert claims["held_in_every_run"] == held_in_every_run(list(measured_spread()["runs"].values()))
-    assert not claims["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
-    assert "did not fall in every run" in claims["statements"][1]
-    assert not claims["held_in_every_run"]["degradation_moves_degradation_trained_twin_less"]
-    assert "not in every run the smaller" in claims["statements"][2]
-    assert "r_rel" in claims["statements"][3] and "0.21-0.25 deg/100 m" in claims["statements"][3]
+    spread = measured_spread()
+    assert claims["cited"] and "not this run's" in claims["cited_from"]
+    held = held_in_every_run(list(spread["runs"].values()))
+    assert claims["held_in_every_run"] == held
+    falls = "falls on degraded steps in every measured run" in claims["statements"][1]
+    assert falls == held["imu_rotation_weight_falls_for_degradation_trained_twin"], claims["statements"][1]
+    smaller = "(in every run the smaller" in claims["statements"][2]
+    assert smaller == held["degradation_moves_degradation_trained_twin_less"], claims["statements"][2]
+    lo, hi = claims["ranges"]["heldout_r_rel_deg_per_100m"]
+    assert f"{lo:.2f}-{hi:.2f} deg/100 m" in claims["statements"][3]
     # the clean-trained twin is the demo's own fine-tuning: same numbers as the table's row
     assert head["drift_clean_trained"]["clean"]["t_rel_percent"] == pytest.approx(
         summary["kitti_test"][f"ADM-Fusion {s.finetune_sensors}"]["t_rel_percent"])
@@ -174,7 +178,10 @@ def _spread(*ratios):
             "ratio_translation_degradation_trained": 0.9, "ratio_rotation_clean_trained": 0.9,
             "ratio_translation_clean_trained": 0.95, "t_rel_gap_degradation_trained": 10.0,
             "t_rel_gap_clean_trained": 20.0}
-    return {"runs": {f"native-s{i}": {"setting": "native", "seed": i, **base, "ratio_rotation_degradation_trained": r,
+    from admbench.demo_claims import code_fingerprint
+
+    return {"code_fingerprint": code_fingerprint(),
+            "runs": {f"native-s{i}": {"setting": "native", "seed": i, **base, "ratio_rotation_degradation_trained": r,
                                       "heldout_t_rel_percent": 10.0 + i}
                      for i, r in enumerate(ratios)}}
 
@@ -192,10 +199,39 @@ def test_claims_state_ranges_and_word_only_what_held_in_every_run():
     not_held = claims(this, _spread(0.4, 1.2))
     assert not not_held["held_in_every_run"]["imu_rotation_weight_falls_for_degradation_trained_twin"]
     assert "did not fall in every run" in not_held["statements"][1]
-    assert claims(this, None)["measured"] is False
+    assert claims(this, None)["cited"] is False
     measured = {**_spread(0.4), "demo_settings": {"seed": 0, "train_seed": 0, "kitti_frames": 250}}
-    assert claims(this, measured, {"seed": 0, "train_seed": 3, "kitti_frames": 250})["measured"] is True
-    assert claims(this, measured, {"seed": 0, "train_seed": 0, "kitti_frames": 60})["measured"] is False  # --quick
+    assert claims(this, measured, {"seed": 0, "train_seed": 3, "kitti_frames": 250})["cited"] is True
+    assert claims(this, measured, {"seed": 0, "train_seed": 0, "kitti_frames": 60})["cited"] is False  # --quick
+    other_code = claims(this, {**measured, "code_fingerprint": "0" * 64}, {"seed": 0, "train_seed": 0,
+                                                                          "kitti_frames": 250})
+    assert other_code["cited"] is False and "other code" in other_code["statements"][0]
+
+
+def test_the_code_fingerprint_follows_code_not_docstrings(tmp_path):
+    """A spread is cited only by the code it was measured with: a docstring or comment may change, a line of code
+    (or a config value) may not."""
+    import shutil
+
+    from admbench.demo_claims import LEARNED_PATH, code_fingerprint
+
+    root = tmp_path / "admbench"
+    package = __import__("admbench").__path__[0]
+    for entry in LEARNED_PATH:
+        src = f"{package}/{entry}"
+        (root / entry).parent.mkdir(parents=True, exist_ok=True)
+        (shutil.copytree if "." not in entry else shutil.copyfile)(src, root / entry)
+    assert code_fingerprint(root) == code_fingerprint()
+    target = root / "windows" / "scan_alignment.py"
+    text = target.read_text()
+    target.write_text(text.replace('"""The LiDAR', '"""Reworded: the LiDAR', 1).replace("# a pixel with", "# one with"))
+    assert code_fingerprint(root) == code_fingerprint()
+    target.write_text(text.replace("MIN_PAIRS = 64", "MIN_PAIRS = 65"))
+    assert code_fingerprint(root) != code_fingerprint()
+    tiny = root / "configs" / "tiny.yaml"
+    target.write_text(text)
+    tiny.write_text(tiny.read_text().replace("d_model: 32", "d_model: 48"))
+    assert code_fingerprint(root) != code_fingerprint()
 
 
 @pytest.mark.slow

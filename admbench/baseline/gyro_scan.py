@@ -17,7 +17,7 @@ import numpy as np
 from admbench.errors import AdmbenchError
 from admbench.geometry.se3 import accumulate
 from admbench.windows.gyro_prior import gyro_rotations, imu_orientation_in_pose_frame
-from admbench.windows.motion_frame import pose_frame_rotation, from_body
+from admbench.windows.motion_frame import from_body, pose_frame_rotation
 from admbench.windows.scan_alignment import Projection, lidar_pose_in_pose_frame, scan_motion
 
 #: The reference's name in tables and the benchmark.

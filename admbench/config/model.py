@@ -51,7 +51,8 @@ class ModelConfig(MappingSection):
                                  f"list of {', '.join(ALL_SENSORS)}.", string_ok=True)
     d_model: int = size(256, "Feature width of every stage.")
     heads: int = size(4, "Attention heads (d_model must be divisible by it).")
-    dropout: float = setting(0.0, "Dropout of attention and MLP layers.")
+    dropout: float = setting(0.0, "Dropout inside the attention layers and the temporal block's feed-forward layer; "
+                             "encoders, experts, routers and heads have none.")
     # encoders
     imu_hidden: int = size(128, "IMU encoder width.")
     resnet_depth: int = size(18, "Image encoder: ResNet-18 or -34.")

@@ -32,15 +32,16 @@ class StreamingADMFusion:
     def reset(self) -> None:
         """Forget all cached frames (start of a new sequence)."""
         self._prev: dict[str, torch.Tensor] = {}
-        self._steps: deque[tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor | None]] = deque(maxlen=self.window)
+        #: per cached step: features, validity, the gyro's rotation, the scans' translation (the last two optional)
+        self._steps: deque[tuple] = deque(maxlen=self.window)
         self.frames_seen = 0
 
     @torch.no_grad()
     def push(self, frame: Mapping[str, Any]) -> dict[str, Any] | None:
         """Add one frame: sensor tensors without the time axis (`lidar` (B, 6, H, W), `imu` (B, 16, 6): the
-        window ending at this frame), optional `valid` {sensor: (B,) bool} and `gyro_rotation` (B, 3, 3) (needed by
-        `model.imu_prior: gyro`) and `scan_translation` (B, 3) (needed by `model.lidar_prior: scan`). Returns the model outputs for
-        the cached steps (newest last), or None for the first frame, which has no step yet."""
+        window ending at this frame), optional `valid` {sensor: (B,) bool}, `gyro_rotation` (B, 3, 3) (needed by
+        `model.imu_prior: gyro`) and `scan_translation` (B, 3) (needed by `model.lidar_prior: scan`). Returns the
+        model outputs for the cached steps (newest last), or None for the first frame, which has no step yet."""
         model = self.model
         missing = [s for s in model.sensors if s not in frame]
         if missing:

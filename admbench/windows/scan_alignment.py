@@ -91,7 +91,8 @@ def align_scans(source: np.ndarray, target: np.ndarray, projection: Projection) 
     src = source[3:].reshape(3, -1).T.astype(np.float64)
     src = src[np.einsum("ij,ij->i", src, src) > 0]
     tgt = target.reshape(6, -1).T.astype(np.float64)             # per pixel [n; v]
-    usable = (np.einsum("ij,ij->i", tgt[:, 3:], tgt[:, 3:]) > 0) & (np.einsum("ij,ij->i", tgt[:, :3], tgt[:, :3]) > 0.25)
+    usable = np.einsum("ij,ij->i", tgt[:, 3:], tgt[:, 3:]) > 0
+    usable &= np.einsum("ij,ij->i", tgt[:, :3], tgt[:, :3]) > 0.25      # a pixel with a normal
     tgt[~usable, 3:] = np.inf                                     # never within reach: not paired
     rot, trans = np.eye(3), np.zeros(3)
     limit = START_DISTANCE_M

@@ -22,6 +22,8 @@ def random_batch(sensors, b: int = 2, t: int = 3, seed: int = 0) -> dict:
     if "imu" in sensors:
         batch["imu"] = torch.randn(b, t, 16, 6, generator=g)
         batch["gyro_rotation"] = torch.eye(3).expand(b, t, 3, 3).clone()   # `model.imu_prior: gyro` (no turn)
+    if "lidar" in sensors:
+        batch["scan_translation"] = torch.zeros(b, t, 3)                  # `model.lidar_prior: scan` (no motion)
     batch["valid"] = {s: torch.ones(b, t, dtype=torch.bool) for s in sensors}
     return batch
 

@@ -117,6 +117,6 @@ def test_streaming_inference_moves_frames_to_the_model(store):
     stream = StreamingADMFusion(model, window=3)
     for _ in range(3):
         frame = {"lidar": torch.zeros(1, 6, 8, 32), "imu": torch.zeros(1, 16, 6), "gyro_rotation": torch.eye(3)[None],
-                 "valid": {"imu": torch.ones(1, dtype=torch.bool)}}
+                 "scan_translation": torch.zeros(1, 3), "valid": {"imu": torch.ones(1, dtype=torch.bool)}}
         out = stream.push(frame)
     assert out["translation"].device.type == "meta" and out["translation"].shape == (1, 2, 3)

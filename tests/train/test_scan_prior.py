@@ -90,7 +90,6 @@ def test_the_window_prior_is_cached_mirrored_and_degraded(synthetic_store):
     from admbench.config.data import Augment
     from admbench.degrade.window import Degradation
     from admbench.windows.dataset import WindowDataset
-
     from admbench.windows.scan_alignment import aligned_steps
 
     plain = WindowDataset([synthetic_store], ["lidar", "imu"], window=5, stride=5, scan_prior=True)
