@@ -9,7 +9,9 @@ from pathlib import Path
 import yaml
 
 #: The method name of the demo's model in the tables.
-METHOD = "ADM-Fusion tiny, synthetic"
+METHOD = "ADM-Fusion tiny"
+#: What the demo's rows were measured on: they form their own groups, apart from the paper's rows (real data).
+DATA = "synthetic"
 
 
 def kitti_columns(sequences: Sequence[str]) -> dict[str, str]:
@@ -39,13 +41,13 @@ def write_results_spec(out: Path, settings, pred_kitti: Path, pred_carla: Path, 
         {"table": "kitti_drift", "method": METHOD, "config": s.finetune_sensors,
          "predictions": rel(pred_kitti / "trajectories"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
-        {"table": "kitti_drift", "method": "constant velocity, synthetic", "group": "Baselines",
+        {"table": "kitti_drift", "method": "constant velocity", "group": "Baselines",
          "predictions": rel(out / "predictions" / "constant_velocity"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
-        {"table": "kitti_drift", "method": "IMU strapdown (ground-truth start), synthetic", "group": "Baselines",
+        {"table": "kitti_drift", "method": "IMU strapdown (ground-truth start)", "group": "Baselines",
          "predictions": rel(out / "predictions" / "imu_strapdown"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
-        {"table": "kitti_drift", "method": "gyro + scan alignment (no learning), synthetic", "group": "Baselines",
+        {"table": "kitti_drift", "method": "gyro + scan alignment (no learning)", "group": "Baselines",
          "predictions": rel(out / "predictions" / "gyro_scan"), "gt": rel(pred_kitti / "ground_truth"),
          "sequences": kitti_cols},
         {"table": "carla_ate", "method": METHOD, "config": s.pretrain_sensors,
@@ -55,6 +57,8 @@ def write_results_spec(out: Path, settings, pred_kitti: Path, pred_carla: Path, 
          "predictions": rel(pred_carla / "trajectories"), "gt": rel(pred_carla / "ground_truth"),
          "sequences": dict(carla_cols)},
     ]
+    for row in rows:
+        row["data"] = DATA
     path = out / "results_spec.yaml"
     path.write_text(yaml.safe_dump({"spec_version": 1, "rows": rows}, sort_keys=False))
     return path

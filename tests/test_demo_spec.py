@@ -15,7 +15,8 @@ def test_spec_columns_are_the_layouts_columns_on_the_demos_sequences(tmp_path):
     kitti = rows[("kitti_drift", METHOD)]["sequences"]
     assert list(kitti) == [c for c in LAYOUTS["kitti_drift"].columns if c in LAYOUTS["kitti_drift"].sequences]
     assert set(kitti.values()) == {"05"}                   # a column the demo lacks scores its first drive
-    assert rows[("kitti_drift", "constant velocity, synthetic")]["group"] == "Baselines"
+    assert rows[("kitti_drift", "constant velocity")]["group"] == "Baselines"
+    assert {r.get("data") for r in spec["rows"]} == {"synthetic"}   # never one group with the paper's (real) rows
     for table in ("carla_ate", "rpe"):
         assert rows[(table, METHOD)]["sequences"] == {"CN(S)": carla[0], "FN(D)": carla[1]}
         assert rows[(table, METHOD)]["config"] == s.pretrain_sensors

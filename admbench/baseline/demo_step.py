@@ -36,7 +36,7 @@ class KissIcpDemo:
         spec = _read_yaml(spec_path)
         rel = lambda p: str(Path(p).relative_to(spec_path.parent))  # noqa: E731
         kitti_cols = kitti_columns(self.kitti_sequences)
-        spec["rows"].append({"table": "kitti_drift", "method": f"{METHOD}, synthetic", "config": "LO",
+        spec["rows"].append({"table": "kitti_drift", "method": METHOD, "config": "LO", "data": "synthetic",
                              "predictions": rel(self.kitti / "trajectories"), "gt": rel(self.kitti / "ground_truth"),
                              "sequences": kitti_cols})
         spec_path.write_text(yaml.safe_dump(spec, sort_keys=False))

@@ -16,20 +16,30 @@ def compared_value(v):
 
 def best_cells(table: Table) -> set[tuple[int, int]]:
     """(row, column) cells holding the lowest value of their column within their group (RPE: across the
-    configurations, per metric, since that table compares them); a multi-run cell competes with its mean."""
+    configurations of the same data, per metric, since that table compares them); a multi-run cell competes with
+    its mean. A column with fewer than two values in a group has no best (nothing was compared)."""
     best = set()
     grouped = table.layout.kind != "rpe"
-    for group in dict.fromkeys(r.group for r in table.rows):
-        idx = [i for i, r in enumerate(table.rows) if r.group == group or not grouped]
+    for group in dict.fromkeys((r.group if grouped else "", r.data) for r in table.rows):
+        idx = [i for i, r in enumerate(table.rows) if (r.group if grouped else "", r.data) == group]
         for metric in dict.fromkeys(table.rows[i].metric for i in idx):
             sub = [i for i in idx if table.rows[i].metric == metric]
             for c in range(len(table.headers)):
                 vals = [(compared_value(table.rows[i].values[c]), i) for i in sub]
                 vals = [(v, i) for v, i in vals if v is not None]
-                if vals:
+                if len(vals) >= 2:
                     low = min(v for v, _ in vals)
                     best |= {(i, c) for v, i in vals if v == low}
     return best
+
+
+def data_note(table: Table) -> str | None:
+    """The note a table with rows measured on other data than the caption's carries (None without such rows)."""
+    kinds = sorted({r.data for r in table.rows if r.data})
+    if not kinds:
+        return None
+    return (f"Rows marked 'measured, {' / '.join(kinds)}' were measured on {' / '.join(kinds)} data, not on the data "
+            "the caption names; they form their own groups and are compared (bold) only with each other.")
 
 
 def cell_text(v, decimals: int, pm: str = "±") -> str:

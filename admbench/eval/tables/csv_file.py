@@ -57,6 +57,6 @@ def to_csv(table: Table) -> str:
             cell = v if v == "fail" else _csv_number(v)
             cells += [cell, "", ("1" if row.source == "measured" and is_number(v) else "")] if multi else [cell]
         text = [csv_text(x) for x in (table.layout.kind, row.group, row.method)]
-        lead = text + [int(row.aligned), csv_text(row.metric), csv_text(row.source)]
+        lead = text + [int(row.aligned), csv_text(row.metric), csv_text(row.source_text)]
         writer.writerow(lead + ([row.runs if row.source == "measured" else ""] if multi else []) + cells)
     return buf.getvalue()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from admbench.eval.tables.cells import LINE_BREAKING, best_cells, cell_text
+from admbench.eval.tables.cells import LINE_BREAKING, best_cells, cell_text, data_note
 from admbench.eval.tables.rows import Table
 
 _TEX_SPECIALS = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
@@ -49,11 +49,13 @@ def to_latex(table: Table) -> str:
         label = _tex(row.method) + ("*" if row.aligned else "")
         if row.metric:
             label += " " + _tex(row.metric)
-        out.append(" & ".join([label, _tex(row.source)] + cells) + r" \\")
+        out.append(" & ".join([label, _tex(row.source_text)] + cells) + r" \\")
     out += [r"\bottomrule", r"\end{tabular}"]
     notes = [table.note] if table.note else []
     if any(r.multi_run for r in table.rows):
         notes.append("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); bold by the mean.")
+    if data_note(table):
+        notes.append(data_note(table))
     if notes:
         out.append(rf"\par\smallskip{{\footnotesize {_tex(' '.join(notes))}}}")
     out += [rf"\label{{tab:{lay.kind}}}", r"\end{table}"]

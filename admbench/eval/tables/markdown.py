@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from admbench.eval.tables.cells import LINE_BREAKING, best_cells, cell_text
+from admbench.eval.tables.cells import LINE_BREAKING, best_cells, cell_text, data_note
 from admbench.eval.tables.rows import Row, Table
 
 #: Markdown characters that a table cell shows literally only when backslash-escaped (CommonMark lets any
@@ -33,9 +33,10 @@ def to_markdown(table: Table) -> str:
         for c, v in enumerate(row.values):
             text = cell_text(v, lay.decimals(c))
             cells.append(f"**{text}**" if (i, c) in best else (f"*{text}*" if v == "fail" else text))
-        lines.append("| " + " | ".join([_md_label(row), md_escape(row.source)] + cells) + " |")
+        lines.append("| " + " | ".join([_md_label(row), md_escape(row.source_text)] + cells) + " |")
     if any(r.multi_run for r in table.rows):
         lines += ["", md_escape("mean ± std (n) = mean, sample standard deviation and number of runs (seeds); "
                                 "bold by the mean.")]
     lines += ["", f"_{md_escape(table.note)}_"] if table.note else []
+    lines += ["", md_escape(data_note(table))] if data_note(table) else []
     return "\n".join(lines) + "\n"

@@ -46,6 +46,14 @@ class Row:
     metric: str = ""
     aligned: bool = False
     runs: int = 1                                 # measured rows: how many runs (seeds) the cells aggregate
+    data: str = ""                                # measured rows: the data they were measured on, where it is not
+                                                  # the paper's (e.g. "synthetic"); such rows compete only with rows
+                                                  # of the same data
+
+    @property
+    def source_text(self) -> str:
+        """The Source column: reported, measured, or measured on other data (``measured, synthetic``)."""
+        return f"{self.source}, {self.data}" if self.data else self.source
 
     @property
     def multi_run(self) -> bool:
@@ -154,12 +162,14 @@ def measured_rows(layout: Layout, row: dict, result) -> list[Row]:
     """The rows one run of a spec row adds to its table: one per entry of the layout's `rows` (ATE: raw, then
     aligned), each column's metrics side by side."""
     cols = column_sequences(layout, row)
-    group = row_group(layout, row)
+    data = str(row.get("data") or "")
+    group = row_group(layout, row) + (f" ({data} data)" if data else "")   # never one group with the paper's rows
     out = []
     for keys in layout.rows:
         cells = {k: _cells(layout, cols, result.sequences, k) for k in keys}
         values = [cells[k][c] for c in layout.columns for k in keys]
-        out.append(Row(group, row["method"], "measured", values, aligned=any(metric(k).aligned for k in keys)))
+        out.append(Row(group, row["method"], "measured", values, aligned=any(metric(k).aligned for k in keys),
+                       data=data))
     return out
 
 
@@ -171,5 +181,6 @@ def combine_runs(per_run: list[list[Row]], seed_set: bool = False) -> list[Row]:
     for rows in zip(*per_run):
         first = rows[0]
         cells = [SeedCell.of(vals) for vals in zip(*(r.values for r in rows))]
-        out.append(Row(first.group, first.method, first.source, cells, first.metric, first.aligned, len(rows)))
+        out.append(Row(first.group, first.method, first.source, cells, first.metric, first.aligned, len(rows),
+                       first.data))
     return out

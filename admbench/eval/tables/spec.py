@@ -41,7 +41,7 @@ def load_spec(path: str | Path) -> dict:
         named = f" (method {row['method']!r})" if isinstance(row, dict) and isinstance(row.get("method"), str) else ""
         where = f"{path}: rows[{i}]{named}"
         if not isinstance(row, dict) or not isinstance(spec.get("gt", ""), str) or \
-                not all(isinstance(row.get(k, ""), str) for k in ("table", "method", "config", "group", "gt")):
+                not all(isinstance(row.get(k, ""), str) for k in ("table", "method", "config", "group", "gt", "data")):
             raise ConfigError(f"{where}: must be a mapping with table, method, config, predictions (and gt) as text")
         for key in ("table", "method", "predictions"):
             if key not in row:
