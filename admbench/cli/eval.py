@@ -58,6 +58,25 @@ def _print_multi(results: dict, agg: dict, align: str) -> None:
     print_table(console, "per run (pooled)", ["run", *heads], per_run)
 
 
+def _print_compared(results: dict, align: str) -> None:
+    """Several methods: one row per method and sequence (and pooled), as evo_res compares results; no mean."""
+    from rich.console import Console
+
+    from admbench.cli.result_table import print_table
+    from admbench.eval.metrics import METRICS
+    from admbench.eval.multi_run import pooled_values
+
+    metrics = list(METRICS.values())
+    rows = []
+    for label, result in results.items():
+        rows += [[label, name, *(_fmt(m.value(s)) for m in metrics)] for name, s in result.sequences.items()]
+        if len(result.sequences) > 1:
+            pooled = pooled_values(result)
+            rows.append([label, "pooled", *(_fmt(pooled.get(m.key)) for m in metrics)])
+    print_table(Console(), f"admbench eval: {len(results)} methods compared (pass --runs for runs of one method)",
+                ["method", "sequence", *(m.terminal_header(align) for m in metrics)], rows)
+
+
 def check_output_file(path: Path, option: str) -> None:
     """Refuse, before any work, an output file that cannot be written: a folder, a read-only file, or a
     location whose nearest existing folder is not writable."""
@@ -95,8 +114,11 @@ def eval_command(
     predictions: list[Path] | None = typer.Argument(None, help="Prediction folder(s): one file per sequence "
                                                        "(05.txt), an `admbench predict` output folder (or its "
                                                        "trajectories/), or a prediction seed set; several "
-                                                       "folders or a seed set are reported per run and as "
-                                                       "mean ± std (n)."),
+                                                       "folders are methods compared side by side (with --runs: "
+                                                       "runs of one method), a seed set is reported per run and "
+                                                       "as mean ± std (n)."),
+    runs: bool = typer.Option(False, "--runs", help="The prediction folders are runs (seeds) of one method: report "
+                              "each and their mean ± std (n)."),
     gt: Path | None = typer.Option(None, "--gt", help="Ground truth: a KITTI poses/ folder, one pose file "
                                       "(KITTI or TUM) or an admbench store (default for `admbench predict` "
                                       "folders: their ground_truth/)."),
@@ -156,7 +178,7 @@ def eval_command(
     report = evaluate_folders(EvalRequest(
         predictions=tuple(predictions), gt=gt, sequences=tuple(wanted or ()), align=align, rpe_delta=rpe_delta,
         rpe_unit=rpe_unit, max_diff_s=t_max_diff, offset_s=t_offset, gt_times=gt_times, est_times=est_times,
-        names=_names(name), save_results=save_results, trust_unhashed=trust_unhashed))
+        names=_names(name), save_results=save_results, trust_unhashed=trust_unhashed, runs=runs))
     _report(report, plot, plot_format, plot_mode, save_results, json_path)
 
 
@@ -168,6 +190,8 @@ def _report(report, plot: Path | None, plot_format: str, plot_mode: str | None,
     document = report.document()
     if report.multi:
         _print_multi(report.results, document["aggregate"], report.request.align)
+    elif report.compared:
+        _print_compared(report.results, report.request.align)
     else:
         _print_results(next(iter(report.results.values())))
     if plot is not None:

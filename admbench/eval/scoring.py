@@ -47,6 +47,7 @@ class EvalRequest:
     names: tuple[str, ...] = ()             #: run names (evo `est_name`, plot legends); empty: the defaults
     save_results: Path | None = None     #: a folder `save_evo_results` will fill: refused before any work
     trust_unhashed: bool = False            #: score prediction folders whose record has no file hashes
+    runs: bool = False                      #: several folders are runs (seeds) of one method: mean ± std (n)
     #: unless it is empty, absent or an earlier `--save-results` folder
 
 
@@ -67,15 +68,24 @@ class EvalReport:
 
     @property
     def multi(self) -> bool:
-        """Reported per run and as mean ± std (n): several runs, or a seed set (of one seed too)."""
-        return len(self.sources) > 1 or any(s.seed is not None for s in self.sources)
+        """Reported per run and as mean ± std (n): a seed set (of one seed too), or several folders said to be runs
+        of one method (`EvalRequest.runs`)."""
+        return (len(self.sources) > 1 and self.request.runs) or any(s.seed is not None for s in self.sources)
+
+    @property
+    def compared(self) -> bool:
+        """Several folders that are not runs of one method: methods compared side by side, never averaged."""
+        return len(self.sources) > 1 and not self.multi
 
     def document(self) -> dict[str, Any]:
-        """Eval's JSON: one run's `EvalResult.to_dict()`, else the runs and their aggregate."""
+        """Eval's JSON: one run's `EvalResult.to_dict()`; runs and their aggregate; or methods side by side."""
         if self.multi:
             from admbench.eval.multi_run import multi_run_dict
 
             return multi_run_dict(self.results, {s.label: str(s.given) for s in self.sources})
+        if self.compared:
+            return {"methods": list(self.results), "folders": {s.label: str(s.given) for s in self.sources},
+                    "per_method": {label: r.to_dict() for label, r in self.results.items()}}
         return next(iter(self.results.values())).to_dict()
 
 
@@ -86,6 +96,8 @@ def evaluate_folders(request: EvalRequest) -> EvalReport:
     from admbench.eval.run_names import run_names
     from admbench.predict import folder as pf
 
+    if len(request.predictions) == 1 and Path(request.predictions[0]).is_file():
+        return _evaluate_file_pair(request)
     sources = pf.resolve_sources(request.predictions, trust_unhashed=request.trust_unhashed)
     names_given = run_names(sources, list(request.names))
     gt = _ground_truth_path(sources, request.gt)
@@ -109,6 +121,32 @@ def evaluate_folders(request: EvalRequest) -> EvalReport:
     rpe_delta = _rpe_delta(request.rpe_delta, request.rpe_unit, {n: gt_all[n] for n in names})
     results = _score(request, loaded, {n: gt_all[n] for n in names}, rpe_delta)
     return EvalReport(request, sources, gt, inputs, names, gt_all, loaded, results, names_given, rpe_delta)
+
+
+def _evaluate_file_pair(request: EvalRequest) -> EvalReport:
+    """evo's habit: one estimate file against one ground-truth file (``eval est.txt --gt gt.txt``), paired whatever
+    their names; the sequence is named after the ground-truth file."""
+    from admbench.eval.frame_times import with_times
+    from admbench.eval.trajectory_io import read_trajectory
+    from admbench.predict.folder import PredictionSource
+
+    est, gt = Path(request.predictions[0]), request.gt
+    if gt is None or not Path(gt).is_file():
+        raise ConfigError(f"{est} is one trajectory file: give its ground truth as one file too (--gt FILE), or put "
+                          "the estimates in a folder named like the ground truth's files")
+    gt = Path(gt)
+    name = gt.stem
+    if request.sequences and list(request.sequences) != [name]:
+        raise ConfigError(f"-s: a file pair holds one sequence, {name!r} (the ground-truth file's name)")
+    source = PredictionSource(label=est.stem, trajectories=est.parent, given=est, record=None)
+    gt_all = with_times({name: read_trajectory(gt)}, request.gt_times, "--gt-times")
+    loaded = {source.label: with_times({name: read_trajectory(est)}, request.est_times, "--est-times")}
+    rpe_delta = _rpe_delta(request.rpe_delta, request.rpe_unit, gt_all)
+    results = _score(request, loaded, gt_all, rpe_delta)
+    from admbench.eval.run_names import run_names
+
+    names_given = run_names([source], list(request.names))
+    return EvalReport(request, [source], gt, [est, gt], [name], gt_all, loaded, results, names_given, rpe_delta)
 
 
 def _flag_diverged(source, trajectories: dict) -> None:

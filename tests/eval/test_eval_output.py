@@ -61,7 +61,7 @@ def test_wide_terminal_keeps_one_table(runs, capsys, monkeypatch):
 def test_several_runs_at_80_columns_keep_mean_std_n(runs, capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "80")
     js = runs / "m.json"
-    assert main(["eval", str(runs / "a" / "preds"), str(runs / "b" / "preds"), "--gt", str(runs / "gt"),
+    assert main(["eval", str(runs / "a" / "preds"), str(runs / "b" / "preds"), "--gt", str(runs / "gt"), "--runs",
                  "--json", str(js)]) == 0
     text = capsys.readouterr().out
     agg = json.loads(js.read_text())["aggregate"]["sequences"]["05"]["ate_raw_rmse_m"]

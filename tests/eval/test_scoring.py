@@ -39,7 +39,7 @@ def test_the_report_is_what_the_command_writes(tmp_path):
 
 def test_several_runs_are_aggregated(tmp_path):
     est, gt = _folders(tmp_path)
-    report = evaluate_folders(EvalRequest(predictions=(est, _copy(est, tmp_path / "other")), gt=gt))
+    report = evaluate_folders(EvalRequest(predictions=(est, _copy(est, tmp_path / "other")), gt=gt, runs=True))
     assert report.multi and set(report.results) == {"est", "other"}
     assert set(report.document()["aggregate"]["sequences"]) == {"00", "01"}
     assert save_evo_results(report, tmp_path / "zips") > 0 and (tmp_path / "zips" / "other").is_dir()
@@ -60,3 +60,28 @@ def test_refusals_are_the_commands(tmp_path):
         evaluate_folders(EvalRequest(predictions=(est,), gt=gt, sequences=("02",)))
     with pytest.raises(ConfigError, match="--rpe-delta in frames must be a positive integer, got 1.5"):
         evaluate_folders(EvalRequest(predictions=(est,), gt=gt, rpe_delta=1.5))
+
+
+def test_several_folders_without_runs_are_methods_compared_not_averaged(tmp_path):
+    """Two methods are not two seeds: without --runs no mean ± std, each method's own results side by side."""
+    est, gt = _folders(tmp_path)
+    report = evaluate_folders(EvalRequest(predictions=(est, _copy(est, tmp_path / "other")), gt=gt))
+    assert report.compared and not report.multi
+    doc = report.document()
+    assert "aggregate" not in doc and doc["methods"] == ["est", "other"]
+    assert doc["per_method"]["est"]["sequences"] == report.results["est"].to_dict()["sequences"]
+
+
+def test_one_file_against_one_ground_truth_file_as_evo_does(tmp_path):
+    """`eval est.txt --gt gt.txt`: the pair is scored whatever the names, under the ground truth's name."""
+    est, gt = _folders(tmp_path)
+    pair = evaluate_folders(EvalRequest(predictions=(est / "01.txt",), gt=gt / "01.txt"))
+    folder = evaluate_folders(EvalRequest(predictions=(est,), gt=gt, sequences=("01",)))
+    assert pair.sequences == ["01"]
+    assert pair.document()["sequences"] == folder.document()["sequences"]
+    renamed = _copy(est, tmp_path / "renamed")
+    (renamed / "01.txt").rename(renamed / "my_estimate.txt")
+    again = evaluate_folders(EvalRequest(predictions=(renamed / "my_estimate.txt",), gt=gt / "01.txt"))
+    assert again.document()["sequences"] == folder.document()["sequences"]
+    with pytest.raises(ConfigError, match="--gt FILE"):
+        evaluate_folders(EvalRequest(predictions=(est / "01.txt",), gt=gt))
