@@ -8,8 +8,10 @@ from pathlib import Path
 
 import yaml
 
-#: The method name of the demo's model in the tables.
-METHOD = "ADM-Fusion tiny"
+#: The method name of the demo's model in the tables: which model, and that it is admbench's forms (not the paper's
+#: equations, docs/model.md "The paper vs admbench") with the gyro and scan priors (`model.imu_prior`,
+#: `model.lidar_prior`), so no reader takes the row for the paper's model.
+METHOD = "ADM-Fusion tiny (admbench forms, gyro + scan priors)"
 #: What the demo's rows were measured on: they form their own groups, apart from the paper's rows (real data).
 DATA = "synthetic"
 

@@ -4,8 +4,12 @@ From scratch at this budget (3 drives x 70 frames, 3 epochs, no pretraining) the
 the gyro yet and the router does not move the IMU's weight reliably (rotation x1.01 / x0.89 / x0.85 for
 seeds 0 / 1 / 2, measured with `--seeds 0,1,2`); what training with the degradation buys in every seed is
 robustness: degrading the IMU on every other span moves the degradation-trained model's ATE by 0.01 / 1.74 /
-0.57 m and the clean-trained one's by 0.52 / 6.14 / 1.51 m (ratio 0.02 / 0.28 / 0.38). The slow test asserts
-the ratio below 1 (2.6x margin over the worst seed) rather than the seed-0 value. The router's lowering of the
+0.57 m and the clean-trained one's by 0.52 / 6.14 / 1.51 m (ratio 0.02 / 0.28 / 0.38) on this 2-core AVX2 machine.
+On an AVX-512 machine under ATEN_CPU_CAPABILITY=avx2 (another real kernel path) seed 0 gave the opposite: the
+degradation-trained twin's gap 0.107 m, the clean-trained model's -0.004 m. A direction that flips with the CPU
+is not a property of the experiment, so the slow test asserts the experiment's machinery (both twins trained,
+predicted clean and degraded on the same steps, their weights and gaps recorded consistently), not which twin
+moves less. The router's lowering of the
 IMU weight needs a model that relies on the IMU; it is asserted on the demo's pretrained and fine-tuned model
 (tests/test_demo.py, from the spread over seeds and CPU kernel settings in docs/model.md).
 
@@ -47,15 +51,16 @@ def test_bad_degradation_is_one_clear_line(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_degradation_trained_twin_is_the_robust_one(store, tmp_path):
+def test_both_twins_are_trained_and_compared_on_the_same_degraded_steps(store, tmp_path):
     out = tmp_path / "exp"
     assert main(["experiment", "routing", str(store), str(out), "--train-sequences", "00,01,02",
                  "--test-sequences", "05", "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12",
                  "--set", "model.imu_prior=none", "--set", "model.lidar_prior=none"]) == 0   # the form measured above
     res = json.loads((out / "routing.json").read_text())
     head = res["headline"]
-    # measured gap ratio 0.02-0.38 over seeds 0-2 (module docstring): the twin moves less, with margin
-    assert head["ate_gap_m"]["degradation-trained"] < head["ate_gap_m"]["clean-trained"], head
+    # which twin moves less flips with the CPU's kernels (module docstring): recorded, not asserted
+    assert set(head["ate_gap_m"]) == {"degradation-trained", "clean-trained"}
+    assert all(isinstance(v, float) and v == v for v in head["ate_gap_m"].values()), head
     for model in res["models"].values():
         for branch, w in model["weights"].items():
             assert 0.0 < w["degraded"] < 1.0 and w["ratio"] == pytest.approx(w["degraded"] / w["clean"]), branch
