@@ -7,7 +7,8 @@ this test's own run 0.36 % t_rel, 0.004 deg/100 m r_rel; the same recipe on the 
 statistics) 0.59 % / 0.005 (training seed 0) and 0.26 % / 0.009 (seed 1); at constant lr the curve passes 1 % at
 epoch 10 and moves 0.8-1.5 % after, hence the cosine schedule. Asserted: t_rel <= 1 % and r_rel <= 0.5 deg/100 m,
 the bar a working learning path must clear. Other CPU kernel settings were not measured for this test. About 3
-minutes on 2 idle cores.
+minutes on 2 idle cores. The scan prior is off (`model.lidar_prior=none`, tiny's default before it took the prior):
+with it the translation would be the alignment's from the first step, and a broken learning path could pass.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ def test_the_tiny_model_fits_the_drive_it_trains_on(tmp_path):
     store = tmp_path / "kitti.zarr"
     spec = open_kitti(raw / "odometry" / "dataset", raw_root=raw / "raw", sensors=("lidar", "imu"))
     run_preprocess({"lidar": {"height": 32, "width": 256}}, PreprocessRequest(spec, store, workers=1, progress=False))
-    cfg = load_sections("tiny", ["model.sensors=LIO", "train.stride=1", "train.schedule=cosine", "train.logger=none"])
+    cfg = load_sections("tiny", ["model.sensors=LIO", "model.lidar_prior=none", "train.stride=1",
+                                 "train.schedule=cosine", "train.logger=none"])
     result = run_training(cfg, TrainingRequest(tmp_path / "run", stores=[store], train_sequences=["00"],
                                                val_sequences=[], epochs=15, progress=False))
     last = result.history[-1]
