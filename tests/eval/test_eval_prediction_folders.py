@@ -127,7 +127,8 @@ def test_several_folders_per_run_and_aggregate(tmp_path, capsys):
         singles.append(json.loads((tmp_path / "one.json").read_text()))
     capsys.readouterr()
     res = tmp_path / "all.json"
-    assert main(["eval", str(runs[0]), str(runs[1] / "trajectories"), str(plain), "--gt", str(runs[0] / "ground_truth"), "--runs",
+    assert main(["eval", str(runs[0]), str(runs[1] / "trajectories"), str(plain), "--gt", str(runs[0] / "ground_truth"),
+                 "--runs",
                  "--json", str(res)]) == 0
     printed = capsys.readouterr().out
     assert "mean ± std (n)" in printed and "(3)" in printed
