@@ -109,6 +109,15 @@ def _prior(cfg: dict[str, Any] | None, key: str) -> str:
     return str(((cfg or {}).get("model") or {}).get(key, "none"))
 
 
+def _too_few_windows(train_set, batch: int) -> str:
+    """Why there is not one batch: the windows there are, the frames each sequence has, what a window needs."""
+    frames = ", ".join(f"{name} {hi - lo}" for (si, name) in train_set.sequence_names
+                       for lo, hi in [train_set.frame_range(si, name)])
+    return (f"training set of {len(train_set)} windows is smaller than one batch of {batch}: a window needs "
+            f"{train_set.window + 1} frames (train.window {train_set.window}, one every train.stride = "
+            f"{train_set.stride} frames); the training frames per sequence are: {frames or 'none'}")
+
+
 def check_init_compatible(sections: Sections, ckpt: dict[str, Any]) -> None:
     """Refuse a fine-tuning whose outputs would change meaning: another `data.motion_frame`, `model.imu_prior` or
     `model.lidar_prior`."""
@@ -295,7 +304,7 @@ def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int
                                                    seed=seed, drop_last=True))
     loader = make_loader(train_set, sampler, global_batch // world, tcfg, device)
     if len(loader) == 0:
-        raise AdmbenchError(f"training set of {len(train_set)} windows is smaller than one batch of {global_batch}")
+        raise AdmbenchError(_too_few_windows(train_set, global_batch))
     scheduler = make_scheduler(optimizer, tcfg, len(loader))
 
     start_epoch, step, history = 0, 0, []

@@ -46,3 +46,16 @@ def test_validation_on_the_sequences_it_trains_on_is_warned(tmp_path, caplog):
         assert warn_validation_on_training([store], [store], ["b"]) == ["b"]
         assert warn_validation_on_training([store], [other], None) == []   # another store: other drives
     assert len(caplog.records) == 2 and "--val-sequences" in caplog.records[0].getMessage()
+
+
+def test_too_few_windows_names_the_frames_and_what_a_window_needs(tmp_path, capsys):
+    """A store too short for one batch: the error says how many frames each sequence has and a window needs."""
+    from admbench.cli.main import main
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", {"a": "train"}, frames=8)
+    assert main(["train", "tiny", "--store", str(store), "-o", str(tmp_path / "run"), "--epochs", "1", "-q",
+                 "--set", "model.lidar_prior=none"]) != 0
+    err = capsys.readouterr().err
+    assert "a window needs 11 frames" in err and "a 8" in err, err
+    assert not (tmp_path / "run").exists()   # a failed first start leaves nothing
