@@ -4,13 +4,15 @@ or as tasks of a Dask cluster (``engine="dask"``, `dask_cells`)."""
 from __future__ import annotations
 
 import multiprocessing
+import shutil
+import signal
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from admbench.benchmark.cells import (
+    CELLS,
     Cell,
     fingerprint,
     read_cell,
@@ -61,9 +63,12 @@ _worker_tasks: list[tuple] = []
 
 def _init_worker(threads: int, tasks: list[tuple]) -> None:
     """A forked worker's start: its torch threads, and the cells it may be asked for. ``tasks`` reaches the
-    worker as a fork-inherited argument (methods and jobs need not be picklable); tasks then send an index."""
+    worker as a fork-inherited argument (methods and jobs need not be picklable); tasks then send an index.
+    A worker ignores SIGINT: Ctrl-C (to the process group or to the parent) is the parent's to handle, which
+    terminates every worker at once (`_run_pool`) instead of each dying in its own traceback."""
     import torch
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     torch.set_num_threads(threads)
     _worker_tasks[:] = tasks
 
@@ -124,17 +129,33 @@ def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable
             records[index_of[id(task[0])]] = rec
             report(k, rec)
     else:
-        ctx = multiprocessing.get_context("fork")   # the initializer's arguments are inherited, not pickled
-        with ProcessPoolExecutor(n, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(max(1, usable_cpus() // n), todo)) as pool:
-            futures = [pool.submit(_run, k) for k in range(len(todo))]
-            for fut in as_completed(futures):
-                k, rec = fut.result()
-                records[index_of[id(todo[k][0])]] = rec
-                report(k, rec)
+        for k, rec in _run_pool(todo, n, out):
+            records[index_of[id(todo[k][0])]] = rec
+            report(k, rec)
     if any(r is None for r in records):
         raise AdmbenchError("a cell finished without a record")
     return records   # type: ignore[return-value]
+
+
+def _run_pool(todo: list[tuple], n: int, out: Path):
+    """(index, record) of every task as it finishes, on ``n`` forked workers. Interrupted (Ctrl-C, or any error
+    here), every worker is terminated at once: the finished cells are on disk (each written atomically), a cell in
+    flight leaves only its scratch folder, which is removed; the same command then computes the rest."""
+    ctx = multiprocessing.get_context("fork")   # the initializer's arguments are inherited, not pickled
+    pool = ctx.Pool(n, initializer=_init_worker, initargs=(max(1, usable_cpus() // n), todo))
+    try:
+        yield from pool.imap_unordered(_run, range(len(todo)))
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        cells = Path(out) / CELLS
+        for scratch in cells.glob(".scratch-*"):     # a killed cell's scratch, made by admbench (run_cell)
+            shutil.rmtree(scratch, ignore_errors=True)
+        for tmp in cells.rglob(".*.tmp"):            # a killed atomic write's temporary (admbench.atomic)
+            tmp.unlink(missing_ok=True)
+        raise
+    pool.close()
+    pool.join()
 
 
 def _brief(rec: dict[str, Any]) -> str:

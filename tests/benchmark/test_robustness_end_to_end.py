@@ -255,3 +255,49 @@ def test_one_writer_per_benchmark_folder(setup, capsys):
     assert sorted(p.relative_to(out) for p in (out / "cells").rglob("*.json")) == cells
     assert (out / "robustness.json").is_file()
     (out / "admbench.lock").unlink()
+
+
+@pytest.mark.parametrize("target", ["group", "parent"])
+def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, tmp_path, target):
+    """SIGINT with -j 2, to the process group (Ctrl-C in a terminal) or to the parent alone: exit 130 within
+    seconds, the finished cells kept, no scratch or temporary left; the same command computes only the rest."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from tests.terminal import sigint_state, start_job
+
+    _, store, _ = setup
+    out = tmp_path / "bench"
+    cmd = [sys.executable, "-m", "admbench.cli.main", "benchmark", "robustness", "--store", str(store), "-o",
+           str(out), "--methods", "kiss-icp,gyro-scan", "--conditions", "lidar-dropout,lidar-noise,imu-noise",
+           "-j", "2"]
+    proc = start_job(cmd, cwd=Path(__file__).resolve().parents[2], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                     text=True)
+    deadline = time.monotonic() + 300
+    cells = out / "cells"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if cells.is_dir() and any(not p.name.startswith(".") for p in cells.rglob("*.json")):
+            break    # a first cell is written: the others are queued or in flight
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    sent = time.monotonic()
+    if target == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    stopped = time.monotonic() - sent
+    print(f"SIGINT to the {target}: stopped in {stopped:.2f} s")
+    assert proc.returncode == 130, f"{err}\n{sigint_state()}"
+    assert stopped < 10, stopped   # measured 0.20-0.22 s (group, parent) with cells in flight, -j 2
+    assert "Traceback" not in err, err
+    kept = sorted(p for p in cells.rglob("*.json") if not p.name.startswith("."))
+    assert kept and not list(cells.glob(".scratch-*")) and not list(cells.rglob(".*.tmp"))
+    rerun = subprocess.run(cmd, cwd=Path(__file__).resolve().parents[2], capture_output=True, text=True,
+                           timeout=600)
+    assert rerun.returncode == 0, rerun.stderr
+    assert rerun.stdout.count("finished earlier, kept") >= len(kept), rerun.stdout
