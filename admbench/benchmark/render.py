@@ -52,6 +52,14 @@ def _num(v: float | None, digits: int = 2) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
 
+def _mean_text(s: dict[str, Any], key: str) -> str:
+    """mRR / mCE with the count of conditions it is the mean over (those that touch the method's sensors)."""
+    n, total = s.get(f"{key}_n"), s.get("conditions")
+    if s[key] is None:
+        return "n/a" if n == 0 else "–"
+    return f"{s[key]:.2f} ({n}/{total})" if n is not None and total is not None else f"{s[key]:.2f}"
+
+
 def markdown(report: dict[str, Any]) -> str:
     names, sev = report["conditions"], report["severities"]
     cols = columns(names, sev)
@@ -60,8 +68,10 @@ def markdown(report: dict[str, Any]) -> str:
              f"Store `{report['store']}`, sequences {', '.join(report['sequences'])}; condition seed "
              f"{report['condition_seed']}; reference for CE: {labels.get(report['reference'], 'none')}. "
              f"t_rel: KITTI devkit, pooled over sequences (%); ATE*: SE(3)-aligned, pooled RMSE (m). "
-             f"Values are mean ± std over training seeds (n in the methods list). mRR: mean over conditions of "
-             f"clean ÷ corrupted error (1 = unaffected); mCE: mean over conditions of error ÷ the reference's. "
+             f"Values are mean ± std over training seeds (n in the methods list). mRR: mean of clean ÷ corrupted "
+             f"error (1 = unaffected); mCE: mean of error ÷ the reference's; both over the conditions that touch "
+             f"the method's sensors (in brackets: how many of all; a condition that touches none is n/a, not a "
+             f"free 1). "
              f"Wall time of this run {report['wall_seconds']:.0f} s; all cells' own times (cells kept from an "
              f"earlier run included) {report.get('cell_seconds', 0):.0f} s."
              + "".join(f" Scene {n}: store `{p}`." for n, p in (report.get("scenes") or {}).items()), ""]
@@ -72,7 +82,7 @@ def markdown(report: dict[str, Any]) -> str:
         for m in report["methods"]:
             s = report["summary"][metric][m]
             row = [labels[m]] + [cell_text(report, m, c, metric, 2 if metric == "t_rel" else 3) for c in cols]
-            lines.append("| " + " | ".join(row + [_num(s["mRR"]), _num(s["mCE"])]) + " |")
+            lines.append("| " + " | ".join(row + [_mean_text(s, "mRR"), _mean_text(s, "mCE")]) + " |")
         lines.append("")
     for metric, (title, _) in UNITS.items():
         for part, name in (("rr", "Resilience RR (clean ÷ corrupted)"), ("ce", "Corruption error CE (÷ reference)")):
@@ -155,7 +165,7 @@ def latex(report: dict[str, Any]) -> str:
             cells.append(r"\textbf{" + t + "}" if best[c] == m else t)
         s = report["summary"]["t_rel"][m]
         lines.append(_tex(report["labels"][m]) + " & " + " & ".join(cells) +
-                     f" & {_num(s['mRR'])} & {_num(s['mCE'])} " + r"\\")
+                     f" & {_tex(_mean_text(s, 'mRR'))} & {_tex(_mean_text(s, 'mCE'))} " + r"\\")
     lines += [r"\bottomrule", r"\end{tabular}", r"\end{table*}"]
     return "\n".join(lines) + "\n"
 
@@ -171,7 +181,7 @@ def csv_text(report: dict[str, Any]) -> str:
             name = column_name(c, sev)
             head += [f"{metric}[{name}]", f"{metric}_std[{name}]", f"{metric}_n[{name}]"]
         head += [f"{metric}_rr[{c}]" for c in corrupted] + [f"{metric}_ce[{c}]" for c in corrupted]
-        head += [f"{metric}_mRR", f"{metric}_mCE"]
+        head += [f"{metric}_mRR", f"{metric}_mCE", f"{metric}_mean_conditions"]
     head += [f"seconds[{column_name(c, sev)}]" for c in cols]
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -184,7 +194,8 @@ def csv_text(report: dict[str, Any]) -> str:
                 agg = report["cells"][m].get("/".join(c), {}).get(metric) or {}
                 row += [why or agg.get("mean"), agg.get("std") if _spread(agg) else None, agg.get("n")]
             s = report["summary"][metric][m]
-            row += [s["rr"].get(c) for c in corrupted] + [s["ce"].get(c) for c in corrupted] + [s["mRR"], s["mCE"]]
+            row += [s["rr"].get(c) for c in corrupted] + [s["ce"].get(c) for c in corrupted] + [s["mRR"], s["mCE"],
+                                                                                                 s.get("mRR_n")]
         row += [report["cells"][m].get("/".join(c), {}).get("seconds") for c in cols]
         w.writerow(["" if v is None else v for v in row])
     return buf.getvalue()

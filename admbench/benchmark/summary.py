@@ -7,9 +7,12 @@ For an error metric e (t_rel, ATE), in the manner of Robo3D:
 - corruption error relative to a reference method r: CE_c = Σ_s e(m, c, s) / Σ_s e(r, c, s)
   (below 1 = better than the reference); mCE = mean of CE_c.
 
-A condition that changes none of a method's sensors leaves its input exactly the clean one, so its error
-there *is* its clean error: RR_c = 1 and CE_c uses the clean value (the table still shows "n/a", not the
-number). A clean-only row (KISS-ICP on raw scans) has neither. Values are means over a method's replicates
+A condition that changes none of a method's sensors leaves its input exactly the clean one: the method is not
+tested there, so its RR_c and CE_c are n/a, and its mRR and mCE are means over the conditions it sees (their
+count is recorded beside them: ``mRR_n``, ``mCE_n``). Counting such a condition as RR = 1 would reward blindness
+(a method that reads no sensor, constant velocity, would score mRR 1.00). Where the *reference* does not see a
+condition its error there is its clean error (its input is the clean one), the denominator of CE_c. A clean-only
+row (KISS-ICP on raw scans) has neither. Values are means over a method's replicates
 (training seeds); std is the sample standard deviation (n − 1), 0 for one replicate (`seed_sets.aggregate`,
 the rule of every aggregate over seeds), where the tables show none.
 """
@@ -93,18 +96,22 @@ def summarise(values: dict[str, dict[tuple[str, str], float | None]], names: lis
     out: dict[str, dict[str, Any]] = {}
     for m, vals in values.items():
         rr, ce = {}, {}
+        seen = [c for c in corrupted if (m, c) not in unaffected]
         for c in corrupted:
-            if m in clean_only:
+            if m in clean_only or (m, c) in unaffected:
                 rr[c] = ce[c] = None
                 continue
-            mine = effective(vals, (m, c) in unaffected, c, severities)
+            mine = effective(vals, False, c, severities)
             rr[c] = resilience(vals.get(CLEAN_KEY), mine)
             if reference is not None and reference in values and reference not in clean_only:
                 ref = effective(values[reference], (reference, c) in unaffected, c, severities)
                 ce[c] = corruption_error(mine, ref)
             else:
                 ce[c] = None
-        out[m] = {"rr": rr, "ce": ce, "mRR": _mean_all(rr.values()), "mCE": _mean_all(ce.values())}
+        if m in clean_only:
+            seen = []
+        out[m] = {"rr": rr, "ce": ce, "mRR": _mean_all([rr[c] for c in seen]), "mCE": _mean_all([ce[c] for c in seen]),
+                  "mRR_n": len(seen), "mCE_n": len(seen), "conditions": len(corrupted)}
     return out
 
 

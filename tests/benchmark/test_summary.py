@@ -28,22 +28,32 @@ def test_resilience_and_corruption_error_by_hand():
     assert summary.corruption_error([1.0], [None]) is None
 
 
-def test_summary_table_uses_clean_errors_where_a_method_is_unaffected():
+def test_summary_is_over_the_conditions_a_method_sees():
     out = summary.summarise(VALUES, NAMES, SEV, "ref", UNAFFECTED, clean_only={"raw"})
     ref, fused, cam = out["ref"], out["fused"], out["cam"]
-    # the reference: fog (2/4 + 2/8)/2 = 0.375; dark leaves it unaffected: RR 1, CE 1
-    assert ref["rr"] == {"fog": pytest.approx(0.375), "dark": 1.0}
-    assert ref["ce"] == {"fog": 1.0, "dark": 1.0}
-    assert ref["mRR"] == pytest.approx((0.375 + 1) / 2) and ref["mCE"] == 1.0
-    # fused: fog RR (1/2 + 1/4)/2, CE (2+4)/(4+8); dark RR (1 + 1/2)/2, CE (1+2)/(2+2) (the ref's clean twice)
+    # the reference: fog (2/4 + 2/8)/2 = 0.375; dark does not touch it: n/a, and its means are over fog alone
+    assert ref["rr"] == {"fog": pytest.approx(0.375), "dark": None}
+    assert ref["ce"] == {"fog": 1.0, "dark": None}
+    assert ref["mRR"] == pytest.approx(0.375) and ref["mCE"] == 1.0 and ref["mRR_n"] == 1
+    # fused: fog RR (1/2 + 1/4)/2, CE (2+4)/(4+8); dark RR (1 + 1/2)/2, CE (1+2)/(2+2) (the ref's clean twice:
+    # its input there is the clean one)
     assert fused["rr"]["fog"] == pytest.approx(0.375) and fused["ce"]["fog"] == pytest.approx(0.5)
     assert fused["rr"]["dark"] == pytest.approx(0.75) and fused["ce"]["dark"] == pytest.approx(0.75)
     assert fused["mCE"] == pytest.approx(0.625) and fused["mRR"] == pytest.approx(0.5625)
-    # camera-only: fog unaffected -> its clean 3 against the ref's fog (3+3)/(4+8)
-    assert cam["rr"]["fog"] == 1.0 and cam["ce"]["fog"] == pytest.approx(0.5)
+    assert (fused["mRR_n"], fused["mCE_n"], fused["conditions"]) == (2, 2, 2)
+    # camera-only: fog does not touch it (n/a, not a free RR of 1); dark against the ref's clean twice
+    assert cam["rr"]["fog"] is None and cam["ce"]["fog"] is None
     assert cam["ce"]["dark"] == pytest.approx((6 + 12) / (2 + 2))
+    assert cam["mRR"] == pytest.approx((3 / 6 + 3 / 12) / 2) and cam["mRR_n"] == 1
     # a clean-only row has neither
-    assert out["raw"]["mRR"] is None and out["raw"]["mCE"] is None
+    assert out["raw"]["mRR"] is None and out["raw"]["mCE"] is None and out["raw"]["mRR_n"] == 0
+
+
+def test_a_method_that_reads_no_sensor_gets_no_resilience():
+    """Constant velocity sees no condition: mRR n/a, not 1.00."""
+    values = {"cv": {(CLEAN, "-"): 9.0}}
+    out = summary.summarise(values, NAMES, SEV, None, {("cv", "fog"), ("cv", "dark")})
+    assert out["cv"]["mRR"] is None and out["cv"]["mRR_n"] == 0
 
 
 def test_a_missing_cell_leaves_the_mean_undefined_not_optimistic():
