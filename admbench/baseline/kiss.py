@@ -107,7 +107,9 @@ def run_kiss_icp(spec, out: Path, *, sequences: Sequence[str] | None = None, ove
 
     out = Path(out)
     config = kiss_config(overrides, config_file)
-    correct = spec.dataset == "kitti" if kitti_correction is None else kitti_correction
+    # KITTI's vertical-angle correction is for the HDL-64E's real scans, not synthetic ones in KITTI's layout
+    real_kitti = spec.dataset == "kitti" and spec.attrs.get("recorded", "sensor") != "synthetic"
+    correct = real_kitti if kitti_correction is None else kitti_correction
     sources = _select(list(spec.sources), sequences)
     write_text_atomic(out / "config.yaml.partial", "unfinished KISS-ICP run\n")
     (out / "config.yaml").unlink(missing_ok=True)

@@ -29,7 +29,8 @@ def kiss_on_images(job: Job, sequence: str, kitti_correction: bool | None = None
     view = store[sequence]
     params = (store.attrs.get("params") or {}).get("lidar") or {}
     ctx = context_of(view, job.condition_seed, params)
-    correct = store.attrs.get("dataset") == "kitti" if kitti_correction is None else kitti_correction
+    real_kitti = store.attrs.get("dataset") == "kitti" and store.attrs.get("recorded", "sensor") != "synthetic"
+    correct = real_kitti if kitti_correction is None else kitti_correction
     gone = conditions.masked_frames(job.condition, job.severity, "lidar", ctx)
     lidar_ok = view.read("lidar_valid").astype(bool) if "lidar_valid" in view else np.ones(len(view), bool)
     gt = view.read("pose")

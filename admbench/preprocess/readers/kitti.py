@@ -315,6 +315,26 @@ class KittiSequence:
         return {"bytes": total, "names_sizes_sha256": digest.hexdigest()}
 
 
+#: What `admbench synth kitti` writes beside the odometry tree it makes (ROOT/synth.yaml, ROOT/odometry/dataset).
+SYNTH_MANIFEST, SYNTH_GENERATOR = "synth.yaml", "admbench synth kitti"
+
+
+def recorded_by(odometry_root: Path) -> str:
+    """"synthetic" for a tree `admbench synth kitti` made (its manifest two levels up names the generator), else
+    "sensor": KITTI's scan correction (the HDL-64E's vertical-angle error) belongs to real scans only."""
+    import yaml
+
+    manifest = Path(odometry_root).resolve().parent.parent / SYNTH_MANIFEST
+    try:
+        if manifest.is_file() and manifest.stat().st_size < 1 << 20:
+            doc = yaml.safe_load(manifest.read_text(encoding="utf-8"))
+            if isinstance(doc, dict) and doc.get("generator") == SYNTH_GENERATOR:
+                return "synthetic"
+    except (OSError, ValueError, yaml.YAMLError):
+        pass
+    return "sensor"
+
+
 def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None, *, raw_root: str | Path | None = None,
                sensors: Sequence[str] = KittiReader().sensors, mapping: str | Path | None = None,
                imu_source: str = IMU_DEFAULTS.kitti_source, allow_missing_imu: bool = False,
@@ -344,6 +364,6 @@ def open_kitti(odometry_root: str | Path, sequences: Sequence[str] | None = None
               "sequences": list(sequences)}
     attrs = {"params": params, "source": {s.name: {"odometry": f"sequences/{s.name}", "raw": s.raw,
                                                   "inputs": s.input_digest()} for s in sources},
-             "licence": "KITTI: CC BY-NC-SA 3.0"}
+             "licence": "KITTI: CC BY-NC-SA 3.0", "recorded": recorded_by(root)}
     inputs = [root, *([raw] if raw else []), *([map_path] if map_path else [])]
     return DatasetSpec(dataset="kitti", sources=sources, attrs=attrs, warnings=warnings, inputs=inputs)
