@@ -8,8 +8,6 @@ machine), places this run's value in it, and words only what held in every measu
 
 from __future__ import annotations
 
-import ast
-import hashlib
 import json
 from importlib import resources
 from pathlib import Path
@@ -23,32 +21,11 @@ LEARNED_PATH = ("models", "windows", "train", "predict", "checkpoints", "config"
 
 
 def code_fingerprint(root: Path | None = None) -> str:
-    """sha256 of the learned path's code (`LEARNED_PATH`), docstrings and comments left out (Python files as their
-    syntax tree, YAML files as their parsed content), so that rewording a docstring keeps a measurement cited and
-    changing a line of code does not."""
-    import yaml
+    """`admbench.digests.code_digest` of the learned path (`LEARNED_PATH`): rewording a docstring keeps a
+    measurement cited, changing a line of code does not."""
+    from admbench.digests import code_digest
 
-    root = Path(root) if root is not None else Path(__file__).resolve().parent
-    digest = hashlib.sha256()
-    files: list[Path] = []
-    for entry in LEARNED_PATH:
-        path = root / entry
-        files.extend(sorted(p for p in path.rglob("*") if p.suffix in (".py", ".yaml")) if path.is_dir() else [path])
-    for path in files:
-        text = path.read_text(encoding="utf-8")
-        if path.suffix == ".py":
-            tree = ast.parse(text)
-            for node in ast.walk(tree):
-                body = getattr(node, "body", None)
-                if isinstance(body, list) and body and isinstance(body[0], ast.Expr) \
-                        and isinstance(getattr(body[0], "value", None), ast.Constant) \
-                        and isinstance(body[0].value.value, str):
-                    node.body = body[1:] or [ast.Pass()]
-            canonical = ast.dump(tree)
-        else:
-            canonical = json.dumps(yaml.safe_load(text), sort_keys=True)
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + canonical.encode() + b"\0")
-    return digest.hexdigest()
+    return code_digest(LEARNED_PATH, root)
 
 #: The headline figures of `scripts/demo_spread.py`, with how each reads in a sentence.
 FIGURES = {

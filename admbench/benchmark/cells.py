@@ -7,6 +7,7 @@ level, seed, sequences), and a rerun keeps a cell whose fingerprint matches and 
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import shutil
@@ -51,6 +52,21 @@ def store_identity(store: Path, sequences: list[str]) -> dict[str, Any]:
     return {q: s[q].attrs.get("content_hash") for q in sequences}
 
 
+#: The code a cell's numbers depend on (its method, the degradations, the scoring): a cell computed by other code is
+#: stale, computed again.
+BENCHMARK_CODE = ("models", "windows", "train", "predict", "checkpoints", "config", "configs", "degrade", "geometry",
+                  "eval", "benchmark", "baseline", "preprocess/transforms")
+
+
+@functools.cache
+def code_identity() -> dict[str, str]:
+    """The admbench version and `admbench.digests.code_digest` of `BENCHMARK_CODE` (once per process)."""
+    from admbench import __version__
+    from admbench.digests import code_digest
+
+    return {"admbench": __version__, "code": code_digest(BENCHMARK_CODE)[:16]}
+
+
 def fingerprint(cell: Cell, job: Job, store_id: dict[str, Any]) -> str:
     cond = conditions.get(cell.condition)
     level = cond.level(cell.severity) if cell.severity != "-" else None
@@ -59,7 +75,7 @@ def fingerprint(cell: Cell, job: Job, store_id: dict[str, Any]) -> str:
                                   "method_inputs": cell.method.fingerprint(cell.replicate),
                                   "condition": cell.condition, "severity": cell.severity, "level": level,
                                   "seed": job.condition_seed, "sequences": job.sequences, "store": store_id,
-                                  **version})[:16]
+                                  **code_identity(), **version})[:16]
 
 
 def read_cell(path: Path, want: str) -> dict[str, Any] | None:

@@ -46,7 +46,14 @@ class ConstantVelocity(Method):
                           "--prior-store for a fair one)")
 
     def fingerprint(self, replicate: str) -> dict[str, Any]:
-        return {"prior_store": str(self.prior_store) if self.prior_store else None}
+        """The prior store by path and content (its poses are what this row is computed from)."""
+        if not self.prior_store:
+            return {"prior_store": None}
+        from admbench.benchmark.cells import store_identity
+        from admbench.store import open_store
+
+        store = open_store(self.prior_store, verify=False)
+        return {"prior_store": str(self.prior_store), "identity": store_identity(self.prior_store, store.sequences())}
 
     def _step(self, store: Path) -> np.ndarray:
         from admbench.store import open_store
@@ -100,7 +107,8 @@ class KissIcpRaw(Method):
     def fingerprint(self, replicate: str) -> dict[str, Any]:
         import kiss_icp
 
-        return {"raw": str(self.raw.resolve()), "kiss_icp": kiss_icp.__version__}
+        return {"raw": str(self.raw.resolve()), "raw_files": _listing_digest(self.raw),
+                "kiss_icp": kiss_icp.__version__}
 
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.kiss import run_kiss_icp
@@ -189,6 +197,16 @@ def _has(store: Path, *arrays: str) -> bool:
 
     s = open_store(store, verify=False)
     return all(a in s[q] for q in s.sequences() for a in arrays)
+
+
+def _listing_digest(root: Path) -> str:
+    """Digest of every file's relative path, size and modification time under ``root`` (the raw scans' contents
+    would take minutes to hash; a replaced or edited scan changes its size or time)."""
+    from admbench.digests import canonical_json_sha256
+
+    files = sorted(p for p in Path(root).rglob("*") if p.is_file())
+    return canonical_json_sha256([[str(p.relative_to(root)), p.stat().st_size, p.stat().st_mtime_ns]
+                                  for p in files])[:16]
 
 
 def _kiss(inputs: Inputs) -> list[Method]:

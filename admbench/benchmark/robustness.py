@@ -70,6 +70,34 @@ def _check_scenes(scenes: dict[str, Path], store: Path, sequences: list[str]) ->
             raise AdmbenchError(f"--scene {name}={path}: a {scene.attrs.get('dataset')} store, --store is {dataset}")
 
 
+def check_inputs(methods, store: Path, prior_store: Path | None, raw: Path | None) -> None:
+    """Every input agrees with the store before the first cell: a learned model was trained on the store's dataset
+    (its inputs are normalised with that dataset's statistics), a constant-velocity prior comes from the same
+    dataset, and raw scans (KISS-ICP on raw data) exist only for KITTI stores."""
+    from admbench.benchmark.learned import AdmFusion
+    from admbench.checkpoints.files import load_checkpoint
+    from admbench.store import open_store
+
+    dataset = open_store(store, verify=False).attrs.get("dataset")
+    if prior_store is not None:
+        theirs = open_store(prior_store, verify=False).attrs.get("dataset")
+        if theirs != dataset:
+            raise ConfigError(f"--prior-store {prior_store}: a {theirs} store, --store {store} is {dataset}: a mean "
+                              "motion of another dataset is no prior for it")
+    if raw is not None and dataset != "kitti":
+        raise ConfigError(f"--raw {raw}: KISS-ICP on raw scans is wired for KITTI stores, --store {store} is "
+                          f"{dataset}")
+    for m in methods:
+        if not isinstance(m, AdmFusion):
+            continue
+        for replicate, path in m.checkpoints.items():
+            trained = ((load_checkpoint(path).get("inputs") or {}).get("statistics") or {}).get("dataset")
+            if trained is not None and trained != dataset:
+                raise ConfigError(f"--runs: {path} ({m.label}, {replicate}) was trained on {trained} data, --store "
+                                  f"{store} is {dataset}: its inputs would be normalised with another dataset's "
+                                  "statistics")
+
+
 def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Run (or resume) the benchmark into ``opts.out``; returns the report written to robustness.json."""
     from admbench.preprocess.engine import check_engine
@@ -86,6 +114,7 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     inputs = Inputs(Path(opts.store), sequences, [Path(r) for r in opts.runs], opts.raw, opts.seeds,
                     opts.prior_store, say)
     methods = build_methods(inputs, opts.methods)
+    check_inputs(methods, Path(opts.store), opts.prior_store, opts.raw)
     keys = [m.key for m in methods]
     reference = opts.reference or ("kiss-icp" if "kiss-icp" in keys else None)
     if reference is not None and reference not in keys:

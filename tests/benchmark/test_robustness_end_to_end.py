@@ -67,7 +67,8 @@ def test_table_resume_and_which_methods_a_condition_moves(setup, capsys):
     weights = report["cells"][adm]["clean/-"]["router_weights"]
     assert set(weights) == {"translation", "rotation"} and set(weights["rotation"]) == {"lidar", "imu"}
     assert report["summary"]["ate"][kiss]["mCE"] == pytest.approx(1.0)     # the reference against itself
-    assert report["summary"]["ate"][kiss]["rr"]["imu-noise"] == 1.0
+    assert report["summary"]["ate"][kiss]["rr"]["imu-noise"] is None       # not tested there: n/a, not a free 1
+    assert report["summary"]["ate"][kiss]["mRR_n"] == 1                    # its mean is over lidar-dropout only
     md = (out / "robustness.md").read_text()
     assert "| KISS-ICP |" in md and "n/a (no IMU)" in md and "Router weights of ADM-Fusion LIO" in md
     rows = (out / "robustness.csv").read_text().strip().splitlines()
@@ -301,3 +302,24 @@ def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, t
                            timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     assert rerun.stdout.count("finished earlier, kept") >= len(kept), rerun.stdout
+
+
+def test_inputs_of_another_dataset_are_refused_before_any_cell(setup, tmp_path, capsys):
+    """A KITTI model on a CARLA-Loc store, a CARLA-Loc prior for a KITTI store, raw scans for a CARLA-Loc store:
+    each one line before the first cell, and no output folder."""
+    from tests.train.fake_store import make_fake_store
+
+    _, store, run = setup
+    carla = make_fake_store(tmp_path / "carla.zarr", {"00": "test"}, frames=12, dataset="carla-loc")
+    cases = [
+        (["--store", str(carla), "--runs", str(run), "--methods", "adm-fusion"], "was trained on kitti data"),
+        (["--store", str(store), "--prior-store", str(carla), "--methods", "constant-velocity"],
+         "a carla-loc store"),
+        (["--store", str(carla), "--raw", str(tmp_path), "--methods", "kiss-icp-raw"], "wired for KITTI stores"),
+    ]
+    for i, (args, words) in enumerate(cases):
+        out = tmp_path / f"out{i}"
+        assert main(["benchmark", "robustness", *args, "-o", str(out), "--conditions", "imu-noise"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+        assert not out.exists()
