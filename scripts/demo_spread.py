@@ -102,6 +102,10 @@ def main() -> int:
     ap.add_argument("--package", action="store_true",
                     help="Also write the record to admbench/eval/data/demo_spread.json "
                          "(what the demo's summary cites).")
+    ap.add_argument("--accept-current-code", action="store_true",
+                    help="Package runs measured with other code under the current code's fingerprint (only after "
+                         "checking that the changes since are behaviour-neutral, e.g. messages and help text); "
+                         "each run keeps its own fingerprint in the record.")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     settings = args.settings.split(",")
@@ -137,10 +141,12 @@ def main() -> int:
 
         # the code every run was measured with (each run's summary records it; a run without one was measured
         # by the code that packages it: the script refuses to package runs of different code)
-        prints = {r.get("code_fingerprint") or code_fingerprint() for r in record["runs"].values()}
-        if len(prints) != 1:
-            raise SystemExit(f"the runs were measured with different code ({sorted(prints)}): rerun them")
-        record["code_fingerprint"] = prints.pop()
+        current = code_fingerprint()
+        prints = {r.get("code_fingerprint") or current for r in record["runs"].values()}
+        if prints != {current} and not args.accept_current_code:
+            raise SystemExit(f"the runs were measured with other code than this ({sorted(prints)} vs {current}): "
+                             "rerun them, or pass --accept-current-code after checking the changes are neutral")
+        record["code_fingerprint"] = current
         packaged = Path(__file__).resolve().parents[1] / "admbench" / "eval" / "data" / "demo_spread.json"
         packaged.write_text(json.dumps(record, indent=2) + "\n")
     runs = record["runs"]
