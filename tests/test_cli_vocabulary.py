@@ -108,9 +108,15 @@ def test_routing_takes_the_split_names_and_the_old_train_test(monkeypatch, tmp_p
     assert main(base + ["--train", "00,01", "--test", "05"]) == 0
     assert "note: --train is now --train-sequences" in capsys.readouterr().err
     assert got == [(["00", "01"], ["05"])] * 2
-    assert main(base + ["--test-sequences", "05"]) == 2
+    assert main(base + ["--test-sequences", "05"]) == 2          # no such store: no split to default to
     err = capsys.readouterr().err.strip()
-    assert err == "error: --train-sequences: give at least one sequence name (comma list, e.g. 00,01,02)"
+    assert err.startswith("error: --train-sequences: give at least one sequence name (comma list, e.g. 00,01,02)")
+    assert "marks no sequence as train" in err
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "split.zarr", {"00": "train", "01": "train", "05": "test"}, frames=12)
+    assert main(["experiment", "routing", str(store), str(tmp_path / "out2")]) == 0    # the help's first example
+    assert got[-1] == (["00", "01"], ["05"])                                            # the store's own splits
 
 
 def test_short_s_means_sequences_in_every_command():

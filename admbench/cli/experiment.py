@@ -10,6 +10,25 @@ import typer
 experiment_app = typer.Typer(help="Controlled experiments on a store.", no_args_is_help=True)
 
 
+def _split_default(option: str, stores: list[Path], split: str, *values: list[str] | None) -> list[str]:
+    """The sequences given under ``option``, else those the stores mark ``split`` (as the readers write it)."""
+    from admbench.cli.vocabulary import parse_sequences
+
+    if parse_sequences(*values):
+        return _names(option, *values)
+    from admbench.store.splits import split_sequences
+
+    existing = [p for p in stores if Path(p).exists()]
+    found = split_sequences(existing, split) if existing else None
+    if not found:
+        from admbench.errors import ConfigError
+
+        where = ", ".join(map(str, stores))
+        raise ConfigError(f"{option}: give at least one sequence name (comma list, e.g. 00,01,02); {where} marks "
+                          f"no sequence as {split}")
+    return found
+
+
 def _names(option: str, *values: list[str] | None) -> list[str]:
     """The sequences of a split given under its name or its older spelling; none at all is one error naming it."""
     from admbench.cli.vocabulary import parse_sequences
@@ -28,9 +47,10 @@ def routing_command(
                                  "sequences."),
     out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
     train_sequences: list[str] | None = typer.Option(None, "--train-sequences", help="Training sequences, "
-                                                        "comma list (required)."),
+                                                        "comma list (default: the store's train split)."),
     test_sequences: list[str] | None = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
-                                                       "list (required)."),
+                                                       "list (default: the test split of --test-store, else of "
+                                                       "STORE)."),
     train: list[str] | None = typer.Option(None, "--train", hidden=True, help="Older spelling of "
                                               "--train-sequences."),
     test: list[str] | None = typer.Option(None, "--test", hidden=True, help="Older spelling of --test-sequences."),
@@ -58,8 +78,8 @@ def routing_command(
     for old, new, given in (("--train", "--train-sequences", train), ("--test", "--test-sequences", test)):
         if given:
             legacy_notice(old, new)
-    train_names = _names("--train-sequences", train_sequences, train)
-    test_names = _names("--test-sequences", test_sequences, test)
+    train_names = _split_default("--train-sequences", [store], "train", train_sequences, train)
+    test_names = _split_default("--test-sequences", [test_store or store], "test", test_sequences, test)
     Degradation.parse(degrade)   # a bad spec fails before any training
     if not 0.0 < prob <= 1.0:
         from admbench.errors import ConfigError
