@@ -132,7 +132,9 @@ class WindowDataset(Dataset):
             found = {name for _, name in self.sequence_names}
             missing = [s for s in sequences if s not in found]
             if missing:
-                raise AdmbenchError(f"sequence(s) {', '.join(missing)} not found in {', '.join(map(str, self.paths))}")
+                there = sorted({q for store in self._stores for q in store.sequences()})
+                raise AdmbenchError(f"sequence(s) {', '.join(missing)} not found in {', '.join(map(str, self.paths))} "
+                                    f"(it holds {', '.join(there) or 'none'})")
         self._stats = [{s: channel_stats(store, SENSOR_ARRAYS[s]) for s in self.sensors} for store in self._stores]
         if statistics:  # a model's own training statistics: inputs are normalised as they were in training
             trained = {s: (np.asarray(v[0], np.float32), np.asarray(v[1], np.float32)) if v else None

@@ -59,3 +59,15 @@ def test_too_few_windows_names_the_frames_and_what_a_window_needs(tmp_path, caps
     err = capsys.readouterr().err
     assert "a window needs 11 frames" in err and "a 8" in err, err
     assert not (tmp_path / "run").exists()   # a failed first start leaves nothing
+
+
+def test_an_unknown_sequence_is_named_with_the_ones_the_store_holds(tmp_path):
+    import pytest
+
+    from admbench.errors import AdmbenchError
+    from admbench.windows.dataset import WindowDataset
+    from tests.train.fake_store import make_fake_store
+
+    store = make_fake_store(tmp_path / "s.zarr", {"05": "test", "07": "test"}, frames=12)
+    with pytest.raises(AdmbenchError, match=r"sequence\(s\) 5 not found in .* \(it holds 05, 07\)"):
+        WindowDataset([store], ["imu"], window=2, sequences=["5"])
