@@ -224,9 +224,14 @@ def _tables(spec_path: Path, out: Path | None, fmt: str, reported: bool, plot: P
     from admbench.eval import tables as tb
     from admbench.output_paths import refuse_overlap
 
-    for folder in (out, plot):   # never written through a link, never onto the spec
+    spec = tb.load_spec(spec_path)
+    inputs = [spec_path]
+    for row in spec["rows"]:   # the predictions and ground truth the spec reads
+        preds = row["predictions"]
+        inputs += [*(preds if isinstance(preds, list) else [preds]), row["gt"]]
+    for folder in (out, plot):   # never written through a link, never onto the spec or into what it reads
         if folder is not None:
-            refuse_overlap(folder, [spec_path])
+            refuse_overlap(folder, inputs)
     plots: list = []
     built, rendered = tb.render_tables(spec_path, out, fmt, include_reported=reported, plot_dir=plot,
                                        plot_format=plot_format, plot_mode=plot_mode, plots=plots)

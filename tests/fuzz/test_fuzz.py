@@ -22,10 +22,7 @@ from tests.fuzz.scenarios import SCENARIOS
 CASES = plan(seed=0, per_kind=2, every_mutation=True)
 
 #: (kind, mutation) of the subset that fails today, and how (fixes belong in admbench/, then the entry goes).
-KNOWN: dict[tuple[str, str], str] = {
-    ("results_spec", "out_inside_input"): "unsafe: eval --table --out inside an input folder (poses/) is written; "
-                                          "if that is intended, give the kind new_inside",
-}
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _param(kind: str, mutation: str, seed: int):
