@@ -223,7 +223,9 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
                 continue
             v = (report["cells"][m].get("/".join(c), {}).get(metric) or {}).get("mean")
             grid[i, j] = np.nan if v is None else v
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 2.4 + 0.45 * len(methods)))   # room for the slanted labels
+    # room for the slanted labels; the layout engine named here, not taken from rcParams (evo's plot settings, once
+    # imported in the process, switch on another engine, which tight_layout() cannot replace once a colorbar exists)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 2.4 + 0.45 * len(methods)), layout="tight")
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="#d0d0d0")
     finite = grid[np.isfinite(grid) & (grid > 0)]
     norm = LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.01)) if finite.size else None
@@ -240,7 +242,6 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
     title, unit = UNITS[metric]
     fig.colorbar(im, ax=ax, label=f"{title} ({unit}, log scale)" if norm is not None else f"{title} ({unit})")
     ax.set_title(f"{title} per condition ({', '.join(sev)})", fontsize=9)
-    fig.tight_layout()
     write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
 

@@ -6,6 +6,7 @@ import matplotlib.axes
 
 
 def test_heatmap_colours_on_a_log_scale(tmp_path, monkeypatch):
+    import evo.tools.plot  # noqa: F401 - its settings switch matplotlib's default layout engine (as after any eval plot)
     from matplotlib.colors import LogNorm
 
     from admbench.benchmark.render import heatmap
