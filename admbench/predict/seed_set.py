@@ -14,8 +14,8 @@ from admbench.checkpoints.files import resolve_checkpoint
 from admbench.config.fields import default_of
 from admbench.config.train import TrainConfig
 from admbench.predict import folder as pf
+from admbench.predict import run as predict_run  # looked up at call time, so one definition serves every caller
 from admbench.predict.folder import file_sha256
-from admbench.predict.run import run_prediction
 from admbench.seed_sets import seed_folder, seed_folders, write_seed_set
 
 
@@ -49,7 +49,7 @@ def predict_seed_set(run_set: Path, stores: Sequence[Path], out: Path, *, sequen
     write_seed_set(out, seeds, done, **info)
     results: dict[int, list] = {}
     for seed in seeds:
-        results[seed] = run_prediction(checkpoints[seed], stores, seed_folder(out, seed), sequences=sequences,
+        results[seed] = predict_run.run_prediction(checkpoints[seed], stores, seed_folder(out, seed), sequences=sequences,
                                        plots=plots, device=device, degrade=degrade,
                                        degrade_span=degrade_span)
         done.append(seed)
