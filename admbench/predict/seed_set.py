@@ -49,9 +49,9 @@ def predict_seed_set(run_set: Path, stores: Sequence[Path], out: Path, *, sequen
     write_seed_set(out, seeds, done, **info)
     results: dict[int, list] = {}
     for seed in seeds:
-        results[seed] = predict_run.run_prediction(checkpoints[seed], stores, seed_folder(out, seed), sequences=sequences,
-                                       plots=plots, device=device, degrade=degrade,
-                                       degrade_span=degrade_span)
+        results[seed] = predict_run.run_prediction(checkpoints[seed], stores, seed_folder(out, seed),
+                                                   sequences=sequences, plots=plots, device=device, degrade=degrade,
+                                                   degrade_span=degrade_span)
         done.append(seed)
         write_seed_set(out, seeds, done, **info)
         if on_seed is not None:
