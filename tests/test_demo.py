@@ -60,8 +60,9 @@ def test_tables_hold_measured_rows_next_to_reported_ones(demo):
     for table in ("kitti_drift", "carla_ate", "rpe"):
         md = (out / "tables" / f"{table}.md").read_text()
         rows = [line for line in md.splitlines() if line.startswith("| ") and "---" not in line]
-        measured = [r for r in rows if "| measured |" in r]
+        measured = [r for r in rows if "| measured, synthetic |" in r]   # the demo's rows say what they ran on
         assert measured and any("| reported |" in r for r in rows), table
+        assert not any("| measured |" in r for r in rows), table         # nothing passes for a KITTI measurement
         assert all("--" not in r.split("|")[3] for r in measured), f"{table}: a measured cell is empty"
         tex = (out / "tables" / f"{table}.tex").read_text()
         assert "\\toprule" in tex and "\\textbf{" in tex and "measured" in tex
