@@ -29,7 +29,7 @@ def _kitti_calib(root):
 def test_real_kitti_scans_align_as_kiss_icp_registers_them(real_fixtures, tmp_path):
     """The six real HDL-64E scans of seq 00, projected as the store does (64 x 1024): each step's translation
     agrees with KISS-ICP's registration of the same scans (which finds ~0.70 m a step where the poses say 0.86:
-    tests/baseline/test_kiss_icp.py) to within 6 cm; measured 0.1-3.3 cm."""
+    tests/baseline/test_kiss_icp.py) to within 6 cm; measured 0.9-3.3 cm."""
     from admbench.cli.main import main
 
     root = real_fixtures / "kitti_odom_seq00_velodyne"
@@ -154,7 +154,7 @@ def test_the_two_priors_alone_track_the_synthetic_drive(synthetic_store):
     np.testing.assert_array_equal(result.poses[0], gt[0])
     drift = np.linalg.norm(result.poses[-1, :3, 3] - gt[-1, :3, 3])
     length = np.sum(np.linalg.norm(np.diff(gt[:, :3, 3], axis=0), axis=1))
-    assert drift < 0.02 * length, (drift, length)   # measured 0.6 % (0.09 m over 15 m)
+    assert drift < 0.02 * length, (drift, length)   # measured 0.47 % (0.07 m over 15.2 m)
 
 
 def test_a_kitti_store_without_the_lidar_calibration_has_no_prior():
