@@ -67,7 +67,8 @@ def synthetic_store(tmp_path_factory):
 
 def test_synthetic_scans_give_the_ground_truth_translation(synthetic_store):
     """On the synthetic drive the alignment's translation, in the body axes by the store's T_cam0_velo, is the
-    ground truth's to 2.5 cm rms (the demo's held-out drives: 0.7-0.9 cm rms, steps of 0.5-1 m)."""
+    ground truth's to 2.5 cm rms (measured 0.5 cm here, 0.5-0.6 cm on the demo's held-out drives; steps of
+    0.35-1 m)."""
     from admbench.store import open_store
 
     store = open_store(synthetic_store)
