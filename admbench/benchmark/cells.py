@@ -35,14 +35,17 @@ class Cell:
     replicate: str
     condition: str
     severity: str          #: "-" for clean
+    condition_seed: int = 0   #: the condition's draws (noise, dropped points, outage placement); clean: 0
 
     @property
     def name(self) -> str:
+        seed = f" seed {self.condition_seed}" if self.severity != "-" else ""
         return f"{self.method.label} × {self.condition}" + ("" if self.severity == "-" else f"/{self.severity}") + \
-            ("" if self.replicate == "-" else f" [{self.replicate}]")
+            seed + ("" if self.replicate == "-" else f" [{self.replicate}]")
 
     def path(self, out: Path) -> Path:
-        return Path(out) / CELLS / self.method.key / self.condition / self.severity / f"{self.replicate}.json"
+        name = self.replicate if self.severity == "-" else f"{self.replicate}-cs{self.condition_seed}"
+        return Path(out) / CELLS / self.method.key / self.condition / self.severity / f"{name}.json"
 
 
 def store_identity(store: Path, sequences: list[str]) -> dict[str, Any]:

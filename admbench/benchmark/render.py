@@ -60,13 +60,18 @@ def _mean_text(s: dict[str, Any], key: str) -> str:
     return f"{s[key]:.2f} ({n}/{total})" if n is not None and total is not None else f"{s[key]:.2f}"
 
 
+def _seed_text(report: dict[str, Any]) -> str:
+    seeds = report.get("condition_seeds") or [report["condition_seed"]]
+    return ", ".join(map(str, seeds)) + (" (± and n over training seeds × condition seeds)" if len(seeds) > 1 else "")
+
+
 def markdown(report: dict[str, Any]) -> str:
     names, sev = report["conditions"], report["severities"]
     cols = columns(names, sev)
     labels = report["labels"]
     lines = [f"# Robustness benchmark ({', '.join(sev)})", "",
-             f"Store `{report['store']}`, sequences {', '.join(report['sequences'])}; condition seed "
-             f"{report['condition_seed']}; reference for CE: {labels.get(report['reference'], 'none')}. "
+             f"Store `{report['store']}`, sequences {', '.join(report['sequences'])}; condition seed(s) "
+             f"{_seed_text(report)}; reference for CE: {labels.get(report['reference'], 'none')}. "
              f"t_rel: KITTI devkit, pooled over sequences (%); ATE*: SE(3)-aligned, pooled RMSE (m). "
              f"Values are mean ± std over training seeds (n in the methods list). mRR: mean of clean ÷ corrupted "
              f"error (1 = unaffected); mCE: mean of error ÷ the reference's; both over the conditions that touch "

@@ -32,6 +32,11 @@ class Options:
     reference: str | None = None                    #: method key; default kiss-icp where present
     prior_store: Path | None = None
     condition_seed: int = 0
+    condition_seeds: list[int] | None = None        #: several condition seeds (default: [condition_seed])
+
+    @property
+    def seeds_of_conditions(self) -> list[int]:
+        return list(self.condition_seeds) if self.condition_seeds else [int(self.condition_seed)]
     workers: int = 1
     engine: str = "local"                           #: "local" (forked processes) or "dask"
     dask_address: str | None = None                 #: a running Dask scheduler (else a LocalCluster)
@@ -123,7 +128,7 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     lock = output.prepare(out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values()],
                           overwrite=opts.overwrite)
     try:
-        plan = plan_cells(methods, names, severities)
+        plan = plan_cells(methods, names, severities, opts.seeds_of_conditions)
         say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
             f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
         job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
@@ -153,7 +158,8 @@ def build_report(methods, plan, records, names, severities, reference, opts: Opt
               for m in methods}
     return {"admbench_benchmark": FORMAT, "benchmark": "robustness", "store": str(opts.store),
             "sequences": sequences, "conditions": names, "severities": severities,
-            "levels": {c: conditions.get(c).levels for c in names}, "condition_seed": int(opts.condition_seed),
+            "levels": {c: conditions.get(c).levels for c in names},
+            "condition_seed": opts.seeds_of_conditions[0], "condition_seeds": opts.seeds_of_conditions,
             "reference": reference, "methods": [m.key for m in methods],
             "labels": {m.key: m.label for m in methods}, "sensors": {m.key: list(m.sensors) for m in methods},
             "replicates": {m.key: list(m.replicates) for m in methods}, "learned": {m.key: m.learned for m in methods},

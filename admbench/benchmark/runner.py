@@ -36,9 +36,11 @@ class CellPlan:
     unaffected: dict[tuple[str, str], str] = field(default_factory=dict)   #: (method key, condition) -> why
 
 
-def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -> CellPlan:
-    """Every (method, replicate, condition, severity) cell to compute; a condition that changes none of a
-    method's sensors is recorded as unaffected (the method's input is exactly the clean one) instead."""
+def plan_cells(methods: list[Method], names: list[str], severities: list[str],
+               condition_seeds: list[int] | tuple[int, ...] = (0,)) -> CellPlan:
+    """Every (method, replicate, condition, severity, condition seed) cell to compute (the clean condition draws
+    nothing: one cell per replicate); a condition that changes none of a method's sensors is recorded as
+    unaffected (the method's input is exactly the clean one) instead."""
     plan = CellPlan()
     for m in methods:
         for name in names:
@@ -53,7 +55,8 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str]) -
                     continue
             for rep in m.replicates:
                 for sev in conditions.severities_of(name, severities):
-                    plan.cells.append(Cell(m, rep, name, sev))
+                    for seed in ([0] if sev == "-" else condition_seeds):
+                        plan.cells.append(Cell(m, rep, name, sev, int(seed)))
     return plan
 
 
@@ -98,7 +101,8 @@ def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable
         store = scenes.get(cell.condition, Path(job.store))
         if store not in identities:
             identities[store] = store_identity(store, job.sequences)
-        cjob = Job(**{**job.__dict__, "condition": cell.condition, "severity": cell.severity, "store": store})
+        cjob = Job(**{**job.__dict__, "condition": cell.condition, "severity": cell.severity, "store": store,
+                      "condition_seed": cell.condition_seed})
         want = fingerprint(cell, cjob, identities[store])
         done = read_cell(cell.path(out), want)
         if done is not None:

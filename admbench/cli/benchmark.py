@@ -45,6 +45,10 @@ def robustness_command(
                                               "(repeatable), e.g. tunnel=tunnel_test.zarr: the same sequences "
                                               "driven through another world (admbench synth kitti --scene tunnel)."),
     condition_seed: int = typer.Option(0, "--condition-seed", help="Seed of every condition's random draws."),
+    condition_seeds: str | None = typer.Option(None, "--condition-seeds", help="Several condition seeds, e.g. 0-4 "
+                                                  "or 0,1,2: every degraded cell once per seed (noise, dropped "
+                                                  "points, outage placement drawn anew); the tables' ± and n are "
+                                                  "over training seeds × condition seeds."),
     workers: int = typer.Option(1, "--workers", "-j", help="Cells computed in parallel processes (local engine; "
                                 "Dask: size of the local cluster started)."),
     engine: str = typer.Option("local", "--engine", help="local: forked processes on this machine; dask: tasks of "
@@ -67,7 +71,9 @@ def robustness_command(
                    sequences=wanted_sequences(sequences, seq, sequence),
                    seeds=parse_seeds(seeds) if seeds else None, condition_names=comma_list(condition_list) or None,
                    severities=comma_list(severities) or ["moderate"], methods=comma_list(methods) or None,
-                   reference=reference, prior_store=prior_store, condition_seed=condition_seed, workers=workers,
+                   reference=reference, prior_store=prior_store, condition_seed=condition_seed,
+                   condition_seeds=parse_seeds(condition_seeds, "--condition-seeds") if condition_seeds else None,
+                   workers=workers,
                    engine=engine, dask_address=dask_address, device=device, overwrite=overwrite,
                    scenes={n: Path(p) for n, p in parse_scenes(scene).items()})
     if opts.runs == [] and opts.methods and "adm-fusion" in opts.methods:

@@ -323,3 +323,24 @@ def test_inputs_of_another_dataset_are_refused_before_any_cell(setup, tmp_path, 
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
         assert not out.exists()
+
+
+def test_condition_seeds_are_a_dimension_of_the_table(setup, tmp_path):
+    """--condition-seeds 0-2: each degraded cell once per seed (the dropped points drawn anew), the clean one once;
+    the table's mean ± std and n run over them."""
+    _, store, _ = setup
+    out = tmp_path / "seeds"
+    args = ["benchmark", "robustness", "--store", str(store), "-o", str(out), "--methods", "kiss-icp",
+            "--conditions", "lidar-dropout", "--condition-seeds", "0-2"]
+    assert main(args) == 0
+    report = json.loads((out / "robustness.json").read_text())
+    assert report["condition_seeds"] == [0, 1, 2]
+    cells = sorted(p.name for p in (out / "cells" / "kiss-icp").rglob("*.json"))
+    assert cells == ["--cs0.json", "--cs1.json", "--cs2.json", "-.json"]
+    dropped = report["cells"]["kiss-icp"]["lidar-dropout/moderate"]["ate"]
+    per_seed = [json.loads((out / "cells" / "kiss-icp" / "lidar-dropout" / "moderate" / f"--cs{s}.json")
+                           .read_text())["metrics"]["pooled"]["ate_aligned_m"] for s in range(3)]
+    assert dropped["n"] == 3 and len(set(per_seed)) == 3                      # three draws, three results
+    assert dropped["mean"] == pytest.approx(np.mean(per_seed), rel=1e-12)
+    assert report["cells"]["kiss-icp"]["clean/-"]["ate"]["n"] == 1
+    assert "condition seed(s) 0, 1, 2" in (out / "robustness.md").read_text()
