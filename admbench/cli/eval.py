@@ -143,7 +143,7 @@ def eval_command(
     trust_unhashed: bool = typer.Option(False, "--trust-unhashed", help="Score admbench prediction folders whose "
                                         "completion record has no file hashes (an older admbench; not verified)."),
     table: Path | None = typer.Option(None, "--table", help="Results spec (YAML): render the paper's tables."),
-    out: Path | None = typer.Option(None, "--out", help="With --table: folder for the .md/.tex/.csv files."),
+    out: Path | None = typer.Option(None, "--out", "-o", help="With --table: folder for the .md/.tex/.csv files."),
     fmt: str = typer.Option("all", "--format", help="With --table: md, latex, csv or all."),
     no_reported: bool = typer.Option(False, "--no-reported", help="With --table: leave out the paper's rows."),
     plot: Path | None = typer.Option(None, "--plot", help="Folder for plots (trajectories, coloured by error, "
@@ -166,6 +166,9 @@ def eval_command(
     if table is not None:
         _tables(table, out, fmt, not no_reported, plot, plot_format, plot_mode)
         return
+    if out is not None:
+        raise ConfigError("--out is the folder of --table's files; scores are written with --json FILE "
+                          "(and plots with --plot DIR)")
     if not predictions:
         raise ConfigError("give a prediction folder (or several, or a seed set) and --gt (or --table SPEC)")
     from admbench.cli.vocabulary import wanted_sequences

@@ -85,3 +85,9 @@ def test_one_file_against_one_ground_truth_file_as_evo_does(tmp_path):
     assert again.document()["sequences"] == folder.document()["sequences"]
     with pytest.raises(ConfigError, match="--gt FILE"):
         evaluate_folders(EvalRequest(predictions=(est / "01.txt",), gt=gt))
+
+
+def test_eval_out_without_table_is_refused_not_ignored(tmp_path, capsys):
+    est, gt = _folders(tmp_path)
+    assert main(["eval", str(est), "--gt", str(gt), "-o", str(tmp_path / "t")]) == 2
+    assert "--json FILE" in capsys.readouterr().err and not (tmp_path / "t").exists()
