@@ -53,7 +53,8 @@ def kiss_icp_command(
     gt: Path | None = typer.Option(None, "--gt", help="rosbag: ground-truth TUM/KITTI file."),
     gt_topic: str | None = typer.Option(None, "--gt-topic", help="rosbag: ground-truth odometry/pose topic."),
     extrinsics: Path | None = typer.Option(None, "--extrinsics", help="rosbag: YAML with T_body_lidar (4x4)."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s."),
+    progress: bool = typer.Option(True, "--progress/--no-progress", " /-q",
+                                  help="Show a progress bar with frames/s (-q: none, as train's --quiet)."),
 ) -> None:
     """Run KISS-ICP over the raw LiDAR scans; the result is scored by `admbench eval` like any prediction."""
     from admbench.baseline import run_kiss_icp

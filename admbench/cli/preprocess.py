@@ -45,7 +45,8 @@ OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing admbench
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
                         help="Mark frames with bad input invalid (reported) instead of stopping.")
 SHARD = section_option(StoreParams, "shard_frames", "--shard-frames", min=1)
-PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
+PROGRESS = typer.Option(True, "--progress/--no-progress", " /-q", help="Show a progress bar with frames/s and ETA "
+                        "(-q: none, as train's --quiet).")
 LIDAR_H = section_option(LidarParams, "height", "--lidar-height")
 LIDAR_W = section_option(LidarParams, "width", "--lidar-width")
 FOV_UP = section_option(LidarParams, "fov_up_deg", "--fov-up")

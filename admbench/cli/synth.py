@@ -60,7 +60,8 @@ class _Bar:
             raise typer.Exit(130)
 
 
-PROGRESS = typer.Option(True, "--progress/--no-progress", help="Show a progress bar with frames/s and ETA.")
+PROGRESS = typer.Option(True, "--progress/--no-progress", " /-q", help="Show a progress bar with frames/s and ETA "
+                        "(-q: none, as train's --quiet).")
 SCENE = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, parked and moving "
                      "cars: scan matching is well posed) or tunnel (smooth walls and a ceiling: degenerate along the "
                      "road, on purpose).")

@@ -38,7 +38,8 @@ def train_command(
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
     device: str | None = section_option(TrainConfig, "device", "--device", override=True,
                                            more="Also moves a resumed run. Under torchrun: cuda:LOCAL_RANK."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", "--no-progress", help="No progress bar (also --no-progress, "
+                               "as preprocess and baseline spell it)."),
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,
     TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
