@@ -28,5 +28,6 @@ model:
   # own floor 0.22; t_rel 12.0 -> 7.6 % (docs/model.md, "What the model learns")
   imu_prior: gyro
   # a geometric prior, admbench's not the paper's: the translation head corrects the translation that aligning the
-  # step's two LiDAR scans gives (admbench.windows.scan_alignment; docs/model.md, "What the model learns")
+  # step's two LiDAR scans gives (admbench.windows.scan_alignment). Measured on the demo: held-out t_rel 2.8-14.6 %
+  # without it, 0.18-0.21 % with it (the alignment alone 0.17 %; docs/model.md, "What the model learns")
   lidar_prior: scan
