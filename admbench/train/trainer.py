@@ -572,3 +572,5 @@ class _progress:
         if self._p is not None:
             self._p.stop()
             self._p = None
+        elif self.enabled and self._done:   # off a terminal every epoch still ends in a line of the log
+            log.info("%s: %d/%d steps, loss %.4f", self.label, self._done, self.total, self._loss)

@@ -30,7 +30,8 @@ def test_a_long_epoch_off_a_terminal_logs_progress_lines(caplog):
         bar.close()
         _progress(4, "epoch 2/2", enabled=False, every_s=0.0).update(loss=0.1, rate=8.0)
     lines = [r.getMessage() for r in caplog.records]
-    assert lines == [f"epoch 1/2: step {k}/4, loss {0.5 - 0.1 * (k - 1):.4f}, 8.0 samples/s" for k in (1, 2, 3)]
+    assert lines == [f"epoch 1/2: step {k}/4, loss {0.5 - 0.1 * (k - 1):.4f}, 8.0 samples/s" for k in (1, 2, 3)] + [
+        "epoch 1/2: 4/4 steps, loss 0.2000"]   # and the epoch's end, however short it was; nothing when disabled
 
 
 def test_validation_on_the_sequences_it_trains_on_is_warned(tmp_path, caplog):

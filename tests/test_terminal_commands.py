@@ -1,0 +1,73 @@
+"""The long commands as a person runs them: at a terminal (a pseudo-terminal, where progress bars draw) and through
+a pipe (a log file, a batch job, where progress is logged as lines). Neither may print a traceback or a logging
+error, and both show progress; the suite itself has no terminal, so this is the only place that sees one."""
+
+from __future__ import annotations
+
+import os
+import pty
+import select
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+BAD = ("Traceback", "--- Logging error ---", "unsupported format string")
+
+
+def _at_a_terminal(cmd: list[str], timeout: float = 600.0) -> tuple[int, str]:
+    """Run ``cmd`` with stdin, stdout and stderr on a pseudo-terminal of 100 columns; its exit code and output."""
+    main, child = pty.openpty()
+    env = {**os.environ, "COLUMNS": "100", "LINES": "40", "TERM": "xterm-256color"}
+    proc = subprocess.Popen(cmd, stdin=child, stdout=child, stderr=child, cwd=REPO, env=env, close_fds=True)
+    os.close(child)
+    chunks = []
+    while True:
+        ready, _, _ = select.select([main], [], [], timeout)
+        if not ready:
+            proc.kill()
+            raise AssertionError(f"{cmd[3:5]}: no output for {timeout} s")
+        try:
+            data = os.read(main, 65536)
+        except OSError:   # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(main)
+    return proc.wait(timeout=60), b"".join(chunks).decode("utf-8", "replace")
+
+
+def _through_a_pipe(cmd: list[str]) -> tuple[int, str]:
+    run = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=600)
+    return run.returncode, run.stdout + run.stderr
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "admbench.cli.main", *map(str, args)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["terminal", "pipe"])
+def test_long_commands_show_progress_and_no_traceback(tmp_path, how):
+    run = _at_a_terminal if how == "terminal" else _through_a_pipe
+    raw, store, out = tmp_path / "raw", tmp_path / "kitti.zarr", tmp_path / "run"
+    steps = [
+        (_cli("synth", "kitti", raw, "--frames", "30", "--image-size", "64x20", "--lidar-beams", "16",
+              "--lidar-columns", "256", "--workers", "1", "-s", "00,05"), "frames"),
+        (_cli("preprocess", "kitti", raw / "odometry" / "dataset", "--raw", raw / "raw", "-o", store, "-j", "1",
+              "--sensors", "lidar,imu", "--lidar-height", "16", "--lidar-width", "128"), "frames"),
+        (_cli("train", "tiny", "--store", store, "-o", out, "--epochs", "1", "--train-sequences", "00", "--val-sequences", "05",
+              "--set", "train.stride=4", "--set", "train.logger=none"), "epoch 1/1"),   # the bar, or the epoch's log line
+        (_cli("predict", out, store, tmp_path / "pred", "-s", "05", "--no-plots"), "05"),
+        (_cli("eval", tmp_path / "pred"), "t_rel"),
+        (_cli("baseline", "kiss-icp", raw / "odometry" / "dataset", "-o", tmp_path / "kiss", "-s", "05"),
+         "frames/s"),
+    ]
+    for cmd, shows in steps:
+        code, text = run(cmd)
+        assert code == 0, f"{how}: {cmd[3:5]} exited {code}:\n{text[-3000:]}"
+        assert not any(bad in text for bad in BAD), f"{how}: {cmd[3:5]}:\n{text[-3000:]}"
+        assert shows in text, f"{how}: {cmd[3:5]} shows no {shows!r}:\n{text[-3000:]}"
