@@ -59,8 +59,9 @@ def test_long_commands_show_progress_and_no_traceback(tmp_path, how):
               "--lidar-columns", "256", "--workers", "1", "-s", "00,05"), "frames"),
         (_cli("preprocess", "kitti", raw / "odometry" / "dataset", "--raw", raw / "raw", "-o", store, "-j", "1",
               "--sensors", "lidar,imu", "--lidar-height", "16", "--lidar-width", "128"), "frames"),
-        (_cli("train", "tiny", "--store", store, "-o", out, "--epochs", "1", "--train-sequences", "00", "--val-sequences", "05",
-              "--set", "train.stride=4", "--set", "train.logger=none"), "epoch 1/1"),   # the bar, or the epoch's log line
+        (_cli("train", "tiny", "--store", store, "-o", out, "--epochs", "1", "--train-sequences", "00",
+              "--val-sequences", "05", "--set", "train.stride=4", "--set", "train.logger=none"),
+         "epoch 1/1"),   # the bar, or the epoch's log line
         (_cli("predict", out, store, tmp_path / "pred", "-s", "05", "--no-plots"), "05"),
         (_cli("eval", tmp_path / "pred"), "t_rel"),
         (_cli("baseline", "kiss-icp", raw / "odometry" / "dataset", "-o", tmp_path / "kiss", "-s", "05"),
