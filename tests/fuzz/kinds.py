@@ -1069,7 +1069,9 @@ KINDS: dict[str, FileKind] = {k.name: k for k in [
              names=("spec_text.yaml", "/ws/"), inputs=("spec_text.yaml", "orb", "poses"), mutations=(*GENERIC, *YAML),
              **SPEC),
     FileKind("mcap", base="bag", target="k/bags/00/*.mcap", argv=_preprocess_bag, damage=_bag_damage,
-             names=("bags/00",), inputs=("k/bags/00", "k/bags/extrinsics.yaml", "k/bags"), name_arg=("--names", None),
+             # the command's inputs: the bag's folder and the extrinsics file; a store beside them (in k/bags, which
+             # also holds other bags) is the user's to place, one inside the bag's folder is refused
+             names=("bags/00",), inputs=("k/bags/00", "k/bags/extrinsics.yaml"), name_arg=("--names", None),
              mutations=(*GENERIC, *MCAP, "out_link_outside", "out_link_input", "out_is_input", "out_inside_input",
                         *NAMES), **BAG),
     FileKind("ros1_bag", base="bag1", target="k/bags/00.bag", argv=_preprocess_ros1, damage=_ros1_damage,
