@@ -109,7 +109,7 @@ def claims(this_run: dict[str, float], spread: dict[str, Any] | None,
     within = {f: bool(lo <= this_run[f] <= hi) for f, (lo, hi) in ranges.items() if f in this_run}
     held = held_in_every_run(runs)
     lo, hi = ranges["heldout_t_rel_percent"]
-    statements = [f"held-out pooled t_rel of the fine-tuned model: {lo:.1f}-{hi:.1f} % over {where}"]
+    statements = [f"held-out pooled t_rel of the fine-tuned model: {lo:.2f}-{hi:.2f} % over {where}"]
     rlo, rhi = ranges["ratio_rotation_degradation_trained"]
     if held["imu_rotation_weight_falls_for_degradation_trained_twin"]:
         statements.append(f"the degradation-trained twin's IMU rotation weight falls on degraded steps in every "

@@ -1,15 +1,15 @@
 """The end-to-end demo: the paper's tables hold measured rows next to reported ones, and learning is real.
 
 Thresholds on learned numbers come from the spread measured by `scripts/demo_spread.py` (docs/model.md,
-package data `admbench/eval/data/demo_spread.json`) on the demo as it is (the detailed street, tiny.yaml's gyro
-prior, mirrored fine-tuning windows, held-in validation and `best`): training seeds 0, 1, 2 natively on this CPU
-(AVX2, where `ATEN_CPU_CAPABILITY=avx2` is the native path) and seeds 0, 1 with no vector kernels
-(`ATEN_CPU_CAPABILITY=default`, `ONEDNN_MAX_CPU_ISA=SSE41`): 5 runs. Over those, held-out t_rel 2.82-14.57 %
-(asserted <= 20) and r_rel 0.211-0.253 deg/100 m (asserted <= 1.0, 4x margin; the gyro floor is 0.22). With the
-gyro prior the degraded gyro is the rotation itself, and the degradation-trained twin's IMU rotation-weight
-ratio ranged x0.80-x1.02: it did not fall in every run (native seed 2: x1.02), nor further than the clean-trained
-model's, nor did degrading the IMU move the twin less in every run; so none of the three is asserted: the test
-checks that the summary words each as not held.
+package data `admbench/eval/data/demo_spread.json`) on the demo as it is (the detailed street, tiny.yaml's gyro and
+scan priors, mirrored fine-tuning windows, held-in validation and `best`): training seeds 0, 1, 2 natively on this
+CPU (AVX2, where `ATEN_CPU_CAPABILITY=avx2` is the native path) and with no vector kernels
+(`ATEN_CPU_CAPABILITY=default`, `ONEDNN_MAX_CPU_ISA=SSE41`): 6 runs. Over those, held-out t_rel 0.161-0.217 %
+(asserted <= 1.0, 4.6x margin; the issue's bar is 3 %), r_rel 0.198-0.250 deg/100 m (asserted <= 0.5: twice the
+gyro floor, 0.22) and t_rel within 0.96-1.30x of the priors alone (gyro + scan alignment, 0.167 %; asserted <= 2x).
+With the priors a degraded gyro is the rotation itself: the degradation-trained twin's IMU rotation-weight ratio
+ranged x0.99-x1.01, and degrading the IMU moved both twins alike (t_rel +33 to +47 points), so none of the three
+routing claims is asserted: the test checks that the summary words each as not held.
 
 The demo runs once per checkout into ``$ADMBENCH_DEMO_OUT`` (CI points it at the folder its README
 demo run wrote, whose finished steps are then reused) or ``.admbench-cache/demo``; a folder made
@@ -27,7 +27,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from admbench.demo import IMU_REFERENCE, DemoSettings, run_demo
+from admbench.demo import IMU_REFERENCE, PRIORS_REFERENCE, DemoSettings, run_demo
 
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.xdist_group("demo")   # one worker runs (or reuses) the demo for all of them
@@ -76,8 +76,10 @@ def test_learning_beats_zero_motion_and_constant_velocity(demo):
     res = summary["kitti_test"]
     model = res[f"ADM-Fusion {DemoSettings().finetune_sensors}"]
     assert model["drift_segments"] > 0
-    assert model["t_rel_percent"] <= 20.0, model   # held-out pooled drift: measured 2.82-14.57 % (module docstring)
-    assert model["r_rel_deg_per_100m"] <= 1.0, model   # measured 0.211-0.253 deg/100 m: the gyro prior's floor
+    assert model["t_rel_percent"] <= 1.0, model   # held-out pooled drift: measured 0.161-0.217 % (module docstring)
+    assert model["r_rel_deg_per_100m"] <= 0.5, model   # measured 0.198-0.250 deg/100 m; twice the gyro floor
+    priors = res[PRIORS_REFERENCE]   # the priors alone: learning must not undo what its inputs give it
+    assert model["t_rel_percent"] <= 2.0 * priors["t_rel_percent"], (model, priors)   # measured 0.96-1.30x
     imu = res[IMU_REFERENCE]   # the classical IMU reference row: the gyro's rotation, the accelerometer's drift
     assert imu["r_rel_deg_per_100m"] < 1.0 and imu["drift_segments"] > 0, imu
     for baseline in ("zero motion", "constant velocity"):

@@ -29,5 +29,5 @@ model:
   imu_prior: gyro
   # a geometric prior, admbench's not the paper's: the translation head corrects the translation that aligning the
   # step's two LiDAR scans gives (admbench.windows.scan_alignment). Measured on the demo: held-out t_rel 2.8-14.6 %
-  # without it, 0.18-0.21 % with it (the alignment alone 0.17 %; docs/model.md, "What the model learns")
+  # without it, 0.16-0.22 % with it over 6 runs (the alignment alone 0.17 %; docs/model.md, "What the model learns")
   lidar_prior: scan
