@@ -9,7 +9,8 @@ def test_untrained_model_predicts_near_zero_motion():
     torch.manual_seed(0)
     model, _, _ = build_model("tiny", ["model.sensors=LIO"])
     batch = {"lidar": torch.randn(2, 11, 6, 16, 64), "imu": torch.randn(2, 10, 16, 6),
-             "gyro_rotation": torch.eye(3).expand(2, 10, 3, 3)}   # tiny's gyro prior, here without a turn
+             "gyro_rotation": torch.eye(3).expand(2, 10, 3, 3),   # tiny's gyro prior, here without a turn
+             "scan_translation": torch.zeros(2, 10, 3)}             # and its scan prior, here without motion
     with torch.no_grad():
         out = model(batch)
     assert out["euler"].abs().max() < 0.05  # rad; the default init gives ~0.5
@@ -28,7 +29,8 @@ def test_output_units_scale_what_the_heads_predict_and_one_adam_step_with_them()
     from admbench.errors import ConfigError
 
     batch = {"lidar": torch.randn(2, 11, 6, 16, 64), "imu": torch.randn(2, 10, 16, 6),
-             "gyro_rotation": torch.eye(3).expand(2, 10, 3, 3)}   # tiny's gyro prior, here without a turn
+             "gyro_rotation": torch.eye(3).expand(2, 10, 3, 3),   # tiny's gyro prior, here without a turn
+             "scan_translation": torch.zeros(2, 10, 3)}             # and its scan prior, here without motion
     changes = {}
     for unit in (1.0, 0.01):
         torch.manual_seed(0)
