@@ -42,3 +42,12 @@ def test_synthetic_rows_form_their_own_groups(tmp_path):
     assert any("**" in r[3] for r in reported)                  # the paper's groups keep their own bold
     assert "measured on synthetic data, not on the data the caption names" in md
     assert "measured on synthetic data" in (tmp_path / "t" / "kitti_drift.tex").read_text()
+
+
+def test_a_bad_sequence_name_in_a_spec_names_the_spec_and_row(tmp_path, capsys):
+    (tmp_path / "p").mkdir()
+    (tmp_path / "spec.yaml").write_text("spec_version: 1\ngt: p\nrows:\n  - {table: kitti_drift, method: M, "
+                                        "config: LIO, predictions: p, sequences: {'05': '-1e39'}}\n")
+    assert main(["eval", "--table", str(tmp_path / "spec.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "spec.yaml: rows[1] (method 'M'): sequence name '-1e39'" in err[0], err

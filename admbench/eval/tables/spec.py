@@ -61,6 +61,13 @@ def load_spec(path: str | Path) -> dict:
                     isinstance(v, str) or (isinstance(v, list) and v and all(isinstance(x, str) for x in v))
                     for v in chosen.values()):
                 raise ConfigError(f"{where}: sequences must map a column to a sequence name or a list of names")
+            from admbench.output_paths import name_problem
+
+            for value in chosen.values():   # each becomes a file name (SEQ.txt): checked here, naming the spec
+                for name in ([value] if isinstance(value, str) else value):
+                    why = name_problem(name)
+                    if why:
+                        raise ConfigError(f"{where}: sequence name {why}")
             unknown = [str(k) for k in chosen if k not in columns]
             if unknown:
                 raise ConfigError(f"{where}: sequences names no column {', '.join(map(repr, unknown))} of table "
