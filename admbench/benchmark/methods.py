@@ -124,6 +124,29 @@ class KissIcpRaw(Method):
         return Prediction(poses, store_ground_truth(job.store, job.sequences))
 
 
+def degraded_stream(view, job: Job, ctx, sensor: str, array: str, valid_name: str) -> tuple[np.ndarray, np.ndarray]:
+    """One sequence's ``array`` under the cell's condition (as the learned model's input is degraded) and its
+    validity with the frames the condition removes marked invalid."""
+    from admbench.degrade import conditions
+
+    raw = conditions.apply(job.condition, job.severity, sensor, view.read(array).astype(np.float32),
+                           np.arange(len(view)), ctx)
+    valid = view.read(valid_name).astype(bool) if valid_name in view else np.ones(len(view), bool)
+    gone = conditions.masked_frames(job.condition, job.severity, sensor, ctx)
+    return raw, valid if gone is None else valid & ~gone
+
+
+def _sequences_under_condition(job: Job):
+    """(store, sequence name, view, condition context) of each of the job's sequences."""
+    from admbench.degrade.context import context_of
+    from admbench.store import open_store
+
+    store = open_store(job.store, verify=False)
+    params = (store.attrs.get("params") or {}).get("lidar") or {}
+    for q in job.sequences:
+        yield store, q, store[q], context_of(store[q], job.condition_seed, params)
+
+
 class ImuStrapdown(Method):
     """The classical IMU reference (`admbench.baseline.imu_strapdown`) on the store's IMU windows, degraded as the
     learned model's IMU input is; a window the condition leaves without data holds velocity and attitude."""
@@ -134,23 +157,10 @@ class ImuStrapdown(Method):
 
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.imu_strapdown import strapdown_from_arrays
-        from admbench.degrade import conditions
-        from admbench.degrade.context import context_of
-        from admbench.store import open_store
 
-        store = open_store(job.store, verify=False)
         poses, gt = {}, {}
-        for q in job.sequences:
-            view = store[q]
-            params = (store.attrs.get("params") or {}).get("lidar") or {}
-            ctx = context_of(view, job.condition_seed, params)
-            imu = view.read("imu").astype(np.float32)
-            frames = np.arange(len(view))
-            imu = conditions.apply(job.condition, job.severity, "imu", imu, frames, ctx)
-            valid = view.read("imu_valid").astype(bool) if "imu_valid" in view else np.ones(len(view), bool)
-            gone = conditions.masked_frames(job.condition, job.severity, "imu", ctx)
-            if gone is not None:
-                valid = valid & ~gone
+        for store, q, view, ctx in _sequences_under_condition(job):
+            imu, valid = degraded_stream(view, job, ctx, "imu", "imu", "imu_valid")
             gt[q] = view.read("pose")
             poses[q] = strapdown_from_arrays(view, store.attrs.get("dataset"), imu, valid).poses
         return Prediction(poses, gt)
@@ -167,28 +177,13 @@ class GyroScan(Method):
 
     def predict(self, job: Job, replicate: str) -> Prediction:
         from admbench.baseline.gyro_scan import gyro_scan_from_arrays
-        from admbench.degrade import conditions
-        from admbench.degrade.context import context_of
-        from admbench.store import open_store
 
-        store = open_store(job.store, verify=False)
         poses, gt = {}, {}
-        for q in job.sequences:
-            view = store[q]
-            params = (store.attrs.get("params") or {}).get("lidar") or {}
-            ctx = context_of(view, job.condition_seed, params)
-            frames = np.arange(len(view))
-            flags = {}
-            for sensor, valid_name in (("lidar", "lidar_valid"), ("imu", "imu_valid")):
-                ok = view.read(valid_name).astype(bool) if valid_name in view else np.ones(len(view), bool)
-                gone = conditions.masked_frames(job.condition, job.severity, sensor, ctx)
-                flags[sensor] = ok if gone is None else ok & ~gone
-            lidar = conditions.apply(job.condition, job.severity, "lidar", view.read("lidar").astype(np.float32),
-                                     frames, ctx)
-            imu = conditions.apply(job.condition, job.severity, "imu", view.read("imu").astype(np.float32), frames,
-                                   ctx)
+        for store, q, view, ctx in _sequences_under_condition(job):
+            lidar, lidar_ok = degraded_stream(view, job, ctx, "lidar", "lidar", "lidar_valid")
+            imu, imu_ok = degraded_stream(view, job, ctx, "imu", "imu", "imu_valid")
             gt[q] = view.read("pose")
-            poses[q] = gyro_scan_from_arrays(view, store.attrs, lidar, flags["lidar"], imu, flags["imu"]).poses
+            poses[q] = gyro_scan_from_arrays(view, store.attrs, lidar, lidar_ok, imu, imu_ok).poses
         return Prediction(poses, gt)
 
 
