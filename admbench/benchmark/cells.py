@@ -74,6 +74,9 @@ def fingerprint(cell: Cell, job: Job, store_id: dict[str, Any]) -> str:
     cond = conditions.get(cell.condition)
     level = cond.level(cell.severity) if cell.severity != "-" else None
     version = {} if cond.version == 1 else {"condition_version": cond.version}   # version 1 is left implicit
+    per_cell = cell.method.cell_fingerprint(job)
+    if per_cell:
+        version["cell_inputs"] = per_cell
     return canonical_json_sha256({"format": CELL_FORMAT, "method": cell.method.key, "replicate": cell.replicate,
                                   "method_inputs": cell.method.fingerprint(cell.replicate),
                                   "condition": cell.condition, "severity": cell.severity, "level": level,
@@ -139,7 +142,7 @@ def run_cell(cell: Cell, job: Job, want: str, out: Path) -> dict[str, Any]:
     record = {"cell_format": CELL_FORMAT, "fingerprint": want, "method": cell.method.key, "label": cell.method.label,
               "replicate": cell.replicate, "condition": cell.condition, "severity": cell.severity,
               "level": cond.level(cell.severity) if cell.severity != "-" else None, "unit": cond.unit,
-              "condition_seed": job.condition_seed, "sequences": job.sequences,
+              "condition_seed": job.condition_seed, "sequences": job.sequences, "device": str(job.device),
               "frames": int(sum(len(p) for p in pred.poses.values())), "seconds": round(seconds, 3),
               "metrics": score(pred), "router_weights": mean_weights(pred)}
     path = cell.path(out)

@@ -17,6 +17,12 @@ from admbench.degrade.lidar import image_points
 from admbench.errors import InputError
 
 
+def recorded_as(attrs) -> str:
+    """"synthetic" for a store preprocessed from a tree `admbench synth` made (the reader's `recorded`, kept in the
+    store's provenance), else "sensor"."""
+    return str((attrs.get("provenance") or {}).get("recorded") or attrs.get("recorded") or "sensor")
+
+
 def kiss_on_images(job: Job, sequence: str, kitti_correction: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(poses, ground truth) of one sequence: KISS-ICP over the degraded vertex images."""
     from kiss_icp.kiss_icp import KissICP
@@ -29,7 +35,7 @@ def kiss_on_images(job: Job, sequence: str, kitti_correction: bool | None = None
     view = store[sequence]
     params = (store.attrs.get("params") or {}).get("lidar") or {}
     ctx = context_of(view, job.condition_seed, params)
-    real_kitti = store.attrs.get("dataset") == "kitti" and store.attrs.get("recorded", "sensor") != "synthetic"
+    real_kitti = store.attrs.get("dataset") == "kitti" and recorded_as(store.attrs) != "synthetic"
     correct = real_kitti if kitti_correction is None else kitti_correction
     gone = conditions.masked_frames(job.condition, job.severity, "lidar", ctx)
     lidar_ok = view.read("lidar_valid").astype(bool) if "lidar_valid" in view else np.ones(len(view), bool)

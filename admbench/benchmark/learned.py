@@ -45,5 +45,9 @@ class AdmFusion(Method):
         path = self.checkpoints[replicate]
         return {"checkpoint": str(path), "sha256": file_sha256(path)}
 
+    def cell_fingerprint(self, job: Job) -> dict[str, Any]:
+        """The device: a model's numbers differ between CPU and GPU kernels."""
+        return {"device": str(job.device)}
+
     def predict(self, job: Job, replicate: str) -> Prediction:
         return predict_learned(self.checkpoints[replicate], job)

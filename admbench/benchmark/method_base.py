@@ -48,6 +48,7 @@ class Inputs:
     seeds: list[int] | None = None
     prior_store: Path | None = None
     say: Callable[[str], None] = print
+    predictions: list[tuple[str, tuple[str, ...], Path]] = field(default_factory=list)  #: (name, sensors, DIR)
 
 
 class Method(abc.ABC):
@@ -63,6 +64,12 @@ class Method(abc.ABC):
 
     def fingerprint(self, replicate: str) -> dict[str, Any]:
         """What the cell's result depends on besides the job (a changed fingerprint recomputes the cell)."""
+        return {}
+
+    def cell_fingerprint(self, job: Job) -> dict[str, Any]:
+        """What one cell's result depends on that varies with the cell (an external method's files for that
+        condition, a model's device); checked before the first cell is computed, so a missing input is an error
+        then, not halfway through."""
         return {}
 
     @abc.abstractmethod

@@ -241,7 +241,14 @@ FACTORIES: dict[str, Callable[[Inputs], list[Method]]] = {
     "gyro-scan": lambda inputs: [GyroScan()] if _has(inputs.store, "lidar", "imu") else [],
     "constant-velocity": lambda inputs: [ConstantVelocity(inputs.prior_store, inputs.store)],
     "zero-motion": lambda inputs: [ZeroMotion()],
+    "predictions": lambda inputs: _external(inputs),
 }
+
+
+def _external(inputs: Inputs) -> list[Method]:
+    from admbench.benchmark.external import ExternalPredictions
+
+    return [ExternalPredictions(name, sensors, folder) for name, sensors, folder in inputs.predictions]
 
 
 def build_methods(inputs: Inputs, names: list[str] | None = None) -> list[Method]:

@@ -13,6 +13,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from admbench.errors import AdmbenchError
+from admbench.output_paths import refuse_overlap
 from admbench.ownership import (
     check_replaceable,
     output_kind,
@@ -33,6 +34,7 @@ def prepare(out: Path, inputs: Iterable[Path | None], overwrite: bool = False) -
     """Check, lock, (``overwrite``: empty) and mark ``out``; returns the held lock (release it when done)."""
     out = Path(out)
     inputs = [p for p in inputs if p is not None]
+    refuse_overlap(out, inputs)            # never inside (or holding) a store, run, raw tree or predictions
     check_replaceable(out, KIND, inputs)   # raises for a folder that is not an (empty or) benchmark folder
     lock = StoreLock(out, writer="benchmark run", target="benchmark folder", error=BenchmarkFolderError)
     lock.check_free()                      # a live writer: refused before anything is removed

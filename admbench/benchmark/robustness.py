@@ -40,9 +40,10 @@ class Options:
     workers: int = 1
     engine: str = "local"                           #: "local" (forked processes) or "dask"
     dask_address: str | None = None                 #: a running Dask scheduler (else a LocalCluster)
-    device: str = "cpu"
+    device: str = "auto"                            #: resolved once; the learned cells' fingerprints hold it
     overwrite: bool = False
     scenes: dict[str, Path] = field(default_factory=dict)   #: scene condition -> its store (same sequences)
+    predictions: list[str] = field(default_factory=list)   #: `NAME:SENSORS=DIR` of methods run outside admbench
 
 
 def _sequences(store: Path, wanted: list[str] | None) -> list[str]:
@@ -116,26 +117,35 @@ def run_robustness(opts: Options, say: Callable[[str], None] = print) -> dict[st
     _check_scenes(scenes, opts.store, sequences)
     if opts.prior_store is not None and not Path(opts.prior_store).exists():
         raise AdmbenchError(f"--prior-store {opts.prior_store}: no such store")
+    from admbench.benchmark.external import parse_predictions
+    from admbench.device import resolve_device
+
     inputs = Inputs(Path(opts.store), sequences, [Path(r) for r in opts.runs], opts.raw, opts.seeds,
-                    opts.prior_store, say)
-    methods = build_methods(inputs, opts.methods)
+                    opts.prior_store, say, parse_predictions(opts.predictions))
+    wanted = opts.methods
+    if wanted and inputs.predictions and "predictions" not in wanted:
+        wanted = [*wanted, "predictions"]      # --predictions asks for its rows
+    methods = build_methods(inputs, wanted)
+    device = str(resolve_device(opts.device, option="--device"))
     check_inputs(methods, Path(opts.store), opts.prior_store, opts.raw)
     keys = [m.key for m in methods]
     reference = opts.reference or ("kiss-icp" if "kiss-icp" in keys else None)
     if reference is not None and reference not in keys:
         raise ConfigError(f"--reference {reference!r}: not one of the methods ({', '.join(keys)})")
     out = Path(opts.out)
-    lock = output.prepare(out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values()],
+    lock = output.prepare(out, [opts.store, opts.raw, opts.prior_store, *opts.runs, *scenes.values(),
+                                *(folder for _, _, folder in inputs.predictions)],
                           overwrite=opts.overwrite)
     try:
         plan = plan_cells(methods, names, severities, opts.seeds_of_conditions)
         say(f"{len(methods)} method(s) × {len(names)} condition(s) × {', '.join(severities)} on "
             f"{', '.join(sequences)}: {len(plan.cells)} cell(s) into {out}")
-        job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), opts.device)
+        job = Job(Path(opts.store), sequences, conditions.CLEAN, "-", int(opts.condition_seed), device)
         records = execute(plan, job, out, opts.workers, say, scenes=scenes, engine=opts.engine,
                           dask_address=opts.dask_address)
         report = build_report(methods, plan, records, names, severities, reference, opts, sequences)
         report["scenes"] = {n: str(p) for n, p in scenes.items()}
+        report["device"] = device
         report["wall_seconds"] = time.perf_counter() - t0
         report["cell_seconds"] = float(sum(r["seconds"] for r in records))   # every cell's own time, kept ones too
         paths = render.write_all(report, out)

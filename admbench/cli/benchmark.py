@@ -1,4 +1,5 @@
-"""`admbench benchmark robustness`: every method under every sensor degradation, one table (docs/benchmark.md)."""
+"""`admbench benchmark robustness`: every method under every sensor degradation, one table; `benchmark export`:
+the same conditions as KITTI datasets for methods outside admbench (docs/benchmark.md)."""
 
 from __future__ import annotations
 
@@ -56,9 +57,14 @@ def robustness_command(
     dask_address: str | None = typer.Option(None, "--dask-address", help="Scheduler of a running Dask cluster, "
                                                "tcp://HOST:PORT (workers need the stores, runs and OUT at the same "
                                                "paths)."),
-    device: str = typer.Option("cpu", "--device", help="Device of the learned models: cpu, auto, cuda, cuda:N "
-                               "(cpu by default: a kept cell's fingerprint leaves the device out, so the cells "
-                               "of a resumed benchmark are all computed on one device)."),
+    device: str = typer.Option("auto", "--device", help="Device of the learned models: auto (a GPU if torch "
+                               "sees one), cpu, cuda, cuda:N; a learned cell's fingerprint holds it, so a cell "
+                               "computed on another device is computed again."),
+    predictions: list[str] | None = typer.Option(None, "--predictions", help="A method run outside admbench on "
+                                                    "`benchmark export`'s folders, NAME:SENSORS=DIR (repeatable; "
+                                                    "SENSORS a set, LO ... RLVIO, or names joined by +): DIR/clean/"
+                                                    "SEQ.txt and DIR/CONDITION/SEVERITY/csN/SEQ.txt, KITTI poses."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only the summary line, not each cell."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Empty OUT first (only an admbench benchmark "
                                    "folder); without it a rerun resumes."),
 ) -> None:
@@ -75,16 +81,54 @@ def robustness_command(
                    condition_seeds=parse_seeds(condition_seeds, "--condition-seeds") if condition_seeds else None,
                    workers=workers,
                    engine=engine, dask_address=dask_address, device=device, overwrite=overwrite,
-                   scenes={n: Path(p) for n, p in parse_scenes(scene).items()})
+                   scenes={n: Path(p) for n, p in parse_scenes(scene).items()}, predictions=list(predictions or []))
     if opts.runs == [] and opts.methods and "adm-fusion" in opts.methods:
         from admbench.errors import ConfigError
 
         raise ConfigError("--methods adm-fusion needs --runs")
-    run_robustness(opts, say=typer.echo)
+    run_robustness(opts, say=_quiet_say if quiet else typer.echo)
+
+
+def _quiet_say(line: str) -> None:
+    """`-q`: the per-cell lines are left out, the closing line (the tables written) is kept."""
+    if line.startswith("tables: "):
+        typer.echo(line)
+
+
+def export_command(
+    store: Path = typer.Option(..., "--store", help="Store whose frames are exported (as the benchmark's "
+                               "built-in methods see them under each condition)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder: one KITTI odometry dataset per condition, "
+                             "severity and condition seed, and export.json (written last)."),
+    sequences: list[str] | None = sequences_option("Sequences to export, comma list (default: all)."),
+    seq: list[str] | None = seq_alias(),
+    sequence: list[str] | None = sequence_alias(),
+    severities: str = typer.Option("moderate", "--severities", help="Comma list of light, moderate, heavy."),
+    condition_list: list[str] | None = typer.Option(None, "--conditions", help="Conditions, comma list of names "
+                                                       "or SENSOR=KIND faults (default: all; clean is always "
+                                                       "included)."),
+    condition_seeds: str = typer.Option("0", "--condition-seeds", help="Condition seeds, e.g. 0-4 or 0,1,2: one "
+                                        "folder per seed (the draws as in `benchmark robustness`)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace a finished export in OUT (only an "
+                                   "admbench export folder)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only the closing line."),
+) -> None:
+    """Write each condition's frames as a KITTI odometry dataset (velodyne .bin, image_2, times, calib, IMU,
+    poses) for methods outside admbench; score their trajectories with `robustness --predictions`."""
+    from admbench.benchmark.export import ExportOptions, export_conditions
+    from admbench.seed_sets import parse_seeds
+
+    opts = ExportOptions(store=store, out=out, sequences=wanted_sequences(sequences, seq, sequence),
+                         condition_names=comma_list(condition_list) or None,
+                         severities=comma_list(severities) or ["moderate"],
+                         condition_seeds=parse_seeds(condition_seeds, "--condition-seeds"), overwrite=overwrite)
+    export_conditions(opts, say=(lambda line: typer.echo(line) if " folder(s) into " in line else None)
+                      if quiet else typer.echo)
 
 
 def register(app: typer.Typer) -> None:
     bench = typer.Typer(help="Benchmarks over several methods: robustness to sensor degradations.",
                         no_args_is_help=True)
     bench.command("robustness")(robustness_command)
+    bench.command("export")(export_command)
     app.add_typer(bench, name="benchmark")

@@ -59,7 +59,11 @@ EXAMPLES: dict[str, list[str]] = {
         "admbench benchmark robustness --store kitti.zarr --runs runs/kitti -o bench/",
         "admbench benchmark robustness --store k.zarr --raw KITTI/dataset -o b/ -j 2",
         "admbench benchmark robustness --store k.zarr --runs runs/s -o b/ --seeds 0,1",
-        "admbench benchmark robustness --store k.zarr -o b/ --severities light,heavy"],
+        "admbench benchmark robustness --store k.zarr -o b/ --severities light,heavy",
+        "admbench benchmark robustness --store k.zarr -o b/ --predictions orb:VO=preds"],
+    "benchmark export": [
+        "admbench benchmark export --store kitti.zarr -o export/",
+        "admbench benchmark export --store k.zarr -o ex/ --condition-seeds 0-4 -s 05"],
     "eval": ["admbench eval preds/trajectories --gt KITTI/dataset/poses --json r.json",
              "admbench eval preds/ --gt kitti.zarr -s 05 --plot plots/",
              "admbench eval --table results.yaml --out tables/"],
