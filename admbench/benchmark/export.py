@@ -186,7 +186,7 @@ def export_conditions(opts: ExportOptions, say: Callable[[str], None] = print) -
     folders = []
     for cond in wanted:
         for sev in conditions.severities_of(cond, severities):
-            for seed in ([0] if sev == "-" else opts.condition_seeds):
+            for seed in conditions.seeds_of(cond, sev, opts.condition_seeds):
                 folders.append((cond, sev, int(seed)))
     index: dict[str, Any] = {"admbench_export": FORMAT, "store": str(opts.store), "dataset": store.attrs.get("dataset"),
                              "store_identity": store_identity(opts.store, sequences), "sequences": sequences,

@@ -55,7 +55,7 @@ def plan_cells(methods: list[Method], names: list[str], severities: list[str],
                     continue
             for rep in m.replicates:
                 for sev in conditions.severities_of(name, severities):
-                    for seed in ([0] if sev == "-" else condition_seeds):
+                    for seed in conditions.seeds_of(name, sev, condition_seeds):
                         plan.cells.append(Cell(m, rep, name, sev, int(seed)))
     return plan
 

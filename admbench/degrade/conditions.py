@@ -55,6 +55,10 @@ class Condition:
     acts_on: str = ""                           #: "points", "image", "samples" (for the docs and table)
     version: int = 1                            #: bump when the operation changes: finished cells are redone
     scene: bool = False                         #: another world: read from the store given for it, one level
+    #: whether the operation draws anything (noise, dropped points, an outage's placement): a condition that draws
+    #: nothing (fog, darkening, blur, a clock offset) is the same under every condition seed, so it is run once
+    #: (seed 0), and its ± is over training seeds only instead of repeating one value per condition seed
+    draws: bool = True
 
     @property
     def sensors(self) -> tuple[str, ...]:
@@ -105,7 +109,7 @@ def _every_frame(op) -> Operation:
 register(Condition(CLEAN, "no degradation: the store's data as it is", {}, ""))
 register(Condition("lidar-range", "fog: LiDAR returns beyond a range vanish", {"light": 30.0, "moderate": 20.0,
                    "heavy": 10.0}, "m", {"lidar": _lidar(lidar.range_cut)}, acts_on="points",
-                   kinds={"lidar": "fog"}))
+                   kinds={"lidar": "fog"}, draws=False))
 register(Condition("lidar-dropout", "LiDAR points lost at random, anew each frame",
                    {"light": 0.3, "moderate": 0.6, "heavy": 0.9}, "fraction",
                    {"lidar": _lidar(lidar.point_dropout)}, acts_on="points",
@@ -125,7 +129,7 @@ register(Condition("lidar-outage", "LiDAR outage: one contiguous span of frames 
 register(Condition("camera-dark", "camera under-exposed: intensities scaled down",
                    {"light": 0.5, "moderate": 0.25, "heavy": 0.1}, "intensity factor",
                    {"rgb": _every_frame(camera.dark)}, acts_on="image",
-                   kinds={"rgb": "dark"}))
+                   kinds={"rgb": "dark"}, draws=False))
 register(Condition("camera-black", "camera frames delivered black at random (fed as black, not masked)",
                    {"light": 0.25, "moderate": 0.5, "heavy": 1.0}, "fraction of frames",
                    {"rgb": camera.black_frames}, acts_on="image",
@@ -137,7 +141,7 @@ register(Condition("camera-missing", "camera frames missing at random (no image:
 register(Condition("camera-blur", "horizontal motion blur (box kernel along rows)",
                    {"light": 0.02, "moderate": 0.05, "heavy": 0.1}, "kernel / image width",
                    {"rgb": camera.motion_blur}, acts_on="image",
-                   kinds={"rgb": "blur"}))
+                   kinds={"rgb": "blur"}, draws=False))
 register(Condition("imu-noise", "IMU white noise (gyro rad/s, accelerometer m/s²)",
                    {"light": (0.01, 0.1), "moderate": (0.03, 0.3), "heavy": (0.1, 1.0)}, "σ (rad/s, m/s²)",
                    {"imu": imu.white_noise}, acts_on="samples",
@@ -152,11 +156,20 @@ register(Condition("spatial-misalign", "extrinsic error: LiDAR and IMU each rota
                    acts_on="points, samples", version=2, kinds={"lidar": "misalign", "imu": "misalign"}))
 register(Condition("temporal-misalign", "IMU clock offset: each window holds the samples taken this much later",
                    {"light": 0.010, "moderate": 0.025, "heavy": 0.050}, "s", {"imu": imu.clock_offset},
-                   acts_on="samples", kinds={"imu": "clock_offset"}))
+                   acts_on="samples", kinds={"imu": "clock_offset"}, draws=False))
 
 register(Condition("tunnel", "the same drives through a tunnel: smooth walls and a ceiling only, degenerate along "
                    "the road for scan matching (`admbench synth kitti --scene tunnel`; its store via --scene "
                    "tunnel=STORE)", {}, "", acts_on="world", scene=True))
+
+
+def seeds_of(name: str, severity: str, condition_seeds) -> list[int]:
+    """The condition seeds a (condition, severity) is run at: all of them where the condition draws, else seed 0
+    (clean and a scene draw nothing either)."""
+    cond = CONDITIONS.get(name)
+    if severity == "-" or (cond is not None and not cond.draws):
+        return [0]
+    return [int(s) for s in condition_seeds]
 
 
 def severities_of(name: str, severities: list[str]) -> list[str]:

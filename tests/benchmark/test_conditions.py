@@ -69,16 +69,17 @@ def test_heavier_severity_moves_the_data_more(name):
     assert 0 < light < moderate < heavy, (name, light, moderate, heavy)
 
 
-@pytest.mark.parametrize("name", [c for c in DEGRADING if c not in ("camera-dark", "lidar-range", "camera-blur",
-                                                                     "temporal-misalign")])
-def test_another_seed_draws_another_degradation(name):
+@pytest.mark.parametrize("name", DEGRADING)
+def test_another_seed_draws_another_degradation_where_the_condition_says_it_draws(name):
+    """`Condition.draws` is true exactly where a condition seed changes the data (a condition that draws nothing
+    is run at one seed: its ± would otherwise repeat one value per condition seed)."""
     a = _apply(name, "moderate", seed=0)[1]
     b = _apply(name, "moderate", seed=1)[1]
     masks = [(conditions.masked_frames(name, "moderate", s, context(0)),
               conditions.masked_frames(name, "moderate", s, context(1))) for s in a]
     differs = any(not np.array_equal(a[s], b[s]) for s in a) or \
         any(m0 is not None and not np.array_equal(m0, m1) for m0, m1 in masks)
-    assert differs, name
+    assert differs == conditions.get(name).draws, name
 
 
 @pytest.mark.parametrize("name", [c for c in DEGRADING if "lidar" in conditions.get(c).operations])

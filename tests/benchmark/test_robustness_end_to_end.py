@@ -331,12 +331,16 @@ def test_condition_seeds_are_a_dimension_of_the_table(setup, tmp_path):
     _, store, _ = setup
     out = tmp_path / "seeds"
     args = ["benchmark", "robustness", "--store", str(store), "-o", str(out), "--methods", "kiss-icp",
-            "--conditions", "lidar-dropout", "--condition-seeds", "0-2"]
+            "--conditions", "lidar-dropout,lidar-range", "--condition-seeds", "0-2"]
     assert main(args) == 0
     report = json.loads((out / "robustness.json").read_text())
     assert report["condition_seeds"] == [0, 1, 2]
-    cells = sorted(p.name for p in (out / "cells" / "kiss-icp").rglob("*.json"))
-    assert cells == ["--cs0.json", "--cs1.json", "--cs2.json", "-.json"]
+    cells = sorted(p.relative_to(out / "cells" / "kiss-icp").as_posix()
+                   for p in (out / "cells" / "kiss-icp").rglob("*.json"))
+    assert cells == ["clean/-/-.json", "lidar-dropout/moderate/--cs0.json", "lidar-dropout/moderate/--cs1.json",
+                     "lidar-dropout/moderate/--cs2.json", "lidar-range/moderate/--cs0.json"]
+    # fog draws nothing: one cell, not three copies of one value (which would shrink its std and inflate its n)
+    assert report["cells"]["kiss-icp"]["lidar-range/moderate"]["ate"]["n"] == 1
     dropped = report["cells"]["kiss-icp"]["lidar-dropout/moderate"]["ate"]
     per_seed = [json.loads((out / "cells" / "kiss-icp" / "lidar-dropout" / "moderate" / f"--cs{s}.json")
                            .read_text())["metrics"]["pooled"]["ate_aligned_m"] for s in range(3)]
