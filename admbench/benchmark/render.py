@@ -62,7 +62,9 @@ def _mean_text(s: dict[str, Any], key: str) -> str:
 
 def _seed_text(report: dict[str, Any]) -> str:
     seeds = report.get("condition_seeds") or [report["condition_seed"]]
-    return ", ".join(map(str, seeds)) + (" (± and n over training seeds × condition seeds; a condition that draws nothing — fog, dark, blur, clock offset — is run at seed 0 only)" if len(seeds) > 1 else "")
+    return ", ".join(map(str, seeds)) + (" (± and n over training seeds × condition seeds; a condition that draws "
+                                         "nothing — fog, dark, blur, clock offset — is run at seed 0 only)"
+                                         if len(seeds) > 1 else "")
 
 
 def markdown(report: dict[str, Any]) -> str:
