@@ -24,8 +24,8 @@ from admbench import __version__
 from admbench.cli import examples
 from admbench.errors import AdmbenchError
 
-STAGES = ["synth", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval", "experiment",
-          "view", "demo"]
+STAGES = ["synth", "check", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval",
+          "experiment", "view", "demo"]
 
 _app = typer.Typer(
     name="admbench",
