@@ -115,7 +115,8 @@ def test_experiment_routing_refuses_its_input_store_as_output_before_training(tm
     store = make_fake_store(tmp_path / "s.zarr", frames=24)
     before = sorted(p.relative_to(store) for p in store.rglob("*"))
     for out in (store, store / "inside", tmp_path):
-        code = main(["experiment", "routing", str(store), str(out), "--train-sequences", "a", "--test-sequences", "b"])
+        code = main(["experiment", "routing", str(store), "-o", str(out), "--train-sequences", "a",
+                     "--test-sequences", "b"])
         err = capsys.readouterr().err
         assert code == 2 and "the output would be, hold or lie inside the input" in err and "Traceback" not in err, err
     assert sorted(p.relative_to(store) for p in store.rglob("*")) == before
@@ -134,8 +135,8 @@ def test_preprocess_rosbag_refuses_a_path_like_sequence_name_before_writing(tmp_
 def test_rerunning_a_finished_preprocess_is_a_no_op(tmp_path, capsys):
     """As the demo reuses finished steps: the same command on a complete store exits 0 and says so."""
     raw = tmp_path / "raw"
-    assert main(["synth", "kitti", str(raw), "-s", "00", "--frames", "12", "--image-size", "64x20", "--lidar-beams",
-                 "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
+    assert main(["synth", "kitti", "-o", str(raw), "-s", "00", "--frames", "12", "--image-size", "64x20",
+                 "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
     args = ["preprocess", "kitti", str(raw / "odometry" / "dataset"), "--raw", str(raw / "raw"), "-o",
             str(tmp_path / "s.zarr"), "--no-progress", "--lidar-height", "16", "--lidar-width", "64"]
     assert main(args) == 0
@@ -165,7 +166,7 @@ def test_predict_never_writes_through_a_link_inside_its_folder(tmp_path, capsys,
     dataset.mkdir()
     (dataset / "c.txt").write_text("the dataset's own poses\n")
     out = tmp_path / "pred"
-    predict = ["predict", str(run), str(store), str(out), "-s", "c", "--checkpoint", "latest"]
+    predict = ["predict", str(run), str(store), "-o", str(out), "-s", "c", "--checkpoint", "latest"]
     assert admbench(predict) == 0                      # a prediction folder of this very request ...
     shutil.rmtree(out / link)
     (out / "predict_summary.json").unlink()            # ... left incomplete, its subfolder now a link out

@@ -43,7 +43,7 @@ def store(tmp_path_factory):
 
 
 def test_bad_degradation_is_one_clear_line(tmp_path, capsys):
-    assert main(["experiment", "routing", str(tmp_path / "none.zarr"), str(tmp_path / "out"),
+    assert main(["experiment", "routing", str(tmp_path / "none.zarr"), "-o", str(tmp_path / "out"),
                  "--train-sequences", "00", "--test-sequences", "05", "--degrade", "rgb=blur"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown kind 'blur'" in err[0]
@@ -53,7 +53,7 @@ def test_bad_degradation_is_one_clear_line(tmp_path, capsys):
 @pytest.mark.slow
 def test_both_twins_are_trained_and_compared_on_the_same_degraded_steps(store, tmp_path):
     out = tmp_path / "exp"
-    assert main(["experiment", "routing", str(store), str(out), "--train-sequences", "00,01,02",
+    assert main(["experiment", "routing", str(store), "-o", str(out), "--train-sequences", "00,01,02",
                  "--test-sequences", "05", "--degrade", "imu=noise:2", "--prob", "0.5", "--epochs", "3", "--span", "12",
                  "--set", "model.imu_prior=none", "--set", "model.lidar_prior=none"]) == 0   # the form measured above
     res = json.loads((out / "routing.json").read_text())
@@ -99,7 +99,7 @@ def test_seed_summary_reports_each_seed_the_spread_and_what_held_in_all():
 @pytest.mark.slow
 def test_routing_over_seeds_writes_each_seed_and_the_aggregate(store, tmp_path):
     out = tmp_path / "exp"
-    args = ["experiment", "routing", str(store), str(out), "--train-sequences", "00,01", "--test-sequences", "05",
+    args = ["experiment", "routing", str(store), "-o", str(out), "--train-sequences", "00,01", "--test-sequences", "05",
             "--epochs", "1", "--span", "12", "--seeds", "0,1"]
     assert main(args) == 0
     index = json.loads((out / "seeds.json").read_text())

@@ -6,7 +6,15 @@ from pathlib import Path
 
 import typer
 
-from admbench.cli.vocabulary import seq_alias, sequence_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import (
+    progress_alias,
+    quiet_option,
+    seq_alias,
+    sequence_alias,
+    sequences_option,
+    show_progress,
+    wanted_sequences,
+)
 from admbench.errors import ConfigError
 
 DATASETS = ("kitti", "carla-loc", "rosbag")
@@ -53,8 +61,8 @@ def kiss_icp_command(
     gt: Path | None = typer.Option(None, "--gt", help="rosbag: ground-truth TUM/KITTI file."),
     gt_topic: str | None = typer.Option(None, "--gt-topic", help="rosbag: ground-truth odometry/pose topic."),
     extrinsics: Path | None = typer.Option(None, "--extrinsics", help="rosbag: YAML with T_body_lidar (4x4)."),
-    progress: bool = typer.Option(True, "--progress/--no-progress", " /-q",
-                                  help="Show a progress bar with frames/s (-q: none, as train's --quiet)."),
+    quiet: bool = quiet_option("No progress bar (by default one with frames/s)."),
+    progress: bool | None = progress_alias(),
 ) -> None:
     """Run KISS-ICP over the raw LiDAR scans; the result is scored by `admbench eval` like any prediction."""
     from admbench.baseline import run_kiss_icp
@@ -71,7 +79,8 @@ def kiss_icp_command(
     spec = open_lidar_dataset(dataset, data, wanted if dataset == "kitti" else None, **bag_options)
     result = run_kiss_icp(spec, out, sequences=wanted if dataset != "kitti" else None, overrides=overrides,
                           config_file=config, kitti_correction=kitti_correction,
-                          data_path=", ".join(str(d) for d in data), progress=progress, log=typer.echo)
+                          data_path=", ".join(str(d) for d in data), progress=show_progress(quiet, progress),
+                          log=typer.echo)
     typer.echo(f"KISS-ICP: {len(result.sequences)} sequence(s), {result.frames_per_second:.1f} frames/s; "
                f"trajectories in {out / 'trajectories'}; score with: admbench eval {out / 'trajectories'} "
                f"--gt {out / 'ground_truth'}")

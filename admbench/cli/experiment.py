@@ -7,6 +7,18 @@ from pathlib import Path
 
 import typer
 
+from admbench.cli.vocabulary import (
+    RENAMED_OUT,
+    Renamed,
+    out_option,
+    positional_out,
+    quiet_option,
+    renamed_command,
+)
+
+#: `--span` is the older spelling of `--degrade-span` (as `predict` spells it).
+RENAMED_SPAN = Renamed("span", "degrade_span", "--degrade-span", "--span {value}")
+
 experiment_app = typer.Typer(help="Controlled experiments on a store.", no_args_is_help=True)
 
 
@@ -41,11 +53,12 @@ def _names(option: str, *values: list[str] | None) -> list[str]:
     return names
 
 
-@experiment_app.command("routing")
+@experiment_app.command("routing", cls=renamed_command(RENAMED_OUT, RENAMED_SPAN))
 def routing_command(
     store: Path = typer.Argument(..., help="Store holding the training (and, without --test-store, held-out) "
                                  "sequences."),
-    out: Path = typer.Argument(..., help="Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
+    legacy_out: Path | None = positional_out(),
+    out: Path = out_option("Output folder: runs/, predictions/, routing.json, routing_fig5.png."),
     train_sequences: list[str] | None = typer.Option(None, "--train-sequences", help="Training sequences, "
                                                         "comma list (default: the store's train split)."),
     test_sequences: list[str] | None = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
@@ -57,8 +70,11 @@ def routing_command(
     degrade: str = typer.Option("imu=noise:2", "--degrade", help="SENSOR=KIND[:LEVEL] (admbench.degrade.window)."),
     prob: float = typer.Option(0.5, "--prob", help="Fraction of training windows that get the degradation."),
     epochs: int = typer.Option(4, "--epochs", help="Epochs of each of the two models."),
-    span: int = typer.Option(20, "--span", help="Test time: degrade every other span of this many frames."),
-    sensors: str = typer.Option("LVIO", "--sensors", help="Sensor set of both models."),
+    degrade_span: int = typer.Option(20, "--degrade-span", help="Test time: degrade every other span of this many "
+                                     "frames."),
+    span: int | None = typer.Option(None, "--span", hidden=True, help="Older spelling of --degrade-span."),
+    sensors: str = typer.Option("LVIO", "--sensors", help="Sensor set of both models: LO, VO, LIO, VIO, "
+                                 "LVIO or RLVIO."),
     config: str = typer.Option("tiny", "--config", help="Bundled config name or YAML path."),
     seed: int = typer.Option(0, "--seed", help="Training seed of both models (one experiment)."),
     seeds: str | None = typer.Option(None, "--seeds", help="Several training seeds, e.g. 0,1,2: one experiment "
@@ -69,6 +85,7 @@ def routing_command(
                                              help="Use this trained run as the clean-trained model."),
     test_store: Path | None = typer.Option(None, "--test-store",
                                               help="Store of the held-out sequences (default: STORE)."),
+    quiet: bool = quiet_option("No progress lines (training, prediction); the results are still printed."),
 ) -> None:
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
     from admbench.cli.vocabulary import legacy_notice
@@ -86,9 +103,9 @@ def routing_command(
 
         raise ConfigError(f"--prob must be in (0, 1], got {prob}")
     setup = RoutingSetup(config=config, sensors=sensors, degrade=degrade, degrade_prob=prob, epochs=epochs,
-                         span=span, seed=seed, overrides=tuple(set_))
-    common = dict(train_sequences=train_names, test_sequences=test_names, setup=setup,
-                  init_from=init_from, clean_run=clean_run, test_store=test_store, log=typer.echo)
+                         span=degrade_span, seed=seed, overrides=tuple(set_))
+    common = dict(train_sequences=train_names, test_sequences=test_names, setup=setup, init_from=init_from,
+                  clean_run=clean_run, test_store=test_store, log=(lambda line: None) if quiet else typer.echo)
     if seeds is not None:
         from admbench.experiments.routing_seeds import RESULT_FILE, report_lines, run_routing_seeds
         from admbench.seed_sets import parse_seeds
@@ -99,6 +116,11 @@ def routing_command(
         typer.echo(f"results: {out / RESULT_FILE} (each seed: {out}/seed-N/routing.json)")
         return
     result = run_routing_experiment(store, out, **common)
+    if quiet:   # the report the progress lines end with
+        from admbench.experiments.routing import report_lines
+
+        for line in report_lines(result):
+            typer.echo(line)
     typer.echo(f"results: {out / 'routing.json'}   plot: {result['plot']}")
 
 
@@ -106,8 +128,7 @@ def routing_command(
 def learning_curve_command(
     store: Path = typer.Argument(..., help="Training store (validation: held in, the tail of each drive)."),
     test_store: Path = typer.Argument(..., help="Store of the held-out sequences."),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder: runs/, predictions/, learning_curve.json "
-                             "and learning_curve.png."),
+    out: Path = out_option("Output folder: runs/, predictions/, learning_curve.json and learning_curve.png."),
     test_sequences: list[str] | None = typer.Option(None, "--test-sequences", help="Held-out sequences, comma "
                                                        "list (required)."),
     train_sequences: list[str] | None = typer.Option(None, "--train-sequences", help="Training sequences, "
@@ -120,6 +141,8 @@ def learning_curve_command(
     init_from: Path | None = typer.Option(None, "--init-from", help="Initialise every run from this run."),
     reference: list[str] = typer.Option([], "--reference", help="NAME=PREDICTIONS: another method's prediction "
                                         "folder of the same held-out drives (e.g. KISS-ICP's), drawn as a line."),
+    quiet: bool = quiet_option("No progress lines (each run trained and scored); the results line is still "
+                               "printed."),
 ) -> None:
     """Train the same recipe at several budgets and seeds; plot held-out t_rel / r_rel against samples and time,
     with the gyro's rotation floor (ground-truth translation) and any --reference drawn as lines."""
@@ -139,7 +162,7 @@ def learning_curve_command(
                        init_from=str(init_from) if init_from else None,
                        train_sequences=tuple(trains) if trains else None, test_sequences=tuple(tests),
                        references=reference_scores(reference, tests))
-    result = run_learning_curve(store, test_store, out, setup, log=typer.echo)
+    result = run_learning_curve(store, test_store, out, setup, log=(lambda line: None) if quiet else typer.echo)
     typer.echo(f"results: {out / 'learning_curve.json'}   plot: {result['plot']}")
 
 

@@ -22,6 +22,7 @@ import typer
 
 from admbench import __version__
 from admbench.cli import examples
+from admbench.cli.help_format import flags_take_no_value
 from admbench.errors import AdmbenchError
 
 STAGES = ["synth", "check", "preprocess", "inspect", "train", "runs", "predict", "baseline", "benchmark", "eval",
@@ -69,6 +70,7 @@ def _register(stages: list[str]) -> typer.Typer:
     _app.registered_commands.sort(key=lambda info: _stage_of.get(id(info), len(STAGES)))
     _app.registered_groups.sort(key=lambda info: _stage_of.get(id(info), len(STAGES)))
     examples.apply(_app)   # each command's --help ends with its examples (admbench/cli/examples.py)
+    flags_take_no_value()  # a flag's help row shows no `<bool>` (admbench/cli/help_format.py)
     return _app
 
 

@@ -6,7 +6,16 @@ from pathlib import Path
 
 import typer
 
-from admbench.cli.vocabulary import seq_alias, sequence_alias, sequences_option
+from admbench.cli.vocabulary import (
+    RENAMED_OUT,
+    out_option,
+    positional_out,
+    quiet_option,
+    renamed_command,
+    seq_alias,
+    sequence_alias,
+    sequences_option,
+)
 from admbench.config.options import section_option
 from admbench.config.train import TrainConfig
 
@@ -18,8 +27,9 @@ def predict_command(
                                       "pointer), a run folder (its --checkpoint), or a training seed set (every "
                                       "seed is predicted into OUT/seed-N)."),
     store: Path = typer.Argument(..., help="Store to predict."),
-    out: Path = typer.Argument(..., help="Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, "
-                               "router_weights/, predict_summary.json (written last: the folder is complete)."),
+    legacy_out: Path | None = positional_out(),
+    out: Path = out_option("Output folder: trajectories/<seq>.txt (KITTI), ground_truth/, router_weights/, "
+                           "predict_summary.json (written last: the folder is complete)."),
     sequences: list[str] | None = sequences_option("Sequences to predict, comma list (default: all)."),
     seq: list[str] | None = seq_alias(),
     sequence: list[str] | None = sequence_alias(),
@@ -35,6 +45,7 @@ def predict_command(
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the admbench predictions already in OUT "
                                    "(made from another checkpoint or for other sequences); anything else in OUT "
                                    "is never deleted."),
+    quiet: bool = quiet_option("No line per predicted sequence (or seed); the summary lines are still printed."),
 ) -> None:
     """Predict trajectories (KITTI format, stitched from windows) and per-frame router weights."""
     from admbench.cli.vocabulary import wanted_sequences
@@ -54,13 +65,12 @@ def predict_command(
     options = dict(sequences=seqs, plots=plots, device=device, which=which, degrade=degrade,
                    degrade_span=degrade_span, overwrite=overwrite)
     if seed_set:
-        per_seed = predict_seed_set(checkpoint, [store], out, **options,
-                                    on_seed=lambda seed, preds: typer.echo(
-                                        f"seed {seed}: {', '.join(f'{p.name} ({len(p.poses)} poses)' for p in preds)}"))
+        per_seed = predict_seed_set(checkpoint, [store], out, **options, on_seed=None if quiet else _seed_line)
         preds = [p for ps in per_seed.values() for p in ps]
         typer.echo(f"predictions of {len(per_seed)} seeds: {out}  (score: admbench eval {out})")
     else:
-        preds = run_prediction(checkpoint, [store], out, **options, say=typer.echo)   # a line per sequence
+        preds = run_prediction(checkpoint, [store], out, **options,
+                               say=(lambda line: None) if quiet else typer.echo)   # a line per sequence
         typer.echo(f"trajectories: {out / 'trajectories'}  (score: admbench eval {out})")
         if plots:
             n = len(preds)
@@ -68,6 +78,10 @@ def predict_command(
     frames = sum(len(p.poses) - 1 for p in preds)
     seconds = sum(p.seconds for p in preds)
     typer.echo(f"{frames} frames in {seconds:.2f} s ({frames / max(seconds, 1e-9):.1f} frames/s)")
+
+
+def _seed_line(seed: int, preds) -> None:
+    typer.echo(f"seed {seed}: {', '.join(f'{p.name} ({len(p.poses)} poses)' for p in preds)}")
 
 
 def checkpoint_choice(value: str, source: Path) -> str | Path:
@@ -101,4 +115,4 @@ def checkpoint_choice(value: str, source: Path) -> str | Path:
 
 
 def register(app: typer.Typer) -> None:
-    app.command("predict")(predict_command)
+    app.command("predict", cls=renamed_command(RENAMED_OUT))(predict_command)

@@ -15,7 +15,16 @@ from typing import Any
 
 import typer
 
-from admbench.cli.vocabulary import comma_list, seq_alias, sequence_alias, sequences_option, wanted_sequences
+from admbench.cli.vocabulary import (
+    comma_list,
+    progress_alias,
+    quiet_option,
+    seq_alias,
+    sequence_alias,
+    sequences_option,
+    show_progress,
+    wanted_sequences,
+)
 from admbench.config.options import section_option
 from admbench.config.preprocess import (
     DYNAMICS,
@@ -45,8 +54,8 @@ OVERWRITE = typer.Option(False, "--overwrite", help="Delete an existing admbench
 SKIP_BAD = typer.Option(False, "--skip-bad-frames",
                         help="Mark frames with bad input invalid (reported) instead of stopping.")
 SHARD = section_option(StoreParams, "shard_frames", "--shard-frames", min=1)
-PROGRESS = typer.Option(True, "--progress/--no-progress", " /-q", help="Show a progress bar with frames/s and ETA "
-                        "(-q: none, as train's --quiet).")
+QUIET = quiet_option("No progress bar (by default one with frames/s and ETA, on stderr).")
+PROGRESS = progress_alias()
 LIDAR_H = section_option(LidarParams, "height", "--lidar-height")
 LIDAR_W = section_option(LidarParams, "width", "--lidar-width")
 FOV_UP = section_option(LidarParams, "fov_up_deg", "--fov-up")
@@ -130,7 +139,7 @@ def kitti(
     imu_max_gap: float = IMU_MAX_GAP,
     workers: int = WORKERS, engine: str = ENGINE, dask_address: str | None = DASK_ADDRESS,
     resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
-    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    shard_frames: int = SHARD, quiet: bool = QUIET, progress: bool | None = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
@@ -151,7 +160,8 @@ def kitti(
     if "rgb" in streams:
         params["rgb"] = rgb_params(rgb_height, rgb_width)
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=inputs)
+              shard_frames=shard_frames, progress=show_progress(quiet, progress), engine=engine,
+              dask_address=dask_address, inputs=inputs)
 
 
 def carla_keys(named: dict[str, str | None], key: list[str] | None) -> dict[str, str]:
@@ -209,7 +219,7 @@ def carla_loc(
     radar_density: str = section_option(RadarGrid, "density", "--radar-density"),
     workers: int = WORKERS, engine: str = ENGINE, dask_address: str | None = DASK_ADDRESS,
     resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
-    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    shard_frames: int = SHARD, quiet: bool = QUIET, progress: bool | None = PROGRESS,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
 ) -> None:
@@ -239,7 +249,8 @@ def carla_loc(
         params["radar"] = asdict(RadarGrid(x_min=radar_x_min, x_max=radar_x_max, y_min=radar_y_min,
                                            y_max=radar_y_max, resolution=radar_resolution, density=radar_density))
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress, engine=engine, dask_address=dask_address, inputs=[root])
+              shard_frames=shard_frames, progress=show_progress(quiet, progress), engine=engine,
+              dask_address=dask_address, inputs=[root])
 
 
 def rosbag(
@@ -260,7 +271,7 @@ def rosbag(
                                         "(default: the bag names)."),
     imu_max_gap: float = IMU_MAX_GAP,
     workers: int = WORKERS, resume: bool = RESUME, overwrite: bool = OVERWRITE, skip_bad: bool = SKIP_BAD,
-    shard_frames: int = SHARD, progress: bool = PROGRESS,
+    shard_frames: int = SHARD, quiet: bool = QUIET, progress: bool | None = PROGRESS,
     lidar_height: int = LIDAR_H, lidar_width: int = LIDAR_W, fov_up: float = FOV_UP, fov_down: float = FOV_DOWN,
     min_range: float = MIN_RANGE, max_range: float = MAX_RANGE, depth_jump: float = DEPTH_JUMP,
     rgb_height: int = RGB_H, rgb_width: int = RGB_W,
@@ -279,7 +290,7 @@ def rosbag(
     if "rgb" in streams:
         params["rgb"] = rgb_params(rgb_height, rgb_width)
     run_store(spec, out, params, workers=workers, resume=resume, overwrite=overwrite, skip_bad=skip_bad,
-              shard_frames=shard_frames, progress=progress, inputs=inputs)
+              shard_frames=shard_frames, progress=show_progress(quiet, progress), inputs=inputs)
 
 
 #: Format commands of the group: name -> function. Another format adds one entry.

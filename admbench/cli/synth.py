@@ -1,4 +1,4 @@
-"""`admbench synth kitti|carla-loc OUT`: synthetic raw datasets in the real on-disk layouts."""
+"""`admbench synth kitti|carla-loc -o OUT`: synthetic raw datasets in the real on-disk layouts."""
 
 from __future__ import annotations
 
@@ -6,6 +6,15 @@ from pathlib import Path
 
 import typer
 
+from admbench.cli.vocabulary import (
+    RENAMED_OUT,
+    out_option,
+    positional_out,
+    progress_alias,
+    quiet_option,
+    renamed_command,
+    show_progress,
+)
 from admbench.config.preprocess import WEATHERS
 from admbench.errors import InputError
 from admbench.synth import sensor_defaults as d
@@ -60,16 +69,15 @@ class _Bar:
             raise typer.Exit(130)
 
 
-PROGRESS = typer.Option(True, "--progress/--no-progress", " /-q", help="Show a progress bar with frames/s and ETA "
-                        "(-q: none, as train's --quiet).")
+QUIET = quiet_option("No progress bar (by default one per sequence / town, with frames/s and ETA).")
 SCENE = typer.Option("street", help="street (buildings with facade relief, kerb-side objects, trees, parked and moving "
                      "cars: scan matching is well posed) or tunnel (smooth walls and a ceiling: degenerate along the "
                      "road, on purpose).")
-WORKERS = typer.Option(None, help="Processes rendering frames (default: one per core when there are at least 40 "
-                       "frames each); the output is the same for any number.")
+WORKERS = typer.Option(None, "--workers", "-j", help="Processes rendering frames (default: one per core when there "
+                       "are at least 40 frames each); the output is the same for any number.")
 SHADOWS = typer.Option(d.SHADOWS, help="Cast sun shadows in the camera images (one extra ray per lit pixel).")
 MOVING = typer.Option(d.MOVING_PER_KM, help="Moving vehicles per km of road (CARLA-Loc: in the dynamic sequences).")
-OVERWRITE = typer.Option(False, help="Replace OUT if an earlier run of this command wrote it (its "
+OVERWRITE = typer.Option(False, "--overwrite", help="Replace OUT if an earlier run of this command wrote it (its "
                          "admbench_output.json marker); any other folder, one holding an input or a symbolic link "
                          "is refused.")
 
@@ -84,7 +92,8 @@ def _world(scene: str, moving_per_km: float):
 
 
 def kitti(
-    out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets odometry/ and raw/."),
+    legacy_out: Path | None = positional_out(),
+    out: Path = out_option("Output folder (must not exist or be empty); gets odometry/ and raw/."),
     sequences: list[str] = typer.Option([], "--sequences", "-s", help="Odometry sequence ids, two digits, comma "
                                         "list (default 00)."),
     seq: list[str] = typer.Option([], "--seq", hidden=True, help="Older spelling of --sequences."),
@@ -103,7 +112,8 @@ def kitti(
     date: str = typer.Option(d.KITTI_RAW_DATE, help="Raw drive date folder YYYY_MM_DD."),
     first_drive: int = typer.Option(1, help="Raw drive number of the first sequence (then +1 per sequence)."),
     shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
-    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
+    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, quiet: bool = QUIET,
+    progress: bool | None = progress_alias(),
     fmt: str = typer.Option("native", "--format", help="native, or also as ROS bags in OUT/bags: rosbag1, "
                             "rosbag2 (sqlite3) or rosbag2-mcap."),
 ) -> None:
@@ -115,7 +125,7 @@ def kitti(
     sequences = wanted_sequences(sequences, seq, sequence, example="00,05") or ["00"]
     if fmt not in ("native", *FORMATS):
         raise InputError(f"--format must be native, {', '.join(FORMATS)}; got {fmt!r}")
-    with _Bar(progress, out) as bar:
+    with _Bar(show_progress(quiet, progress), out) as bar:
         summary = generate_kitti(out, sequences=tuple(sequences), frames=frames, seed=seed,
                                  image_size=_size(image_size), lidar_beams=lidar_beams, lidar_columns=lidar_columns,
                                  trajectory=trajectory, frame_period=frame_period, date=date,
@@ -128,8 +138,10 @@ def kitti(
         bags = write_kitti_bags(out / "odometry" / "dataset", out / "raw", out / "bags", fmt)
         typer.echo(f"wrote {len(bags)} {fmt} bag(s) and extrinsics.yaml to {out / 'bags'}")
 
+
 def carla_loc(
-    out: Path = typer.Argument(..., help="Output folder (must not exist or be empty); gets one folder per town."),
+    legacy_out: Path | None = positional_out(),
+    out: Path = out_option("Output folder (must not exist or be empty); gets one folder per town."),
     towns: list[str] = typer.Option(["Town01"], "--town", "-t",
                                     help="Town folder name(s) like Town01; repeat for more."),
     frames: int = typer.Option(300, help="Frames per town (10 Hz LiDAR / cameras / radar; IMU and GT at 100 Hz)."),
@@ -149,7 +161,8 @@ def carla_loc(
     lidar_upper_fov: float = typer.Option(d.CARLA_LIDAR_UPPER_FOV, help="LiDAR upper FOV, degrees."),
     lidar_lower_fov: float = typer.Option(d.CARLA_LIDAR_LOWER_FOV, help="LiDAR lower FOV, degrees."),
     shadows: bool = SHADOWS, moving_per_km: float = MOVING, scene: str = SCENE,
-    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, progress: bool = PROGRESS,
+    workers: int | None = WORKERS, overwrite: bool = OVERWRITE, quiet: bool = QUIET,
+    progress: bool | None = progress_alias(),
 ) -> None:
     """CARLA-Loc layout: common_data.pkl, LiDAR / seg / radar pickles, stereo PNGs per weather and dynamics."""
     from admbench.synth.carla_loc import CarlaSensors, generate_carla_loc
@@ -158,7 +171,7 @@ def carla_loc(
     sensors = CarlaSensors(camera_width=w, camera_height=h, camera_fov=camera_fov, lidar_channels=lidar_channels,
                            lidar_points_per_second=lidar_points_per_second, lidar_upper_fov=lidar_upper_fov,
                            lidar_lower_fov=lidar_lower_fov)
-    with _Bar(progress, out) as bar:
+    with _Bar(show_progress(quiet, progress), out) as bar:
         summary = generate_carla_loc(out, towns=tuple(towns), frames=frames, weathers=tuple(weathers),
                                      dynamics=tuple(dynamics), seed=seed, sensors=sensors, shadows=shadows,
                                      world=_world(scene, moving_per_km), workers=workers,
@@ -170,5 +183,5 @@ def register(app: typer.Typer) -> None:
     synth = typer.Typer(help="Generate seeded synthetic raw datasets in the real KITTI / CARLA-Loc layouts.",
                         no_args_is_help=True)
     app.add_typer(synth, name="synth")
-    synth.command("kitti")(kitti)
-    synth.command("carla-loc")(carla_loc)
+    synth.command("kitti", cls=renamed_command(RENAMED_OUT))(kitti)
+    synth.command("carla-loc", cls=renamed_command(RENAMED_OUT))(carla_loc)

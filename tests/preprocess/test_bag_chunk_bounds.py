@@ -15,7 +15,7 @@ from admbench.synth.rosbag_writer import write_kitti_bags
 @pytest.fixture(scope="module")
 def raw(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("bomb")
-    assert main(["synth", "kitti", str(tmp / "raw"), "-s", "05", "--frames", "4", "--seed", "1", "--image-size",
+    assert main(["synth", "kitti", "-o", str(tmp / "raw"), "-s", "05", "--frames", "4", "--seed", "1", "--image-size",
                  "64x20", "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
     return tmp / "raw"
 

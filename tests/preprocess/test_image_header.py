@@ -54,7 +54,7 @@ def test_header_sizes_match_the_decoded_image(tmp_path, ext, flags):
 @pytest.fixture()
 def kitti(tmp_path):
     root = tmp_path / "synth"
-    assert main(["synth", "kitti", str(root), *KITTI]) == 0
+    assert main(["synth", "kitti", "-o", str(root), *KITTI]) == 0
     return root
 
 
@@ -89,9 +89,9 @@ def test_with_skip_bad_frames_the_frame_is_stored_invalid_never_valid(kitti, tmp
 
 def test_carla_image_far_beyond_the_configured_camera_is_refused(tmp_path, capsys):
     root = tmp_path / "carla"
-    assert main(["synth", "carla-loc", str(root), "--frames", "3", "--camera-size", "32x24", "--lidar-channels", "8",
-                 "--lidar-points-per-second", "10240", "--weather", "ClearNoon", "--dynamics", "static",
-                 "--workers", "1", "--no-progress"]) == 0
+    assert main(["synth", "carla-loc", "-o", str(root), "--frames", "3", "--camera-size", "32x24",
+                 "--lidar-channels", "8", "--lidar-points-per-second", "10240", "--weather", "ClearNoon",
+                 "--dynamics", "static", "--workers", "1", "--no-progress"]) == 0
     images = sorted((root / "Town01" / "ClearNoon" / "static" / "stereo_l").iterdir())
     big_png(images[1], 1000, 1000)
     assert main(["preprocess", "carla-loc", str(root), "-o", str(tmp_path / "c.zarr"), "--sensors", "lidar,rgb,imu",

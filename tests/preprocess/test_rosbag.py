@@ -18,7 +18,7 @@ def native(tmp_path_factory):
     """A tiny synthetic KITTI layout written natively and as bags (rosbag1 via the CLI), and its native store."""
     tmp = tmp_path_factory.mktemp("bag")
     raw = tmp / "raw"
-    assert main(["synth", "kitti", str(raw), "-s", "05", "--frames", "6", "--seed", "1", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(raw), "-s", "05", "--frames", "6", "--seed", "1", "--image-size", "64x20",
                  "--lidar-beams", "16", "--lidar-columns", "256", "--workers", "1", "--no-progress",
                  "--format", "rosbag1"]) == 0
     store = tmp / "native.zarr"

@@ -45,7 +45,7 @@ def _assert_one_line(code, err, bag, *needles):
 def mcap_bag(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("mcap")
     raw = tmp / "raw"
-    assert main(["synth", "kitti", str(raw), "-s", "05", "--frames", "4", "--seed", "1", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(raw), "-s", "05", "--frames", "4", "--seed", "1", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
     bag = write_kitti_bags(raw / "odometry" / "dataset", raw / "raw", tmp / "bags", "rosbag2-mcap")[0]
     return bag

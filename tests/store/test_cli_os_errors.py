@@ -17,7 +17,7 @@ LIDAR = ["--lidar-height", "8", "--lidar-width", "64", "--sensors", "lidar"]
 @pytest.fixture(scope="module")
 def synth(tmp_path_factory):
     root = tmp_path_factory.mktemp("oserr") / "synth"
-    assert main(["synth", "kitti", str(root), "--frames", "3", "--seed", "5", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(root), "--frames", "3", "--seed", "5", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "64", "--workers", "1", "--no-progress"]) == 0
     return root
 
@@ -81,7 +81,7 @@ def test_synth_reports_its_own_interruption_once(tmp_path, monkeypatch, capsys):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(synth_kitti, "generate_kitti", interrupted)
-    assert main(["synth", "kitti", str(tmp_path / "k"), "--frames", "3", "--no-progress"]) == 130
+    assert main(["synth", "kitti", "-o", str(tmp_path / "k"), "--frames", "3", "--no-progress"]) == 130
     line = _one_line(capsys.readouterr().err)
     assert line.startswith("interrupted") and "resume" in line
 

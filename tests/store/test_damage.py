@@ -55,7 +55,7 @@ def test_train_predict_and_check_stop_on_damage(built, tmp_path, capsys, how):
     code, err = _train(store, tmp_path / "r", capsys)
     assert code == 2 and "Traceback" not in err, err
     assert "array lidar, shard 1 (frames 16-23)" in err and "damaged" in err
-    code = main(["predict", str(built[1]), str(store), str(tmp_path / "pred")])
+    code = main(["predict", str(built[1]), str(store), "-o", str(tmp_path / "pred")])
     err = capsys.readouterr().err
     assert code == 2 and "Traceback" not in err and "array lidar, shard 1 (frames 16-23)" in err, err
     code = main(["inspect", str(store), "--check"])

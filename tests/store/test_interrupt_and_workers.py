@@ -25,7 +25,7 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.mark.slow
 def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path):
     raw = tmp_path / "synth"
-    assert main(["synth", "kitti", str(raw), "--frames", "60", "--seed", "6", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(raw), "--frames", "60", "--seed", "6", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
     out = tmp_path / "s.zarr"
     cmd = [sys.executable, "-m", "admbench.cli.main", "preprocess", "kitti", str(raw / "odometry" / "dataset"),

@@ -20,7 +20,7 @@ LIDAR = ["--lidar-height", "8", "--lidar-width", "64", "--sensors", "lidar,rgb",
 def synth(tmp_path_factory):
     """A tiny synthetic KITTI tree: OUT/odometry/dataset and OUT/raw."""
     root = tmp_path_factory.mktemp("own") / "synth"
-    assert main(["synth", "kitti", str(root), "--frames", "3", "--seed", "4", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(root), "--frames", "3", "--seed", "4", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "64", "--workers", "1", "--no-progress"]) == 0
     return root
 
@@ -110,6 +110,6 @@ def test_synth_overwrite_refuses_a_store_and_preprocess_refuses_a_synth_tree(syn
     store = tmp_path / "s.zarr"
     assert _preprocess(synth, store) == 0
     before = _snapshot(store)
-    assert main(["synth", "kitti", str(store), "--frames", "3", "--overwrite", "--no-progress"]) == 2
+    assert main(["synth", "kitti", "-o", str(store), "--frames", "3", "--overwrite", "--no-progress"]) == 2
     assert "is an admbench store, not a synth-kitti" in _one_error_line(capsys, store)
     assert _snapshot(store) == before

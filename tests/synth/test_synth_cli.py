@@ -20,19 +20,19 @@ def test_help_documents_options_and_defaults():
 
 def test_cli_writes_a_readable_tree_and_errors_exit_2(tmp_path, capsys):
     out = tmp_path / "k"
-    assert main(["synth", "kitti", str(out), "--frames", "4", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(out), "--frames", "4", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "64", "--seed", "3"]) == 0
     assert len(pykitti.odometry(out / "odometry" / "dataset", "00")) == 4
-    assert main(["synth", "kitti", str(out), "--frames", "4"]) == 2
+    assert main(["synth", "kitti", "-o", str(out), "--frames", "4"]) == 2
     assert "not empty" in capsys.readouterr().err
-    assert main(["synth", "kitti", str(tmp_path / "x"), "--image-size", "big"]) == 2
+    assert main(["synth", "kitti", "-o", str(tmp_path / "x"), "--image-size", "big"]) == 2
 
 
 def test_carla_loc_cli(tmp_path):
     out = tmp_path / "c"
-    assert main(["synth", "carla-loc", str(out), "--frames", "3", "--camera-size", "32x24", "--lidar-channels", "8",
-                 "--lidar-points-per-second", "20480", "--weather", "FoggyNoon", "--dynamics", "static",
-                 "--town", "Town02"]) == 0
+    assert main(["synth", "carla-loc", "-o", str(out), "--frames", "3", "--camera-size", "32x24",
+                 "--lidar-channels", "8", "--lidar-points-per-second", "20480", "--weather", "FoggyNoon",
+                 "--dynamics", "static", "--town", "Town02"]) == 0
     assert (out / "Town02" / "common_data.pkl").is_file()
     assert len(list((out / "Town02" / "FoggyNoon" / "static" / "stereo_l").iterdir())) == 3
-    assert main(["synth", "carla-loc", str(tmp_path / "bad"), "--weather", "Sunny"]) == 2
+    assert main(["synth", "carla-loc", "-o", str(tmp_path / "bad"), "--weather", "Sunny"]) == 2

@@ -26,12 +26,12 @@ def test_overwrite_refuses_a_user_folder_and_keeps_it(tmp_path, capsys, command,
     user.mkdir()
     (user / "thesis.tex").write_text("\\documentclass{article}\n")
     before = _snapshot(user)
-    assert main(["synth", command, str(user), *options, "--overwrite"]) == 2
+    assert main(["synth", command, "-o", str(user), *options, "--overwrite"]) == 2
     line = _one_error_line(capsys, user)
     assert "refusing to delete a folder admbench did not write" in line
     assert _snapshot(user) == before
     assert not (tmp_path / "thesis.partial").exists()
-    assert main(["synth", command, str(user), *options]) == 2  # without --overwrite: no suggestion to use it
+    assert main(["synth", command, "-o", str(user), *options]) == 2  # without --overwrite: no suggestion to use it
     assert "--overwrite" not in _one_error_line(capsys, user)
     assert _snapshot(user) == before
 
@@ -40,32 +40,32 @@ def test_overwrite_refuses_a_user_folder_and_keeps_it(tmp_path, capsys, command,
                                                     ("carla-loc", CARLA, "synth-carla-loc")])
 def test_output_is_marked_and_overwrite_replaces_an_earlier_output(tmp_path, capsys, command, options, kind):
     out = tmp_path / "out"
-    assert main(["synth", command, str(out), *options]) == 0
+    assert main(["synth", command, "-o", str(out), *options]) == 0
     assert output_kind(out) == kind
     assert json.loads((out / MARKER).read_text())["admbench_output"] == kind
     first = _snapshot(out)
-    assert main(["synth", command, str(out), *options]) == 2
+    assert main(["synth", command, "-o", str(out), *options]) == 2
     assert "--overwrite" in _one_error_line(capsys, out)  # its own output: the way to replace it is named
-    assert main(["synth", command, str(out), *options, "--overwrite"]) == 0
+    assert main(["synth", command, "-o", str(out), *options, "--overwrite"]) == 0
     assert _snapshot(out) == first  # the same request gives the same bytes, marker included
 
 
 def test_overwrite_refuses_a_folder_holding_the_trajectory_it_reads(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["synth", "kitti", str(out), *KITTI]) == 0
+    assert main(["synth", "kitti", "-o", str(out), *KITTI]) == 0
     trajectory = out / "my_poses.txt"
     trajectory.write_bytes((out / "odometry" / "dataset" / "poses" / "00.txt").read_bytes())
     before = _snapshot(out)
-    assert main(["synth", "kitti", str(out), *KITTI, "--trajectory", str(trajectory), "--overwrite"]) == 2
+    assert main(["synth", "kitti", "-o", str(out), *KITTI, "--trajectory", str(trajectory), "--overwrite"]) == 2
     assert "contains the input" in _one_error_line(capsys, out)
     assert _snapshot(out) == before
 
 
 def test_overwrite_refuses_the_other_generators_output(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["synth", "carla-loc", str(out), *CARLA]) == 0
+    assert main(["synth", "carla-loc", "-o", str(out), *CARLA]) == 0
     before = _snapshot(out)
-    assert main(["synth", "kitti", str(out), *KITTI, "--overwrite"]) == 2
+    assert main(["synth", "kitti", "-o", str(out), *KITTI, "--overwrite"]) == 2
     assert "is an admbench synth-carla-loc, not a synth-kitti" in _one_error_line(capsys, out)
     assert _snapshot(out) == before
 
@@ -74,12 +74,12 @@ def test_overwrite_refuses_the_other_generators_output(tmp_path, capsys):
 def test_a_symbolic_link_as_output_is_refused(tmp_path, capsys, dangling):
     target = tmp_path / "real"
     if not dangling:
-        assert main(["synth", "kitti", str(target), *KITTI]) == 0
+        assert main(["synth", "kitti", "-o", str(target), *KITTI]) == 0
     before = _snapshot(target) if target.exists() else None
     link = tmp_path / "link"
     link.symlink_to(target)
     for extra in ([], ["--overwrite"]):
-        assert main(["synth", "kitti", str(link), *KITTI, *extra]) == 2
+        assert main(["synth", "kitti", "-o", str(link), *KITTI, *extra]) == 2
         assert "symbolic link" in _one_error_line(capsys, link)
     assert link.is_symlink() and (_snapshot(target) if target.exists() else None) == before
     assert not (tmp_path / "link.partial").exists()
@@ -89,7 +89,7 @@ def test_a_foreign_partial_folder_beside_the_output_is_not_deleted(tmp_path, cap
     stage = tmp_path / "out.partial"
     stage.mkdir()
     (stage / "draft.txt").write_text("mine\n")
-    assert main(["synth", "kitti", str(tmp_path / "out"), *KITTI]) == 2
+    assert main(["synth", "kitti", "-o", str(tmp_path / "out"), *KITTI]) == 2
     assert "out.partial" in _one_error_line(capsys, tmp_path / "out")
     assert (stage / "draft.txt").read_text() == "mine\n"
 
@@ -110,8 +110,8 @@ def test_readers_ignore_the_marker_at_the_raw_root(tmp_path):
     from admbench.preprocess.readers.kitti import open_kitti
 
     k, c = tmp_path / "k", tmp_path / "c"
-    assert main(["synth", "kitti", str(k), *KITTI]) == 0
-    assert main(["synth", "carla-loc", str(c), *CARLA]) == 0
+    assert main(["synth", "kitti", "-o", str(k), *KITTI]) == 0
+    assert main(["synth", "carla-loc", "-o", str(c), *CARLA]) == 0
     assert (k / MARKER).is_file() and (c / MARKER).is_file()
     spec = open_kitti(k / "odometry" / "dataset", raw_root=k / "raw")
     assert [s.name for s in spec.sources] == ["00"]
@@ -132,7 +132,7 @@ def test_ctrl_c_with_frame_workers_is_one_line_and_resumable(tmp_path):
     from pathlib import Path
 
     out = tmp_path / "k"
-    cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", str(out), "--frames", "2000",
+    cmd = [sys.executable, "-m", "admbench.cli.main", "synth", "kitti", "-o", str(out), "--frames", "2000",
            "--image-size", "64x20", "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "2", "--no-progress"]
     from tests.terminal import sigint_state, start_job
 

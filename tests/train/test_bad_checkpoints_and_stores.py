@@ -47,7 +47,7 @@ def test_zero_byte_checkpoint(tmp_path, capsys, trained):
     store, _, _ = trained
     empty = tmp_path / "epoch_001.pt"
     empty.write_bytes(b"")
-    assert main(["predict", str(empty), str(store), str(tmp_path / "pred")]) == 2
+    assert main(["predict", str(empty), str(store), "-o", str(tmp_path / "pred")]) == 2
     err = _one_error_line(capsys)
     assert f"{empty}: empty checkpoint file (0 bytes" in err
     assert not (tmp_path / "pred").exists()
@@ -63,7 +63,7 @@ def test_refused_checkpoint_does_not_advise_unsafe_loading(tmp_path, capsys, tra
     store, _, _ = trained
     evil = tmp_path / "evil.pt"
     torch.save({"format": 1, "model": _Payload()}, evil)
-    assert main(["predict", str(evil), str(store), str(tmp_path / "pred")]) == 2
+    assert main(["predict", str(evil), str(store), "-o", str(tmp_path / "pred")]) == 2
     err = _one_error_line(capsys)
     assert f"{evil}: refused" in err and "posix.system" in err
     assert "weights_only" not in err and "False" not in err
@@ -117,7 +117,7 @@ def test_nan_lidar_frame_found_when_training(tmp_path, capsys, trained):
 def test_nan_lidar_frame_found_when_predicting(tmp_path, capsys, trained):
     _, run, bad = trained
     out = tmp_path / "pred"
-    assert main(["predict", str(run), str(bad), str(out), "--sequences", "a", "--no-plots"]) == 2
+    assert main(["predict", str(run), str(bad), "-o", str(out), "--sequences", "a", "--no-plots"]) == 2
     err = _one_error_line(capsys)
     assert f"{bad}, frame {NAN_FRAME}: sequence 'a', array 'lidar'" in err
     assert not (out / "trajectories").exists()

@@ -29,7 +29,7 @@ def run(tmp_path_factory):
 
 
 def _used(run_or_file, store, out, *extra) -> str:
-    assert main(["predict", str(run_or_file), str(store), str(out), "--no-plots", "--device", "cpu", *extra]) == 0
+    assert main(["predict", str(run_or_file), str(store), "-o", str(out), "--no-plots", "--device", "cpu", *extra]) == 0
     return json.loads((out / "predict_summary.json").read_text())["checkpoint"].rsplit("/", 1)[-1]
 
 
@@ -49,7 +49,7 @@ def test_best_is_refused_on_the_frames_it_was_chosen_on(run, tmp_path, capsys):
     assert record["rule"].startswith("held-in") and [v["sequence"] for v in record["sequences"]] == ["a", "b"]
     # 24 frames: at least T+1 (T = 4), 10 %: 3
     assert [v["frames"] for v in record["sequences"]] == [[19, 24], [19, 24]]
-    assert main(["predict", str(folder), str(store), str(tmp_path / "x"), "--no-plots", "--checkpoint", "best",
+    assert main(["predict", str(folder), str(store), "-o", str(tmp_path / "x"), "--no-plots", "--checkpoint", "best",
                  "-s", "a"]) == 2
     assert "chosen on validation frames of a" in capsys.readouterr().err and not (tmp_path / "x").exists()
     named = folder / "checkpoints" / "best"   # named as a file: the user asks for it
@@ -75,7 +75,7 @@ def test_files_and_pointer_files_as_paths(run, tmp_path):
 def test_a_seed_set_takes_an_epoch_number_but_not_a_file(run, tmp_path, capsys):
     folder, store = run
     out = tmp_path / "set"
-    args = ["predict", str(folder.parent), str(store), str(out), "--no-plots", "--device", "cpu"]
+    args = ["predict", str(folder.parent), str(store), "-o", str(out), "--no-plots", "--device", "cpu"]
     assert main(args + ["--checkpoint", "1"]) == 0
     assert json.loads((out / "seed-0" / "predict_summary.json").read_text())["checkpoint"].endswith("epoch_0001.pt")
     capsys.readouterr()
@@ -91,7 +91,7 @@ def _one_line(capsys) -> str:
 
 def test_a_bad_choice_is_one_line_naming_it_and_what_is_accepted(run, tmp_path, capsys):
     folder, store = run
-    args = ["predict", str(folder), str(store), str(tmp_path / "out"), "--no-plots", "--device", "cpu"]
+    args = ["predict", str(folder), str(store), "-o", str(tmp_path / "out"), "--no-plots", "--device", "cpu"]
     assert main(args + ["--checkpoint", "newest"]) == 2
     err = _one_line(capsys)
     assert "--checkpoint 'newest'" in err and "latest, best, an epoch number" in err and "checkpoint file" in err

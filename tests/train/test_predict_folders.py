@@ -40,7 +40,7 @@ def _one_line(capsys) -> str:
 
 
 def _predict(ckpt, store, out, *extra) -> int:
-    return main(["predict", str(ckpt), str(store), str(out), "--no-plots", "--device", "cpu", *extra])
+    return main(["predict", str(ckpt), str(store), "-o", str(out), "--no-plots", "--device", "cpu", *extra])
 
 
 def test_record_names_checkpoint_sequences_and_frames(setup, tmp_path):
@@ -230,7 +230,8 @@ def test_predict_says_its_plots_and_records_the_dataset_for_eval(setup, tmp_path
 
     store, runs = setup
     out = tmp_path / "pred"
-    assert main(["predict", str(runs / "seed-0"), str(store), str(out), "--sequences", "a", "--device", "cpu"]) == 0
+    assert main(["predict", str(runs / "seed-0"), str(store), "-o", str(out), "--sequences", "a",
+                 "--device", "cpu"]) == 0
     assert f"router weight plots: {out / 'router_weights'} (1 file, <seq>.png)" in capsys.readouterr().out
     record = json.loads((out / "predict_summary.json").read_text())
     assert record["stores"][0]["dataset"] == open_store(store, verify=False).attrs.get("dataset")

@@ -132,7 +132,7 @@ def test_cli_train_and_predict_write_run_folder_and_trajectories(store, tmp_path
     assert main(args) == 0
     run = tmp_path / "run"
     assert (run / "config.yaml").is_file() and (run / "checkpoints" / "latest").is_file()
-    assert main(["predict", str(run), str(store), str(tmp_path / "pred")]) == 0
+    assert main(["predict", str(run), str(store), "-o", str(tmp_path / "pred")]) == 0
     from admbench.eval.trajectory_io import read_kitti
 
     assert len(read_kitti(tmp_path / "pred" / "trajectories" / "c.txt")) == 24

@@ -106,7 +106,8 @@ def test_best_checkpoint_kept_while_older_ones_are_pruned(store, tmp_path):
 
     for which in ("best", "latest"):   # `best` was chosen on the tails of the training sequences: name the file
         source = tmp_path / "run" / ("checkpoints/best" if which == "best" else "")
-        assert main(["predict", str(source), str(store), str(tmp_path / which), "--no-plots", "--device", "cpu"]) == 0
+        assert main(["predict", str(source), str(store), "-o", str(tmp_path / which), "--no-plots",
+                     "--device", "cpu"]) == 0
     used = {w: json.loads((tmp_path / w / "predict_summary.json").read_text())["checkpoint"]
             for w in ("best", "latest")}
     assert used["best"].endswith(best["checkpoint"]) and used["latest"].endswith("epoch_0003.pt")
@@ -170,7 +171,7 @@ def test_predict_refuses_a_store_of_another_resolution(store, tmp_path, capsys):
     other = make_fake_store(tmp_path / "narrow.zarr", {"c": "test"}, frames=12, lidar_hw=(8, 16))
     with pytest.raises(AdmbenchError, match=r"lidar: trained on \(6, 8, 32\), the store has \(6, 8, 16\)"):
         run_prediction(tmp_path / "run", [other], tmp_path / "pred")
-    assert main(["predict", str(tmp_path / "run"), str(other), str(tmp_path / "pred2")]) == 2
+    assert main(["predict", str(tmp_path / "run"), str(other), "-o", str(tmp_path / "pred2")]) == 2
     err = capsys.readouterr().err
     assert "(6, 8, 32)" in err and "(6, 8, 16)" in err and "narrow.zarr" in err
     assert not (tmp_path / "pred2" / "trajectories").exists()
@@ -187,7 +188,7 @@ def test_cuda_device_without_cuda_is_one_clear_line(store, tmp_path, capsys):
     assert main(["train", "tiny", "--store", str(store), "--out", str(ckpt), "--epochs", "1", "--quiet",
                  "--set", "train.window=4", "--set", "train.stride=4"]) == 0
     capsys.readouterr()
-    assert main(["predict", str(ckpt), str(store), str(tmp_path / "p"), "--device", "cuda"]) == 2
+    assert main(["predict", str(ckpt), str(store), "-o", str(tmp_path / "p"), "--device", "cuda"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].count("--device") == 2 and "train.device" not in err[0] and why in err[0], err
     from admbench.train.device import resolve_device
