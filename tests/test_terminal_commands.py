@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import pty
+import re
 import select
 import subprocess
 import sys
@@ -72,3 +73,15 @@ def test_long_commands_show_progress_and_no_traceback(tmp_path, how):
         assert code == 0, f"{how}: {cmd[3:5]} exited {code}:\n{text[-3000:]}"
         assert not any(bad in text for bad in BAD), f"{how}: {cmd[3:5]}:\n{text[-3000:]}"
         assert shows in text, f"{how}: {cmd[3:5]} shows no {shows!r}:\n{text[-3000:]}"
+
+
+@pytest.mark.slow
+def test_the_quick_demo_at_a_terminal_counts_its_steps_and_shows_no_traceback(tmp_path):
+    """`admbench demo --quick` under a pseudo-terminal (its pipe form is CI's own demo run, `.ci/run`): every
+    numbered step line, in order, and no traceback (about 100 s on 2 shared cores)."""
+    code, text = _at_a_terminal(_cli("demo", "--quick", "-o", tmp_path / "demo"))
+    assert code == 0, f"demo --quick exited {code}:\n{text[-3000:]}"
+    assert not any(bad in text for bad in BAD), text[-3000:]
+    steps = re.findall(r"^\[(\d+)/(\d+)\] ", text, re.M)
+    assert steps and [int(i) for i, _ in steps] == list(range(1, int(steps[0][1]) + 1)), steps
+    assert "summary: " in text.splitlines()[-1], text[-1000:]
