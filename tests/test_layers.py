@@ -27,7 +27,8 @@ Layers, bottom to top (a module may import its own layer and the ones below it):
    validation predicts, and above `models`, `windows` and `checkpoints`, which it loads and feeds.
 8. `train`: training, validation, run folders and seed sets
 9. applications built on the stages: `experiments`, `demo` (with its `demo_*` modules), `baseline`, `benchmark`, `view`,
-   `synth`. `synth` sits here because its ROS-bag writer reuses the preprocessing IMU and reader code
+   `check` (it reads a raw tree with the readers' own parsers), `synth`. `synth` sits here because its ROS-bag
+   writer reuses the preprocessing IMU and reader code
    (`preprocess.transforms.imu`, `preprocess.readers.base`) to write bags the readers accept; `view` reads stores,
    predictions and run folders (`store`, `eval`, `ownership`), so it could sit lower but belongs with the tools a
    user runs.
@@ -66,7 +67,7 @@ LAYERS: list[set[str]] = [
     {"windows", "checkpoints"},
     {"predict"},
     {"train"},
-    {"experiments", "demo", "baseline", "benchmark", "view", "synth"},
+    {"experiments", "demo", "baseline", "benchmark", "view", "synth", "check"},
     {"cli"},
 ]
 

@@ -104,8 +104,7 @@ def _write_image(path: Path, chw: np.ndarray) -> None:
 def export_sequence(view, attrs_store: dict[str, Any], condition: str, severity: str, seed: int,
                     root: Path) -> dict[str, Any]:
     """One sequence of one condition into ``root`` (the folder's ``dataset``); returns what each sensor lacks."""
-    from admbench.benchmark.method_base import Job
-    from admbench.benchmark.methods import degraded_stream
+    from admbench.benchmark.method_base import Job, degraded_stream
     from admbench.degrade.context import context_of
     from admbench.eval.trajectory_io import write_kitti
 

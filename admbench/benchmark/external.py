@@ -79,7 +79,7 @@ class ExternalPredictions(Method):
         return {"folder": str(self.folder.resolve()), "files": {q: file_sha256(p) for q, p in self.files(job).items()}}
 
     def predict(self, job: Job, replicate: str) -> Prediction:
-        from admbench.benchmark.methods import store_ground_truth
+        from admbench.benchmark.method_base import store_ground_truth
         from admbench.eval.trajectory_io import read_kitti
 
         gt = store_ground_truth(job.store, job.sequences)

@@ -1,5 +1,6 @@
 """What every benchmark method shares: the cell's `Job`, its `Prediction`, the command's `Inputs` and the
-`Method` base class. The methods themselves live in `methods` (the registry), `kiss_images` and `learned`,
+`Method` base class, and the readers every method shares (a store's ground truth, a sensor's stream under the
+cell's condition). The methods themselves live in `methods` (the registry), `kiss_images`, `learned` and `external`,
 which import this module and nothing of each other's.
 """
 
@@ -75,3 +76,22 @@ class Method(abc.ABC):
     @abc.abstractmethod
     def predict(self, job: Job, replicate: str) -> Prediction:
         """The method's trajectories (and router weights, where it has a router) on the job's conditioned data."""
+
+
+def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
+    from admbench.store import open_store
+
+    s = open_store(store, verify=False)
+    return {q: s[q].read("pose") for q in sequences}
+
+
+def degraded_stream(view, job: Job, ctx, sensor: str, array: str, valid_name: str) -> tuple[np.ndarray, np.ndarray]:
+    """One sequence's ``array`` under the cell's condition (as the learned model's input is degraded) and its
+    validity with the frames the condition removes marked invalid."""
+    from admbench.degrade import conditions
+
+    raw = conditions.apply(job.condition, job.severity, sensor, view.read(array).astype(np.float32),
+                           np.arange(len(view)), ctx)
+    valid = view.read(valid_name).astype(bool) if valid_name in view else np.ones(len(view), bool)
+    gone = conditions.masked_frames(job.condition, job.severity, sensor, ctx)
+    return raw, valid if gone is None else valid & ~gone

@@ -15,15 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from admbench.benchmark.method_base import Inputs, Job, Method, Prediction
+from admbench.benchmark.method_base import Inputs, Job, Method, Prediction, degraded_stream, store_ground_truth
 from admbench.errors import AdmbenchError, ConfigError
-
-
-def store_ground_truth(store: Path, sequences: list[str]) -> dict[str, np.ndarray]:
-    from admbench.store import open_store
-
-    s = open_store(store, verify=False)
-    return {q: s[q].read("pose") for q in sequences}
 
 
 class ZeroMotion(Method):
@@ -122,18 +115,6 @@ class KissIcpRaw(Method):
         run_kiss_icp(spec, out, data_path=str(self.raw), progress=False)
         poses = {q: read_kitti(prediction_file(out / "trajectories", q)).poses for q in job.sequences}
         return Prediction(poses, store_ground_truth(job.store, job.sequences))
-
-
-def degraded_stream(view, job: Job, ctx, sensor: str, array: str, valid_name: str) -> tuple[np.ndarray, np.ndarray]:
-    """One sequence's ``array`` under the cell's condition (as the learned model's input is degraded) and its
-    validity with the frames the condition removes marked invalid."""
-    from admbench.degrade import conditions
-
-    raw = conditions.apply(job.condition, job.severity, sensor, view.read(array).astype(np.float32),
-                           np.arange(len(view)), ctx)
-    valid = view.read(valid_name).astype(bool) if valid_name in view else np.ones(len(view), bool)
-    gone = conditions.masked_frames(job.condition, job.severity, sensor, ctx)
-    return raw, valid if gone is None else valid & ~gone
 
 
 def _sequences_under_condition(job: Job):
