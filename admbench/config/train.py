@@ -5,8 +5,9 @@ Every field is read by the trainer; a run's resolved section is saved with its c
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from admbench.config.checks import MappingSection, check_choices
 from admbench.config.fields import fields_of, setting
@@ -18,6 +19,9 @@ PRECISION_DTYPES = {"fp32": None, "bf16": "bfloat16", "fp16": "float16"}
 PRECISIONS = tuple(PRECISION_DTYPES)
 SCHEDULES = ("constant", "cosine", "step")
 LOGGERS = ("tensorboard", "none")
+#: Seconds per unit of a `train.checkpoint_every` time ("30s", "10m", "1h").
+TIME_UNITS = {"s": 1.0, "m": 60.0, "h": 3600.0}
+_TIME = re.compile(r"^\s*(\d+(?:\.\d*)?|\.\d+)\s*([smh])\s*$")
 
 
 @dataclass
@@ -56,6 +60,9 @@ class TrainConfig(MappingSection):
                                "lower is better")
     keep_last: int | None = setting(None, "Newest epoch checkpoints kept (plus best and latest); null = all.")
     logger: str = setting("tensorboard", "tensorboard (RUN/tensorboard/) | none", choices=LOGGERS)
+    checkpoint_every: Any = setting(None, "Also checkpoint part way through an epoch (RUN/checkpoints/mid_epoch.pt, "
+                                    "resumed exactly): every N optimiser steps (an integer) or every stretch of "
+                                    "training time ('30s', '10m', '1h'); null = at epoch ends only")
 
     def __post_init__(self) -> None:
         check_choices(self, "train")
@@ -83,5 +90,25 @@ class TrainConfig(MappingSection):
             raise ConfigError(f"train.val_fraction: {self.val_fraction!r} must be a number in (0, 1)")
         if self.step_epochs <= 0 or not 0 < self.step_gamma <= 1:
             raise ConfigError("train.step_epochs must be > 0 and train.step_gamma in (0, 1]")
+        checkpoint_interval(self.checkpoint_every)   # refused by name here, not when the first epoch is under way
         self.device = str(self.device)
 
+
+def checkpoint_interval(value: Any) -> tuple[str, float] | None:
+    """`train.checkpoint_every` as ("steps", N) or ("seconds", S); None when it is null (off)."""
+    if value is None:
+        return None
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise ConfigError(f"train.checkpoint_every: {value!r} must be a positive number of steps, a time such as "
+                              "'30s', '10m' or '1h', or null (off)")
+        return "steps", float(value)
+    if isinstance(value, str):
+        text = value.strip()
+        if text.isascii() and text.isdigit() and int(text) >= 1:
+            return "steps", float(int(text))
+        match = _TIME.match(text)
+        if match and float(match.group(1)) > 0:
+            return "seconds", float(match.group(1)) * TIME_UNITS[match.group(2)]
+    raise ConfigError(f"train.checkpoint_every: {value!r} is not a number of steps (e.g. 200) or a time (e.g. '30s', "
+                      "'10m', '1h'); null turns it off")

@@ -25,7 +25,7 @@ from admbench.errors import ConfigError
 CHANGEABLE = ("train.lr", "train.epochs", "train.schedule", "train.warmup_epochs", "train.min_lr",
               "train.step_epochs", "train.step_gamma")
 #: Keys that move a run without changing what it computes: taken, not recorded as changes.
-MOVES = ("train.device",)
+MOVES = ("train.device", "train.checkpoint_every")
 #: The record of the changes, in the run folder.
 RECORD = "resume_changes.json"
 _MISSING = object()

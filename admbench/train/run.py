@@ -8,6 +8,7 @@ This is the glue the CLI and the demo share: the training and validation dataset
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -30,6 +31,10 @@ from admbench.windows.dataset import HeldInSplit, WindowDataset
 from admbench.windows.from_config import make_dataset
 
 log = logging.getLogger(__name__)
+
+#: What a new run was started on (stores, sequences, --init-from), in its folder: the same command line given
+#: again continues the run it started (`same_unfinished_run`).
+STARTED = "started_with.json"
 
 
 def warn_validation_on_training(stores: Sequence[Path], val_stores: Sequence[Path],
@@ -79,7 +84,9 @@ def run_training(sections: Sections, request: TrainingRequest) -> TrainResult:
 
     ``run_dir`` gets the ownership marker of a run and is locked for the whole run (`RunFolder`): an existing
     non-empty folder needs ``resume`` (continue it) or ``overwrite`` (clear it first; refused for a folder that
-    is not an admbench run or that holds one of the stores or ``init_from``).
+    is not an admbench run or that holds one of the stores or ``init_from``). Neither passed, a folder holding an
+    unfinished run that the same request started (same config, stores and sequences; one stopped by Ctrl-C) is
+    resumed (`same_unfinished_run`); a finished run or another config still needs ``resume`` or ``overwrite``.
     """
     from admbench.train.run_folder import RunFolder, on_rank0
     from admbench.train.trainer import _dist_info, load_init_checkpoint
@@ -92,6 +99,10 @@ def run_training(sections: Sections, request: TrainingRequest) -> TrainResult:
     if device is None and (request.device is not None or not request.resume):
         device = resolve_device(sections.train.device)
     request = dataclasses.replace(request, stores=stores, val_stores=val_stores, resolved_device=device)
+    if not request.resume and not request.overwrite and same_unfinished_run(request, sections):
+        log.info("%s: the run this command started is unfinished: resuming it (--overwrite starts it anew)",
+                 request.run_dir)
+        request = dataclasses.replace(request, resume=True, changes=None)
     init_ckpt = None
     if request.init_from is not None and not request.resume:
         init_ckpt = load_init_checkpoint(request.init_from, sections)
@@ -142,6 +153,10 @@ def _run_training_in(folder, sections: Sections, request: TrainingRequest,
                                 statistics=train_set.statistics()) if val_sequences != [] else None)
     if _dist_info()[0] == 0:
         write_validation_record(run_dir, val_set)
+        if not request.resume:
+            from admbench.atomic import write_text_atomic
+
+            write_text_atomic(run_dir / STARTED, json.dumps(started_with(request), indent=2) + "\n")
     torch.manual_seed(tcfg.seed)
     model, loss = model_from_config(sections)
     if not request.resume and init_ckpt is None:
@@ -163,6 +178,45 @@ def _run_training_in(folder, sections: Sections, request: TrainingRequest,
                                       device=device))
     result.resume_changes = made
     return result
+
+
+def started_with(request: TrainingRequest) -> dict[str, Any]:
+    """What a run is started on besides its config: the stores (resolved), the sequences and --init-from."""
+    def paths(items):
+        return [str(Path(p).resolve()) for p in items]
+
+    return {"stores": paths(request.stores), "val_stores": paths(request.val_stores),
+            "train_sequences": None if request.train_sequences is None else list(request.train_sequences),
+            "val_sequences": None if request.val_sequences is None else list(request.val_sequences),
+            "init_from": None if request.init_from is None else str(Path(request.init_from).resolve())}
+
+
+def same_unfinished_run(request: TrainingRequest, sections: Sections) -> bool:
+    """Whether ``request.run_dir`` holds an unfinished run (a mid-epoch checkpoint, or fewer epochs than its config
+    asks) that was started with this config (``sections`` with the request's --epochs / --device) on these stores
+    and sequences: the same command line given again after Ctrl-C. A run without the record of its start
+    (`STARTED`, written by older versions) is never taken for one."""
+    from admbench.ownership import read_marker
+    from admbench.train.run_folder import RUN, has_checkpoint
+
+    run_dir = Path(request.run_dir)
+    try:
+        marker = read_marker(run_dir)
+        if not (marker and marker.get("admbench_output") == RUN and has_checkpoint(run_dir)
+                and (run_dir / STARTED).is_file()):
+            return False
+        if json.loads((run_dir / STARTED).read_text(encoding="utf-8")) != started_with(request):
+            return False
+    except (OSError, ValueError, AdmbenchError):
+        return False   # not readable as a run: the folder's own checks say why
+    try:
+        ckpt = load_checkpoint(run_dir)
+        used = Sections.from_config(ckpt["config"])
+    except AdmbenchError:
+        return False   # a damaged checkpoint: --resume says so, in its words
+    finished = not (ckpt.get("extra") or {}).get("mid_epoch") and int(ckpt["epoch"]) >= int(used.train.epochs)
+    given = Sections.from_config(sections.with_values(request.overrides()).to_dict())   # typed as `used` is
+    return not finished and used.to_dict() == given.to_dict()
 
 
 def _resumed_sections(run_dir: Path, request: TrainingRequest) -> tuple[Sections, list[dict[str, Any]]]:

@@ -2,7 +2,8 @@
 
 Determinism is what makes resume exact: the sample order of epoch e is a pure function of
 (seed, e) (a `DistributedSampler`, also with one process), RNG states are checkpointed, and a
-resumed run starts at the next epoch boundary with the same weights, optimiser and RNG state.
+resumed run starts at the next epoch boundary with the same weights, optimiser and RNG state, or, from a
+mid-epoch checkpoint (`train.checkpoint_every`, Ctrl-C), at the next batch of the same epoch (`mid_epoch`).
 The same sampler makes a 2-process DDP run see the same global batches as one process.
 The scheduler and gradient scaler are checkpointed too; `best` and pruning are in `keeping`.
 """
@@ -32,9 +33,22 @@ from admbench.config import dump_config
 from admbench.config.data import DataConfig
 from admbench.config.fields import default_of
 from admbench.config.sections import Sections
+from admbench.config.train import checkpoint_interval
 from admbench.device import resolve_device, to_model_batch
 from admbench.errors import AdmbenchError, ConfigError
 from admbench.train.config import TrainConfig
+from admbench.train.mid_epoch import (
+    MID_EPOCH,
+    CheckpointClock,
+    Interrupts,
+    LoaderStopped,
+    ResumableSampler,
+    batches_of,
+    check_position,
+    describe,
+    restore_tally,
+    tally_state,
+)
 from admbench.train.precision import autocast, grad_scaler, outputs_fp32
 from admbench.train.run_folder import RunFolder, on_rank0
 from admbench.train.schedule import lr_factor, make_scheduler
@@ -300,14 +314,14 @@ def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int
     params = list(model.parameters()) + [p for p in loss_fn.parameters() if p.requires_grad]
     optimizer = make_optimizer(params, tcfg)
     scaler = grad_scaler(device, tcfg.precision)
-    sampler = EpochIndexSampler(DistributedSampler(train_set, num_replicas=world, rank=rank, shuffle=True,
-                                                   seed=seed, drop_last=True))
+    sampler = ResumableSampler(DistributedSampler(train_set, num_replicas=world, rank=rank, shuffle=True,
+                                                  seed=seed, drop_last=True))
     loader = make_loader(train_set, sampler, global_batch // world, tcfg, device)
     if len(loader) == 0:
         raise AdmbenchError(_too_few_windows(train_set, global_batch))
     scheduler = make_scheduler(optimizer, tcfg, len(loader))
 
-    start_epoch, step, history = 0, 0, []
+    start_epoch, step, history, position, resumed_rng = 0, 0, [], None, None
     if resume:
         ckpt = load_checkpoint(run_dir)
         model.load_state_dict(ckpt["model"])
@@ -320,9 +334,13 @@ def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int
             scaler.load_state_dict(ckpt["extra"]["scaler"])
         set_rng_state(ckpt["rng"])
         start_epoch, step = ckpt["epoch"], ckpt["step"]
+        position, resumed_rng = check_position(ckpt, len(loader), world), ckpt["rng"]
         history = (_read_history(run_dir / "metrics.jsonl", start_epoch, ckpt["extra"].get("record"))
                    if rank == 0 else [])
-        if rank == 0:
+        if rank == 0 and position is not None:
+            log.info("resumed %s part way through epoch %d (%d of %d steps done, step %d)", ckpt["path"],
+                     start_epoch + 1, position["batches"], len(loader), step)
+        elif rank == 0:
             log.info("resumed %s at epoch %d (step %d)", ckpt["path"], start_epoch, step)
     else:
         torch.manual_seed(seed)
@@ -357,79 +375,145 @@ def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int
     logger = RunLogger(run_dir, enabled=rank == 0 and tcfg.logger == "tensorboard", resume_epoch=start_epoch)
 
     last_ckpt = ckpt_dir / f"epoch_{start_epoch:04d}.pt"
+    clock = CheckpointClock(checkpoint_interval(tcfg.checkpoint_every))
+    steps = len(loader)
+
+    def save_mid_epoch(epoch: int, done: int, seen: int, t0: float, tally: StepTally, bar: _progress) -> Path:
+        """Checkpoint after the ``done``-th step of ``epoch`` (every process takes part; rank 0 writes)."""
+        _read_or_stop(tally, epoch, last_ckpt, bar)   # a non-finite loss is never checkpointed
+        ranks = [tally_state(tally)]
+        if world > 1:
+            ranks = [None] * world
+            dist.all_gather_object(ranks, tally_state(tally))
+        path = ckpt_dir / MID_EPOCH
+        if rank == 0:
+            extra = {"loss": loss_fn.state_dict(), "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict(),
+                     "mid_epoch": {"batches": done, "steps_per_epoch": steps, "seen": seen,
+                                   "seconds": time.perf_counter() - t0, "ranks": ranks}}
+            if history:   # the row of the last whole epoch, as its own checkpoint holds it
+                extra["record"] = json_io.dumps(history[-1])
+            save_checkpoint(path, model=model, optimizer=optimizer, epoch=epoch, step=step, config=cfg,
+                            inputs=inputs_meta, extra=extra)
+        clock.reset()
+        return path
+
     try:
-        for epoch in range(start_epoch, epochs):
-            sampler.set_epoch(epoch)
-            if hasattr(train_set, "set_epoch"):
-                train_set.set_epoch(epoch)
-            model.train()
-            t0, seen = time.perf_counter(), 0
-            tally = StepTally(LOG_EVERY, list(getattr(model, "sensors", [])))
-            bar = _progress(len(loader), f"epoch {epoch + 1}/{epochs}", enabled=progress and rank == 0)
-            for batch in loader:
-                inputs, target = to_model_batch(batch, device)
-                with autocast(device, tcfg.precision):
-                    out = train_model(inputs)
-                out = outputs_fp32(out)
-                losses = loss_fn(out, target)
-                loss = losses["total"]
-                optimizer.zero_grad(set_to_none=True)
-                scaler.scale(loss).backward()
-                if tcfg.grad_clip:
-                    scaler.unscale_(optimizer)
-                    torch.nn.utils.clip_grad_norm_(params, float(tcfg.grad_clip))
-                scaler.step(optimizer)
-                scaler.update()
-                scheduler.step()
-                tally.add(step, losses, out)
-                step += 1
-                seen += target.shape[0] * world
-                shown = _read_or_stop(tally, epoch, last_ckpt, bar) if tally.due() else None
-                bar.update(loss=shown, rate=seen / max(time.perf_counter() - t0, 1e-9))
-            _read_or_stop(tally, epoch, last_ckpt, bar)  # before anything of this epoch is validated or saved
-            bar.close()
-            n = len(loader)
-            terms_mean, router_mean = tally.means(n)
-            losses_mean = {k: _all_reduce_mean(v) for k, v in terms_mean.items()}
-            record = {"epoch": epoch + 1, "step": step, "loss": losses_mean["total"],
-                      **{f"loss/{k}": v for k, v in losses_mean.items() if k != "total"},
-                      "samples_per_s": seen / (time.perf_counter() - t0), "lr": optimizer.param_groups[0]["lr"],
-                      **router_mean}
-            images = {}
-            if validate is not None and rank == 0:
-                model.eval()
-                with torch.no_grad():
-                    for k, v in validate(model, epoch + 1).items():
-                        if k.startswith("figure/"):
-                            images[f"val/{k[len('figure/'):]}"] = v
-                        elif k.startswith(FIT_PREFIX):   # the training subset's scores, beside validation's
-                            record[k] = v
-                        else:
-                            record[f"val/{k}"] = v
-            record["epoch_seconds"] = time.perf_counter() - t0   # training and validation (`admbench runs`)
-            record["device"] = str(device)
-            history.append(record)
-            if rank == 0:
-                last_ckpt = save_checkpoint(
-                    ckpt_dir / f"epoch_{epoch + 1:04d}.pt", model=model, optimizer=optimizer, epoch=epoch + 1,
-                    step=step, config=cfg, inputs=inputs_meta,
-                    extra={"loss": loss_fn.state_dict(), "record": json_io.dumps(record),
-                           "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict()})
-                best.update(record, last_ckpt)
-                prune_checkpoints(ckpt_dir, tcfg.keep_last, {last_ckpt.name, best.checkpoint or ""})
-                _append_record(run_dir / "metrics.jsonl", record)
-                logger.epoch(record, images)
-                if on_epoch is not None:
-                    on_epoch(record)
-            else:
-                last_ckpt = ckpt_dir / f"epoch_{epoch + 1:04d}.pt"
-            if world > 1:
-                dist.barrier()
+        with Interrupts(enabled=world == 1) as interrupts:
+            for epoch in range(start_epoch, epochs):
+                if interrupts.requested:   # noted during the last epoch's validation or checkpoint: it is saved
+                    _stop(last_ckpt)
+                sampler.set_epoch(epoch)
+                if hasattr(train_set, "set_epoch"):
+                    train_set.set_epoch(epoch)
+                model.train()
+                t0, seen, done = time.perf_counter(), 0, 0
+                tally = StepTally(LOG_EVERY, list(getattr(model, "sensors", [])))
+                if position is not None:   # a mid-epoch checkpoint: this epoch from its next batch on
+                    done, seen = int(position["batches"]), int(position["seen"])
+                    t0 -= float(position["seconds"])
+                    sampler.start = done * loader.batch_size
+                    restore_tally(tally, position["ranks"][rank], device)
+                bar = _progress(steps, f"epoch {epoch + 1}/{epochs}", enabled=progress and rank == 0, done=done)
+                batches = iter(loader)
+                if position is not None:   # making the iterator drew from torch's RNG; the saved state holds that
+                    set_rng_state(resumed_rng)
+                    position = None
+
+                try:
+                    for batch in batches_of(batches, interrupts):
+                        inputs, target = to_model_batch(batch, device)
+                        with autocast(device, tcfg.precision):
+                            out = train_model(inputs)
+                        out = outputs_fp32(out)
+                        losses = loss_fn(out, target)
+                        loss = losses["total"]
+                        optimizer.zero_grad(set_to_none=True)
+                        scaler.scale(loss).backward()
+                        if tcfg.grad_clip:
+                            scaler.unscale_(optimizer)
+                            torch.nn.utils.clip_grad_norm_(params, float(tcfg.grad_clip))
+                        scaler.step(optimizer)
+                        scaler.update()
+                        scheduler.step()
+                        tally.add(step, losses, out)
+                        step += 1
+                        done += 1
+                        seen += target.shape[0] * world
+                        shown = _read_or_stop(tally, epoch, last_ckpt, bar) if tally.due() else None
+                        bar.update(loss=shown, rate=seen / max(time.perf_counter() - t0, 1e-9))
+                        if done < steps and (interrupts.requested or _mid_epoch_due(clock, step, world)):
+                            last_ckpt = save_mid_epoch(epoch, done, seen, t0, tally, bar)
+                            if interrupts.requested:
+                                bar.close()
+                                _stop(describe(last_ckpt, epoch, done, steps))
+                except LoaderStopped:   # its workers got the Ctrl-C too; the last step is complete
+                    last_ckpt = save_mid_epoch(epoch, done, seen, t0, tally, bar)
+                    bar.close()
+                    _stop(describe(last_ckpt, epoch, done, steps))
+                _read_or_stop(tally, epoch, last_ckpt, bar)  # before anything of this epoch is validated or saved
+                bar.close()
+                n = steps
+                terms_mean, router_mean = tally.means(n)
+                losses_mean = {k: _all_reduce_mean(v) for k, v in terms_mean.items()}
+                record = {"epoch": epoch + 1, "step": step, "loss": losses_mean["total"],
+                          **{f"loss/{k}": v for k, v in losses_mean.items() if k != "total"},
+                          "samples_per_s": seen / (time.perf_counter() - t0), "lr": optimizer.param_groups[0]["lr"],
+                          **router_mean}
+                images = {}
+                if validate is not None and rank == 0:
+                    model.eval()
+                    with torch.no_grad():
+                        for k, v in validate(model, epoch + 1).items():
+                            if k.startswith("figure/"):
+                                images[f"val/{k[len('figure/'):]}"] = v
+                            elif k.startswith(FIT_PREFIX):   # the training subset's scores, beside validation's
+                                record[k] = v
+                            else:
+                                record[f"val/{k}"] = v
+                record["epoch_seconds"] = time.perf_counter() - t0   # training and validation (`admbench runs`)
+                record["device"] = str(device)
+                history.append(record)
+                if rank == 0:
+                    last_ckpt = save_checkpoint(
+                        ckpt_dir / f"epoch_{epoch + 1:04d}.pt", model=model, optimizer=optimizer, epoch=epoch + 1,
+                        step=step, config=cfg, inputs=inputs_meta,
+                        extra={"loss": loss_fn.state_dict(), "record": json_io.dumps(record),
+                               "scheduler": scheduler.state_dict(), "scaler": scaler.state_dict()})
+                    (ckpt_dir / MID_EPOCH).unlink(missing_ok=True)   # `latest` names the epoch's own now
+                    best.update(record, last_ckpt)
+                    prune_checkpoints(ckpt_dir, tcfg.keep_last, {last_ckpt.name, best.checkpoint or ""})
+                    _append_record(run_dir / "metrics.jsonl", record)
+                    logger.epoch(record, images)
+                    if on_epoch is not None:
+                        on_epoch(record)
+                else:
+                    last_ckpt = ckpt_dir / f"epoch_{epoch + 1:04d}.pt"
+                clock.reset()
+                if world > 1:
+                    dist.barrier()
     finally:
         logger.close()
     best_path = ckpt_dir / best.checkpoint if best.checkpoint else None
     return TrainResult(run_dir=run_dir, epochs=epochs, last_checkpoint=last_ckpt, history=history,
                        best_checkpoint=best_path)
+
+
+def _mid_epoch_due(clock: CheckpointClock, step: int, world: int) -> bool:
+    """Whether `train.checkpoint_every` asks for a checkpoint after ``step``; under DDP a time is read by rank 0,
+    every `LOG_EVERY` steps, and shared, so that every process checkpoints after the same step."""
+    if clock.kind != "seconds" or world == 1:
+        return clock.due(step)
+    if step % LOG_EVERY:
+        return False
+    flag = [clock.due(step)]
+    dist.broadcast_object_list(flag, src=0)
+    return bool(flag[0])
+
+
+def _stop(saved: Path | str) -> None:
+    """End a run that Ctrl-C stopped, once ``saved`` (the checkpoint it resumes from) is on disk."""
+    log.warning("interrupted: saved %s; the same command resumes the run (as does --resume)", saved)
+    raise KeyboardInterrupt
 
 
 def _follow_config_lr(optimizer: torch.optim.Optimizer, scheduler: torch.optim.lr_scheduler.LambdaLR,
@@ -540,11 +624,11 @@ class _progress:
     """Progress within an epoch: a rich bar on a terminal; elsewhere (CI logs, pipes, files) one log line
     every ``every_s`` seconds, so a long epoch is never silent. Nothing when disabled."""
 
-    def __init__(self, total: int, label: str, enabled: bool, every_s: float = 30.0):
+    def __init__(self, total: int, label: str, enabled: bool, every_s: float = 30.0, done: int = 0):
         import sys
 
         self.enabled, self.total, self.label, self.every_s = enabled, total, label, every_s
-        self._p, self._done, self._last, self._loss = None, 0, time.perf_counter(), math.nan
+        self._p, self._done, self._last, self._loss = None, done, time.perf_counter(), math.nan
         if enabled and sys.stderr.isatty():
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -552,7 +636,7 @@ class _progress:
                                TextColumn("loss {task.fields[loss]:.4f}  {task.fields[rate]:.1f} samples/s"),
                                TimeRemainingColumn(), transient=False)
             self._p.start()
-            self._task = self._p.add_task(label, total=total, loss=math.nan, rate=0.0)
+            self._task = self._p.add_task(label, total=total, completed=done, loss=math.nan, rate=0.0)
 
     def update(self, loss: float | None, rate: float) -> None:
         """One step; ``loss`` is None on steps that do not read it (the last read value is shown)."""
