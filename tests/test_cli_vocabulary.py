@@ -281,8 +281,7 @@ def spelling_problems(row: Row, path: str, cmd) -> list[str]:
 
 
 #: Checks that fail until a file another change owns is updated (strict: they fail the suite once they pass).
-PENDING = {("quiet", "admbench train"): "train shows --no-progress in --help beside -q/--quiet "
-           "(admbench/cli/train.py: make it a hidden older spelling)"}
+PENDING: dict[tuple[str, str], str] = {}
 
 CHECKS = [(idea, path) for idea, row in TABLE.items() for path, cmd in COMMANDS.items()
           if idea in IDEAS and (path in row.commands or any(IDEAS[idea](p) for p in cmd.params))]

@@ -86,6 +86,8 @@ def routing_command(
     test_store: Path | None = typer.Option(None, "--test-store",
                                               help="Store of the held-out sequences (default: STORE)."),
     quiet: bool = quiet_option("No progress lines (training, prediction); the results are still printed."),
+    device: str = typer.Option("auto", "--device", help="Device of both models' training and prediction: auto "
+                               "(a GPU if torch sees one), cpu, cuda, cuda:N."),
 ) -> None:
     """Train with a degradation on a fraction of windows (and a clean twin); report router weights and drift."""
     from admbench.cli.vocabulary import legacy_notice
@@ -105,7 +107,8 @@ def routing_command(
     setup = RoutingSetup(config=config, sensors=sensors, degrade=degrade, degrade_prob=prob, epochs=epochs,
                          span=degrade_span, seed=seed, overrides=tuple(set_))
     common = dict(train_sequences=train_names, test_sequences=test_names, setup=setup, init_from=init_from,
-                  clean_run=clean_run, test_store=test_store, log=(lambda line: None) if quiet else typer.echo)
+                  clean_run=clean_run, test_store=test_store, device=device,
+                  log=(lambda line: None) if quiet else typer.echo)
     if seeds is not None:
         from admbench.experiments.routing_seeds import RESULT_FILE, report_lines, run_routing_seeds
         from admbench.seed_sets import parse_seeds
@@ -143,6 +146,8 @@ def learning_curve_command(
                                         "folder of the same held-out drives (e.g. KISS-ICP's), drawn as a line."),
     quiet: bool = quiet_option("No progress lines (each run trained and scored); the results line is still "
                                "printed."),
+    device: str = typer.Option("auto", "--device", help="Device of every run's training: auto (a GPU if torch "
+                               "sees one), cpu, cuda, cuda:N (sets train.device)."),
 ) -> None:
     """Train the same recipe at several budgets and seeds; plot held-out t_rel / r_rel against samples and time,
     with the gyro's rotation floor (ground-truth translation) and any --reference drawn as lines."""
@@ -158,7 +163,8 @@ def learning_curve_command(
     from admbench.cli.vocabulary import parse_sequences
 
     trains = parse_sequences(train_sequences) or None
-    setup = CurveSetup(config=config, overrides=tuple(set_), budgets=budget_list, seeds=tuple(parse_seeds(seeds)),
+    setup = CurveSetup(config=config, overrides=(*set_, f"train.device={device}"), budgets=budget_list,
+                       seeds=tuple(parse_seeds(seeds)),
                        init_from=str(init_from) if init_from else None,
                        train_sequences=tuple(trains) if trains else None, test_sequences=tuple(tests),
                        references=reference_scores(reference, tests))

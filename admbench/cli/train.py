@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from admbench.cli.vocabulary import split_option
+from admbench.cli.vocabulary import progress_alias, quiet_option, show_progress, split_option
 from admbench.config.options import section_option
 from admbench.config.train import TrainConfig
 
@@ -38,8 +38,8 @@ def train_command(
                                              "dataset or sensor set (fine-tuning); reports what was loaded."),
     device: str | None = section_option(TrainConfig, "device", "--device", override=True,
                                            more="Also moves a resumed run. Under torchrun: cuda:LOCAL_RANK."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", "--no-progress", help="No progress bar (also --no-progress, "
-                               "as preprocess and baseline spell it)."),
+    quiet: bool = quiet_option("No progress bar (a line per epoch is still logged)."),
+    progress: bool | None = progress_alias(),
 ) -> None:
     """Train ADM-Fusion (AdamW/SGD, lr schedule, mixed precision, per-epoch validation, best + latest checkpoints,
     TensorBoard, exact --resume, --seeds; DDP under torchrun). An existing --out needs --resume or --overwrite."""
@@ -62,7 +62,7 @@ def train_command(
                               train_sequences=split_option(train_sequences),
                               val_sequences=split_option(val_sequences), resume=resume, overwrite=overwrite,
                               init_from=init_from, epochs=epochs, device=device, resolved_device=on_device,
-                              progress=not quiet, config_name=name,
+                              progress=show_progress(quiet, progress), config_name=name,
                               changes=explicit_changes(sections.to_dict(), set_) if resume else None)
     with distributed_from_env(on_device) as (rank, world):
         if seed_list is not None:   # each seed's sections differ in train.seed only
