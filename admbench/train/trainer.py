@@ -429,6 +429,8 @@ def _train_in_folder(sections: Sections, job: TrainJob, run_dir: Path, rank: int
                         loss = losses["total"]
                         optimizer.zero_grad(set_to_none=True)
                         scaler.scale(loss).backward()
+                        if world > 1:
+                            _average_loss_grads(loss_fn, world)
                         if tcfg.grad_clip:
                             scaler.unscale_(optimizer)
                             torch.nn.utils.clip_grad_norm_(params, float(tcfg.grad_clip))
@@ -553,6 +555,15 @@ def _read_or_stop(tally: StepTally, epoch: int, last_ckpt: Path, bar: _progress)
         good = f"; last good checkpoint: {last_ckpt}" if last_ckpt.exists() else ""
         raise AdmbenchError(f"loss is {bad.value} at epoch {epoch + 1}, step {bad.step}: training stopped{good}")
     return loss
+
+
+def _average_loss_grads(loss_fn: torch.nn.Module, world: int) -> None:
+    """The loss's own learned weights (s_t, s_r) are not in DDP's model: average their gradients over the
+    processes as DDP does the model's, so every process steps them alike (each kept its own values before)."""
+    for p in loss_fn.parameters():
+        if p.requires_grad and p.grad is not None:
+            dist.all_reduce(p.grad)
+            p.grad.div_(world)
 
 
 def _all_reduce_mean(value: float) -> float:

@@ -6,6 +6,7 @@ statistics legitimately differ from full-batch ones (standard DDP behaviour).
 
 import json
 
+import numpy as np
 import pytest
 import torch
 import torch.distributed as dist
@@ -21,6 +22,16 @@ CFG = SMALL + ["model.sensors=[imu]", "train.epochs=2", "train.batch_size=4", "l
 
 
 def _worker(rank, world, init_file, store, run_dir, out_file):
+    from admbench.models import losses
+
+    built = []
+    original = losses.ADMFusionLoss.__init__
+
+    def recording_init(self, *args, **kwargs):   # keep this process's loss module to read its weights after
+        original(self, *args, **kwargs)
+        built.append(self)
+
+    losses.ADMFusionLoss.__init__ = recording_init
     dist.init_process_group("gloo", init_method=f"file://{init_file}", rank=rank, world_size=world)
     torch.set_num_threads(1)
     try:
@@ -29,6 +40,14 @@ def _worker(rank, world, init_file, store, run_dir, out_file):
         if rank == 0:
             with open(out_file, "w") as fh:
                 json.dump([r["loss"] for r in res.history], fh)
+        dist.barrier()
+        # each process's own loss weights (s_t, s_r): the checkpoint holds rank 0's, every rank must agree
+        mine = {k: v.tolist() for k, v in built[-1].state_dict().items()}
+        gathered = [None] * world
+        dist.all_gather_object(gathered, mine)
+        if rank == 0:
+            with open(str(out_file) + ".loss", "w") as fh:
+                json.dump(gathered, fh)
     finally:
         dist.destroy_process_group()
 
@@ -48,6 +67,13 @@ def test_two_gloo_processes_match_one_process(tmp_path):
     b = torch.load(tmp_path / "two" / "checkpoints" / "epoch_0002.pt", weights_only=True)["model"]
     diffs = {k: float(_comparable(k, a[k] - b[k]).abs().max()) for k in a}
     assert max(diffs.values()) < 1e-4, sorted(diffs.items(), key=lambda kv: -kv[1])[:5]
+    # the loss's learned weights (s_t, s_r, outside DDP's model) are the same on both processes, and the 1-process
+    # run's (their gradients are averaged over the processes as the model's are)
+    ranks = json.loads((tmp_path / "ddp.json.loss").read_text())
+    assert ranks[0] == ranks[1]
+    single_loss = torch.load(tmp_path / "one" / "checkpoints" / "epoch_0002.pt", weights_only=False)["extra"]["loss"]
+    for k, v in single_loss.items():
+        assert np.asarray(ranks[0][k], dtype=float) == pytest.approx(v.double().numpy(), abs=1e-6), k
 
 
 def _comparable(name, delta):
