@@ -4,10 +4,12 @@ The demo's held-out drives are 250 frames (~150-200 m): KITTI's t_rel then rests
 This builds the same drives (the demo's world, sensor sizes, drive numbers and store resolution; only the
 frame count differs) with enough frames that each drive is longer than 800 m, preprocessed into one store:
 
-    .venv/bin/python scripts/long_drives.py OUT [--frames 1400] [--sequences 05,07,10]
+    .venv/bin/python scripts/long_drives.py OUT [--frames 1400] [--sequences 05,07,10] [--scene tunnel]
 
 OUT/raw/odometry/dataset (the raw scans, for the benchmark's `--raw`) and OUT/kitti_test_long.zarr; each drive's
-path length is printed. docs/benchmark.md's tables were measured on this store.
+path length is printed. With `--scene tunnel`, the same drives through the tunnel world (OUT/raw_tunnel,
+OUT/kitti_test_long_tunnel.zarr: the benchmark's `--scene tunnel=STORE`). docs/benchmark.md's tables were
+measured on these stores.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("out", type=Path)
     p.add_argument("--frames", type=int, default=1400)
     p.add_argument("--sequences", default="05,07,10")
+    p.add_argument("--scene", default="", help="'tunnel': the same drives through the tunnel world")
     args = p.parse_args(argv)
 
     from admbench.demo import DemoSettings, _world
@@ -37,15 +40,18 @@ def main(argv: list[str] | None = None) -> int:
     from admbench.store import open_store
     from admbench.synth import generate_kitti
     from admbench.synth.trajectory import MotionLimits
+    from admbench.synth.world import WorldOptions
 
     s = DemoSettings()
     sequences = tuple(q.strip() for q in args.sequences.split(",") if q.strip())
-    raw, store = args.out / "raw", args.out / "kitti_test_long.zarr"
+    suffix = f"_{args.scene}" if args.scene else ""
+    raw, store = args.out / f"raw{suffix}", args.out / f"kitti_test_long{suffix}.zarr"
+    world = WorldOptions(scene=args.scene) if args.scene else _world(s.world)
     if not (raw / "odometry" / "dataset" / "poses").is_dir():
         generate_kitti(raw, sequences=sequences, frames=args.frames, first_drive=1 + len(s.kitti_train),
                        seed=s.seed, image_size=s.image_size, lidar_beams=s.lidar_beams,
                        lidar_columns=s.lidar_columns, motion=MotionLimits(stop_probability=0.0),
-                       world=_world(s.world), overwrite=True)
+                       world=world, overwrite=True)
     if not store.exists():
         params = {"lidar": {"height": s.store_lidar_hw[0], "width": s.store_lidar_hw[1]},
                   "rgb": {"height": s.store_rgb_hw[0], "width": s.store_rgb_hw[1]}}

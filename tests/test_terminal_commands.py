@@ -1,6 +1,7 @@
-"""The long commands as a person runs them: at a terminal (a pseudo-terminal, where progress bars draw) and through
-a pipe (a log file, a batch job, where progress is logged as lines). Neither may print a traceback or a logging
-error, and both show progress; the suite itself has no terminal, so this is the only place that sees one."""
+"""The long commands as a person runs them (synth, preprocess, train, predict, eval, baseline, benchmark): at a
+terminal (a pseudo-terminal, where progress bars draw) and through a pipe (a log file, a batch job, where progress
+is logged as lines). Neither may print a traceback or a logging error, and both show progress; the suite itself has
+no terminal, so this is the only place that sees one."""
 
 from __future__ import annotations
 
@@ -67,6 +68,10 @@ def test_long_commands_show_progress_and_no_traceback(tmp_path, how):
         (_cli("eval", tmp_path / "pred"), "t_rel"),
         (_cli("baseline", "kiss-icp", raw / "odometry" / "dataset", "-o", tmp_path / "kiss", "-s", "05"),
          "frames/s"),
+        (_cli("benchmark", "robustness", "--store", store, "--runs", out, "-o", tmp_path / "bench", "-s", "05",
+              "--conditions", "lidar-dropout", "--methods", "adm-fusion,kiss-icp", "-j", "2"), "[4/4]"),
+        (_cli("benchmark", "export", "--store", store, "-o", tmp_path / "export", "-s", "05",
+              "--conditions", "lidar-dropout"), "[2/2]"),
     ]
     for cmd, shows in steps:
         code, text = run(cmd)
