@@ -35,9 +35,13 @@ class PlotFile:
 
 
 def _pyplot():
-    """matplotlib's pyplot on the Agg backend: admbench only writes image files, so a display backend named
-    in ``MPLBACKEND`` (even one that does not exist, which would fail matplotlib's import) is not used."""
+    """matplotlib's pyplot on the Agg backend, in admbench's one figure style (`admbench.eval.plot_style`, set
+    again on every call: whatever restyled matplotlib since, evo's plot module among them, is undone). admbench
+    only writes image files, so a display backend named in ``MPLBACKEND`` (even one that does not exist, which
+    would fail matplotlib's import) is not used."""
     import os
+
+    from admbench.eval import plot_style
 
     given = os.environ.pop("MPLBACKEND", None)
     try:
@@ -48,6 +52,7 @@ def _pyplot():
     finally:
         if given is not None:
             os.environ["MPLBACKEND"] = given
+    plot_style.apply()
     return plt
 
 
@@ -122,6 +127,8 @@ def error_figure(method: str, seq: str, ref, est, errors: np.ndarray, plane: str
     colourbar.set_ylabel("ATE raw per pose (m)")
     ax.set_xlabel(f"{plane[0]} (m)")
     ax.set_ylabel(f"{plane[1]} (m)")
+    ax.set_aspect("equal", adjustable="datalim")   # as the trajectory plot: a near-straight path keeps a square box
+    ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     return fig
 
