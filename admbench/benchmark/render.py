@@ -209,10 +209,13 @@ def csv_text(report: dict[str, Any]) -> str:
 
 
 def heatmap(report: dict[str, Any], path: Path) -> None:
-    """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m) on a logarithmic scale (one
-    cell of 68 % beside many of 1 % would wash the rest out on a linear one); n/a cells grey."""
+    """Methods × conditions, colour = t_rel (ATE* where no sequence reaches 100 m) on a logarithmic scale over the
+    finite positive values (one cell of 68 % beside many of 1 % would wash the rest out on a linear one), the colour
+    bar labelled with the metric, its unit and the scale; n/a cells grey. Each cell has the same size whatever the
+    method names: the labels, title and colour bar are added around the cells (the image is cropped to them)."""
     import numpy as np
     from matplotlib.colors import LogNorm
+    from matplotlib.ticker import FuncFormatter
 
     from admbench.eval.plots import _pyplot
 
@@ -230,14 +233,16 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
                 continue
             v = (report["cells"][m].get("/".join(c), {}).get(metric) or {}).get("mean")
             grid[i, j] = np.nan if v is None else v
-    # room for the slanted labels; the layout engine named here, not taken from rcParams (evo's plot settings, once
-    # imported in the process, switch on another engine, which tight_layout() cannot replace once a colorbar exists)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(cols), 2.4 + 0.45 * len(methods)), layout="tight")
+    # the cells set the figure's size (0.75 x 0.45 in each, and room for the colour bar); the layout is named here,
+    # not taken from rcParams (evo's plot settings switch on an engine): none, so long method names do not squeeze
+    # the cells, and savefig's tight box takes the labels, title and colour bar's label in whole
+    fig, ax = plt.subplots(figsize=(1.6 + 0.75 * len(cols), 1.0 + 0.45 * len(methods)), layout="none")
     cmap = plt.get_cmap("viridis_r").with_extremes(bad="#d0d0d0")
     finite = grid[np.isfinite(grid) & (grid > 0)]
     norm = LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.01)) if finite.size else None
     shown = np.where(grid > 0, grid, np.nan) if norm is not None else grid   # a zero has no place on a log scale
     im = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, aspect="auto", norm=norm)
+    ax.grid(False)
     for i in range(len(methods)):
         for j in range(len(cols)):
             value = grid[i, j]
@@ -247,9 +252,13 @@ def heatmap(report: dict[str, Any], path: Path) -> None:
     ax.set_xticks(range(len(cols)), [column_name(c, sev) for c in cols], rotation=60, ha="right", fontsize=7)
     ax.set_yticks(range(len(methods)), [report["labels"][m] for m in methods], fontsize=7)
     title, unit = UNITS[metric]
-    fig.colorbar(im, ax=ax, label=f"{title} ({unit}, log scale)" if norm is not None else f"{title} ({unit})")
+    bar = fig.colorbar(im, ax=ax, label=f"{title} ({unit}, log scale)" if norm is not None else f"{title} ({unit})")
+    bar.ax.tick_params(labelsize=7)
+    if norm is not None:   # plain numbers (0.5, 1, 10), not powers of ten
+        bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    bar.ax.yaxis.label.set_size(8)
     ax.set_title(f"{title} per condition ({', '.join(sev)})", fontsize=9)
-    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png", bbox_inches="tight"))
     plt.close(fig)
 
 
