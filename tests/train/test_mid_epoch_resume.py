@@ -35,6 +35,15 @@ EPOCHS = 2
 STEPS = 10   # per epoch: 2 training sequences of 24 frames, 10 windows each (window 4, stride 2), batches of 2
 
 
+@pytest.fixture(autouse=True)
+def python_ctrl_c_handler():
+    """Python's own SIGINT handler, as in a command started from a terminal: a test runner's worker process may
+    ignore SIGINT (pytest-xdist's do), and the trainer rightly leaves an ignoring process alone."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
     return make_fake_store(tmp_path_factory.mktemp("mid") / "s.zarr", frames=24,
