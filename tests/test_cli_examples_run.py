@@ -96,7 +96,9 @@ ADJUSTED: dict[str, Adjust] = {
     "admbench demo -o demo-out": Adjust(
         WHY_DEMO + "; as that is `demo -o demo-quick --quick`, demo-out starts as a copy of its finished folder "
         "(the same settings): this run is the rerun that reuses every step", "--quick"),
-    "admbench demo -o demo-out --seed 1 --device cpu": Adjust(WHY_DEMO, "--quick"),
+    "admbench demo -o demo-out --device cpu -q": Adjust(
+        WHY_DEMO + "; demo-out starts as a copy of the finished `demo -o demo-quick --quick` (the rerun reuses "
+        "every step)", "--quick"),
     "admbench view runs/kitti --spawn": Adjust(
         "opens the rerun viewer, a GUI that needs a display and stays open: not run, only parsed", run=False),
 }
@@ -152,7 +154,7 @@ OWN_FOLDER: dict[str, Callable[[Workspace, Path], None] | None] = {
     "admbench experiment routing k.zarr -o runs/r --degrade-span 25 --epochs 3 -q": None,
     "admbench experiment learning-curve k t -o lc --test-sequences 05 --seeds 0-2": None,
     "admbench demo -o demo-out": _demo_out,
-    "admbench demo -o demo-out --seed 1 --device cpu": None,
+    "admbench demo -o demo-out --device cpu -q": _demo_out,
 }
 
 

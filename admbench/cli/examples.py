@@ -86,7 +86,7 @@ EXAMPLES: dict[str, list[str]] = {
              "admbench view runs/kitti --spawn"],
     "demo": ["admbench demo -o demo-out",
              "admbench demo -o demo-quick --quick",
-             "admbench demo -o demo-out --seed 1 --device cpu"],
+             "admbench demo -o demo-out --device cpu -q"],
 }
 
 
