@@ -258,10 +258,16 @@ def test_one_writer_per_benchmark_folder(setup, capsys):
     (out / "admbench.lock").unlink()
 
 
-@pytest.mark.parametrize("target", ["group", "parent"])
-def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, tmp_path, target):
-    """SIGINT with -j 2, to the process group (Ctrl-C in a terminal) or to the parent alone: exit 130 within
-    seconds, the finished cells kept, no scratch or temporary left; the same command computes only the rest."""
+@pytest.mark.parametrize("target,engine", [
+    ("group", "local"), ("parent", "local"), ("parent", "dask"),
+    pytest.param("group", "dask", marks=pytest.mark.xfail(strict=True, reason=(
+        "Ctrl-C to the group reaches the LocalCluster's worker processes, which print asyncio CancelledError "
+        "tracebacks (stopped in 1.9 s, exit 130, cells kept): Dask workers should ignore SIGINT as the forked "
+        "workers do")))])
+def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, tmp_path, target, engine):
+    """SIGINT with -j 2 (forked workers, or a Dask LocalCluster of 2), to the process group (Ctrl-C in a terminal)
+    or to the parent alone: exit 130 within seconds, the finished cells kept, no scratch or temporary left; the
+    same command computes only the rest."""
     import os
     import signal
     import subprocess
@@ -275,7 +281,7 @@ def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, t
     out = tmp_path / "bench"
     cmd = [sys.executable, "-m", "admbench.cli.main", "benchmark", "robustness", "--store", str(store), "-o",
            str(out), "--methods", "kiss-icp,gyro-scan", "--conditions", "lidar-dropout,lidar-noise,imu-noise",
-           "-j", "2"]
+           "-j", "2", "--engine", engine]
     proc = start_job(cmd, cwd=Path(__file__).resolve().parents[2], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                      text=True)
     deadline = time.monotonic() + 300
@@ -292,7 +298,7 @@ def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, t
         os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     stopped = time.monotonic() - sent
-    print(f"SIGINT to the {target}: stopped in {stopped:.2f} s")
+    print(f"SIGINT to the {target} ({engine}): stopped in {stopped:.2f} s")
     assert proc.returncode == 130, f"{err}\n{sigint_state()}"
     assert stopped < 10, stopped   # measured 0.20-0.22 s (group, parent) with cells in flight, -j 2
     assert "Traceback" not in err, err
