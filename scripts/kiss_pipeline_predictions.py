@@ -24,12 +24,12 @@ import numpy as np
 
 
 def calib_tr(calib: Path) -> np.ndarray:
-    for line in calib.read_text().splitlines():
-        if line.startswith("Tr:"):
-            t = np.eye(4)
-            t[:3] = np.array(line.split()[1:], dtype=float).reshape(3, 4)
-            return t
-    raise SystemExit(f"{calib}: no Tr line")
+    """The 4x4 velodyne -> cam0 transform of a calib.txt, read by the KITTI reader's own parser."""
+    from admbench.preprocess.readers.kitti import read_calib
+
+    t = np.eye(4)
+    t[:3] = read_calib(calib)["Tr"]
+    return t
 
 
 def one(export: Path, preds: Path, rel: str, seq: str) -> str:

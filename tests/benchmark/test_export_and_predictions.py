@@ -58,12 +58,12 @@ def _pipeline_poses(velodyne: Path, work: Path) -> np.ndarray:
 
 
 def _calib_tr(calib: Path) -> np.ndarray:
-    for line in calib.read_text().splitlines():
-        if line.startswith("Tr:"):
-            t = np.eye(4)
-            t[:3] = np.array(line.split()[1:], dtype=float).reshape(3, 4)
-            return t
-    raise AssertionError("no Tr in calib.txt")
+    """The exported Tr (velodyne -> cam0), read by the KITTI reader's own parser (which also checks P0-P3)."""
+    from admbench.preprocess.readers.kitti import read_calib
+
+    t = np.eye(4)
+    t[:3] = read_calib(calib)["Tr"]
+    return t
 
 
 def test_the_export_is_a_kitti_dataset_that_pykitti_reads(store, exported):
