@@ -27,7 +27,8 @@ def _cell_task(cell, job, want, out, torch_threads: int | None) -> dict[str, Any
 def run_cells_dask(todo: list[tuple], workers: int, address: str | None, torch_threads: int | None,
                    say: Callable[[str], None]) -> Iterator[tuple[int, dict[str, Any]]]:
     """(index into ``todo``, record) as cells finish on the cluster at ``address``, else on a LocalCluster of
-    ``workers`` processes; unfinished cells are cancelled and a started cluster closed on the way out."""
+    ``workers`` processes; unfinished cells are cancelled and a started cluster closed on the way out (a remote
+    cluster's workers may still be finishing a cancelled cell: its scratch is theirs, left alone)."""
     from distributed import as_completed
 
     from admbench.preprocess.engine.dask_cluster import close_dask, dask_client
@@ -47,3 +48,7 @@ def run_cells_dask(todo: list[tuple], workers: int, address: str | None, torch_t
         for fut in futures:
             fut.cancel()
         close_dask(client, cluster)
+        if cluster is not None and todo:   # our own workers are gone: a cell they were computing left scratch
+            from admbench.benchmark.runner import remove_killed_cells_leftovers
+
+            remove_killed_cells_leftovers(todo[0][3])

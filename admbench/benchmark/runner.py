@@ -141,6 +141,16 @@ def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable
     return records   # type: ignore[return-value]
 
 
+def remove_killed_cells_leftovers(out: Path) -> None:
+    """What cells killed mid-way leave once their workers are dead: scratch folders and atomic-write
+    temporaries, both admbench's own names (run_cell, admbench.atomic); finished cells are untouched."""
+    cells = Path(out) / CELLS
+    for scratch in cells.glob(".scratch-*"):
+        shutil.rmtree(scratch, ignore_errors=True)
+    for tmp in cells.rglob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
 def _run_pool(todo: list[tuple], n: int, out: Path):
     """(index, record) of every task as it finishes, on ``n`` forked workers. Interrupted (Ctrl-C, or any error
     here), every worker is terminated at once: the finished cells are on disk (each written atomically), a cell in
@@ -152,11 +162,7 @@ def _run_pool(todo: list[tuple], n: int, out: Path):
     except BaseException:
         pool.terminate()
         pool.join()
-        cells = Path(out) / CELLS
-        for scratch in cells.glob(".scratch-*"):     # a killed cell's scratch, made by admbench (run_cell)
-            shutil.rmtree(scratch, ignore_errors=True)
-        for tmp in cells.rglob(".*.tmp"):            # a killed atomic write's temporary (admbench.atomic)
-            tmp.unlink(missing_ok=True)
+        remove_killed_cells_leftovers(out)
         raise
     pool.close()
     pool.join()

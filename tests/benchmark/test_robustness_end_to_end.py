@@ -258,12 +258,8 @@ def test_one_writer_per_benchmark_folder(setup, capsys):
     (out / "admbench.lock").unlink()
 
 
-@pytest.mark.parametrize("target,engine", [
-    ("group", "local"), ("parent", "local"), ("parent", "dask"),
-    pytest.param("group", "dask", marks=pytest.mark.xfail(strict=True, reason=(
-        "Ctrl-C to the group reaches the LocalCluster's worker processes, which print asyncio CancelledError "
-        "tracebacks (stopped in 1.9 s, exit 130, cells kept): Dask workers should ignore SIGINT as the forked "
-        "workers do")))])
+@pytest.mark.parametrize("target,engine", [("group", "local"), ("parent", "local"), ("parent", "dask"),
+                                           ("group", "dask")])
 def test_ctrl_c_stops_every_worker_within_seconds_and_the_rerun_resumes(setup, tmp_path, target, engine):
     """SIGINT with -j 2 (forked workers, or a Dask LocalCluster of 2), to the process group (Ctrl-C in a terminal)
     or to the parent alone: exit 130 within seconds, the finished cells kept, no scratch or temporary left; the

@@ -23,33 +23,47 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
-def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path):
+@pytest.mark.parametrize("engine", ["local", "dask"])
+def test_sigint_mid_run_exits_130_quietly_and_the_rerun_resumes(tmp_path, engine):
+    """With the Dask engine the signal comes once the LocalCluster runs blocks: its worker processes get it too."""
+    import threading
+
+    frames = 60 if engine == "local" else 240   # the cluster takes seconds to start; blocks must be left for it
     raw = tmp_path / "synth"
-    assert main(["synth", "kitti", "-o", str(raw), "--frames", "60", "--seed", "6", "--image-size", "64x20",
+    assert main(["synth", "kitti", "-o", str(raw), "--frames", str(frames), "--seed", "6", "--image-size", "64x20",
                  "--lidar-beams", "8", "--lidar-columns", "128", "--workers", "1", "--no-progress"]) == 0
     out = tmp_path / "s.zarr"
     cmd = [sys.executable, "-m", "admbench.cli.main", "preprocess", "kitti", str(raw / "odometry" / "dataset"),
            "--raw", str(raw / "raw"), "-o", str(out), "--no-progress", "-j", "2", "--shard-frames", "1",
+           "--engine", engine,
            "--lidar-height", "16", "--lidar-width", "128", "--rgb-height", "8", "--rgb-width", "16"]
     # Its own process group, signalled as a whole: what Ctrl-C in a terminal does (the workers get SIGINT too).
     from tests.terminal import sigint_state, start_job
 
     proc = start_job(cmd, cwd=REPO, stderr=subprocess.PIPE, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
+    reader.start()
     journal = out / "admbench_progress.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         try:
-            if sum(s["frames_done"] for s in json.loads(journal.read_text())["sequences"].values()) >= 2:
+            started = engine == "local" or any("dask: local cluster" in line for line in lines)
+            if started and sum(s["frames_done"] for s in json.loads(journal.read_text())["sequences"].values()) >= 2:
                 break
         except (OSError, ValueError, KeyError):
             pass
         time.sleep(0.02)
     assert proc.poll() is None, "the run ended before it could be interrupted"
+    time.sleep(0.3 if engine == "dask" else 0)    # the cluster's workers are computing blocks
     os.killpg(proc.pid, signal.SIGINT)
-    err = proc.communicate(timeout=120)[1]
+    proc.wait(timeout=120)
+    reader.join(timeout=10)
+    err = "".join(lines)
     assert proc.returncode == 130, f"{err}\n{sigint_state()}"
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
-    assert err.strip().splitlines() == ["interrupted; rerun the same command to resume"], err
+    said = [line for line in err.strip().splitlines() if not line.startswith("dask: ")]
+    assert said == ["interrupted; rerun the same command to resume"], err
     assert json.loads((out / "zarr.json").read_text())["attributes"]["complete"] is False
     rerun = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr

@@ -19,6 +19,7 @@ from admbench.preprocess.engine.blocks import Plan, run_block
 from admbench.preprocess.engine.forked_blocks import Task, forked_pool, run_task
 
 RESUBMITS = 3   #: times a block lost with its workers is submitted again
+WORKER_PRELOAD = "admbench.preprocess.engine.dask_worker_preload"   #: a local worker ignores Ctrl-C (the parent's)
 
 
 def dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
@@ -39,7 +40,7 @@ def dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
 
     dashboard = ":0" if importlib.util.find_spec("bokeh") else None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=dashboard,
-                           silence_logs=40)
+                           silence_logs=40, preload=[WORKER_PRELOAD])
     client = Client(cluster)
     link = client.dashboard_link if dashboard else "none (install bokeh for the dashboard)"
     echo(f"dask: local cluster of {workers} worker process(es), scheduler {cluster.scheduler_address}, "
