@@ -16,6 +16,9 @@ condition seed, the store's frames **as the built-in methods see them** (the sam
                                                                frame, time (s), gyro (rad/s), accel (m/s^2),
                                                                IMU frame; invalid intervals left out
     OUT/<folder>/dataset/poses/<seq>.txt                      ground truth (KITTI, cam0)
+    OUT/<folder>/dataset/mapping.txt, OUT/<folder>/raw/...    the KITTI raw side: frame timestamps, the IMU
+                                                               as OXTS packets, the raw calib files
+                                                               (`export_raw`)
 
 ``<folder>`` is `folder_of` (``clean`` or ``CONDITION/SEVERITY/csN``), the layout `--predictions` reads back.
 `OUT/export.json` (written last: present = complete) lists every folder, its condition, level and seed, the
@@ -63,20 +66,23 @@ def _matrix_line(name: str, m: np.ndarray) -> str:
     return f"{name}: " + " ".join(f"{v:.12e}" for v in np.asarray(m, dtype=np.float64)[:3, :4].ravel()) + "\n"
 
 
-def calib_text(attrs: dict[str, Any], image_hw: tuple[int, int] | None) -> str:
-    """calib.txt of one sequence: P0-P3 scaled from the raw image (the size P2 implies) to the stored one, Tr."""
-    from admbench.baseline.kiss import lidar_extrinsic
+def projections(attrs: dict[str, Any], image_hw: tuple[int, int] | None) -> dict[int, np.ndarray]:
+    """P0-P3 scaled from the raw image (the size P2 implies) to the stored one."""
     from admbench.preprocess.readers.kitti import expected_image_size
 
-    lines = []
     p2 = np.asarray(attrs["P2"], dtype=np.float64) if "P2" in attrs else None
     raw_wh = expected_image_size(p2) if p2 is not None else None
     scale = np.eye(3)
     if image_hw is not None and raw_wh is not None:
         scale = np.diag([image_hw[1] / raw_wh[0], image_hw[0] / raw_wh[1], 1.0])
-    for k in range(4):
-        if f"P{k}" in attrs:
-            lines.append(_matrix_line(f"P{k}", scale @ np.asarray(attrs[f"P{k}"], dtype=np.float64)))
+    return {k: scale @ np.asarray(attrs[f"P{k}"], dtype=np.float64) for k in range(4) if f"P{k}" in attrs}
+
+
+def calib_text(attrs: dict[str, Any], image_hw: tuple[int, int] | None) -> str:
+    """calib.txt of one sequence: P0-P3 scaled to the stored image, Tr, Tr_imu_to_velo."""
+    from admbench.baseline.kiss import lidar_extrinsic
+
+    lines = [_matrix_line(f"P{k}", p) for k, p in projections(attrs, image_hw).items()]
     lines.append(_matrix_line("Tr", lidar_extrinsic(attrs)[0]))
     if "T_velo_imu" in attrs:
         lines.append(_matrix_line("Tr_imu_to_velo", np.asarray(attrs["T_velo_imu"], dtype=np.float64)))
@@ -102,8 +108,11 @@ def _write_image(path: Path, chw: np.ndarray) -> None:
 
 
 def export_sequence(view, attrs_store: dict[str, Any], condition: str, severity: str, seed: int,
-                    root: Path) -> dict[str, Any]:
-    """One sequence of one condition into ``root`` (the folder's ``dataset``); returns what each sensor lacks."""
+                    root: Path, drive: tuple[str, str]) -> dict[str, Any]:
+    """One sequence of one condition into ``root`` (the folder's ``dataset``) and its raw ``drive`` (date, name)
+    beside it; returns what each sensor lacks and where its raw drive is."""
+    from admbench.baseline.kiss import lidar_extrinsic
+    from admbench.benchmark.export_raw import raw_calib, write_raw_drive
     from admbench.benchmark.method_base import Job, degraded_stream
     from admbench.degrade.context import context_of
     from admbench.eval.trajectory_io import write_kitti
@@ -136,8 +145,10 @@ def export_sequence(view, attrs_store: dict[str, Any], condition: str, severity:
         for k in np.flatnonzero(ok):
             _write_image(seq / "image_2" / f"{k:06d}.png", rgb[k])
         out["rgb_missing_frames"] = [int(k) for k in np.flatnonzero(~ok)]
+    stream = None
     if "imu" in view:
         imu, ok = degraded_stream(view, job, ctx, "imu", "imu", "imu_valid")
+        stream = (imu, ok)
         lines = ["# frame time_s wx wy wz ax ay az (IMU frame; the samples spanning [t(frame-1), t(frame)])\n"]
         for k in np.flatnonzero(ok):
             if k == 0:
@@ -147,7 +158,11 @@ def export_sequence(view, attrs_store: dict[str, Any], condition: str, severity:
         write_text_atomic(seq / "imu.txt", "".join(lines))
         out["imu_missing_intervals"] = [int(k) for k in np.flatnonzero(~ok) if k > 0]
     write_text_atomic(seq / "times.txt", "".join(f"{t:.6e}\n" for t in times))
-    write_text_atomic(seq / "calib.txt", calib_text(dict(view.attrs), image_hw))
+    attrs = dict(view.attrs)
+    write_text_atomic(seq / "calib.txt", calib_text(attrs, image_hw))
+    t_velo_imu = np.asarray(attrs["T_velo_imu"], dtype=np.float64) if "T_velo_imu" in attrs else None
+    calib = raw_calib(projections(attrs, image_hw), lidar_extrinsic(attrs)[0], t_velo_imu, image_hw)
+    out["raw"] = write_raw_drive(root.parent, *drive, attrs, times, stream, calib)
     (root / "poses").mkdir(parents=True, exist_ok=True)
     write_kitti(root / "poses" / f"{name}.txt", view.read("pose"))
     return out
@@ -157,6 +172,7 @@ def export_conditions(opts: ExportOptions, say: Callable[[str], None] = print) -
     """Write every (condition, severity, condition seed) of ``opts`` as a KITTI odometry dataset; returns the
     index written last to OUT/export.json."""
     from admbench.benchmark.cells import store_identity
+    from admbench.benchmark.export_raw import drive_of, write_mapping
     from admbench.output_paths import refuse_overlap
     from admbench.ownership import check_replaceable, remove_owned, write_marker
     from admbench.store import open_store
@@ -182,6 +198,7 @@ def export_conditions(opts: ExportOptions, say: Callable[[str], None] = print) -
         remove_owned(out, KIND, [opts.store])
     out.mkdir(parents=True, exist_ok=True)
     write_marker(out, KIND)
+    drives = {q: drive_of(dict(store[q].attrs), i) for i, q in enumerate(sequences)}
     folders = []
     for cond in wanted:
         for sev in conditions.severities_of(cond, severities):
@@ -190,13 +207,16 @@ def export_conditions(opts: ExportOptions, say: Callable[[str], None] = print) -
     index: dict[str, Any] = {"admbench_export": FORMAT, "store": str(opts.store), "dataset": store.attrs.get("dataset"),
                              "store_identity": store_identity(opts.store, sequences), "sequences": sequences,
                              "layout": "KITTI odometry: <folder>/dataset/sequences/<seq>/{velodyne,image_2,times.txt,"
-                                       "calib.txt,imu.txt}, <folder>/dataset/poses/<seq>.txt",
+                                       "calib.txt,imu.txt}, <folder>/dataset/poses/<seq>.txt, "
+                                       "<folder>/dataset/mapping.txt; KITTI raw: <folder>/raw/<date>/{calib_*.txt,"
+                                       "<drive>_sync/velodyne_points/timestamps.txt,<drive>_extract/oxts}",
                              "folders": {}}
     for i, (cond, sev, seed) in enumerate(folders, 1):
         rel = folder_of(cond, sev, seed)
         root = out / rel / "dataset"
         say(f"[{i}/{len(folders)}] {rel}: {', '.join(sequences)}")
-        lacks = {q: export_sequence(store[q], dict(store.attrs), cond, sev, seed, root) for q in sequences}
+        lacks = {q: export_sequence(store[q], dict(store.attrs), cond, sev, seed, root, drives[q]) for q in sequences}
+        write_mapping(root, {q: lacks[q]["raw"] for q in sequences})
         c = conditions.get(cond)
         index["folders"][rel] = {"condition": cond, "severity": sev,
                                  "level": c.level(sev) if sev != "-" else None, "unit": c.unit,

@@ -98,8 +98,8 @@ def _quiet_say(line: str) -> None:
 def export_command(
     store: Path = typer.Option(..., "--store", help="Store whose frames are exported (as the benchmark's "
                                "built-in methods see them under each condition)."),
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder: one KITTI odometry dataset per condition, "
-                             "severity and condition seed, and export.json (written last)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output folder: one KITTI odometry dataset (and raw drives) "
+                             "per condition, severity and condition seed, and export.json (written last)."),
     sequences: list[str] | None = sequences_option("Sequences to export, comma list (default: all)."),
     seq: list[str] | None = seq_alias(),
     sequence: list[str] | None = sequence_alias(),
@@ -114,7 +114,8 @@ def export_command(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only the closing line."),
 ) -> None:
     """Write each condition's frames as a KITTI odometry dataset (velodyne .bin, image_2, times, calib, IMU,
-    poses) for methods outside admbench; score their trajectories with `robustness --predictions`."""
+    poses) with its KITTI raw drives (frame stamps, the IMU as OXTS packets, raw calib, mapping.txt) for methods
+    outside admbench; score their trajectories with `robustness --predictions`."""
     from admbench.benchmark.export import ExportOptions, export_conditions
     from admbench.seed_sets import parse_seeds
 

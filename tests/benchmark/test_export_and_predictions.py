@@ -100,6 +100,70 @@ def test_the_export_is_a_kitti_dataset_that_pykitti_reads(store, exported):
     assert imu.shape[1] == 8 and len(imu) == 16 * int(view.read("imu_valid").sum())
 
 
+def test_the_raw_side_is_read_back_by_pykitti_and_by_admbench_into_the_windows_a_method_sees(store, tmp_path):
+    """`preprocess kitti EXPORT/F/dataset --raw EXPORT/F/raw` (the mapping.txt, the sync frame stamps, the extract
+    OXTS, the raw calib) gives back the store's times, poses and extrinsics exactly, and the degraded IMU windows
+    the built-in methods read: all 16 samples on clean data, the first 15 under imu-noise (the 16th of an interval
+    is the next one's first in a stream; there the noise drew two values). pykitti.raw reads the same packets and
+    finds no navigation solution in them."""
+    import pykitti
+
+    from admbench.benchmark.method_base import Job, degraded_stream
+    from admbench.degrade.context import context_of
+    from admbench.store import open_store
+
+    out = tmp_path / "export"
+    assert main(["benchmark", "export", "--store", str(store), "-o", str(out), "--conditions", "imu-noise",
+                 "-q"]) == 0
+    source = open_store(store)
+    view = source["00"]
+    raw = json.loads((out / "export.json").read_text())["folders"]["clean"]["sequences"]["00"]["raw"]
+    assert raw == {"drive": view.attrs["raw"]["drive"], "date": view.attrs["raw"]["date"], "start": 0,
+                   "end": FRAMES - 1, "oxts_packets": 15 * (FRAMES - 2) + 16}   # frame 0 has no interval
+    ctx = context_of(view, 0, (dict(source.attrs).get("params") or {}).get("lidar") or {})
+    for folder, condition, exact in (("clean", "clean", 16), ("imu-noise/moderate/cs0", "imu-noise", 15)):
+        back = tmp_path / f"{condition}.zarr"
+        assert main(["preprocess", "kitti", str(out / folder / "dataset"), "--raw", str(out / folder / "raw"),
+                     "-o", str(back), "--no-progress", "-j", "1", "--lidar-height", "16", "--lidar-width", "128",
+                     "--rgb-height", "24", "--rgb-width", "80"]) == 0
+        again = open_store(back)["00"]
+        np.testing.assert_array_equal(again.read("time"), view.read("time"))
+        np.testing.assert_array_equal(again.read("pose"), view.read("pose"))
+        for key in ("T_velo_imu", "T_cam0_velo", "time_origin"):
+            np.testing.assert_array_equal(np.asarray(again.attrs[key]), np.asarray(view.attrs[key]))
+        imu, ok = degraded_stream(view, Job(store, ["00"], condition, "moderate", 0), ctx, "imu", "imu",
+                                  "imu_valid")
+        np.testing.assert_array_equal(again.read("imu_valid").astype(bool), ok)
+        np.testing.assert_allclose(again.read("imu")[ok][:, :exact], imu[ok][:, :exact], rtol=0, atol=1e-6)
+        if exact == 15:
+            assert np.abs(again.read("imu")[ok][:, 15] - imu[ok][:, 15]).max() > 1e-3   # the noise really differs
+        drive = raw["drive"].split("_drive_")[1]
+        pk = pykitti.raw(str(out / folder / "raw"), raw["date"], drive, dataset="extract")
+        assert len(pk.oxts) == raw["oxts_packets"]
+        np.testing.assert_allclose(pk.calib.T_velo_imu, view.attrs["T_velo_imu"], atol=1e-12)
+        np.testing.assert_allclose(pk.calib.T_cam0_velo, view.attrs["T_cam0_velo"], atol=1e-12)
+        assert all(o.packet.navstat == 0 and o.packet.numsats == 0 for o in pk.oxts)
+        np.testing.assert_allclose([o.T_w_imu for o in pk.oxts], np.tile(np.eye(4), (len(pk.oxts), 1, 1)),
+                                   atol=1e-9)   # no pose is handed over
+
+
+def test_a_missing_imu_interval_is_a_gap_the_reader_marks_invalid():
+    from admbench.benchmark.export_raw import imu_stream
+    from admbench.preprocess.transforms.imu import imu_windows
+
+    rng = np.random.default_rng(0)
+    times = np.arange(6) * 0.1
+    imu = rng.normal(size=(6, 16, 6))
+    ok = np.array([False, True, True, False, True, True])
+    t, x = imu_stream(times, imu, ok)
+    assert len(t) == len(np.unique(t)) == 15 + 16 + 15 + 16
+    windows, valid, reasons = imu_windows(t, x, times)
+    np.testing.assert_array_equal(valid, ok)
+    assert "gap" in reasons[3]
+    np.testing.assert_allclose(windows[[2, 5]], imu[[2, 5]], atol=1e-12)   # an interval before a gap keeps its 16th
+    np.testing.assert_allclose(windows[[1, 4]][:, :15], imu[[1, 4]][:, :15], atol=1e-12)
+
+
 def test_kiss_icp_pipeline_on_an_export_equals_the_built_in_cell_and_enters_the_table(store, exported, tmp_path):
     from admbench.baseline.kiss import to_body_frame
     from admbench.benchmark.kiss_images import kiss_on_images
