@@ -127,6 +127,16 @@ def mean_weights(pred: Prediction) -> dict[str, dict[str, float]] | None:
     return out
 
 
+def remove_killed_cells_leftovers(out: Path) -> None:
+    """What cells killed mid-way leave once their workers are dead: scratch folders (`run_cell`) and atomic-write
+    temporaries (`admbench.atomic`), both admbench's own names; finished cells are untouched."""
+    cells = Path(out) / CELLS
+    for scratch in cells.glob(".scratch-*"):
+        shutil.rmtree(scratch, ignore_errors=True)
+    for tmp in cells.rglob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
 def run_cell(cell: Cell, job: Job, want: str, out: Path) -> dict[str, Any]:
     """Predict, score and write one cell; its scratch folder (if the method needs one) is removed after."""
     (Path(out) / CELLS).mkdir(parents=True, exist_ok=True)

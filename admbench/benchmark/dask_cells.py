@@ -49,6 +49,6 @@ def run_cells_dask(todo: list[tuple], workers: int, address: str | None, torch_t
             fut.cancel()
         close_dask(client, cluster)
         if cluster is not None and todo:   # our own workers are gone: a cell they were computing left scratch
-            from admbench.benchmark.runner import remove_killed_cells_leftovers
+            from admbench.benchmark.cells import remove_killed_cells_leftovers
 
             remove_killed_cells_leftovers(todo[0][3])

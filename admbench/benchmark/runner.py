@@ -4,7 +4,6 @@ or as tasks of a Dask cluster (``engine="dask"``, `dask_cells`)."""
 from __future__ import annotations
 
 import multiprocessing
-import shutil
 import signal
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -12,10 +11,10 @@ from pathlib import Path
 from typing import Any
 
 from admbench.benchmark.cells import (
-    CELLS,
     Cell,
     fingerprint,
     read_cell,
+    remove_killed_cells_leftovers,
     run_cell,
     store_identity,
 )
@@ -139,16 +138,6 @@ def execute(plan: CellPlan, job: Job, out: Path, workers: int = 1, say: Callable
     if any(r is None for r in records):
         raise AdmbenchError("a cell finished without a record")
     return records   # type: ignore[return-value]
-
-
-def remove_killed_cells_leftovers(out: Path) -> None:
-    """What cells killed mid-way leave once their workers are dead: scratch folders and atomic-write
-    temporaries, both admbench's own names (run_cell, admbench.atomic); finished cells are untouched."""
-    cells = Path(out) / CELLS
-    for scratch in cells.glob(".scratch-*"):
-        shutil.rmtree(scratch, ignore_errors=True)
-    for tmp in cells.rglob(".*.tmp"):
-        tmp.unlink(missing_ok=True)
 
 
 def _run_pool(todo: list[tuple], n: int, out: Path):
