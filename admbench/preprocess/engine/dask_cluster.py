@@ -9,6 +9,8 @@ do not depend on who ran which block.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -49,10 +51,33 @@ def dask_client(address: str | None, workers: int, echo: Callable[[str], None]):
 
 
 def close_dask(client, cluster) -> None:
-    """Close what `dask_client` opened (a cluster it started, too)."""
-    client.close()
-    if cluster is not None:
-        cluster.close()
+    """Close what `dask_client` opened (a cluster it started, too), with the teardown's log lines silenced: after
+    Ctrl-C the scheduler (in this process) can log a CRITICAL traceback for a reply it can no longer send to the
+    closed client, and asyncio one for a request it was serving when a worker left, neither of which says anything
+    the run's own exit does not."""
+    with _teardown_logs_silenced():
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+@contextlib.contextmanager
+def _teardown_logs_silenced():
+    """Silence the stream handlers Distributed puts on its ``distributed`` and ``tornado`` loggers (which its
+    child loggers reach whatever their own levels) and the ``asyncio`` logger; restored after."""
+    handlers = [h for name in ("distributed", "tornado") for h in logging.getLogger(name).handlers
+                if isinstance(h, logging.StreamHandler)]
+    aio = logging.getLogger("asyncio")
+    levels, aio_level = [h.level for h in handlers], aio.level
+    for h in handlers:
+        h.setLevel(logging.CRITICAL + 1)
+    aio.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for h, level in zip(handlers, levels):
+            h.setLevel(level)
+        aio.setLevel(aio_level)
 
 
 def run_dask(plans: list[Plan], store: Path, tasks: list[Task], params: dict[str, Any], on_error: str,
