@@ -23,8 +23,10 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import re
 import shlex
 import shutil
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -116,6 +118,10 @@ PRODUCERS = (
     "admbench benchmark export --store kitti.zarr -o export/",
 )
 DEMO_QUICK = "admbench demo -o demo-quick --quick"
+#: Examples run at a pseudo-terminal (a process of their own), and what is checked there beyond exit 0 and no
+#: traceback: the quick demo's numbered steps in order and its closing summary line (the suite's only
+#: `demo` at a terminal; its pipe form is CI's own demo run).
+AT_A_TERMINAL = {DEMO_QUICK}
 
 
 def _cam_l(ws: Workspace, folder: Path) -> None:
@@ -217,11 +223,22 @@ class Workspace:
                 (folder / entry.name).symlink_to(entry)
         return folder
 
+    def run_at_a_terminal(self, argv: list[str], folder: Path) -> Result:
+        """The command in a process of its own at a pseudo-terminal, where its progress bars draw."""
+        from tests.terminal import at_a_terminal
+
+        started = time.perf_counter()
+        code, text = at_a_terminal([sys.executable, "-m", "admbench.cli.main", *argv], folder)
+        return Result(code, text, time.perf_counter() - started)
+
     def result(self, line: str) -> Result:
-        """The example's result, run once (in its own folder where `OWN_FOLDER` says)."""
+        """The example's result, run once (in its own folder where `OWN_FOLDER` says; at a pseudo-terminal where
+        `AT_A_TERMINAL` says)."""
         if line not in self.results:
             argv = self.argv(line)
-            self.results[line] = self.run(argv, self.own_folder(line, argv) if line in OWN_FOLDER else self.root)
+            folder = self.own_folder(line, argv) if line in OWN_FOLDER else self.root
+            run = self.run_at_a_terminal if line in AT_A_TERMINAL else self.run
+            self.results[line] = run(argv, folder)
         return self.results[line]
 
     def build(self) -> None:
@@ -301,9 +318,16 @@ def test_example_runs(request, line):
     shown = f"{' '.join(ws.argv(line))}: exit {result.code} after {result.seconds:.1f} s\n{result.output[-4000:]}"
     assert result.code == 0, shown
     assert "Traceback" not in result.output, shown
+    if line in AT_A_TERMINAL:
+        from tests.terminal import BAD_OUTPUT
+
+        assert not any(bad in result.output for bad in BAD_OUTPUT), shown
+        steps = re.findall(r"^\[(\d+)/(\d+)\] ", result.output, re.M)
+        assert steps and [int(i) for i, _ in steps] == list(range(1, int(steps[0][1]) + 1)), steps
+        assert "summary: " in result.output.splitlines()[-1], shown
 
 
 def test_the_tables_name_only_examples():
     assert not set(ADJUSTED) - set(LINES), "adjustments of no example"
     assert not set(OWN_FOLDER) - set(LINES), "own folders of no example"
-    assert not set(PRODUCERS) - set(LINES) and DEMO_QUICK in LINES
+    assert not set(PRODUCERS) - set(LINES) and DEMO_QUICK in LINES and AT_A_TERMINAL <= set(LINES)

@@ -1,45 +1,26 @@
 """The long commands as a person runs them (synth, preprocess, train, predict, eval, baseline, benchmark): at a
 terminal (a pseudo-terminal, where progress bars draw) and through a pipe (a log file, a batch job, where progress
 is logged as lines). Neither may print a traceback or a logging error, and both show progress; the suite itself has
-no terminal, so this is the only place that sees one."""
+no terminal, so the pseudo-terminal is the only one it sees. `demo --quick` at a terminal is the help example
+`demo -o demo-quick --quick` (`tests/test_cli_examples_run.py`), which runs there, once; its pipe form is CI's
+own demo run (`.ci/run`)."""
 
 from __future__ import annotations
 
-import os
-import pty
-import re
-import select
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from tests.terminal import BAD_OUTPUT as BAD
+from tests.terminal import at_a_terminal
+
 REPO = Path(__file__).resolve().parents[1]
-BAD = ("Traceback", "--- Logging error ---", "unsupported format string")
 
 
-def _at_a_terminal(cmd: list[str], timeout: float = 600.0) -> tuple[int, str]:
-    """Run ``cmd`` with stdin, stdout and stderr on a pseudo-terminal of 100 columns; its exit code and output."""
-    main, child = pty.openpty()
-    env = {**os.environ, "COLUMNS": "100", "LINES": "40", "TERM": "xterm-256color"}
-    proc = subprocess.Popen(cmd, stdin=child, stdout=child, stderr=child, cwd=REPO, env=env, close_fds=True)
-    os.close(child)
-    chunks = []
-    while True:
-        ready, _, _ = select.select([main], [], [], timeout)
-        if not ready:
-            proc.kill()
-            raise AssertionError(f"{cmd[3:5]}: no output for {timeout} s")
-        try:
-            data = os.read(main, 65536)
-        except OSError:   # the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(main)
-    return proc.wait(timeout=60), b"".join(chunks).decode("utf-8", "replace")
+def _at_a_terminal(cmd: list[str]) -> tuple[int, str]:
+    return at_a_terminal(cmd, REPO)
 
 
 def _through_a_pipe(cmd: list[str]) -> tuple[int, str]:
@@ -78,15 +59,3 @@ def test_long_commands_show_progress_and_no_traceback(tmp_path, how):
         assert code == 0, f"{how}: {cmd[3:5]} exited {code}:\n{text[-3000:]}"
         assert not any(bad in text for bad in BAD), f"{how}: {cmd[3:5]}:\n{text[-3000:]}"
         assert shows in text, f"{how}: {cmd[3:5]} shows no {shows!r}:\n{text[-3000:]}"
-
-
-@pytest.mark.slow
-def test_the_quick_demo_at_a_terminal_counts_its_steps_and_shows_no_traceback(tmp_path):
-    """`admbench demo --quick` under a pseudo-terminal (its pipe form is CI's own demo run, `.ci/run`): every
-    numbered step line, in order, and no traceback (about 100 s on 2 shared cores)."""
-    code, text = _at_a_terminal(_cli("demo", "--quick", "-o", tmp_path / "demo"))
-    assert code == 0, f"demo --quick exited {code}:\n{text[-3000:]}"
-    assert not any(bad in text for bad in BAD), text[-3000:]
-    steps = re.findall(r"^\[(\d+)/(\d+)\] ", text, re.M)
-    assert steps and [int(i) for i, _ in steps] == list(range(1, int(steps[0][1]) + 1)), steps
-    assert "summary: " in text.splitlines()[-1], text[-1000:]
