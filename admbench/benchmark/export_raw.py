@@ -22,6 +22,7 @@ store keeps no unrectified intrinsics.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -36,11 +37,20 @@ MAPPING_HEADER = "Nr.     Sequence name     Start   End\n"
 
 
 def drive_of(attrs: dict[str, Any], index: int) -> tuple[str, str]:
-    """(date, drive) of one sequence: the raw drive it was read from, else ``1970_01_01_drive_NNNN``."""
-    raw = attrs.get("raw") or {}
-    if raw.get("drive") and raw.get("date"):
-        return str(raw["date"]), str(raw["drive"])
-    date = str(np.datetime64(attrs.get("time_origin") or NO_ORIGIN, "D")).replace("-", "_")
+    """(date, drive) of one sequence: the raw drive it was read from if the store names it as KITTI does
+    (``DATE_drive_NNNN``: it becomes a path part), else ``DATE_drive_NNNN`` of its time origin's date."""
+    from admbench.preprocess.readers.kitti import DRIVE_NAME
+
+    raw = attrs.get("raw") if isinstance(attrs.get("raw"), dict) else {}
+    drive, date = str(raw.get("drive", "")), str(raw.get("date", ""))
+    if DRIVE_NAME.fullmatch(drive) and drive.startswith(date + "_drive_"):   # a path part only as KITTI names it
+        return date, drive
+    try:
+        date = str(np.datetime64(attrs.get("time_origin") or NO_ORIGIN, "D")).replace("-", "_")
+    except (TypeError, ValueError):
+        date = NO_ORIGIN[:10].replace("-", "_")
+    if not re.fullmatch(r"\d{4}_\d{2}_\d{2}", date):
+        date = NO_ORIGIN[:10].replace("-", "_")
     return date, f"{date}_drive_{index + 1:04d}"
 
 

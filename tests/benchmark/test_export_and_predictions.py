@@ -227,3 +227,17 @@ def test_an_export_is_refused_into_its_own_input_and_replaced_only_with_overwrit
     (other / "keep.txt").write_text("mine")
     assert main(["benchmark", "export", "--store", str(store), "-o", str(other), "-q"]) != 0
     assert (other / "keep.txt").read_text() == "mine"
+
+
+def test_a_drive_name_from_the_store_becomes_a_path_part_only_as_kitti_names_it():
+    """The raw drive and date are read from the store's attributes and become folder names under the export:
+    anything but ``DATE_drive_NNNN`` (a path out of the folder, say) is replaced by the time origin's own."""
+    from admbench.benchmark.export_raw import drive_of
+
+    assert drive_of({"raw": {"drive": "2011_09_30_drive_0018", "date": "2011_09_30"}}, 0) == \
+        ("2011_09_30", "2011_09_30_drive_0018")
+    for raw in ({"drive": "../../outside", "date": ".."}, {"drive": "2011_09_30_drive_0018", "date": "../x"},
+                {"drive": "2011_09_30_drive_0018/..", "date": "2011_09_30"}, "not a dict"):
+        found = drive_of({"raw": raw, "time_origin": "2011-10-03T12:00:00"}, 1)
+        assert found == ("2011_10_03", "2011_10_03_drive_0002"), raw
+    assert drive_of({"time_origin": "not a time"}, 0) == ("1970_01_01", "1970_01_01_drive_0001")
